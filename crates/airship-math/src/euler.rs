@@ -1,0 +1,116 @@
+//! Euler 1-2-3 angles and the attitude matrix `D = D^{B/G}` (Santos–Cunha eq. 42).
+
+use crate::{Mat3, Vec3};
+
+/// Euler angles of the 1-2-3 sequence, in radians: roll `phi` (about x), pitch
+/// `theta` (about y), yaw `psi` (about z). See the crate docs for the convention.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct EulerAngles123 {
+    /// Roll angle phi, rad.
+    pub roll_rad: f64,
+    /// Pitch angle theta, rad, in [-pi/2, pi/2].
+    pub pitch_rad: f64,
+    /// Yaw angle psi, rad.
+    pub yaw_rad: f64,
+}
+
+impl EulerAngles123 {
+    /// The angles as a vector `[phi, theta, psi]`.
+    pub fn as_vector(&self) -> Vec3 {
+        Vec3::new(self.roll_rad, self.pitch_rad, self.yaw_rad)
+    }
+}
+
+/// Attitude matrix from Euler 1-2-3 angles, Santos–Cunha eq. (42):
+/// `D = R3(psi) R2(theta) R1(phi)` with passive elementary rotations.
+///
+/// # Example
+/// ```
+/// use airship_math::attitude_from_euler123;
+/// let d = attitude_from_euler123(0.1, 0.2, 0.3);
+/// // third row is [s theta, -c theta s phi, c theta c phi] (eq. 39)
+/// approx::assert_relative_eq!(d[(2, 0)], 0.2f64.sin(), epsilon = 1e-15);
+/// approx::assert_relative_eq!(d[(2, 1)], -0.2f64.cos() * 0.1f64.sin(), epsilon = 1e-15);
+/// ```
+pub fn attitude_from_euler123(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Mat3 {
+    let (sf, cf) = roll_rad.sin_cos();
+    let (st, ct) = pitch_rad.sin_cos();
+    let (sp, cp) = yaw_rad.sin_cos();
+    Mat3::new(
+        cp * ct,
+        cp * st * sf + sp * cf,
+        -cp * st * cf + sp * sf,
+        -sp * ct,
+        -sp * st * sf + cp * cf,
+        sp * st * cf + cp * sf,
+        st,
+        -ct * sf,
+        ct * cf,
+    )
+}
+
+/// Euler 1-2-3 angles of an attitude matrix (inverse of eq. 42, Markley & Crassidis):
+/// `theta = asin(D31)`, `phi = atan2(-D32, D33)`, `psi = atan2(-D21, D11)` (1-based).
+/// `D31` is clamped to [-1, 1] so rounding never produces NaN.
+pub fn euler123_from_attitude(d: &Mat3) -> EulerAngles123 {
+    EulerAngles123 {
+        roll_rad: (-d[(2, 1)]).atan2(d[(2, 2)]),
+        pitch_rad: d[(2, 0)].clamp(-1.0, 1.0).asin(),
+        yaw_rad: (-d[(1, 0)]).atan2(d[(0, 0)]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn r1(a: f64) -> Mat3 {
+        let (s, c) = a.sin_cos();
+        Mat3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
+    }
+    fn r2(a: f64) -> Mat3 {
+        let (s, c) = a.sin_cos();
+        Mat3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c)
+    }
+    fn r3(a: f64) -> Mat3 {
+        let (s, c) = a.sin_cos();
+        Mat3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+    }
+
+    #[test]
+    fn eq42_is_product_of_elementary_rotations() {
+        for &(f, t, p) in &[(0.1, 0.2, 0.3), (-1.0, 0.7, 2.5), (3.0, -1.4, -2.9)] {
+            let d = attitude_from_euler123(f, t, p);
+            assert_relative_eq!(d, r3(p) * r2(t) * r1(f), epsilon = 1e-14);
+            assert_relative_eq!(d * d.transpose(), Mat3::identity(), epsilon = 1e-14);
+            assert_relative_eq!(d.determinant(), 1.0, epsilon = 1e-14);
+        }
+    }
+
+    #[test]
+    fn euler_round_trip() {
+        let n = 7;
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let f = -3.0 + 6.0 * i as f64 / (n - 1) as f64;
+                    let t = -1.5 + 3.0 * j as f64 / (n - 1) as f64;
+                    let p = -3.1 + 6.2 * k as f64 / (n - 1) as f64;
+                    let e = euler123_from_attitude(&attitude_from_euler123(f, t, p));
+                    assert_relative_eq!(e.roll_rad, f, epsilon = 1e-9);
+                    assert_relative_eq!(e.pitch_rad, t, epsilon = 1e-12);
+                    assert_relative_eq!(e.yaw_rad, p, epsilon = 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn passive_convention_maps_ground_to_body() {
+        // yaw by +90 deg: the ground x axis is seen along body -y.
+        let d = attitude_from_euler123(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let xb = d * Vec3::x();
+        assert_relative_eq!(xb, -Vec3::y(), epsilon = 1e-15);
+    }
+}

@@ -1,0 +1,61 @@
+//! Saturations: componentwise clamp to a box (Santos–Cunha eqs. 34-35) and the
+//! ball saturation `sat_Delta(x) = x min(1, Delta/|x|)` (Hua et al. eqs. 18 and 28).
+
+use crate::Vec3;
+
+/// Componentwise clamp of `x` to the box `[lo, hi]`, Santos–Cunha eqs. (34)-(35).
+///
+/// # Example
+/// ```
+/// use airship_math::{clamp_box, Vec3};
+/// let y = clamp_box(&Vec3::new(-9.0, 0.5, 70.0), &Vec3::new(-5.8, -5.8, 2.7), &Vec3::new(5.8, 5.8, 54.6));
+/// assert_eq!(y, Vec3::new(-5.8, 0.5, 54.6));
+/// ```
+#[inline]
+pub fn clamp_box(x: &Vec3, lo: &Vec3, hi: &Vec3) -> Vec3 {
+    Vec3::new(
+        x.x.max(lo.x).min(hi.x),
+        x.y.max(lo.y).min(hi.y),
+        x.z.max(lo.z).min(hi.z),
+    )
+}
+
+/// As [`clamp_box`], also returning which components were saturated.
+#[inline]
+pub fn clamp_box_flags(x: &Vec3, lo: &Vec3, hi: &Vec3) -> (Vec3, [bool; 3]) {
+    let y = clamp_box(x, lo, hi);
+    (y, [y.x != x.x, y.y != x.y, y.z != x.z])
+}
+
+/// Ball saturation `sat_Delta(x) = x min(1, Delta/|x|)`, Hua et al. eq. (18) / (28).
+/// Returns `x` unchanged inside the ball of radius `delta` and its radial projection outside.
+#[inline]
+pub fn ball_saturate(x: &Vec3, delta: f64) -> Vec3 {
+    let n = x.norm();
+    if n <= delta { *x } else { x * (delta / n) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamp_is_identity_inside_and_projects_outside() {
+        let lo = Vec3::new(-1.0, -2.0, 0.0);
+        let hi = Vec3::new(1.0, 2.0, 3.0);
+        let inside = Vec3::new(0.5, -1.5, 2.9);
+        assert_eq!(clamp_box(&inside, &lo, &hi), inside);
+        let (y, f) = clamp_box_flags(&Vec3::new(5.0, -5.0, 1.0), &lo, &hi);
+        assert_eq!(y, Vec3::new(1.0, -2.0, 1.0));
+        assert_eq!(f, [true, true, false]);
+    }
+
+    #[test]
+    fn ball_saturation_keeps_direction_and_bounds_norm() {
+        let x = Vec3::new(3.0, 4.0, 0.0);
+        let y = ball_saturate(&x, 1.0);
+        assert!((y.norm() - 1.0).abs() < 1e-15);
+        assert!((y.normalize() - x.normalize()).norm() < 1e-15);
+        assert_eq!(ball_saturate(&x, 10.0), x);
+    }
+}

@@ -1,0 +1,95 @@
+//! SO(3) helpers: skew matrix, re-orthonormalisation, Euler-angle error kinematics.
+
+use crate::{Mat3, Vec3};
+
+/// Skew-symmetric cross-product matrix `[a x]` (Santos–Cunha eq. 1): `skew(a) * b == a.cross(b)`.
+///
+/// # Example
+/// ```
+/// use airship_math::{skew, Vec3};
+/// let a = Vec3::new(1.0, 2.0, 3.0);
+/// let b = Vec3::new(-0.5, 0.25, 4.0);
+/// approx::assert_relative_eq!(skew(&a) * b, a.cross(&b), epsilon = 1e-15);
+/// ```
+#[inline]
+pub fn skew(a: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// Projects a nearly orthogonal matrix back onto SO(3).
+///
+/// Uses one step of the symmetric (polar) correction `D <- D (3 I - D^T D) / 2`,
+/// which converges quadratically and is exact to first order in the drift; apply it
+/// after each integration step, when the drift is ~1e-16, and it is exact to
+/// rounding. For large drift, call it repeatedly.
+#[inline]
+pub fn orthonormalize(d: &Mat3) -> Mat3 {
+    let dtd = d.transpose() * d;
+    d * (Mat3::identity() * 3.0 - dtd) * 0.5
+}
+
+/// Euler 1-2-3 angle-rate matrix `A(eps)` of Santos–Cunha eq. (53):
+/// `eps_dot = A(eps) Omega_b` for a constant command attitude. For small angles
+/// `A -> I`, which is eq. (54), the small-angle error kinematics the attitude law is designed on.
+/// Singular at `cos(eps2) = 0` (gimbal lock of the 1-2-3 sequence).
+pub fn euler123_rate_matrix(eps: &Vec3) -> Mat3 {
+    let (s2, c2) = eps.y.sin_cos();
+    let (s3, c3) = eps.z.sin_cos();
+    Mat3::new(
+        c3 / c2,
+        -s3 / c2,
+        0.0,
+        s3,
+        c3,
+        0.0,
+        -c3 * s2 / c2,
+        s3 * s2 / c2,
+        1.0,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::euler::{attitude_from_euler123, euler123_from_attitude};
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn skew_is_antisymmetric_and_cross() {
+        let a = Vec3::new(0.3, -1.2, 2.0);
+        let s = skew(&a);
+        assert_relative_eq!(s + s.transpose(), Mat3::zeros());
+        let b = Vec3::new(4.0, 0.1, -0.7);
+        assert_relative_eq!(s * b, a.cross(&b), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn orthonormalize_repairs_drift() {
+        let d = attitude_from_euler123(0.3, -0.2, 1.1);
+        let perturbed = d + Mat3::new(1e-6, 0.0, 2e-6, 0.0, -1e-6, 0.0, 3e-6, 0.0, 0.0);
+        let mut r = orthonormalize(&perturbed);
+        r = orthonormalize(&r);
+        assert_relative_eq!(r.transpose() * r, Mat3::identity(), epsilon = 1e-14);
+        assert_relative_eq!(r, d, epsilon = 1e-5);
+    }
+
+    /// eq (52)-(53): differentiate the Euler angles of `exp(-[Omega x] t) D0` numerically
+    /// and compare with `A(eps) Omega` (a constant command, so `eps` are the angles of D).
+    #[test]
+    fn rate_matrix_matches_finite_difference() {
+        let d0 = attitude_from_euler123(0.2, -0.35, 0.7);
+        let omega = Vec3::new(0.4, -0.3, 0.9);
+        let h = 1e-6;
+        let rot = |t: f64| {
+            // exact rotation for constant body rate: D(t) = exp(-[Omega x] t) D0
+            let axis = nalgebra::Unit::new_normalize(omega);
+            let r = nalgebra::Rotation3::from_axis_angle(&axis, -omega.norm() * t);
+            r.matrix() * d0
+        };
+        let e_p = euler123_from_attitude(&rot(h));
+        let e_m = euler123_from_attitude(&rot(-h));
+        let fd = (e_p.as_vector() - e_m.as_vector()) / (2.0 * h);
+        let eps = euler123_from_attitude(&d0).as_vector();
+        assert_relative_eq!(fd, euler123_rate_matrix(&eps) * omega, epsilon = 1e-8);
+    }
+}

@@ -1,0 +1,47 @@
+//! Aerostatic lift, restoring torque and gravity (Santos–Cunha eqs. 7, 9, 11).
+
+use airship_math::{Mat3, Vec3};
+
+/// Buoyancy magnitude `F^b = V g rho_air`, N (eq. 7); the force is `F^b e3` in G (z up).
+#[inline]
+pub fn buoyancy_n(volume_m3: f64, gravity_m_s2: f64, rho_air_kg_m3: f64) -> f64 {
+    volume_m3 * gravity_m_s2 * rho_air_kg_m3
+}
+
+/// Restoring torque in body frame, eq. (9): `T^b_b = d [e3 x] D e3 F^b`, N m.
+/// `d` is the CB offset above the CM along `+z_B`; `D = D^{B/G}`.
+#[inline]
+pub fn restoring_torque_b(cb_offset_m: f64, buoyancy_n: f64, attitude: &Mat3) -> Vec3 {
+    let up_b = attitude.column(2).into_owned(); // D e3: ground "up" in body components
+    Vec3::z().cross(&up_b) * (cb_offset_m * buoyancy_n)
+}
+
+/// Gravity force in G, eq. (11): `F^g_g = -m g e3`, N.
+#[inline]
+pub fn gravity_force_g(mass_kg: f64, gravity_m_s2: f64) -> Vec3 {
+    Vec3::new(0.0, 0.0, -mass_kg * gravity_m_s2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use airship_math::attitude_from_euler123;
+
+    /// A tilt by `phi` about x_B: the CB, d above the CM, is displaced sideways; the
+    /// torque `d z_B x F^b e3` has magnitude `d F^b sin(phi)` and points against the tilt.
+    #[test]
+    fn small_tilt_is_restored() {
+        let (d, fb) = (0.85, 62.6);
+        for &phi in &[0.01f64, -0.05, 0.2] {
+            let dm = attitude_from_euler123(phi, 0.0, 0.0);
+            let t = restoring_torque_b(d, fb, &dm);
+            assert!((t.norm() - d * fb * phi.abs().sin()).abs() < 1e-12);
+            // torque about x opposes the roll angle: restoring
+            assert!(t.x * phi < 0.0);
+            assert!(t.y.abs() < 1e-15 && t.z.abs() < 1e-15);
+        }
+        let dm = attitude_from_euler123(0.0, 0.1, 0.0);
+        let t = restoring_torque_b(d, fb, &dm);
+        assert!(t.y < 0.0 && (t.norm() - d * fb * 0.1f64.sin()).abs() < 1e-12);
+    }
+}

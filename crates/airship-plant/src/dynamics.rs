@@ -1,0 +1,319 @@
+//! The airship's state, its derivative, and the six-DOF equations of motion
+//! (Santos–Cunha eqs. 4-30 with the spec's errata).
+//!
+//! Unknowns of each right-hand-side evaluation: the inertial acceleration in body
+//! components `a_b = D vdot_g` and `Omegadot_b`. With `v_b = D v_g` and
+//! `vdot_b = a_b - Omega x v_b` (the body-frame derivative in eq. 18), eqs. (10), (15)-(18) become
+//!
+//! ```text
+//! [m I + M11   M12   ] [a_b     ]   [ (F^b - m g) D e3 + F^c e3 + M11 (Omega x v_b) - Omega x p                                ]
+//! [M21         J + M22] [Omegadot] = [ T^c + T^b - hdot_r e3 - Omega x (J Omega + h_r e3) + M21 (Omega x v_b) - v_b x p - Omega x q ]
+//! ```
+//!
+//! with `p = M11 v_b + M12 Omega`, `q = M21 v_b + M22 Omega`, `h_r = J_r sum_i (-1)^i omega_i`
+//! (eq. 16; the spec's erratum: eq. 17 prints `omegadot_i` inside the cross product) and
+//! `hdot_r = J_r sum_i (-1)^i omegadot_i`. The 6x6 matrix is constant for given densities,
+//! so its inverse is computed once in [`AirshipModel::new`].
+
+use crate::added_mass::SpheroidAddedMass;
+use crate::aerostatics::{buoyancy_n, restoring_torque_b};
+use crate::rotor::{rotor_speed_derivative, spin_sign};
+use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6, allocation_matrix};
+use airship_math::{Mat3, Vec3, orthonormalize};
+use std::ops::{Add, Mul};
+
+/// Six rotor quantities (speeds in rad/s, thrusts in N), rotor 1 first.
+pub type RotorVector = Vec6;
+
+/// The airship's state (spec "Frames and state").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AirshipState {
+    /// Position of the CM in G, m.
+    pub position_g: Vec3,
+    /// Velocity of the CM in G, m/s.
+    pub velocity_g: Vec3,
+    /// Attitude matrix `D = D^{B/G}` (ground -> body components).
+    pub attitude: Mat3,
+    /// Angular velocity of B w.r.t. G in body components, rad/s.
+    pub angular_velocity_b: Vec3,
+    /// Rotor speeds omega_1..6, rad/s.
+    pub rotor_speeds_rad_s: RotorVector,
+}
+
+/// Time derivative of [`AirshipState`], component by component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AirshipStateDot {
+    /// `rdot_g = v_g`, m/s.
+    pub velocity_g: Vec3,
+    /// `vdot_g`, m/s^2.
+    pub acceleration_g: Vec3,
+    /// `Ddot = -[Omega x] D`, 1/s (eq. 14).
+    pub attitude_rate: Mat3,
+    /// `Omegadot_b`, rad/s^2.
+    pub angular_acceleration_b: Vec3,
+    /// `omegadot_i`, rad/s^2 (eq. 4).
+    pub rotor_accelerations: RotorVector,
+}
+
+impl AirshipState {
+    /// At rest at `position_g`, level (`D = I`), with the given rotor speeds.
+    pub fn at_rest(position_g: Vec3, rotor_speeds_rad_s: RotorVector) -> Self {
+        AirshipState {
+            position_g,
+            velocity_g: Vec3::zeros(),
+            attitude: Mat3::identity(),
+            angular_velocity_b: Vec3::zeros(),
+            rotor_speeds_rad_s,
+        }
+    }
+
+    /// True if every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.position_g.iter().all(|x| x.is_finite())
+            && self.velocity_g.iter().all(|x| x.is_finite())
+            && self.attitude.iter().all(|x| x.is_finite())
+            && self.angular_velocity_b.iter().all(|x| x.is_finite())
+            && self.rotor_speeds_rad_s.iter().all(|x| x.is_finite())
+    }
+}
+
+impl Add for AirshipStateDot {
+    type Output = Self;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        AirshipStateDot {
+            velocity_g: self.velocity_g + o.velocity_g,
+            acceleration_g: self.acceleration_g + o.acceleration_g,
+            attitude_rate: self.attitude_rate + o.attitude_rate,
+            angular_acceleration_b: self.angular_acceleration_b + o.angular_acceleration_b,
+            rotor_accelerations: self.rotor_accelerations + o.rotor_accelerations,
+        }
+    }
+}
+
+impl Mul<f64> for AirshipStateDot {
+    type Output = Self;
+    #[inline]
+    fn mul(self, s: f64) -> Self {
+        AirshipStateDot {
+            velocity_g: self.velocity_g * s,
+            acceleration_g: self.acceleration_g * s,
+            attitude_rate: self.attitude_rate * s,
+            angular_acceleration_b: self.angular_acceleration_b * s,
+            rotor_accelerations: self.rotor_accelerations * s,
+        }
+    }
+}
+
+impl OdeState for AirshipState {
+    type Deriv = AirshipStateDot;
+    #[inline]
+    fn add_scaled(&self, k: &AirshipStateDot, h: f64) -> Self {
+        AirshipState {
+            position_g: self.position_g + k.velocity_g * h,
+            velocity_g: self.velocity_g + k.acceleration_g * h,
+            attitude: self.attitude + k.attitude_rate * h,
+            angular_velocity_b: self.angular_velocity_b + k.angular_acceleration_b * h,
+            rotor_speeds_rad_s: self.rotor_speeds_rad_s + k.rotor_accelerations * h,
+        }
+    }
+    /// Re-orthonormalises D after each step, keeping the attitude on SO(3).
+    #[inline]
+    fn project(&mut self) {
+        self.attitude = orthonormalize(&self.attitude);
+    }
+}
+
+/// The plant for one realization of the ambient conditions: the parameters plus
+/// everything that is constant during a run (densities, masses, Gamma, the inverse
+/// of the 6x6 mass matrix).
+#[derive(Clone, Debug)]
+pub struct AirshipModel {
+    params: AirshipParams,
+    atmosphere: Atmosphere,
+    rho_air_kg_m3: f64,
+    rho_helium_kg_m3: f64,
+    mass_kg: f64,
+    buoyancy_n: f64,
+    gamma: Mat4x6,
+    inertia_kg_m2: Mat3,
+    added_mass: Mat6,
+    mass_matrix_inv: Mat6,
+    spin_signs: RotorVector,
+}
+
+impl AirshipModel {
+    /// Builds the plant for `params` in `atmosphere` (eq. 56 gives both densities).
+    pub fn new(params: &AirshipParams, atmosphere: Atmosphere) -> Result<Self, PlantError> {
+        params.validate()?;
+        for (field, value) in [("temperature_k", atmosphere.temperature_k), ("pressure_pa", atmosphere.pressure_pa)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(PlantError::OutOfRange { field, value, allowed: "a finite number > 0" });
+            }
+        }
+        let rho_air = atmosphere.rho_air_kg_m3();
+        let rho_he = atmosphere.rho_helium_kg_m3();
+        let mass_kg = params.empty_mass_kg + rho_he * params.volume_m3;
+        let inertia = Mat3::from_diagonal(&Vec3::from(params.inertia_kg_m2));
+        let added_mass = SpheroidAddedMass::new(
+            params.semi_major_axis_m,
+            params.semi_minor_axis_m,
+            rho_air,
+            params.added_mass_rotational,
+        )
+        .matrix_at_cm(params.cb_offset_m);
+        let mut total = added_mass;
+        for i in 0..3 {
+            total[(i, i)] += mass_kg;
+        }
+        total.fixed_view_mut::<3, 3>(3, 3).add_assign(&inertia);
+        let mass_matrix_inv = total.cholesky().ok_or(PlantError::MassMatrixNotPositiveDefinite)?.inverse();
+        Ok(AirshipModel {
+            params: params.clone(),
+            atmosphere,
+            rho_air_kg_m3: rho_air,
+            rho_helium_kg_m3: rho_he,
+            mass_kg,
+            buoyancy_n: buoyancy_n(params.volume_m3, params.gravity_m_s2, rho_air),
+            gamma: allocation_matrix(
+                params.arm_length_m,
+                params.torque_coeff_nm_per_rad2_s2 / params.thrust_coeff_n_per_rad2_s2,
+            ),
+            inertia_kg_m2: inertia,
+            added_mass,
+            mass_matrix_inv,
+            spin_signs: RotorVector::from_fn(|i, _| spin_sign(i + 1)),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &AirshipParams {
+        &self.params
+    }
+    /// The ambient conditions of this realization.
+    pub fn atmosphere(&self) -> Atmosphere {
+        self.atmosphere
+    }
+    /// Air density, kg/m^3.
+    pub fn rho_air_kg_m3(&self) -> f64 {
+        self.rho_air_kg_m3
+    }
+    /// Helium density, kg/m^3.
+    pub fn rho_helium_kg_m3(&self) -> f64 {
+        self.rho_helium_kg_m3
+    }
+    /// Translational mass `m = m_t + rho_he V`, kg (eq. 10).
+    pub fn mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
+    /// Buoyancy magnitude `F^b = V g rho_air`, N (eq. 7).
+    pub fn buoyancy_n(&self) -> f64 {
+        self.buoyancy_n
+    }
+    /// The allocation matrix Gamma (eq. 6).
+    pub fn allocation(&self) -> &Mat4x6 {
+        &self.gamma
+    }
+    /// The added-mass matrix `M^a` about the CM, body frame (eqs. 29-30).
+    pub fn added_mass(&self) -> &Mat6 {
+        &self.added_mass
+    }
+    /// The rigid-body mass matrix `blkdiag(m I, J)`.
+    pub fn rigid_body_mass(&self) -> Mat6 {
+        let mut m = Mat6::zeros();
+        for i in 0..3 {
+            m[(i, i)] = self.mass_kg;
+        }
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.inertia_kg_m2);
+        m
+    }
+
+    /// `[F^c; T^c_b] = Gamma f` from the rotor speeds (eqs. 2, 5-6): N and N m, body frame.
+    #[inline]
+    pub fn control_wrench(&self, rotor_speeds_rad_s: &RotorVector) -> nalgebra::Vector4<f64> {
+        let f = rotor_speeds_rad_s.component_mul(rotor_speeds_rad_s) * self.params.thrust_coeff_n_per_rad2_s2;
+        self.gamma * f
+    }
+
+    /// Clamps rotor speed commands to the physical range `[0, omegabar_max]`.
+    #[inline]
+    pub fn clamp_commands(&self, commands_rad_s: &RotorVector) -> RotorVector {
+        commands_rad_s.map(|w| w.clamp(0.0, self.params.rotor_speed_max_rad_s))
+    }
+
+    /// The state derivative for rotor speed commands `omegabar` (rad/s, clamped to
+    /// `[0, omegabar_max]`), held constant over the step.
+    pub fn derivative(&self, x: &AirshipState, commands_rad_s: &RotorVector) -> AirshipStateDot {
+        let p = &self.params;
+        let cmd = self.clamp_commands(commands_rad_s);
+        let rotor_acc = RotorVector::from_fn(|i, _| {
+            rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], p.rotor_speed_gain, p.rotor_time_constant_s)
+        });
+        let w = self.control_wrench(&x.rotor_speeds_rad_s);
+        let thrust_n = w[0];
+        let torque_c_b = Vec3::new(w[1], w[2], w[3]);
+
+        let d = &x.attitude;
+        let omega = x.angular_velocity_b;
+        let v_b = d * x.velocity_g;
+        let up_b = d.column(2).into_owned();
+
+        let m11 = self.added_mass.fixed_view::<3, 3>(0, 0);
+        let m12 = self.added_mass.fixed_view::<3, 3>(0, 3);
+        let m21 = self.added_mass.fixed_view::<3, 3>(3, 0);
+        let m22 = self.added_mass.fixed_view::<3, 3>(3, 3);
+        let pm = m11 * v_b + m12 * omega;
+        let qm = m21 * v_b + m22 * omega;
+        let omega_x_v = omega.cross(&v_b);
+
+        let h_r = p.rotor_inertia_kg_m2 * self.spin_signs.dot(&x.rotor_speeds_rad_s);
+        let hdot_r = p.rotor_inertia_kg_m2 * self.spin_signs.dot(&rotor_acc);
+        let torque_b_b = restoring_torque_b(p.cb_offset_m, self.buoyancy_n, d);
+
+        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * p.gravity_m_s2) + Vec3::z() * thrust_n + m11 * omega_x_v
+            - omega.cross(&pm);
+        let h_total = self.inertia_kg_m2 * omega + Vec3::z() * h_r;
+        let rhs_ang = torque_c_b + torque_b_b - Vec3::z() * hdot_r - omega.cross(&h_total) + m21 * omega_x_v
+            - v_b.cross(&pm)
+            - omega.cross(&qm);
+        let rhs = Vec6::new(rhs_lin.x, rhs_lin.y, rhs_lin.z, rhs_ang.x, rhs_ang.y, rhs_ang.z);
+        let acc = self.mass_matrix_inv * rhs;
+        let a_b = Vec3::new(acc[0], acc[1], acc[2]);
+        let omega_dot = Vec3::new(acc[3], acc[4], acc[5]);
+
+        AirshipStateDot {
+            velocity_g: x.velocity_g,
+            acceleration_g: d.transpose() * a_b,
+            attitude_rate: -airship_math::skew(&omega) * d,
+            angular_acceleration_b: omega_dot,
+            rotor_accelerations: rotor_acc,
+        }
+    }
+
+    /// Kinetic energy of body plus fluid, `1/2 nu^T (M_rb + M^a) nu`, `nu = [v_b; Omega_b]`, J.
+    /// (Rotor spin energy excluded.)
+    pub fn kinetic_energy_j(&self, x: &AirshipState) -> f64 {
+        let nu = self.body_twist(x);
+        0.5 * nu.dot(&((self.rigid_body_mass() + self.added_mass) * nu))
+    }
+
+    /// Potential of the restoring torque, `-d F^b (z_B . e3)`, J (eq. 9 is minus its gradient).
+    pub fn restoring_potential_j(&self, x: &AirshipState) -> f64 {
+        -self.params.cb_offset_m * self.buoyancy_n * x.attitude[(2, 2)]
+    }
+
+    /// Body-plus-fluid linear impulse in G, `D^T ((m I + M11) v_b + M12 Omega)`, kg m/s (Kirchhoff).
+    pub fn linear_impulse_g(&self, x: &AirshipState) -> Vec3 {
+        let nu = self.body_twist(x);
+        let imp = (self.rigid_body_mass() + self.added_mass) * nu;
+        x.attitude.transpose() * Vec3::new(imp[0], imp[1], imp[2])
+    }
+
+    fn body_twist(&self, x: &AirshipState) -> Vec6 {
+        let v_b = x.attitude * x.velocity_g;
+        let w = x.angular_velocity_b;
+        Vec6::new(v_b.x, v_b.y, v_b.z, w.x, w.y, w.z)
+    }
+}
+
+use std::ops::AddAssign as _;

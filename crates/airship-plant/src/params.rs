@@ -1,0 +1,140 @@
+//! The airship's physical parameters (Santos–Cunha Table 1), typed and serde-loadable.
+
+use crate::{PlantError, added_mass::AddedMassModel};
+use serde::{Deserialize, Serialize};
+
+/// Physical parameters of the hexa-rotor airship. JSON keys carry their units.
+/// The defaults ([`AirshipParams::paper`]) are Table 1 of Santos & Cunha (2019) with g = 9.81 m/s^2.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AirshipParams {
+    /// Gravitational acceleration g, m/s^2.
+    pub gravity_m_s2: f64,
+    /// Rotor thrust coefficient k_f, N/(rad/s)^2 (eq. 2).
+    pub thrust_coeff_n_per_rad2_s2: f64,
+    /// Rotor reaction-torque coefficient k_tau, N m/(rad/s)^2 (eq. 3).
+    pub torque_coeff_nm_per_rad2_s2: f64,
+    /// Maximum rotor speed command omegabar_max, rad/s.
+    pub rotor_speed_max_rad_s: f64,
+    /// Motor speed coefficient k_omega (dimensionless, eq. 4).
+    pub rotor_speed_gain: f64,
+    /// Motor time constant tau_omega, s (eq. 4).
+    pub rotor_time_constant_s: f64,
+    /// Arm length l, m (eq. 6).
+    pub arm_length_m: f64,
+    /// Balloon (and helium) volume V, m^3, used for buoyancy and helium mass (eqs. 7, 10).
+    pub volume_m3: f64,
+    /// CB-CM displacement d along +z_B, m (eq. 9).
+    pub cb_offset_m: f64,
+    /// Spheroid equatorial semi-axis a, m (eqs. 23-28).
+    pub semi_major_axis_m: f64,
+    /// Spheroid polar semi-axis b (along z_B), m, b <= a (oblate or sphere).
+    pub semi_minor_axis_m: f64,
+    /// Principal inertia J = diag(Jx, Jy, Jz) about the CM, body frame, kg m^2.
+    pub inertia_kg_m2: [f64; 3],
+    /// Moment of inertia of each rotor about z_B, J_r, kg m^2 (eq. 16).
+    pub rotor_inertia_kg_m2: f64,
+    /// Total empty mass m_t (vehicle and payload without helium), kg.
+    pub empty_mass_kg: f64,
+    /// Which rotational added-inertia formula to use (eq. 25 by default).
+    #[serde(default)]
+    pub added_mass_rotational: AddedMassModel,
+}
+
+impl AirshipParams {
+    /// Table 1 of the paper (spec "Table 1 (plant)").
+    pub fn paper() -> Self {
+        AirshipParams {
+            gravity_m_s2: 9.81,
+            thrust_coeff_n_per_rad2_s2: 1.2838e-5,
+            torque_coeff_nm_per_rad2_s2: 3.0811e-7,
+            rotor_speed_max_rad_s: 906.66,
+            rotor_speed_gain: 1.0,
+            rotor_time_constant_s: 0.01,
+            arm_length_m: 1.0,
+            volume_m3: 5.3,
+            cb_offset_m: 0.85,
+            semi_major_axis_m: 1.25,
+            semi_minor_axis_m: 0.8,
+            inertia_kg_m2: [2.0633, 2.0651, 1.9556],
+            rotor_inertia_kg_m2: 0.001,
+            empty_mass_kg: 9.392,
+            added_mass_rotational: AddedMassModel::PaperEq25,
+        }
+    }
+
+    /// Checks that the parameters describe a physically possible vehicle.
+    /// Returns the first violation, naming the JSON field.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        fn positive(field: &'static str, v: f64) -> Result<(), PlantError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(PlantError::OutOfRange { field, value: v, allowed: "a finite number > 0" })
+            }
+        }
+        fn non_negative(field: &'static str, v: f64) -> Result<(), PlantError> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(PlantError::OutOfRange { field, value: v, allowed: "a finite number >= 0" })
+            }
+        }
+        positive("gravity_m_s2", self.gravity_m_s2)?;
+        positive("thrust_coeff_n_per_rad2_s2", self.thrust_coeff_n_per_rad2_s2)?;
+        non_negative("torque_coeff_nm_per_rad2_s2", self.torque_coeff_nm_per_rad2_s2)?;
+        positive("rotor_speed_max_rad_s", self.rotor_speed_max_rad_s)?;
+        positive("rotor_speed_gain", self.rotor_speed_gain)?;
+        positive("rotor_time_constant_s", self.rotor_time_constant_s)?;
+        positive("arm_length_m", self.arm_length_m)?;
+        positive("volume_m3", self.volume_m3)?;
+        if !self.cb_offset_m.is_finite() {
+            return Err(PlantError::OutOfRange { field: "cb_offset_m", value: self.cb_offset_m, allowed: "a finite number" });
+        }
+        positive("semi_major_axis_m", self.semi_major_axis_m)?;
+        positive("semi_minor_axis_m", self.semi_minor_axis_m)?;
+        if self.semi_minor_axis_m > self.semi_major_axis_m {
+            return Err(PlantError::OutOfRange {
+                field: "semi_minor_axis_m",
+                value: self.semi_minor_axis_m,
+                allowed: "<= semi_major_axis_m (the added-mass formulas, eqs. 23-28, are for an oblate spheroid or a sphere; prolate hulls are not supported)",
+            });
+        }
+        for (field, v) in ["inertia_kg_m2[0]", "inertia_kg_m2[1]", "inertia_kg_m2[2]"].into_iter().zip(self.inertia_kg_m2) {
+            positive(field, v)?;
+        }
+        non_negative("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2)?;
+        positive("empty_mass_kg", self.empty_mass_kg)?;
+        Ok(())
+    }
+}
+
+impl Default for AirshipParams {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_params_validate_and_round_trip_json() {
+        let p = AirshipParams::paper();
+        p.validate().unwrap();
+        let s = serde_json::to_string(&p).unwrap();
+        let q: AirshipParams = serde_json::from_str(&s).unwrap();
+        assert_eq!(p, q);
+    }
+
+    #[test]
+    fn prolate_and_negative_mass_are_refused() {
+        let mut p = AirshipParams::paper();
+        p.semi_minor_axis_m = 2.0;
+        assert!(matches!(p.validate(), Err(PlantError::OutOfRange { field: "semi_minor_axis_m", .. })));
+        let mut p = AirshipParams::paper();
+        p.empty_mass_kg = -1.0;
+        assert!(matches!(p.validate(), Err(PlantError::OutOfRange { field: "empty_mass_kg", .. })));
+    }
+}
