@@ -1,0 +1,106 @@
+//! Minimum-norm control allocation (Santos–Cunha eq. 44) and rotor speed commands.
+
+use crate::{ControlError, Mat4x6, Vec6};
+use airship_math::Vec3;
+
+/// `fbar = Gamma^T (Gamma Gamma^T)^{-1} [Fbar; Tbar]` (eq. 44), the rotor thrusts of least
+/// Euclidean norm that produce the commanded wrench. The pseudo-inverse is computed once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MinNormAllocator {
+    pinv: nalgebra::Matrix6x4<f64>,
+}
+
+impl MinNormAllocator {
+    /// Precomputes the right pseudo-inverse of `gamma`.
+    ///
+    /// # Example
+    /// ```
+    /// use airship_control::MinNormAllocator;
+    /// let k = 3.0811e-7 / 1.2838e-5;
+    /// let gamma = nalgebra::Matrix4x6::from_row_slice(&[
+    ///     1.0, 1.0, 1.0, 1.0, 1.0, 1.0,
+    ///     0.5, -0.5, -1.0, -0.5, 0.5, 1.0,
+    ///     -0.866, -0.866, 0.0, 0.866, 0.866, 0.0,
+    ///     k, -k, k, -k, k, -k]);
+    /// let a = MinNormAllocator::try_new(&gamma).unwrap();
+    /// approx::assert_relative_eq!(gamma * a.pseudo_inverse(), nalgebra::Matrix4::identity(), epsilon = 1e-12);
+    /// ```
+    pub fn try_new(gamma: &Mat4x6) -> Result<Self, ControlError> {
+        let ggt = gamma * gamma.transpose();
+        let inv = ggt.try_inverse().ok_or(ControlError::RankDeficientAllocation)?;
+        Ok(MinNormAllocator { pinv: gamma.transpose() * inv })
+    }
+
+    /// The pseudo-inverse `Gamma^T (Gamma Gamma^T)^{-1}`.
+    pub fn pseudo_inverse(&self) -> &nalgebra::Matrix6x4<f64> {
+        &self.pinv
+    }
+
+    /// Eq. (44): rotor thrusts (N, may be negative) for thrust `f_n` along z_B and body torque `t_b_nm`.
+    #[inline]
+    pub fn allocate(&self, thrust_n: f64, torque_b_nm: &Vec3) -> Vec6 {
+        self.pinv * nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z)
+    }
+}
+
+/// Rotor speed commands from thrusts: `fbar_i` clamped at `>= 0`, then
+/// `omegabar_i = sqrt(fbar_i / k_f)` clamped to `[0, omegabar_max]` (spec "allocation").
+/// Returns the commands and whether any clamp was active.
+#[inline]
+pub fn rotor_commands(thrusts_n: &Vec6, thrust_coeff: f64, speed_max_rad_s: f64) -> (Vec6, bool) {
+    let mut clamped = false;
+    let w = thrusts_n.map(|f| {
+        if f < 0.0 {
+            clamped = true;
+        }
+        let w = (f.max(0.0) / thrust_coeff).sqrt();
+        if w > speed_max_rad_s {
+            clamped = true;
+        }
+        w.min(speed_max_rad_s)
+    });
+    (w, clamped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn gamma() -> Mat4x6 {
+        let (l, k) = (1.0, 3.0811e-7 / 1.2838e-5);
+        let h = 3f64.sqrt() / 2.0;
+        Mat4x6::from_row_slice(&[
+            1.0, 1.0, 1.0, 1.0, 1.0, 1.0, l / 2.0, -l / 2.0, -l, -l / 2.0, l / 2.0, l, -h, -h, 0.0, h, h, 0.0, k, -k,
+            k, -k, k, -k,
+        ])
+    }
+
+    #[test]
+    fn allocation_is_exact_and_minimum_norm() {
+        let g = gamma();
+        let a = MinNormAllocator::try_new(&g).unwrap();
+        assert_relative_eq!(g * a.pseudo_inverse(), nalgebra::Matrix4::identity(), epsilon = 1e-12);
+        let f = a.allocate(40.0, &Vec3::new(1.0, -2.0, 0.1));
+        assert_relative_eq!(g * f, nalgebra::Vector4::new(40.0, 1.0, -2.0, 0.1), epsilon = 1e-12);
+        // any other exact solution f + n, n in the null space of Gamma, is longer
+        // null-space vectors: (I - pinv Gamma) applied to arbitrary vectors
+        let proj = nalgebra::Matrix6::identity() - a.pseudo_inverse() * g;
+        for j in 0..6 {
+            let n = proj.column(j).into_owned();
+            assert!(n.norm() > 1e-3);
+            assert!((g * n).norm() < 1e-12);
+            assert!((f + 0.3 * n).norm() > f.norm());
+            assert!(f.dot(&n).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn rotor_commands_clamp() {
+        let (w, c) = rotor_commands(&Vec6::new(1.0, -1.0, 0.0, 4.0, 100.0, 2.0), 1e-2, 50.0);
+        assert!(c);
+        assert_relative_eq!(w[0], 10.0, epsilon = 1e-12);
+        assert_eq!(w[1], 0.0);
+        assert_eq!(w[4], 50.0);
+    }
+}

@@ -1,0 +1,32 @@
+//! # airship-control — the flight controllers
+//!
+//! Control laws that turn a measured state and a reference into rotor speed commands.
+//! A controller holds its **own nominal model** ([`NominalAirship`]): masses, densities,
+//! geometry as the designer believes them, never the true plant's. This crate depends
+//! on `airship-math` only; it never imports the plant, the closed loop or the UQ engine.
+//!
+//! - [`santos_cunha`]: the hierarchy of Santos & Cunha (2019) sec. 3 — saturated
+//!   position law (eqs. 32-35), attitude-command generation (eqs. 39-42),
+//!   feedback-linearised saturated attitude law (eqs. 37-38).
+//! - [`allocation`]: minimum-norm allocation (eq. 44) and conversion to clamped rotor speeds.
+//! - [`Controller`]: the interface every law implements (the Hua–Hamel–Morin–Samson
+//!   family will too).
+
+#![deny(missing_docs)]
+
+pub mod allocation;
+pub mod error;
+pub mod interface;
+pub mod nominal;
+pub mod santos_cunha;
+
+pub use allocation::MinNormAllocator;
+pub use error::ControlError;
+pub use interface::{ControlOutput, Controller, Measurement, ReferenceSample, SaturationFlags};
+pub use nominal::NominalAirship;
+pub use santos_cunha::{SantosCunha, SantosCunhaGains};
+
+/// Six rotor quantities, rotor 1 first.
+pub type Vec6 = nalgebra::Vector6<f64>;
+/// The 4x6 allocation matrix Gamma.
+pub type Mat4x6 = nalgebra::Matrix4x6<f64>;

@@ -1,0 +1,55 @@
+//! The controller's own nominal model of the vehicle.
+
+use crate::{ControlError, Mat4x6};
+use airship_math::{Mat3, Vec3};
+
+/// The vehicle as the controller believes it to be (Santos–Cunha sec. 5: the laws keep
+/// the nominal densities whatever the true temperature and pressure).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NominalAirship {
+    /// Gravity g, m/s^2.
+    pub gravity_m_s2: f64,
+    /// Translational mass `m = m_t + rho_he_nom V`, kg.
+    pub mass_kg: f64,
+    /// Nominal buoyancy `F^b = V g rho_air_nom`, N.
+    pub buoyancy_n: f64,
+    /// CB-CM offset d, m.
+    pub cb_offset_m: f64,
+    /// Inertia matrix J about the CM, body frame, kg m^2.
+    pub inertia_kg_m2: Mat3,
+    /// Rotor inertia J_r, kg m^2.
+    pub rotor_inertia_kg_m2: f64,
+    /// Rotor thrust coefficient k_f, N/(rad/s)^2.
+    pub thrust_coeff_n_per_rad2_s2: f64,
+    /// Rotor speed limit omegabar_max, rad/s.
+    pub rotor_speed_max_rad_s: f64,
+    /// Allocation matrix Gamma (eq. 6) of the nominal geometry.
+    pub allocation: Mat4x6,
+}
+
+impl NominalAirship {
+    /// Hover thrust `m g - F^b`, N (the feed-forward of eq. 33).
+    pub fn hover_thrust_n(&self) -> f64 {
+        self.mass_kg * self.gravity_m_s2 - self.buoyancy_n
+    }
+
+    /// Checks the model's ranges.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let pos = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ControlError::OutOfRange { field: field.to_string(), value: v, allowed: "a finite number > 0" })
+            }
+        };
+        pos("gravity_m_s2", self.gravity_m_s2)?;
+        pos("mass_kg", self.mass_kg)?;
+        pos("thrust_coeff_n_per_rad2_s2", self.thrust_coeff_n_per_rad2_s2)?;
+        pos("rotor_speed_max_rad_s", self.rotor_speed_max_rad_s)?;
+        let d: Vec3 = self.inertia_kg_m2.diagonal();
+        for i in 0..3 {
+            pos(&format!("inertia_kg_m2[{i}]"), d[i])?;
+        }
+        Ok(())
+    }
+}

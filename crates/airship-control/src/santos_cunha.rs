@@ -1,0 +1,231 @@
+//! The Santos–Cunha flight control hierarchy (Santos & Cunha 2019, sec. 3):
+//! position law -> attitude command -> attitude law -> allocation.
+//!
+//! Each stage is a pure function with its equation number; [`SantosCunha`] chains them
+//! behind the [`Controller`] interface, keeping the previous rotor commands for the
+//! gyroscopic feed-forward of eq. (38).
+
+use crate::allocation::{MinNormAllocator, rotor_commands};
+use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
+use airship_math::{Mat3, Vec3, attitude_from_euler123, clamp_box_flags, euler123_from_attitude, skew};
+use serde::{Deserialize, Serialize};
+
+/// Gains and bounds of Table 2. JSON keys carry units; gains are diagonal entries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SantosCunhaGains {
+    /// K1, position proportional gain, 1/s^2 (eq. 33).
+    pub k1_per_s2: [f64; 3],
+    /// K2, position derivative gain, 1/s (eq. 33).
+    pub k2_per_s: [f64; 3],
+    /// K3, attitude proportional gain, 1/s^2 (eq. 38).
+    pub k3_per_s2: [f64; 3],
+    /// K4, attitude derivative gain, 1/s (eq. 38).
+    pub k4_per_s: [f64; 3],
+    /// T^max, torque command bound, N m (eq. 37).
+    pub torque_max_nm: [f64; 3],
+    /// F^min, lower force command bound in G, N (eq. 34).
+    pub force_min_n: [f64; 3],
+    /// F^max, upper force command bound in G, N (eq. 34).
+    pub force_max_n: [f64; 3],
+    /// phi^max, the design inclination bound, deg (sec. 3.1; reported, not used by the law).
+    pub max_inclination_deg: f64,
+}
+
+impl SantosCunhaGains {
+    /// Table 2 of the paper. F^min_3 = 2.7 N as printed; note it contradicts the paper's own
+    /// `F12max = F3min tan(phi_max)`, which needs 27.3 N (see docs/model.md).
+    pub fn paper() -> Self {
+        SantosCunhaGains {
+            k1_per_s2: [0.5, 0.2, 0.7],
+            k2_per_s: [2.0, 1.0, 3.0],
+            k3_per_s2: [20.0, 50.0, 1.0],
+            k4_per_s: [10.0, 20.0, 1.0],
+            torque_max_nm: [16.3, 14.1, 0.58],
+            force_min_n: [-5.8, -5.8, 2.7],
+            force_max_n: [5.8, 5.8, 54.6],
+            max_inclination_deg: 12.0,
+        }
+    }
+
+    /// Checks signs and orderings; names the offending field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let err = |field: String, value: f64, allowed: &'static str| Err(ControlError::OutOfRange { field, value, allowed });
+        for (name, g) in [("k1_per_s2", self.k1_per_s2), ("k2_per_s", self.k2_per_s), ("k3_per_s2", self.k3_per_s2), ("k4_per_s", self.k4_per_s), ("torque_max_nm", self.torque_max_nm)] {
+            for (i, v) in g.iter().enumerate() {
+                if !(v.is_finite() && *v > 0.0) {
+                    return err(format!("{name}[{i}]"), *v, "a finite number > 0");
+                }
+            }
+        }
+        for i in 0..3 {
+            if !(self.force_min_n[i].is_finite() && self.force_max_n[i].is_finite() && self.force_min_n[i] < self.force_max_n[i]) {
+                return err(format!("force_max_n[{i}]"), self.force_max_n[i], "finite and > force_min_n");
+            }
+        }
+        if self.force_min_n[2] <= 0.0 {
+            return err("force_min_n[2]".into(), self.force_min_n[2], "> 0 (the thrust must point up for eqs. 40-41)");
+        }
+        if !(self.max_inclination_deg > 0.0 && self.max_inclination_deg < 90.0) {
+            return err("max_inclination_deg".into(), self.max_inclination_deg, "in (0, 90)");
+        }
+        Ok(())
+    }
+}
+
+/// Position law before saturation, eq. (33) with the spec's erratum (`rbar - r`, not `rdot - r`):
+/// `gamma_p = (m g - F^b) e3 + m K1 (rbar - r) - m K2 v`, N, in G.
+#[inline]
+pub fn position_law_gamma_g(model: &NominalAirship, k1: &Vec3, k2: &Vec3, r_ref_g: &Vec3, r_g: &Vec3, v_g: &Vec3) -> Vec3 {
+    Vec3::z() * model.hover_thrust_n() + (k1.component_mul(&(r_ref_g - r_g)) - k2.component_mul(v_g)) * model.mass_kg
+}
+
+/// Attitude command from the force command, eqs. (39)-(42): `nbar = Fbar_G / |Fbar_G|`,
+/// `phibar = -atan(n2 / n3)`, `thetabar = asin(n1)`, then `Dbar` from eq. (42) with `psibar`.
+/// Requires `n3 > 0` (guaranteed by `F^min_3 > 0`).
+#[inline]
+pub fn attitude_command(force_g: &Vec3, heading_rad: f64) -> Mat3 {
+    let n = force_g / force_g.norm();
+    let roll = -(n.y / n.z).atan();
+    let pitch = n.x.clamp(-1.0, 1.0).asin();
+    attitude_from_euler123(roll, pitch, heading_rad)
+}
+
+/// Attitude law before saturation, eq. (38):
+/// `gamma_a = -d F^b [e3 x] D e3 + Omega x J Omega + J_r (Omega x e3) sum_i (-1)^i omegabar_i - J K3 eps - J K4 Omega`,
+/// N m in B, where `eps` are the Euler 1-2-3 angles of `D Dbar^T` and `omegabar` the rotor
+/// commands held from the previous sample.
+#[inline]
+pub fn attitude_law_gamma_b(model: &NominalAirship, k3: &Vec3, k4: &Vec3, attitude: &Mat3, omega_b: &Vec3, eps: &Vec3, rotor_momentum_sum_rad_s: f64) -> Vec3 {
+    let up_b = attitude.column(2).into_owned();
+    let j = &model.inertia_kg_m2;
+    -skew(&Vec3::z()) * up_b * (model.cb_offset_m * model.buoyancy_n) + omega_b.cross(&(j * omega_b))
+        + omega_b.cross(&Vec3::z()) * (model.rotor_inertia_kg_m2 * rotor_momentum_sum_rad_s)
+        - j * k3.component_mul(eps)
+        - j * k4.component_mul(omega_b)
+}
+
+/// Sum `sum_i (-1)^i omega_i` (i = 1..6) of eq. (16).
+#[inline]
+pub fn signed_rotor_sum(w: &Vec6) -> f64 {
+    -w[0] + w[1] - w[2] + w[3] - w[4] + w[5]
+}
+
+/// The Santos–Cunha controller: the whole hierarchy of sec. 3 behind [`Controller`].
+#[derive(Clone, Debug)]
+pub struct SantosCunha {
+    model: NominalAirship,
+    gains: SantosCunhaGains,
+    k1: Vec3,
+    k2: Vec3,
+    k3: Vec3,
+    k4: Vec3,
+    t_max: Vec3,
+    f_min: Vec3,
+    f_max: Vec3,
+    allocator: MinNormAllocator,
+    trim: Vec6,
+    previous_commands: Vec6,
+}
+
+impl SantosCunha {
+    /// Builds the controller; validates the model and gains.
+    pub fn try_new(model: NominalAirship, gains: SantosCunhaGains) -> Result<Self, ControlError> {
+        model.validate()?;
+        gains.validate()?;
+        let allocator = MinNormAllocator::try_new(&model.allocation)?;
+        let (trim, _) = rotor_commands(&allocator.allocate(model.hover_thrust_n(), &Vec3::zeros()), model.thrust_coeff_n_per_rad2_s2, model.rotor_speed_max_rad_s);
+        Ok(SantosCunha {
+            k1: Vec3::from(gains.k1_per_s2),
+            k2: Vec3::from(gains.k2_per_s),
+            k3: Vec3::from(gains.k3_per_s2),
+            k4: Vec3::from(gains.k4_per_s),
+            t_max: Vec3::from(gains.torque_max_nm),
+            f_min: Vec3::from(gains.force_min_n),
+            f_max: Vec3::from(gains.force_max_n),
+            model,
+            gains,
+            allocator,
+            trim,
+            previous_commands: trim,
+        })
+    }
+
+    /// The nominal model.
+    pub fn model(&self) -> &NominalAirship {
+        &self.model
+    }
+    /// The gains.
+    pub fn gains(&self) -> &SantosCunhaGains {
+        &self.gains
+    }
+    /// Hover-trim rotor speeds: allocation (eq. 44) of `(m g - F^b, 0)` with the nominal model.
+    pub fn hover_trim(&self) -> Vec6 {
+        self.trim
+    }
+}
+
+impl Controller for SantosCunha {
+    fn name(&self) -> &str {
+        "santos_cunha"
+    }
+
+    fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
+        // position law, eqs. (32)-(35)
+        let gamma_p = position_law_gamma_g(&self.model, &self.k1, &self.k2, &r.position_g, &m.position_g, &m.velocity_g);
+        let (force_g, force_sat) = clamp_box_flags(&gamma_p, &self.f_min, &self.f_max);
+        let thrust = force_g.norm();
+        // attitude command, eqs. (39)-(42)
+        let d_cmd = attitude_command(&force_g, r.heading_rad);
+        // attitude law, eqs. (37)-(38)
+        let eps = euler123_from_attitude(&(m.attitude * d_cmd.transpose())).as_vector();
+        let gamma_a = attitude_law_gamma_b(&self.model, &self.k3, &self.k4, &m.attitude, &m.angular_velocity_b, &eps, signed_rotor_sum(&self.previous_commands));
+        let (torque, torque_sat) = clamp_box_flags(&gamma_a, &(-self.t_max), &self.t_max);
+        // allocation, eq. (44), and rotor speeds
+        let f = self.allocator.allocate(thrust, &torque);
+        let (w, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+        self.previous_commands = w;
+        ControlOutput {
+            rotor_commands_rad_s: w,
+            thrust_n: thrust,
+            torque_b_nm: torque,
+            attitude_command: d_cmd,
+            attitude_error_rad: eps,
+            saturation: SaturationFlags { force: force_sat, torque: torque_sat, rotor: rotor_sat },
+        }
+    }
+
+    fn reset(&mut self) {
+        self.previous_commands = self.trim;
+    }
+
+    fn initial_rotor_commands(&self) -> Vec6 {
+        self.trim
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn attitude_command_third_row_is_thrust_direction() {
+        let f = Vec3::new(1.5, -2.0, 40.0);
+        for &psi in &[0.0, 0.7, -2.0] {
+            let d = attitude_command(&f, psi);
+            let n = f.normalize();
+            assert_relative_eq!(d.row(2).transpose(), n, epsilon = 1e-14);
+            // D^T e3 = z_B in G points along the force: F^c_G = F^c D^T e3 (eq. 12)
+            assert_relative_eq!(d.transpose() * Vec3::z(), n, epsilon = 1e-14);
+            assert_relative_eq!(euler123_from_attitude(&d).yaw_rad, psi, epsilon = 1e-14);
+        }
+    }
+
+    #[test]
+    fn signed_sum_matches_definition() {
+        let w = Vec6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
+        let s: f64 = (1..=6).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 } * w[i - 1]).sum();
+        assert_eq!(signed_rotor_sum(&w), s);
+    }
+}

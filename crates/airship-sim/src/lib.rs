@@ -1,0 +1,24 @@
+//! # airship-sim — the closed loop
+//!
+//! Joins a plant (`airship-plant`), a driver (a controller from `airship-control`, or
+//! an open-loop rotor schedule) and a reference trajectory into a sampled-data
+//! simulation: the driver is sampled every control period and its rotor commands are
+//! held (zero-order hold) over `substeps` RK4 steps of the plant. Output samples are
+//! handed to an observer as they are produced, so callers choose whether to store
+//! them (a single run) or fold them into statistics (a Monte Carlo study).
+//!
+//! This crate knows no files, no JSON and no statistics.
+
+#![deny(missing_docs)]
+
+pub mod closed_loop;
+pub mod metrics;
+pub mod nominal;
+pub mod open_loop;
+pub mod reference;
+
+pub use closed_loop::{Driver, RunOutcome, RunReport, Sample, SimConfig, SimError, initial_state, run};
+pub use metrics::{FlightSummary, summarize};
+pub use nominal::{hover_trim, nominal_model};
+pub use open_loop::{RotorSchedule, RotorStep};
+pub use reference::{Reference, Waypoint, WaypointPath};

@@ -1,0 +1,128 @@
+//! Reference trajectories: waypoints joined by straight lines at constant speed (the
+//! paper's sec. 4.1), with optional holds, or a constant point.
+
+use airship_control::ReferenceSample;
+use airship_math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// One waypoint of a path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// Position in G, m.
+    pub position_m: [f64; 3],
+    /// Time to hold at this waypoint after reaching it, s (default 0).
+    #[serde(default)]
+    pub hold_s: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Segment {
+    t0: f64,
+    t1: f64,
+    p0: Vec3,
+    p1: Vec3,
+}
+
+/// Straight segments between waypoints flown at `speed_m_s`; after the last
+/// waypoint the reference holds it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WaypointPath {
+    segments: Vec<Segment>,
+    end: Vec3,
+    heading_rad: f64,
+}
+
+impl WaypointPath {
+    /// Builds the path from `start_g` through `waypoints`. `speed_m_s > 0`.
+    pub fn new(start_g: Vec3, waypoints: &[Waypoint], speed_m_s: f64, heading_rad: f64) -> Self {
+        let mut segments = Vec::with_capacity(waypoints.len());
+        let (mut t, mut p) = (0.0, start_g);
+        for w in waypoints {
+            let q = Vec3::from(w.position_m);
+            let dur = (q - p).norm() / speed_m_s;
+            if dur > 0.0 {
+                segments.push(Segment { t0: t, t1: t + dur, p0: p, p1: q });
+            }
+            t += dur + w.hold_s;
+            p = q;
+        }
+        WaypointPath { segments, end: p, heading_rad }
+    }
+
+    /// The moving segments as `(t_start_s, t_end_s, from_g, to_g)`.
+    pub fn ramps(&self) -> impl Iterator<Item = (f64, f64, Vec3, Vec3)> + '_ {
+        self.segments.iter().map(|s| (s.t0, s.t1, s.p0, s.p1))
+    }
+
+    fn sample(&self, t: f64) -> (Vec3, Vec3) {
+        for s in &self.segments {
+            if t < s.t0 {
+                return (s.p0, Vec3::zeros());
+            }
+            if t < s.t1 {
+                let v = (s.p1 - s.p0) / (s.t1 - s.t0);
+                return (s.p0 + v * (t - s.t0), v);
+            }
+        }
+        (self.end, Vec3::zeros())
+    }
+}
+
+/// A reference trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Reference {
+    /// Hold a constant point with a constant heading.
+    Point {
+        /// Position in G, m.
+        position_g: Vec3,
+        /// Heading, rad.
+        heading_rad: f64,
+    },
+    /// Waypoints joined by straight lines.
+    Waypoints(WaypointPath),
+}
+
+impl Reference {
+    /// The reference at time `t_s`. The acceleration is zero (piecewise-linear path;
+    /// the corner impulses are not represented, as the paper's law does not use them).
+    #[inline]
+    pub fn sample(&self, t_s: f64) -> ReferenceSample {
+        let (p, v, h) = match self {
+            Reference::Point { position_g, heading_rad } => (*position_g, Vec3::zeros(), *heading_rad),
+            Reference::Waypoints(w) => {
+                let (p, v) = w.sample(t_s);
+                (p, v, w.heading_rad)
+            }
+        };
+        ReferenceSample { position_g: p, velocity_g: v, acceleration_g: Vec3::zeros(), heading_rad: h }
+    }
+
+    /// The moving segments (none for a point).
+    pub fn ramps(&self) -> Vec<(f64, f64, Vec3, Vec3)> {
+        match self {
+            Reference::Point { .. } => Vec::new(),
+            Reference::Waypoints(w) => w.ramps().collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_path_timing() {
+        let wps: Vec<Waypoint> = [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]]
+            .iter()
+            .map(|p| Waypoint { position_m: *p, hold_s: 0.0 })
+            .collect();
+        let r = Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0));
+        assert_eq!(r.sample(0.0).position_g, Vec3::zeros());
+        assert!((r.sample(5.0).position_g - Vec3::new(0.0, 0.0, 2.5)).norm() < 1e-12);
+        assert!((r.sample(15.0).position_g - Vec3::new(2.5, 0.0, 5.0)).norm() < 1e-12);
+        assert!((r.sample(25.0).velocity_g - Vec3::new(0.0, 0.5, 0.0)).norm() < 1e-12);
+        assert_eq!(r.sample(45.0).position_g, Vec3::new(5.0, 5.0, 5.0));
+        assert_eq!(r.ramps().len(), 3);
+    }
+}

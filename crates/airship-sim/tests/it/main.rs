@@ -1,0 +1,101 @@
+//! Closed-loop tests of the Santos–Cunha hierarchy on the true plant, against
+//! closed-form truths of the law (issue 3 acceptance).
+
+use airship_control::{SantosCunha, SantosCunhaGains};
+use airship_math::Vec3;
+use airship_plant::{AirshipModel, AirshipParams, Atmosphere};
+use airship_sim::{Driver, Reference, Sample, SimConfig, Waypoint, WaypointPath, initial_state, nominal_model, run, summarize};
+
+fn driver() -> Driver {
+    let nominal = nominal_model(&AirshipParams::paper(), Atmosphere::NOMINAL);
+    Driver::Controller(Box::new(SantosCunha::try_new(nominal, SantosCunhaGains::paper()).unwrap()))
+}
+
+fn paper_reference() -> Reference {
+    let wps: Vec<Waypoint> = [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]]
+        .iter()
+        .map(|p| Waypoint { position_m: *p, hold_s: 0.0 })
+        .collect();
+    Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0))
+}
+
+fn fly(reference: &Reference, cfg: &SimConfig) -> (Vec<Sample>, airship_sim::RunReport) {
+    let plant = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
+    let mut d = driver();
+    let x0 = initial_state(&d, Vec3::zeros());
+    let mut samples = Vec::new();
+    let rep = run(&plant, &mut d, reference, cfg, x0, |s| samples.push(*s));
+    (samples, rep)
+}
+
+/// On a ramp at constant speed v the unsaturated law (eq. 33) reaches
+/// `m K1 (rbar - r) = m K2 v` (zero net force, zero acceleration): `e = v K2 / K1`.
+#[test]
+fn long_ramp_steady_state_error_is_v_k2_over_k1() {
+    let g = SantosCunhaGains::paper();
+    let cfg = SimConfig::try_new(60.0, 0.001, 1, 0.01).unwrap();
+    for axis in 0..3 {
+        let mut end = [0.0; 3];
+        end[axis] = 30.0;
+        let r = Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &[Waypoint { position_m: end, hold_s: 0.0 }], 0.5, 0.0));
+        let (s, rep) = fly(&r, &cfg);
+        assert_eq!(rep.outcome, airship_sim::RunOutcome::Completed);
+        let last = s.last().unwrap();
+        let err = last.reference_g.unwrap()[axis] - last.position_g[axis];
+        let expected = 0.5 * g.k2_per_s[axis] / g.k1_per_s2[axis];
+        assert!(((err - expected) / expected).abs() < 0.01, "axis {axis}: error {err}, closed form {expected}");
+    }
+}
+
+#[test]
+fn hover_at_origin_does_not_drift() {
+    let r = Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 };
+    let (s, _) = fly(&r, &SimConfig::paper());
+    let drift = s.iter().map(|x| x.position_g.norm()).fold(0.0, f64::max);
+    assert!(drift < 1e-9, "drift {drift:e} m");
+}
+
+#[test]
+fn paper_nominal_summary() {
+    let r = paper_reference();
+    let (s, rep) = fly(&r, &SimConfig::paper());
+    let sum = summarize(&s, &r, &rep);
+    let g = SantosCunhaGains::paper();
+    // hover thrust command: m g - V g rho_air at t = 0
+    let nominal = nominal_model(&AirshipParams::paper(), Atmosphere::NOMINAL);
+    let t0 = s[0].control.unwrap().thrust_n;
+    assert!(((t0 - nominal.hover_thrust_n()) / nominal.hover_thrust_n()).abs() < 1e-6);
+    assert!((nominal.hover_thrust_n() - 38.1494).abs() < 1e-3);
+    assert!(sum.max_inclination_deg < g.max_inclination_deg, "{}", sum.max_inclination_deg);
+    let tmax = sum.torque_cmd_max_abs_nm.unwrap();
+    for i in 0..3 {
+        assert!(tmax[i] < g.torque_max_nm[i], "torque axis {i}: {}", tmax[i]);
+    }
+    // the paper's qualitative claims: no overshoot, settling within the flight
+    for ramp in &sum.ramps {
+        assert!(ramp.overshoot_m < 0.05, "{ramp:?}");
+        assert!(ramp.settling_time_5cm_s.is_some(), "{ramp:?}");
+    }
+    // "a steady-state error of about 2 m" on the ramps (sec. 4.2); ours are 10 s ramps,
+    // which end before the error settles to v K2/K1 = 2.0 / 2.5 / 2.1 m
+    for ramp in &sum.ramps {
+        assert!((1.5..2.6).contains(&ramp.ramp_error_m), "{ramp:?}");
+    }
+    assert!(sum.final_position_error_m.unwrap() < 0.05);
+}
+
+/// With the control rate fixed at 1 kHz (commands held over the period), 1, 2, 4 RK4
+/// substeps converge to the sampled-data solution at 4th order.
+#[test]
+fn substeps_converge_at_fourth_order() {
+    let r = paper_reference();
+    let end = |n: usize| {
+        let cfg = SimConfig::try_new(12.0, 0.001, n, 0.01).unwrap();
+        let (s, _) = fly(&r, &cfg);
+        s.last().unwrap().position_g
+    };
+    let (p1, p2, p4, p16) = (end(1), end(2), end(4), end(16));
+    let (e1, e2, e4) = ((p1 - p16).norm(), (p2 - p16).norm(), (p4 - p16).norm());
+    let (r1, r2) = (e1 / e2, e2 / e4);
+    assert!((12.0..20.0).contains(&r1) && (12.0..20.0).contains(&r2), "ratios {r1} {r2}: {e1:e} {e2:e} {e4:e}");
+}
