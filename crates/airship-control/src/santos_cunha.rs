@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 /// Gains and bounds of Table 2. JSON keys carry units; gains are diagonal entries.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SantosCunhaGains {
     /// K1, position proportional gain, 1/s^2 (eq. 33).

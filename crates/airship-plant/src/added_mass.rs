@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 /// Which formula gives the rotational added inertia `Jcheck`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum AddedMassModel {
     /// Santos–Cunha eq. (25), as printed (the default; the spec's choice).

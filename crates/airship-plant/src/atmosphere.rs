@@ -14,6 +14,7 @@ pub const ZERO_CELSIUS_K: f64 = 273.15;
 /// Local ambient conditions. The air outside and the helium inside the balloon are
 /// taken at the same temperature and pressure (Santos–Cunha sec. 4 and 5).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Atmosphere {
     /// Temperature, K (> 0).

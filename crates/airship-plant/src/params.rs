@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 /// Physical parameters of the hexa-rotor airship. JSON keys carry their units.
 /// The defaults ([`AirshipParams::paper`]) are Table 1 of Santos & Cunha (2019) with g = 9.81 m/s^2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AirshipParams {
     /// Gravitational acceleration g, m/s^2.

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 /// A multiplicative change of some rotors' speed commands over a time window.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RotorStep {
     /// Rotor numbers, 1..=6.

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 /// One waypoint of a path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
     /// Position in G, m.

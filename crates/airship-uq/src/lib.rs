@@ -1,0 +1,36 @@
+//! # airship-uq — uncertainty propagation through any model
+//!
+//! A model here is any `Fn(&[f64]) -> outputs`: this crate knows no airship, no
+//! plant, no controller. It provides
+//! - [`prior`]: random inputs built by the maximum-entropy principle from what is known
+//!   (support -> uniform; support and mean -> truncated exponential; mean and variance -> normal);
+//! - [`sampler`]: plain Monte Carlo, Latin hypercube and scrambled Sobol designs, where
+//!   realization `i` depends only on `(seed, i)` (and `n` for LHS), never on threads;
+//! - [`ensemble`]: a parallel runner (rayon) that folds results in index order, so
+//!   statistics are bit-identical whatever the thread count;
+//! - [`stats`]: mergeable per-time statistics (count, mean, variance, min, max;
+//!   exact quantiles within a memory budget, a mergeable KLL sketch beyond it);
+//! - [`ci`]: CLT confidence intervals; [`sensitivity`]: Sobol indices with bootstrap;
+//!   [`convergence`]: the running mean-square metrics of Santos–Cunha eqs. (61)-(62).
+
+#![deny(missing_docs)]
+
+pub mod ci;
+pub mod convergence;
+pub mod ensemble;
+pub mod error;
+pub mod prior;
+pub mod rng;
+pub mod sampler;
+pub mod sensitivity;
+pub mod sketch;
+pub mod sobol;
+pub mod stats;
+
+pub use ci::{Interval, mean_interval, std_interval};
+pub use ensemble::run_ordered;
+pub use error::UqError;
+pub use prior::{Knowledge, Prior};
+pub use rng::{RNG_ALGORITHM, realization_rng};
+pub use sampler::{Design, SamplerKind};
+pub use stats::{Moments, QuantileMode, TimeSeriesStats};

@@ -1,0 +1,158 @@
+//! Designs on the unit cube: plain Monte Carlo, Latin hypercube, scrambled Sobol'.
+//! Point `i` is a function of `(seed, i)` (and, for LHS, of `n`), so a study is
+//! reproducible whatever the thread count, and can be split into shards.
+
+use crate::rng::{realization_rng, study_rng};
+use crate::sobol::{MAX_DIM, Sobol};
+use crate::UqError;
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+/// Which design.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum SamplerKind {
+    /// Independent uniform points (the paper's Monte Carlo).
+    #[default]
+    Mc,
+    /// Latin hypercube: each 1/n stratum of each input holds one point.
+    Lhs,
+    /// Owen-scrambled Sobol' points (randomised quasi-Monte Carlo).
+    Sobol,
+}
+
+impl SamplerKind {
+    /// The CLI / JSON name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SamplerKind::Mc => "mc",
+            SamplerKind::Lhs => "lhs",
+            SamplerKind::Sobol => "sobol",
+        }
+    }
+}
+
+/// A design of `n` points in `[0, 1)^dim`.
+#[derive(Clone, Debug)]
+pub struct Design {
+    kind: SamplerKind,
+    seed: u64,
+    n: usize,
+    dim: usize,
+    lhs_strata: Vec<Vec<u32>>,
+    sobol: Option<Sobol>,
+}
+
+impl Design {
+    /// Builds the design. Sobol' supports up to 16 inputs and n <= 2^32.
+    pub fn try_new(kind: SamplerKind, seed: u64, n: usize, dim: usize) -> Result<Self, UqError> {
+        if n == 0 {
+            return Err(UqError::BadSampleSize("the number of realizations must be >= 1".into()));
+        }
+        let mut d = Design { kind, seed, n, dim, lhs_strata: Vec::new(), sobol: None };
+        match kind {
+            SamplerKind::Mc => {}
+            SamplerKind::Lhs => {
+                if n > u32::MAX as usize {
+                    return Err(UqError::BadSampleSize("LHS supports at most 2^32 - 1 realizations".into()));
+                }
+                d.lhs_strata = (0..dim)
+                    .map(|j| {
+                        let mut rng = study_rng(seed, j as u64);
+                        let mut p: Vec<u32> = (0..n as u32).collect();
+                        for i in (1..n).rev() {
+                            p.swap(i, rng.random_range(0..=i));
+                        }
+                        p
+                    })
+                    .collect();
+            }
+            SamplerKind::Sobol => {
+                if dim > MAX_DIM {
+                    return Err(UqError::BadSampleSize(format!("the Sobol sampler supports at most {MAX_DIM} inputs")));
+                }
+                d.sobol = Sobol::scrambled(dim.max(1), seed);
+            }
+        }
+        Ok(d)
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    /// True if the design has no points (never: `n >= 1`).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The kind.
+    pub fn kind(&self) -> SamplerKind {
+        self.kind
+    }
+
+    /// Point `i` (0-based) into `out` (length `dim`).
+    pub fn point(&self, i: usize, out: &mut [f64]) {
+        debug_assert_eq!(out.len(), self.dim);
+        match self.kind {
+            SamplerKind::Mc => {
+                let mut rng = realization_rng(self.seed, i as u64);
+                for o in out.iter_mut() {
+                    *o = open01(&mut rng);
+                }
+            }
+            SamplerKind::Lhs => {
+                let mut rng = realization_rng(self.seed, i as u64);
+                for (j, o) in out.iter_mut().enumerate() {
+                    *o = (self.lhs_strata[j][i] as f64 + open01(&mut rng)) / self.n as f64;
+                }
+            }
+            SamplerKind::Sobol => {
+                let s = self.sobol.as_ref().expect("built");
+                for (j, o) in out.iter_mut().enumerate() {
+                    *o = s.coordinate(i as u64, j);
+                }
+            }
+        }
+    }
+}
+
+/// A uniform draw in the open interval (0, 1) (53 random bits, offset by half an ulp).
+#[inline]
+pub fn open01(rng: &mut impl Rng) -> f64 {
+    ((rng.next_u64() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lhs_is_stratified_per_input() {
+        let n = 97;
+        let d = Design::try_new(SamplerKind::Lhs, 3, n, 3).unwrap();
+        let mut seen = vec![vec![false; n]; 3];
+        let mut p = [0.0; 3];
+        for i in 0..n {
+            d.point(i, &mut p);
+            for j in 0..3 {
+                let c = (p[j] * n as f64) as usize;
+                assert!(!seen[j][c]);
+                seen[j][c] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn points_depend_only_on_seed_and_index() {
+        for kind in [SamplerKind::Mc, SamplerKind::Lhs, SamplerKind::Sobol] {
+            let a = Design::try_new(kind, 11, 64, 2).unwrap();
+            let b = Design::try_new(kind, 11, 64, 2).unwrap();
+            let (mut p, mut q) = ([0.0; 2], [0.0; 2]);
+            a.point(40, &mut p);
+            b.point(40, &mut q);
+            assert_eq!(p, q);
+            assert!(p.iter().all(|&x| x > 0.0 && x < 1.0));
+        }
+    }
+}

@@ -1,0 +1,399 @@
+//! Mergeable statistics.
+//!
+//! Sums are **exact**: every value is rounded once to a fixed-point grid of 2^-96 and
+//! added to a 256-bit integer ([`ExactSum`]), so count, mean, variance, min and max do
+//! not depend on the order in which realizations arrive, on the thread count, or on how
+//! a study is split into shards and merged: the bits are the same. The only rounding is
+//! the per-value quantisation (below 1.3e-29 absolute) and the final conversion.
+//! Values must satisfy `|x| < 2^50` (about 1.1e15) so that their squares fit; larger or
+//! non-finite values are refused (the caller marks that realization as failed).
+//!
+//! Quantiles are exact (all values kept, sorted on demand) in [`QuantileMode::Exact`];
+//! beyond a memory budget [`QuantileMode::Sketch`] keeps a KLL sketch per cell
+//! ([`crate::sketch::Kll`]), whose rank error is stated there.
+
+use crate::UqError;
+use crate::sketch::Kll;
+
+/// Largest magnitude accepted by [`Moments::push`].
+pub const MAX_ABS_VALUE: f64 = 1_125_899_906_842_624.0; // 2^50
+
+/// A signed 256-bit fixed-point accumulator with quantum 2^-96 (two's complement, 4 limbs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExactSum {
+    limbs: [u64; 4],
+}
+
+const FRAC_BITS: i32 = 96;
+
+impl ExactSum {
+    /// Adds `x` (rounded to a multiple of 2^-96, ties away from zero). Requires `|x| < 2^100`.
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        if x == 0.0 {
+            return;
+        }
+        let bits = x.to_bits();
+        let neg = bits >> 63 == 1;
+        let exp = ((bits >> 52) & 0x7ff) as i32;
+        let frac = bits & ((1u64 << 52) - 1);
+        let (m, e) = if exp == 0 { (frac, -1074) } else { (frac | (1u64 << 52), exp - 1075) };
+        let shift = e + FRAC_BITS;
+        let mut mag = [0u64; 4];
+        if shift >= 0 {
+            let (li, b) = ((shift / 64) as usize, (shift % 64) as u32);
+            let wide = (m as u128) << b;
+            mag[li] = wide as u64;
+            if li + 1 < 4 {
+                mag[li + 1] = (wide >> 64) as u64;
+            }
+        } else {
+            let s = (-shift) as u32;
+            if s >= 54 {
+                return; // below half a quantum: rounds to zero
+            }
+            mag[0] = (m + (1u64 << (s - 1))) >> s;
+        }
+        if neg { self.sub_mag(&mag) } else { self.add_mag(&mag) }
+    }
+
+    #[inline]
+    fn add_mag(&mut self, m: &[u64; 4]) {
+        let mut carry = false;
+        for (l, &v) in self.limbs.iter_mut().zip(m) {
+            let (s1, c1) = l.overflowing_add(v);
+            let (s2, c2) = s1.overflowing_add(carry as u64);
+            *l = s2;
+            carry = c1 || c2;
+        }
+    }
+
+    #[inline]
+    fn sub_mag(&mut self, m: &[u64; 4]) {
+        let mut borrow = false;
+        for (l, &v) in self.limbs.iter_mut().zip(m) {
+            let (s1, b1) = l.overflowing_sub(v);
+            let (s2, b2) = s1.overflowing_sub(borrow as u64);
+            *l = s2;
+            borrow = b1 || b2;
+        }
+    }
+
+    /// Adds another accumulator exactly.
+    #[inline]
+    pub fn merge(&mut self, other: &ExactSum) {
+        self.add_mag(&other.limbs);
+    }
+
+    fn negated(&self) -> [u64; 4] {
+        let mut out = [0u64; 4];
+        let mut carry = true;
+        for (o, &l) in out.iter_mut().zip(&self.limbs) {
+            let (s, c) = (!l).overflowing_add(carry as u64);
+            *o = s;
+            carry = c;
+        }
+        out
+    }
+
+    /// The sum as a double-double `(hi, lo)`, `hi + lo` within ~2^-100 relative of the exact value.
+    pub fn to_f64_pair(&self) -> (f64, f64) {
+        let approx = |limbs: &[u64; 4], neg: bool| {
+            let mut f = 0.0;
+            for i in (0..4).rev() {
+                f += limbs[i] as f64 * 2f64.powi(64 * i as i32 - FRAC_BITS);
+            }
+            if neg { -f } else { f }
+        };
+        let neg = self.limbs[3] >> 63 == 1;
+        let mag = if neg { self.negated() } else { self.limbs };
+        let hi = approx(&mag, neg);
+        let mut rest = *self;
+        rest.add(-hi);
+        let rneg = rest.limbs[3] >> 63 == 1;
+        let rmag = if rneg { rest.negated() } else { rest.limbs };
+        (hi, approx(&rmag, rneg))
+    }
+
+    /// The sum, rounded to `f64`.
+    pub fn to_f64(&self) -> f64 {
+        let (h, l) = self.to_f64_pair();
+        h + l
+    }
+
+    /// The raw limbs (for serialisation), least significant first.
+    pub fn limbs(&self) -> [u64; 4] {
+        self.limbs
+    }
+    /// From raw limbs.
+    pub fn from_limbs(limbs: [u64; 4]) -> Self {
+        ExactSum { limbs }
+    }
+}
+
+/// Count, exact sums of `x` and `x^2`, min and max of a scalar.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Moments {
+    /// Number of values.
+    pub count: u64,
+    /// Exact sum of values.
+    pub sum: ExactSum,
+    /// Exact sum of squares (each square rounded once in f64).
+    pub sum_sq: ExactSum,
+    /// Smallest value (+inf if none).
+    pub min: f64,
+    /// Largest value (-inf if none).
+    pub max: f64,
+}
+
+impl Default for Moments {
+    fn default() -> Self {
+        Moments { count: 0, sum: ExactSum::default(), sum_sq: ExactSum::default(), min: f64::INFINITY, max: f64::NEG_INFINITY }
+    }
+}
+
+/// True if `x` can enter the exact statistics.
+#[inline]
+pub fn admissible(x: f64) -> bool {
+    x.is_finite() && x.abs() < MAX_ABS_VALUE
+}
+
+impl Moments {
+    /// Adds a value; the caller guarantees [`admissible`]`(x)`.
+    #[inline]
+    pub fn push(&mut self, x: f64) {
+        debug_assert!(admissible(x));
+        self.count += 1;
+        self.sum.add(x);
+        self.sum_sq.add(x * x);
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+    }
+
+    /// Merges another set of moments (exact, order-independent).
+    pub fn merge(&mut self, o: &Moments) {
+        self.count += o.count;
+        self.sum.merge(&o.sum);
+        self.sum_sq.merge(&o.sum_sq);
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+    }
+
+    /// Sample mean (NaN if empty).
+    pub fn mean(&self) -> f64 {
+        let (h, l) = self.sum.to_f64_pair();
+        (h + l) / self.count as f64
+    }
+
+    /// Sample variance with the n-1 divisor (NaN if count < 2), from the exact sums:
+    /// `(n S2 - S1^2) / (n (n-1))` evaluated in double-double arithmetic.
+    pub fn variance(&self) -> f64 {
+        if self.count < 2 {
+            return f64::NAN;
+        }
+        let n = self.count as f64;
+        let (a, al) = self.sum.to_f64_pair();
+        let (b, bl) = self.sum_sq.to_f64_pair();
+        let p = a * a;
+        let pe = a.mul_add(a, -p) + 2.0 * a * al;
+        let q = n * b;
+        let qe = n.mul_add(b, -q) + n * bl;
+        let num = (q - p) + (qe - pe);
+        (num / (n * (n - 1.0))).max(0.0)
+    }
+
+    /// Sample standard deviation (n-1 divisor).
+    pub fn std(&self) -> f64 {
+        self.variance().sqrt()
+    }
+}
+
+/// How per-time quantiles are kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuantileMode {
+    /// Keep every value: exact order statistics.
+    Exact,
+    /// A KLL sketch of parameter `k` per cell (see [`Kll`]).
+    Sketch {
+        /// Capacity of the top compactor.
+        k: usize,
+    },
+}
+
+impl QuantileMode {
+    /// Exact if `n_cells * n_realizations * 8` bytes fit in `budget_bytes`, else a sketch with k = 256.
+    pub fn for_budget(n_cells: usize, n_realizations: usize, budget_bytes: usize) -> Self {
+        if n_cells.saturating_mul(n_realizations).saturating_mul(8) <= budget_bytes {
+            QuantileMode::Exact
+        } else {
+            QuantileMode::Sketch { k: 256 }
+        }
+    }
+}
+
+/// Linear-interpolation quantile of sorted data, numpy's default ("linear", type 7):
+/// `h = (n - 1) p`, `x[floor h] + (h - floor h)(x[floor h + 1] - x[floor h])`.
+pub fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let h = (sorted.len() - 1) as f64 * p;
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+/// Per-time statistics of a multivariate time series: `n_times x n_vars` cells, each
+/// with [`Moments`] and a quantile store. Mergeable.
+#[derive(Clone, Debug)]
+pub struct TimeSeriesStats {
+    n_times: usize,
+    n_vars: usize,
+    moments: Vec<Moments>,
+    mode: QuantileMode,
+    exact: Vec<Vec<f64>>,
+    sketches: Vec<Kll>,
+}
+
+impl TimeSeriesStats {
+    /// Empty statistics.
+    pub fn new(n_times: usize, n_vars: usize, mode: QuantileMode) -> Self {
+        let cells = n_times * n_vars;
+        TimeSeriesStats {
+            n_times,
+            n_vars,
+            moments: vec![Moments::default(); cells],
+            mode,
+            exact: if mode == QuantileMode::Exact { vec![Vec::new(); cells] } else { Vec::new() },
+            sketches: match mode {
+                QuantileMode::Sketch { k } => vec![Kll::new(k); cells],
+                QuantileMode::Exact => Vec::new(),
+            },
+        }
+    }
+
+    /// Shape `(n_times, n_vars)`.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.n_times, self.n_vars)
+    }
+    /// The quantile mode.
+    pub fn mode(&self) -> QuantileMode {
+        self.mode
+    }
+    /// Number of realizations folded in (count of cell 0).
+    pub fn count(&self) -> u64 {
+        self.moments.first().map_or(0, |m| m.count)
+    }
+
+    /// Folds one realization, `values[t * n_vars + v]`. Returns false (and changes nothing)
+    /// if any value is not [`admissible`].
+    pub fn push(&mut self, values: &[f64]) -> bool {
+        assert_eq!(values.len(), self.moments.len(), "record shape");
+        if !values.iter().all(|&x| admissible(x)) {
+            return false;
+        }
+        for (m, &x) in self.moments.iter_mut().zip(values) {
+            m.push(x);
+        }
+        match self.mode {
+            QuantileMode::Exact => self.exact.iter_mut().zip(values).for_each(|(e, &x)| e.push(x)),
+            QuantileMode::Sketch { .. } => self.sketches.iter_mut().zip(values).for_each(|(s, &x)| s.insert(x)),
+        }
+        true
+    }
+
+    /// Merges statistics of the same shape and mode.
+    pub fn merge(&mut self, other: &TimeSeriesStats) -> Result<(), UqError> {
+        if self.shape() != other.shape() || self.mode != other.mode {
+            return Err(UqError::ShapeMismatch { left: self.shape(), right: other.shape() });
+        }
+        for (a, b) in self.moments.iter_mut().zip(&other.moments) {
+            a.merge(b);
+        }
+        for (a, b) in self.exact.iter_mut().zip(&other.exact) {
+            a.extend_from_slice(b);
+        }
+        for (a, b) in self.sketches.iter_mut().zip(&other.sketches) {
+            a.merge(b);
+        }
+        Ok(())
+    }
+
+    /// Moments of cell `(t, v)`.
+    pub fn moments(&self, t: usize, v: usize) -> &Moments {
+        &self.moments[t * self.n_vars + v]
+    }
+
+    /// The kept values of cell `(t, v)` (exact mode only; unsorted).
+    pub fn values(&self, t: usize, v: usize) -> Option<&[f64]> {
+        self.exact.get(t * self.n_vars + v).map(|v| v.as_slice())
+    }
+
+    /// Quantiles `ps` of cell `(t, v)`: exact (numpy linear) or from the sketch.
+    pub fn quantiles(&self, t: usize, v: usize, ps: &[f64]) -> Vec<f64> {
+        let c = t * self.n_vars + v;
+        match self.mode {
+            QuantileMode::Exact => {
+                let mut s = self.exact[c].clone();
+                s.sort_by(f64::total_cmp);
+                ps.iter().map(|&p| quantile_sorted(&s, p)).collect()
+            }
+            QuantileMode::Sketch { .. } => ps.iter().map(|&p| self.sketches[c].quantile(p)).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_sum_is_order_independent() {
+        let xs: Vec<f64> = (0..1000).map(|i| ((i as f64) * 0.7311).sin() * 10f64.powi(i % 9 - 4)).collect();
+        let mut a = ExactSum::default();
+        xs.iter().for_each(|&x| a.add(x));
+        let mut b = ExactSum::default();
+        xs.iter().rev().for_each(|&x| b.add(x));
+        let mut c1 = ExactSum::default();
+        let mut c2 = ExactSum::default();
+        xs[..333].iter().for_each(|&x| c1.add(x));
+        xs[333..].iter().for_each(|&x| c2.add(x));
+        c1.merge(&c2);
+        assert_eq!(a, b);
+        assert_eq!(a, c1);
+        let naive: f64 = xs.iter().sum();
+        assert!((a.to_f64() - naive).abs() < 1e-9);
+    }
+
+    #[test]
+    fn exact_sum_handles_signs_and_cancellation() {
+        let mut s = ExactSum::default();
+        s.add(1e20);
+        s.add(1.0);
+        s.add(-1e20);
+        assert_eq!(s.to_f64(), 1.0);
+        s.add(-3.5);
+        assert_eq!(s.to_f64(), -2.5);
+    }
+
+    #[test]
+    fn moments_match_two_pass_formulas() {
+        let xs: Vec<f64> = (0..257).map(|i| 5.0 + 0.01 * ((i * 37 % 101) as f64)).collect();
+        let mut m = Moments::default();
+        xs.iter().for_each(|&x| m.push(x));
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        assert!((m.mean() - mean).abs() < 1e-14);
+        assert!(((m.variance() - var) / var).abs() < 1e-12);
+    }
+
+    #[test]
+    fn numpy_linear_quantile() {
+        // numpy.quantile([1, 2, 3, 4], [0.025, 0.5, 0.975]) = [1.075, 2.5, 3.925]
+        let s = [1.0, 2.0, 3.0, 4.0];
+        assert!((quantile_sorted(&s, 0.025) - 1.075).abs() < 1e-12);
+        assert!((quantile_sorted(&s, 0.5) - 2.5).abs() < 1e-12);
+        assert!((quantile_sorted(&s, 0.975) - 3.925).abs() < 1e-12);
+    }
+}
