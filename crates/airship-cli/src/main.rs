@@ -1,0 +1,211 @@
+//! `airship` — simulate, study and certify the hexa-rotor airship from JSON scenarios.
+//!
+//! Exit status: 0 success, 1 run failure, 2 bad input (scenario, CSV, arguments), 130 interrupted.
+
+mod figures;
+mod output;
+mod plot;
+mod report;
+mod study_cmd;
+
+use airship_scenario::{Scenario, ScenarioError, builtin};
+use airship_sim::{Sample, run, summarize};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("AIRSHIP_GIT_REV"), ")");
+
+/// Simulate, control and certify multi-rotor airships under uncertainty.
+#[derive(Parser)]
+#[command(name = "airship", version = LONG_VERSION, about, long_about = None,
+    after_help = "Exit status: 0 success, 1 run failure, 2 bad input, 130 interrupted.\n\nExamples:\n  airship simulate paper_nominal --out out/nominal\n  airship uq --out out/paper_uq\n  airship list")]
+struct Cli {
+    /// Print nothing on success (errors still go to stderr).
+    #[arg(long, global = true)]
+    quiet: bool,
+    /// Print a machine-readable summary (JSON) on stdout.
+    #[arg(long, global = true)]
+    json: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fly one scenario and write timeseries.csv, summary.json and figures.
+    #[command(after_help = "Example:\n  airship simulate scenarios/paper_nominal.json --out out/nominal\n  airship simulate open_loop_rotor_step --out out/open_loop")]
+    Simulate {
+        /// Scenario file, or the name of a built-in (see `airship list`).
+        scenario: String,
+        /// Output directory (created if needed).
+        #[arg(long, default_value = "out/simulate")]
+        out: PathBuf,
+    },
+    /// Run the Monte Carlo study of a scenario: stats.csv, convergence.csv, samples.csv, summary.json, figures, report.html.
+    #[command(after_help = "With no scenario, runs the paper's study (built-in paper_uq).\n\nExamples:\n  airship uq --out out/paper_uq\n  airship uq scenarios/paper_uq.json --samples 1000 --sampler sobol --threads 2 --out out/sobol\n  airship uq paper_uq --samples-from out/paper_uq/samples.csv --out out/replay")]
+    Uq {
+        /// Scenario file or built-in name (default: paper_uq).
+        scenario: Option<String>,
+        /// Output directory (created if needed).
+        #[arg(long, default_value = "out/uq")]
+        out: PathBuf,
+        /// Number of realizations (overrides uq.samples).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Seed (overrides uq.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Design: mc (plain Monte Carlo, the paper's), lhs, sobol (overrides uq.sampler).
+        #[arg(long, value_parser = ["mc", "lhs", "sobol"])]
+        sampler: Option<String>,
+        /// Run exactly the realizations of this CSV (columns temperature_K, pressure_Pa), in file order.
+        #[arg(long)]
+        samples_from: Option<PathBuf>,
+    },
+    /// List the built-in scenarios.
+    List,
+    /// Print a built-in scenario's JSON (a starting point for your own).
+    #[command(after_help = "Example:\n  airship show paper_nominal > my_flight.json")]
+    Show {
+        /// Built-in name.
+        name: String,
+    },
+    /// Check scenario files without running them.
+    #[command(after_help = "Example:\n  airship validate scenarios/*.json")]
+    Validate {
+        /// Files (or built-in names).
+        #[arg(required = true)]
+        files: Vec<String>,
+    },
+    /// Print the JSON Schema of the scenario format.
+    Schema,
+}
+
+/// A failure with its exit status.
+pub enum Failure {
+    /// Bad input: exit 2.
+    Input(String),
+    /// The run failed: exit 1.
+    Run(String),
+}
+
+impl From<ScenarioError> for Failure {
+    fn from(e: ScenarioError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Run(format!("{e:#}"))
+    }
+}
+
+/// Loads a scenario from a path, or a built-in by name.
+pub fn load_scenario(arg: &str) -> Result<(Scenario, String), Failure> {
+    let p = Path::new(arg);
+    if p.exists() || arg.ends_with(".json") {
+        Ok((Scenario::from_file(p)?, arg.to_string()))
+    } else {
+        Ok((builtin::load(arg)?, format!("<built-in {arg}>")))
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Simulate { scenario, out } => simulate(&cli, scenario, out),
+        Command::Uq { scenario, out, samples, seed, threads, sampler, samples_from } => study_cmd::uq(
+            &cli,
+            scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
+            out,
+            study_cmd::Overrides { samples: *samples, seed: *seed, threads: *threads, sampler: sampler.clone(), samples_from: samples_from.clone() },
+        ),
+        Command::List => {
+            for (name, text) in builtin::BUILTINS {
+                let desc = Scenario::from_json(name, text).map(|s| s.description).unwrap_or_default();
+                let first = desc.split(": ").next().unwrap_or("");
+                println!("{name:<22} {}", if first.len() < desc.len() { first } else { &desc });
+            }
+            Ok(())
+        }
+        Command::Show { name } => builtin::text(name).map(|t| print!("{t}")).map_err(Failure::from),
+        Command::Validate { files } => {
+            let mut bad = Vec::new();
+            for f in files {
+                match load_scenario(f) {
+                    Ok(_) if !cli.quiet => println!("{f}: ok"),
+                    Ok(_) => {}
+                    Err(Failure::Input(m) | Failure::Run(m)) => bad.push(m),
+                }
+            }
+            if bad.is_empty() { Ok(()) } else { Err(Failure::Input(bad.join("\n"))) }
+        }
+        Command::Schema => {
+            print!("{}", airship_scenario::spec::schema_json());
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
+    let (scenario, _file) = load_scenario(arg)?;
+    let cfg = scenario.sim_config().map_err(|e| Failure::Input(e.to_string()))?;
+    let plant = scenario.plant_at(scenario.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut driver = scenario.build_driver(&scenario.driver);
+    let reference = scenario.build_reference();
+    let x0 = scenario.initial_state(&driver);
+    let mut samples: Vec<Sample> = Vec::with_capacity(cfg.n_samples());
+    let start = Instant::now();
+    let report = run(&plant, &mut driver, &reference, &cfg, x0, |s| samples.push(*s));
+    let wall = start.elapsed().as_secs_f64();
+    let mut summary = summarize(&samples, &reference, &report);
+    summary.wall_time_s = wall;
+    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
+    output::write_file(&out.join("timeseries.csv"), &output::timeseries_csv(&samples))?;
+    let tmax = match &scenario.driver {
+        airship_scenario::DriverSpec::SantosCunha { gains } => Some(gains.torque_max_nm),
+        _ => None,
+    };
+    let mut doc = serde_json::to_value(&summary).map_err(|e| Failure::Run(e.to_string()))?;
+    doc["scenario"] = scenario.name.clone().into();
+    doc["scenario_sha256"] = scenario.hash().into();
+    doc["version"] = LONG_VERSION.into();
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
+    output::write_file(&out.join("summary.json"), &text)?;
+    for (name, svg) in figures::flight_figures(&samples, tmax)? {
+        output::write_file(&out.join(name), &svg)?;
+    }
+    if cli.json {
+        print!("{text}");
+    } else if !cli.quiet {
+        println!("{}: {} ({} steps in {:.3} s)", scenario.name, summary.outcome, summary.steps, wall);
+        for r in &summary.ramps {
+            let settle = r.settling_time_5cm_s.map_or("not settled".to_string(), |t| format!("{t:.2} s"));
+            println!("  ramp {}: {:>5.1}-{:>5.1} s  error at ramp end {:.3} m  overshoot {:.3} m  5 cm settling {settle}", r.axis, r.t_start_s, r.t_end_s, r.ramp_error_m, r.overshoot_m);
+        }
+        if let (Some(lo), Some(hi)) = (summary.thrust_cmd_min_n, summary.thrust_cmd_max_n) {
+            println!("  thrust command {lo:.3}..{hi:.3} N, max inclination {:.3} deg", summary.max_inclination_deg);
+        }
+        println!("  outputs in {}", out.display());
+    }
+    match report.outcome {
+        airship_sim::RunOutcome::Completed => Ok(()),
+        airship_sim::RunOutcome::Diverged { t_s, reason } => Err(Failure::Run(format!("the run diverged at t = {t_s} s ({reason}); outputs up to then are in {}", out.display()))),
+    }
+}

@@ -1,0 +1,157 @@
+//! CSV writers for the spec's output files. Numbers are written with Rust's shortest
+//! round-trip representation, so reading them back gives the same bits.
+
+use airship_scenario::study::{ControllerResult, STAT_VARS};
+use airship_sim::Sample;
+use anyhow::{Context, Result};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Shortest round-trip text of `x`.
+pub fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(num).unwrap_or_default()
+}
+
+/// Writes `text` to `path`, naming the file in the error.
+pub fn write_file(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Header of `timeseries.csv` (spec "Output files").
+pub const TIMESERIES_HEADER: &str = "t,x,y,z,x_ref,y_ref,z_ref,roll,pitch,yaw,roll_err,pitch_err,yaw_err,thrust_cmd,torque_cmd_x,torque_cmd_y,torque_cmd_z,lift,rotor_1,rotor_2,rotor_3,rotor_4,rotor_5,rotor_6";
+
+/// `timeseries.csv` text of a run.
+pub fn timeseries_csv(samples: &[Sample]) -> String {
+    let mut s = String::with_capacity(samples.len() * 400);
+    s.push_str(TIMESERIES_HEADER);
+    s.push('\n');
+    for x in samples {
+        let r = x.reference_g;
+        let c = x.control;
+        let a = x.attitude;
+        let cols: Vec<String> = [
+            Some(x.t_s),
+            Some(x.position_g.x),
+            Some(x.position_g.y),
+            Some(x.position_g.z),
+            r.map(|r| r.x),
+            r.map(|r| r.y),
+            r.map(|r| r.z),
+            Some(a.roll_rad),
+            Some(a.pitch_rad),
+            Some(a.yaw_rad),
+            c.map(|c| c.attitude_error_rad.x),
+            c.map(|c| c.attitude_error_rad.y),
+            c.map(|c| c.attitude_error_rad.z),
+            c.map(|c| c.thrust_n),
+            c.map(|c| c.torque_b_nm.x),
+            c.map(|c| c.torque_b_nm.y),
+            c.map(|c| c.torque_b_nm.z),
+            Some(x.lift_n),
+        ]
+        .into_iter()
+        .map(opt)
+        .chain(x.rotor_speeds_rad_s.iter().map(|&w| num(w)))
+        .collect();
+        s.push_str(&cols.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// The quantile levels of `stats.csv`.
+pub const QUANTILES: [f64; 2] = [0.025, 0.975];
+
+/// `stats.csv` text: per time, mean, std (n-1), q025, q975, min, max of each variable.
+pub fn stats_csv(times: &[f64], c: &ControllerResult) -> String {
+    let mut s = String::from("t");
+    for v in STAT_VARS {
+        for k in ["mean", "std", "q025", "q975", "min", "max"] {
+            let _ = write!(s, ",{v}_{k}");
+        }
+    }
+    s.push('\n');
+    for (ti, &t) in times.iter().enumerate() {
+        s.push_str(&num(t));
+        for vi in 0..STAT_VARS.len() {
+            let m = c.stats.moments(ti, vi);
+            let q = c.stats.quantiles(ti, vi, &QUANTILES);
+            for x in [m.mean(), m.std(), q[0], q[1], m.min, m.max] {
+                s.push(',');
+                s.push_str(&num(x));
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// `convergence.csv` text: n, delta_p, delta_a (eqs. 61-62) over the successful realizations in index order.
+pub fn convergence_csv(dp: &[f64], da: &[f64]) -> String {
+    let mut s = String::from("n,delta_p,delta_a\n");
+    for (i, (p, a)) in dp.iter().zip(da).enumerate() {
+        let _ = writeln!(s, "{},{},{}", i + 1, num(*p), num(*a));
+    }
+    s
+}
+
+/// `samples.csv` text: the spec's columns, then this tool's per-realization metrics.
+pub fn samples_csv(c: &ControllerResult) -> String {
+    let mut s = String::from(
+        "index,temperature_K,pressure_Pa,rho_air,rho_he,status,x,y,z,int_position_sq,int_attitude_sq,rms_tracking_error_m,max_tracking_error_m,max_inclination_deg,max_thrust_cmd_n\n",
+    );
+    for r in &c.summaries {
+        let status = if r.status.contains(',') { format!("\"{}\"", r.status.replace('"', "'")) } else { r.status.clone() };
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.index,
+            num(r.temperature_k),
+            num(r.pressure_pa),
+            num(r.rho_air),
+            num(r.rho_he),
+            status,
+            num(r.final_position_m[0]),
+            num(r.final_position_m[1]),
+            num(r.final_position_m[2]),
+            num(r.int_position_sq),
+            num(r.int_attitude_sq),
+            num(r.rms_tracking_error_m),
+            num(r.max_tracking_error_m),
+            num(r.max_inclination_deg),
+            num(r.max_thrust_cmd_n)
+        );
+    }
+    s
+}
+
+/// Reads `(temperature_K, pressure_Pa)` rows from a CSV with those columns (any others ignored).
+pub fn read_samples_from(path: &Path) -> Result<Vec<(f64, f64)>, String> {
+    let file = path.display().to_string();
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
+    let col = |name: &str| headers.iter().position(|h| h.trim() == name).ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"));
+    let (ti, pi) = (col("temperature_K")?, col("pressure_Pa")?);
+    let mut out = Vec::new();
+    for (row, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{file}: {e}"))?;
+        let line = row + 2;
+        let get = |i: usize, name: &str| -> Result<f64, String> {
+            let txt = rec.get(i).unwrap_or("").trim();
+            let v: f64 = txt.parse().map_err(|_| format!("{file}:{line}: {name} = '{txt}' is not a number"))?;
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{file}:{line}: {name} = {v}: out of range: a finite number > 0"));
+            }
+            Ok(v)
+        };
+        out.push((get(ti, "temperature_K")?, get(pi, "pressure_Pa")?));
+    }
+    if out.is_empty() {
+        return Err(format!("{file}: no rows: at least one realization is needed"));
+    }
+    Ok(out)
+}

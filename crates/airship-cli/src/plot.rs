@@ -1,0 +1,135 @@
+//! SVG figures (plotters, SVG backend, the bundled DejaVu Sans for text layout).
+
+use anyhow::{Result, anyhow};
+use plotters::prelude::*;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// A palette that survives greyscale printing and colour blindness (Okabe & Ito).
+pub const PALETTE: [RGBColor; 6] =
+    [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233)];
+/// Reference / command lines.
+pub const GREY: RGBColor = RGBColor(90, 90, 90);
+
+/// One line.
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// Points (t, y).
+    pub xy: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+    /// Dashed (commands, references).
+    pub dashed: bool,
+}
+
+/// A shaded band between two curves on the same x grid.
+pub struct Band {
+    /// Legend text.
+    pub label: String,
+    /// x grid.
+    pub x: Vec<f64>,
+    /// Lower curve.
+    pub lo: Vec<f64>,
+    /// Upper curve.
+    pub hi: Vec<f64>,
+    /// Colour.
+    pub color: RGBColor,
+    /// Fill opacity.
+    pub alpha: f64,
+}
+
+/// One stacked panel.
+#[derive(Default)]
+pub struct Panel {
+    /// y-axis label (with unit).
+    pub y_label: String,
+    /// Bands, drawn first.
+    pub bands: Vec<Band>,
+    /// Lines.
+    pub series: Vec<Series>,
+}
+
+/// Renders panels stacked vertically under a title and returns the SVG text.
+pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
+    register_font();
+    let h = 60 + 230 * panels.len() as u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+        let root = root.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e:?}"))?;
+        let areas = root.split_evenly((panels.len(), 1));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            let mut xs = panel.series.iter().flat_map(|s| s.xy.iter().map(|p| p.0)).chain(panel.bands.iter().flat_map(|b| b.x.iter().copied()));
+            let first = xs.next().unwrap_or(0.0);
+            let (x0, x1) = xs.fold((first, first), |(a, b), x| (a.min(x), b.max(x)));
+            let ys: Vec<f64> = panel
+                .series
+                .iter()
+                .flat_map(|s| s.xy.iter().map(|p| p.1))
+                .chain(panel.bands.iter().flat_map(|b| b.lo.iter().chain(b.hi.iter()).copied()))
+                .filter(|y| y.is_finite())
+                .collect();
+            let (mut y0, mut y1) = ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
+            if !y0.is_finite() {
+                (y0, y1) = (-1.0, 1.0);
+            }
+            let pad = ((y1 - y0) * 0.08).max(1e-9 * y1.abs().max(1.0)).max(1e-12);
+            let (y0, y1) = (y0 - pad, y1 + pad);
+            let mut chart = ChartBuilder::on(area)
+                .margin(8)
+                .margin_right(28)
+                .x_label_area_size(36)
+                .y_label_area_size(78)
+                .build_cartesian_2d(x0..x1.max(x0 + 1e-9), y0..y1)
+                .map_err(|e| anyhow!("{e:?}"))?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label)
+                .y_desc(panel.y_label.as_str())
+                .label_style(("sans-serif", 13))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(|e| anyhow!("{e:?}"))?;
+            for b in &panel.bands {
+                let mut poly: Vec<(f64, f64)> = b.x.iter().copied().zip(b.hi.iter().copied()).collect();
+                poly.extend(b.x.iter().copied().zip(b.lo.iter().copied()).rev());
+                let c = b.color;
+                chart
+                    .draw_series(std::iter::once(Polygon::new(poly, c.mix(b.alpha).filled())))
+                    .map_err(|e| anyhow!("{e:?}"))?
+                    .label(b.label.as_str())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], c.mix(0.4).filled()));
+            }
+            for s in &panel.series {
+                let c = s.color;
+                let style = ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: if s.dashed { 1 } else { 2 } };
+                let anno = if s.dashed {
+                    chart.draw_series(DashedLineSeries::new(s.xy.iter().copied(), 6, 4, style)).map_err(|e| anyhow!("{e:?}"))?
+                } else {
+                    chart.draw_series(LineSeries::new(s.xy.iter().copied(), style)).map_err(|e| anyhow!("{e:?}"))?
+                };
+                anno.label(s.label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(200, 200, 200))
+                .label_font(("sans-serif", 12))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(|e| anyhow!("{e:?}"))?;
+        }
+        root.present().map_err(|e| anyhow!("{e:?}"))?;
+    }
+    Ok(svg)
+}

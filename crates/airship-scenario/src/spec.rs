@@ -1,0 +1,376 @@
+//! The scenario types (the JSON format) and their validation.
+
+use crate::ScenarioError;
+use airship_control::{ControlError, SantosCunha, SantosCunhaGains};
+use airship_math::Vec3;
+use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, PlantError};
+use airship_sim::{Driver, Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, hover_trim, nominal_model};
+use airship_uq::{Knowledge, Prior, SamplerKind};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+fn nominal_atmosphere() -> Atmosphere {
+    Atmosphere::NOMINAL
+}
+fn default_substeps() -> usize {
+    1
+}
+fn default_output_interval() -> f64 {
+    0.01
+}
+fn default_quantile_budget() -> usize {
+    512
+}
+fn default_chunk() -> usize {
+    64
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short identifier, used in reports.
+    pub name: String,
+    /// One or two sentences for humans.
+    #[serde(default)]
+    pub description: String,
+    /// The true vehicle (default: Table 1 of Santos & Cunha 2019).
+    #[serde(default)]
+    pub plant: AirshipParams,
+    /// True ambient conditions of a single run (default: 20 degC, 101 325 Pa).
+    #[serde(default = "nominal_atmosphere")]
+    pub atmosphere: Atmosphere,
+    /// Conditions the controller believes in (its nominal model; default: 20 degC, 101 325 Pa).
+    #[serde(default = "nominal_atmosphere")]
+    pub nominal_atmosphere: Atmosphere,
+    /// What drives the rotors.
+    pub driver: DriverSpec,
+    /// The reference trajectory (required with a controller).
+    #[serde(default)]
+    pub reference: Option<ReferenceSpec>,
+    /// Timing.
+    pub simulation: SimulationSpec,
+    /// The uncertainty study (for `airship uq`).
+    #[serde(default)]
+    pub uq: Option<UqSpec>,
+}
+
+/// The rotor driver.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DriverSpec {
+    /// The Santos–Cunha hierarchy (sec. 3), gains default to Table 2.
+    SantosCunha {
+        /// Gains and bounds.
+        #[serde(default = "SantosCunhaGains::paper")]
+        gains: SantosCunhaGains,
+    },
+    /// Open loop: the nominal hover trim times the factors of the steps.
+    OpenLoop {
+        /// Rotor command steps.
+        #[serde(default)]
+        steps: Vec<RotorStep>,
+    },
+}
+
+/// The reference trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReferenceSpec {
+    /// Waypoints joined by straight lines flown at constant speed (the paper's sec. 4.1).
+    Waypoints {
+        /// Start point in G, m (also the initial position).
+        start_m: [f64; 3],
+        /// Speed along each segment, m/s (> 0).
+        speed_m_s: f64,
+        /// The waypoints.
+        waypoints: Vec<Waypoint>,
+        /// Heading command psibar, rad.
+        #[serde(default)]
+        heading_rad: f64,
+    },
+    /// Hold a point.
+    Point {
+        /// Position in G, m (also the initial position).
+        position_m: [f64; 3],
+        /// Heading command, rad.
+        #[serde(default)]
+        heading_rad: f64,
+    },
+}
+
+/// Timing of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Final time t_f, s (> 0).
+    pub t_final_s: f64,
+    /// Controller sampling period, s (paper: 0.001).
+    pub control_period_s: f64,
+    /// RK4 steps per control period (dt = control_period_s / substeps; paper: 1).
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
+    /// Output sampling interval, s (a multiple of the control period; default 0.01).
+    #[serde(default = "default_output_interval")]
+    pub output_interval_s: f64,
+}
+
+/// The uncertain inputs (maximum-entropy priors from what is known about each).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct UqInputs {
+    /// Ambient temperature, K (support must be > 0).
+    #[serde(default)]
+    pub temperature_k: Option<Knowledge>,
+    /// Ambient pressure, Pa (support must be > 0).
+    #[serde(default)]
+    pub pressure_pa: Option<Knowledge>,
+}
+
+/// The Monte Carlo study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct UqSpec {
+    /// Number of realizations n_s (>= 1).
+    pub samples: usize,
+    /// Seed of the study's random streams.
+    pub seed: u64,
+    /// Design: `mc` (the paper's), `lhs` or `sobol`.
+    #[serde(default)]
+    pub sampler: SamplerKind,
+    /// The uncertain inputs; inputs not listed keep `atmosphere`'s value.
+    pub inputs: UqInputs,
+    /// Memory budget for exact per-time quantiles, MiB; beyond it a KLL sketch is used.
+    #[serde(default = "default_quantile_budget")]
+    pub quantile_budget_mib: usize,
+    /// Realizations evaluated per parallel batch (memory: one batch of trajectories).
+    #[serde(default = "default_chunk")]
+    pub chunk: usize,
+    /// Further controllers flown on the same realizations, for paired comparison.
+    #[serde(default)]
+    pub compare: Vec<DriverSpec>,
+}
+
+fn plant_err(file: &str, prefix: &str, e: PlantError) -> ScenarioError {
+    match e {
+        PlantError::OutOfRange { field, value, allowed } => ScenarioError::invalid(file, format!("{prefix}{field}"), value, allowed),
+        other => ScenarioError::invalid(file, prefix.trim_end_matches('.'), "", other.to_string()),
+    }
+}
+fn control_err(file: &str, prefix: &str, e: ControlError) -> ScenarioError {
+    match e {
+        ControlError::OutOfRange { field, value, allowed } => ScenarioError::invalid(file, format!("{prefix}{field}"), value, allowed),
+        other => ScenarioError::invalid(file, prefix.trim_end_matches('.'), "", other.to_string()),
+    }
+}
+fn sim_err(file: &str, e: SimError) -> ScenarioError {
+    let SimError::OutOfRange { field, value, allowed } = e;
+    ScenarioError::invalid(file, format!("simulation.{field}"), value, allowed)
+}
+
+/// The realized priors of a study: `(name, prior)` in design order.
+pub type Priors = Vec<(&'static str, Prior)>;
+
+impl Scenario {
+    /// Parses `text` (from `file`, for messages) and validates it.
+    pub fn from_json(file: &str, text: &str) -> Result<Scenario, ScenarioError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            ScenarioError::Parse { file: file.to_string(), line: inner.line(), column: inner.column(), field: path, message: strip_position(&inner.to_string()) }
+        })?;
+        s.validate(file)?;
+        Ok(s)
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn from_file(path: &std::path::Path) -> Result<Scenario, ScenarioError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
+        Self::from_json(&file, &text)
+    }
+
+    /// Checks every physical range; the first violation is returned.
+    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+        self.plant.validate().map_err(|e| plant_err(file, "plant.", e))?;
+        for (key, atm) in [("atmosphere", &self.atmosphere), ("nominal_atmosphere", &self.nominal_atmosphere)] {
+            for (f, v) in [("temperature_k", atm.temperature_k), ("pressure_pa", atm.pressure_pa)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(ScenarioError::invalid(file, format!("{key}.{f}"), v, "a finite number > 0"));
+                }
+            }
+        }
+        self.sim_config().map_err(|e| sim_err(file, e))?;
+        self.validate_driver(file, "driver.", &self.driver)?;
+        match (&self.driver, &self.reference) {
+            (DriverSpec::SantosCunha { .. }, None) => {
+                return Err(ScenarioError::invalid(file, "reference", "null", "a reference trajectory is required with a controller"));
+            }
+            (_, Some(r)) => validate_reference(file, r)?,
+            _ => {}
+        }
+        if let Some(uq) = &self.uq {
+            if uq.samples == 0 {
+                return Err(ScenarioError::invalid(file, "uq.samples", 0, "an integer >= 1"));
+            }
+            if uq.chunk == 0 {
+                return Err(ScenarioError::invalid(file, "uq.chunk", 0, "an integer >= 1"));
+            }
+            self.priors(file)?;
+            for (i, d) in uq.compare.iter().enumerate() {
+                if matches!(d, DriverSpec::OpenLoop { .. }) {
+                    return Err(ScenarioError::invalid(file, format!("uq.compare[{i}].type"), "open_loop", "a controller (santos_cunha)"));
+                }
+                self.validate_driver(file, &format!("uq.compare[{i}]."), d)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_driver(&self, file: &str, prefix: &str, d: &DriverSpec) -> Result<(), ScenarioError> {
+        match d {
+            DriverSpec::SantosCunha { gains } => {
+                gains.validate().map_err(|e| control_err(file, &format!("{prefix}gains."), e))?;
+                SantosCunha::try_new(nominal_model(&self.plant, self.nominal_atmosphere), gains.clone())
+                    .map_err(|e| control_err(file, prefix, e))?;
+            }
+            DriverSpec::OpenLoop { steps } => {
+                for (i, s) in steps.iter().enumerate() {
+                    let p = format!("{prefix}steps[{i}]");
+                    if s.rotors.is_empty() {
+                        return Err(ScenarioError::invalid(file, format!("{p}.rotors"), "[]", "a non-empty list of rotor numbers 1..=6"));
+                    }
+                    if let Some(r) = s.rotors.iter().find(|r| !(1..=6).contains(*r)) {
+                        return Err(ScenarioError::invalid(file, format!("{p}.rotors"), r, "rotor numbers 1..=6"));
+                    }
+                    if !(s.factor.is_finite() && s.factor >= 0.0) {
+                        return Err(ScenarioError::invalid(file, format!("{p}.factor"), s.factor, "a finite number >= 0"));
+                    }
+                    if !(s.start_s.is_finite() && s.end_s.is_finite() && s.start_s < s.end_s) {
+                        return Err(ScenarioError::invalid(file, format!("{p}.end_s"), s.end_s, "finite and > start_s"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The study's priors, in design order (temperature first, then pressure).
+    pub fn priors(&self, file: &str) -> Result<Priors, ScenarioError> {
+        let Some(uq) = &self.uq else { return Ok(Vec::new()) };
+        let mut out = Vec::new();
+        for (name, k) in [("temperature_k", &uq.inputs.temperature_k), ("pressure_pa", &uq.inputs.pressure_pa)] {
+            let Some(k) = k else { continue };
+            let field = format!("uq.inputs.{name}");
+            let p = Prior::from_knowledge(&field, k).map_err(|e| ScenarioError::invalid(file, field.clone(), format!("{k:?}"), e.to_string()))?;
+            let positive = match p {
+                Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. } => lo > 0.0,
+                Prior::Normal { mean, std } => mean - 8.0 * std > 0.0,
+            };
+            if !positive {
+                return Err(ScenarioError::invalid(file, field, p.describe(), "a prior on positive values only (support min > 0, or mean > 8 std)"));
+            }
+            out.push((name, p));
+        }
+        Ok(out)
+    }
+
+    /// The timing.
+    pub fn sim_config(&self) -> Result<SimConfig, SimError> {
+        let s = &self.simulation;
+        SimConfig::try_new(s.t_final_s, s.control_period_s, s.substeps, s.output_interval_s)
+    }
+
+    /// The true plant at conditions `atm`.
+    pub fn plant_at(&self, atm: Atmosphere) -> Result<AirshipModel, PlantError> {
+        AirshipModel::new(&self.plant, atm)
+    }
+
+    /// Builds a driver from its spec, with the controller's nominal model.
+    pub fn build_driver(&self, d: &DriverSpec) -> Driver {
+        let nominal = nominal_model(&self.plant, self.nominal_atmosphere);
+        match d {
+            DriverSpec::SantosCunha { gains } => Driver::Controller(Box::new(SantosCunha::try_new(nominal, gains.clone()).expect("validated"))),
+            DriverSpec::OpenLoop { steps } => Driver::OpenLoop(RotorSchedule { base_rad_s: hover_trim(&nominal), steps: steps.clone() }),
+        }
+    }
+
+    /// The reference (a point at the origin if none is given).
+    pub fn build_reference(&self) -> Reference {
+        match &self.reference {
+            None => Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 },
+            Some(ReferenceSpec::Point { position_m, heading_rad }) => Reference::Point { position_g: Vec3::from(*position_m), heading_rad: *heading_rad },
+            Some(ReferenceSpec::Waypoints { start_m, speed_m_s, waypoints, heading_rad }) => {
+                Reference::Waypoints(WaypointPath::new(Vec3::from(*start_m), waypoints, *speed_m_s, *heading_rad))
+            }
+        }
+    }
+
+    /// Initial state: at rest at the reference's start, level, rotors at the driver's trim.
+    pub fn initial_state(&self, driver: &Driver) -> AirshipState {
+        let p = match &self.reference {
+            Some(ReferenceSpec::Point { position_m, .. }) => Vec3::from(*position_m),
+            Some(ReferenceSpec::Waypoints { start_m, .. }) => Vec3::from(*start_m),
+            None => Vec3::zeros(),
+        };
+        airship_sim::initial_state(driver, p)
+    }
+
+    /// SHA-256 of the scenario's canonical JSON (after defaults), hex.
+    pub fn hash(&self) -> String {
+        use sha2::Digest;
+        let canon = serde_json::to_string(self).expect("serialisable");
+        let d = sha2::Sha256::digest(canon.as_bytes());
+        d.iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError> {
+    let finite3 = |field: String, v: &[f64; 3]| {
+        if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(ScenarioError::invalid(file, field, format!("{v:?}"), "three finite numbers")) }
+    };
+    match r {
+        ReferenceSpec::Point { position_m, heading_rad } => {
+            finite3("reference.position_m".into(), position_m)?;
+            if !heading_rad.is_finite() {
+                return Err(ScenarioError::invalid(file, "reference.heading_rad", heading_rad, "a finite number"));
+            }
+        }
+        ReferenceSpec::Waypoints { start_m, speed_m_s, waypoints, heading_rad } => {
+            finite3("reference.start_m".into(), start_m)?;
+            if !(speed_m_s.is_finite() && *speed_m_s > 0.0) {
+                return Err(ScenarioError::invalid(file, "reference.speed_m_s", speed_m_s, "a finite number > 0"));
+            }
+            if !heading_rad.is_finite() {
+                return Err(ScenarioError::invalid(file, "reference.heading_rad", heading_rad, "a finite number"));
+            }
+            for (i, w) in waypoints.iter().enumerate() {
+                finite3(format!("reference.waypoints[{i}].position_m"), &w.position_m)?;
+                if !(w.hold_s.is_finite() && w.hold_s >= 0.0) {
+                    return Err(ScenarioError::invalid(file, format!("reference.waypoints[{i}].hold_s"), w.hold_s, "a finite number >= 0"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// serde_json appends " at line L column C"; we print the position ourselves.
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg.to_string(),
+    }
+}
+
+/// The JSON Schema of the scenario format, pretty-printed.
+pub fn schema_json() -> String {
+    serde_json::to_string_pretty(&schemars::schema_for!(Scenario)).expect("schema serialises") + "\n"
+}
+
+impl From<PlantError> for ScenarioError {
+    fn from(e: PlantError) -> Self {
+        plant_err("<scenario>", "plant.", e)
+    }
+}

@@ -1,0 +1,304 @@
+//! The Monte Carlo study of a scenario (Santos–Cunha sec. 5): realize the uncertain
+//! ambient conditions, fly every controller on each realization (common random
+//! numbers), fold per-time statistics as the realizations complete, keep one scalar
+//! summary per realization.
+//!
+//! The plant of realization `i` uses the realized densities (helium mass, lift,
+//! restoring torque, added mass); every controller keeps its nominal model.
+
+use crate::{DriverSpec, Scenario, ScenarioError};
+use airship_math::Vec3;
+use airship_plant::Atmosphere;
+use airship_sim::{RunOutcome, Sample, run};
+use airship_uq::convergence::trapezoid;
+use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_ordered};
+use serde::Serialize;
+
+/// The per-time variables of `stats.csv`, in order (spec "Output files").
+pub const STAT_VARS: [&str; 14] = [
+    "x", "y", "z", "roll", "pitch", "yaw", "roll_err", "pitch_err", "yaw_err", "thrust_cmd", "torque_cmd_x", "torque_cmd_y", "torque_cmd_z", "lift",
+];
+
+/// One realization's inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RealizationInput {
+    /// Index in the study.
+    pub index: usize,
+    /// Ambient temperature, K.
+    pub temperature_k: f64,
+    /// Ambient pressure, Pa.
+    pub pressure_pa: f64,
+}
+
+/// One realization's scalar outcome for one controller (a row of `samples.csv`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RealizationSummary {
+    /// Index in the study.
+    pub index: usize,
+    /// Ambient temperature, K.
+    pub temperature_k: f64,
+    /// Ambient pressure, Pa.
+    pub pressure_pa: f64,
+    /// Realized air density, kg/m^3.
+    pub rho_air: f64,
+    /// Realized helium density, kg/m^3.
+    pub rho_he: f64,
+    /// `ok`, or why the realization was excluded from the statistics.
+    pub status: String,
+    /// Final position x, y, z in G, m.
+    pub final_position_m: [f64; 3],
+    /// `int_0^tf |r(t)|^2 dt` (trapezoid on the output grid), m^2 s (eq. 61).
+    pub int_position_sq: f64,
+    /// `int_0^tf |alpha(t)|^2 dt`, alpha the Euler 1-2-3 angles of D, rad^2 s (eq. 62).
+    pub int_attitude_sq: f64,
+    /// RMS over time of `|rbar - r|`, m.
+    pub rms_tracking_error_m: f64,
+    /// Largest `|rbar - r|`, m.
+    pub max_tracking_error_m: f64,
+    /// Largest inclination of z_B from the vertical, deg.
+    pub max_inclination_deg: f64,
+    /// Largest thrust command, N.
+    pub max_thrust_cmd_n: f64,
+}
+
+impl RealizationSummary {
+    /// True if included in the statistics.
+    pub fn ok(&self) -> bool {
+        self.status == "ok"
+    }
+}
+
+/// Per-controller results.
+#[derive(Clone, Debug)]
+pub struct ControllerResult {
+    /// Controller name (e.g. `santos_cunha`, or `santos_cunha#2` for a second one).
+    pub name: String,
+    /// Per-time statistics over the successful realizations.
+    pub stats: TimeSeriesStats,
+    /// One summary per realization, in index order.
+    pub summaries: Vec<RealizationSummary>,
+}
+
+/// The study's outcome.
+#[derive(Clone, Debug)]
+pub struct StudyResult {
+    /// Output times, s.
+    pub times: Vec<f64>,
+    /// Primary controller first, then `uq.compare` in order.
+    pub controllers: Vec<ControllerResult>,
+    /// Design used (`mc`, `lhs`, `sobol`, or `file`).
+    pub sampler: String,
+    /// Seed.
+    pub seed: u64,
+    /// Realizations run (may be fewer than requested if interrupted).
+    pub completed: usize,
+    /// Realizations requested.
+    pub requested: usize,
+}
+
+/// How to run a study (command-line overrides of the scenario's `uq` block).
+#[derive(Clone, Debug, Default)]
+pub struct StudyOptions {
+    /// Number of realizations (overrides `uq.samples`).
+    pub samples: Option<usize>,
+    /// Seed (overrides `uq.seed`).
+    pub seed: Option<u64>,
+    /// Sampler (overrides `uq.sampler`).
+    pub sampler: Option<SamplerKind>,
+    /// Worker threads (default: all cores).
+    pub threads: usize,
+    /// Run exactly these `(temperature_k, pressure_pa)` in order instead of sampling.
+    pub samples_from: Option<Vec<(f64, f64)>>,
+}
+
+/// A study ready to run: the scenario, its realization inputs, its drivers.
+pub struct Study {
+    scenario: Scenario,
+    inputs: Vec<RealizationInput>,
+    drivers: Vec<(String, DriverSpec)>,
+    sampler: String,
+    seed: u64,
+    mode: QuantileMode,
+    chunk: usize,
+    threads: usize,
+}
+
+impl Study {
+    /// Prepares the study of `scenario` (which must have a `uq` block).
+    pub fn new(scenario: &Scenario, file: &str, opts: &StudyOptions) -> Result<Study, ScenarioError> {
+        let uq = scenario.uq.as_ref().ok_or_else(|| ScenarioError::invalid(file, "uq", "null", "a uq block is needed for a study"))?;
+        let priors = scenario.priors(file)?;
+        let seed = opts.seed.unwrap_or(uq.seed);
+        let (inputs, sampler): (Vec<RealizationInput>, String) = if let Some(list) = &opts.samples_from {
+            let inputs = list.iter().enumerate().map(|(index, &(t, p))| RealizationInput { index, temperature_k: t, pressure_pa: p }).collect();
+            (inputs, "file".to_string())
+        } else {
+            let n = opts.samples.unwrap_or(uq.samples);
+            if n == 0 {
+                return Err(ScenarioError::invalid(file, "--samples", 0, "an integer >= 1"));
+            }
+            let kind = opts.sampler.unwrap_or(uq.sampler);
+            let design = Design::try_new(kind, seed, n, priors.len()).map_err(|e| ScenarioError::invalid(file, "uq.sampler", kind.name(), e.to_string()))?;
+            let mut u = vec![0.0; priors.len()];
+            let inputs = (0..n)
+                .map(|index| {
+                    design.point(index, &mut u);
+                    let mut t = scenario.atmosphere.temperature_k;
+                    let mut p = scenario.atmosphere.pressure_pa;
+                    for ((name, prior), &ui) in priors.iter().zip(&u) {
+                        match *name {
+                            "temperature_k" => t = prior.inverse_cdf(ui),
+                            _ => p = prior.inverse_cdf(ui),
+                        }
+                    }
+                    RealizationInput { index, temperature_k: t, pressure_pa: p }
+                })
+                .collect();
+            (inputs, kind.name().to_string())
+        };
+        let mut drivers = vec![(driver_name(&scenario.driver), scenario.driver.clone())];
+        for d in &uq.compare {
+            let mut name = driver_name(d);
+            let same = drivers.iter().filter(|(n, _)| n.starts_with(&name)).count();
+            if same > 0 {
+                name = format!("{name}#{}", same + 1);
+            }
+            drivers.push((name, d.clone()));
+        }
+        let cfg = scenario.sim_config().expect("validated");
+        let cells = cfg.n_samples() * STAT_VARS.len();
+        let mode = QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib << 20);
+        let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
+        Ok(Study { scenario: scenario.clone(), inputs, drivers, sampler, seed, mode, chunk: uq.chunk, threads })
+    }
+
+    /// The realization inputs, in index order.
+    pub fn inputs(&self) -> &[RealizationInput] {
+        &self.inputs
+    }
+    /// Worker threads.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+    /// The quantile mode chosen for the memory budget.
+    pub fn quantile_mode(&self) -> QuantileMode {
+        self.mode
+    }
+
+    /// Runs realizations `range` (all if `None`); `progress(done, total)` is called in
+    /// index order; `stop()` is polled between batches.
+    pub fn run(&self, range: Option<std::ops::Range<usize>>, progress: impl Fn(usize, usize), stop: impl Fn() -> bool) -> StudyResult {
+        let range = range.unwrap_or(0..self.inputs.len());
+        let cfg = self.scenario.sim_config().expect("validated");
+        let times: Vec<f64> = (0..cfg.n_samples()).map(|i| cfg.sample_time_s(i)).collect();
+        let nv = STAT_VARS.len();
+        let mut controllers: Vec<ControllerResult> = self
+            .drivers
+            .iter()
+            .map(|(name, _)| ControllerResult { name: name.clone(), stats: TimeSeriesStats::new(times.len(), nv, self.mode), summaries: Vec::new() })
+            .collect();
+        let total = range.len();
+        let first = range.start;
+        let end = run_ordered(
+            range,
+            self.threads,
+            self.chunk,
+            |i| self.realize(&self.inputs[i]),
+            |i, per_ctl| {
+                for (c, (mut summary, record)) in controllers.iter_mut().zip(per_ctl) {
+                    if summary.ok() && !c.stats.push(&record) {
+                        summary.status = "rejected: non-finite or out-of-range output".into();
+                    }
+                    c.summaries.push(summary);
+                }
+                progress(i + 1 - first, total);
+            },
+            stop,
+        );
+        StudyResult { times, controllers, sampler: self.sampler.clone(), seed: self.seed, completed: end - first, requested: total }
+    }
+
+    /// Flies every controller on one realization: `(summary, record)` each, where
+    /// `record[t * 14 + v]` holds [`STAT_VARS`] at output time `t`.
+    pub fn realize(&self, input: &RealizationInput) -> Vec<(RealizationSummary, Vec<f64>)> {
+        let atm = Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
+        let cfg = self.scenario.sim_config().expect("validated");
+        let reference = self.scenario.build_reference();
+        let base = RealizationSummary {
+            index: input.index,
+            temperature_k: input.temperature_k,
+            pressure_pa: input.pressure_pa,
+            rho_air: atm.rho_air_kg_m3(),
+            rho_he: atm.rho_helium_kg_m3(),
+            status: "ok".into(),
+            final_position_m: [f64::NAN; 3],
+            int_position_sq: f64::NAN,
+            int_attitude_sq: f64::NAN,
+            rms_tracking_error_m: f64::NAN,
+            max_tracking_error_m: f64::NAN,
+            max_inclination_deg: f64::NAN,
+            max_thrust_cmd_n: f64::NAN,
+        };
+        let plant = match self.scenario.plant_at(atm) {
+            Ok(p) => p,
+            Err(e) => {
+                let s = RealizationSummary { status: format!("rejected: {e}"), ..base };
+                return self.drivers.iter().map(|_| (s.clone(), Vec::new())).collect();
+            }
+        };
+        let nv = STAT_VARS.len();
+        self.drivers
+            .iter()
+            .map(|(_, spec)| {
+                let mut driver = self.scenario.build_driver(spec);
+                let x0 = self.scenario.initial_state(&driver);
+                let mut record = Vec::with_capacity(cfg.n_samples() * nv);
+                let (mut r2, mut a2, mut e2) = (Vec::with_capacity(cfg.n_samples()), Vec::with_capacity(cfg.n_samples()), 0.0);
+                let (mut emax, mut incl, mut fmax) = (0.0f64, 0.0f64, f64::NEG_INFINITY);
+                let mut last = Vec3::zeros();
+                let rep = run(&plant, &mut driver, &reference, &cfg, x0, |s: &Sample| {
+                    let c = s.control.expect("controller");
+                    let a = s.attitude.as_vector();
+                    record.extend_from_slice(&[
+                        s.position_g.x, s.position_g.y, s.position_g.z, a.x, a.y, a.z,
+                        c.attitude_error_rad.x, c.attitude_error_rad.y, c.attitude_error_rad.z,
+                        c.thrust_n, c.torque_b_nm.x, c.torque_b_nm.y, c.torque_b_nm.z, s.lift_n,
+                    ]);
+                    r2.push(s.position_g.norm_squared());
+                    a2.push(a.norm_squared());
+                    let e = (s.reference_g.expect("controller") - s.position_g).norm();
+                    e2 += e * e;
+                    emax = emax.max(e);
+                    incl = incl.max((a.x.cos() * a.y.cos()).clamp(-1.0, 1.0).acos());
+                    fmax = fmax.max(c.thrust_n);
+                    last = s.position_g;
+                });
+                let status = match rep.outcome {
+                    RunOutcome::Completed => "ok".to_string(),
+                    RunOutcome::Diverged { t_s, reason } => format!("diverged at t = {t_s} s: {reason}"),
+                };
+                let h = cfg.output_interval_s();
+                let n = r2.len().max(1) as f64;
+                let summary = RealizationSummary {
+                    status,
+                    final_position_m: [last.x, last.y, last.z],
+                    int_position_sq: trapezoid(r2.iter().copied(), h),
+                    int_attitude_sq: trapezoid(a2.iter().copied(), h),
+                    rms_tracking_error_m: (e2 / n).sqrt(),
+                    max_tracking_error_m: emax,
+                    max_inclination_deg: incl.to_degrees(),
+                    max_thrust_cmd_n: fmax,
+                    ..base.clone()
+                };
+                (summary, record)
+            })
+            .collect()
+    }
+}
+
+fn driver_name(d: &DriverSpec) -> String {
+    match d {
+        DriverSpec::SantosCunha { .. } => "santos_cunha".into(),
+        DriverSpec::OpenLoop { .. } => "open_loop".into(),
+    }
+}
