@@ -32,14 +32,23 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Re
         .map(|i| {
             let mut series = vec![line(names[i], col(&|s| s.attitude.as_vector()[i].to_degrees()), i, false)];
             if closed {
-                series.push(line("command", col(&|s| s.control.map_or(f64::NAN, |c| euler123_from_attitude(&c.attitude_command).as_vector()[i].to_degrees())), 0, true));
+                series.push(line(
+                    "command",
+                    col(&|s| s.control.map_or(f64::NAN, |c| euler123_from_attitude(&c.attitude_command).as_vector()[i].to_degrees())),
+                    0,
+                    true,
+                ));
             }
             Panel { y_label: format!("{} [deg]", names[i]), series, ..Default::default() }
         })
         .collect();
     out.push(("fig07_attitude.svg".into(), figure("Attitude, Euler 1-2-3 (Santos–Cunha Fig. 7)", "t [s]", &att)?));
     if closed {
-        let thrust = Panel { y_label: "thrust command [N]".into(), series: vec![line("F̄ᶜ", col(&|s| s.control.map_or(f64::NAN, |c| c.thrust_n)), 0, false)], ..Default::default() };
+        let thrust = Panel {
+            y_label: "thrust command [N]".into(),
+            series: vec![line("F̄ᶜ", col(&|s| s.control.map_or(f64::NAN, |c| c.thrust_n)), 0, false)],
+            ..Default::default()
+        };
         out.push(("fig08_thrust.svg".into(), figure("Force magnitude command (Santos–Cunha Fig. 8)", "t [s]", &[thrust])?));
         let torque: Vec<Panel> = (0..3)
             .map(|i| {
@@ -80,7 +89,8 @@ fn var(name: &str) -> usize {
 fn stat_panel(times: &[f64], c: &ControllerResult, name: &str, label: &str, k: f64, color: usize) -> Panel {
     let v = var(name);
     let n = times.len();
-    let (mut mean, mut lo, mut hi, mut mn, mut mx) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut mean, mut lo, mut hi, mut mn, mut mx) =
+        (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     for ti in 0..n {
         let m = c.stats.moments(ti, v);
         let q = c.stats.quantiles(ti, v, &[0.025, 0.975]);
@@ -92,11 +102,12 @@ fn stat_panel(times: &[f64], c: &ControllerResult, name: &str, label: &str, k: f
     }
     Panel {
         y_label: label.into(),
-        bands: vec![
-            Band { label: "min–max".into(), x: times.to_vec(), lo: mn, hi: mx, color: PALETTE[color], alpha: 0.12 },
-            Band { label: "95% band".into(), x: times.to_vec(), lo, hi, color: PALETTE[color], alpha: 0.35 },
+        bands: vec![Band { label: "95% band (q2.5–q97.5)".into(), x: times.to_vec(), lo, hi, color: PALETTE[color], alpha: 0.3 }],
+        series: vec![
+            line("mean", mean, color, false),
+            line("min / max", times.iter().copied().zip(mn).collect(), 0, true),
+            line("", times.iter().copied().zip(mx).collect(), 0, true),
         ],
-        series: vec![line("mean", mean, color, false)],
     }
 }
 
@@ -111,13 +122,29 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]
     out.push(("fig10_convergence.svg".into(), figure("Convergence metrics (Santos–Cunha Fig. 10)", "number of realizations n", &conv)?));
     let pos: Vec<Panel> = ["x", "y", "z"].iter().enumerate().map(|(i, a)| stat_panel(times, c, a, &format!("{a} [m]"), 1.0, i)).collect();
     out.push(("fig11_position.svg".into(), figure("Position statistics (Santos–Cunha Fig. 11)", "t [s]", &pos)?));
-    let att: Vec<Panel> =
-        ["roll_err", "pitch_err", "yaw_err"].iter().enumerate().map(|(i, a)| stat_panel(times, c, a, &format!("{a} [deg]"), 180.0 / std::f64::consts::PI, i)).collect();
+    let att: Vec<Panel> = ["roll_err", "pitch_err", "yaw_err"]
+        .iter()
+        .enumerate()
+        .map(|(i, a)| stat_panel(times, c, a, &format!("{a} [deg]"), 180.0 / std::f64::consts::PI, i))
+        .collect();
     out.push(("fig12_attitude_error.svg".into(), figure("Attitude control error statistics (Santos–Cunha Fig. 12)", "t [s]", &att)?));
-    let tq: Vec<Panel> =
-        ["torque_cmd_x", "torque_cmd_y", "torque_cmd_z"].iter().enumerate().map(|(i, a)| stat_panel(times, c, a, &format!("{a} [N m]"), 1.0, i)).collect();
+    let tq: Vec<Panel> = ["torque_cmd_x", "torque_cmd_y", "torque_cmd_z"]
+        .iter()
+        .enumerate()
+        .map(|(i, a)| stat_panel(times, c, a, &format!("{a} [N m]"), 1.0, i))
+        .collect();
     out.push(("fig13_torque.svg".into(), figure("Torque command statistics (Santos–Cunha Fig. 13)", "t [s]", &tq)?));
-    out.push(("fig14_thrust.svg".into(), figure("Force magnitude command statistics (Santos–Cunha Fig. 14)", "t [s]", &[stat_panel(times, c, "thrust_cmd", "thrust command [N]", 1.0, 0)])?));
-    out.push(("fig15_lift.svg".into(), figure("Aerostatic lift statistics (Santos–Cunha Fig. 15)", "t [s]", &[stat_panel(times, c, "lift", "lift Fᵇ [N]", 1.0, 2)])?));
+    out.push((
+        "fig14_thrust.svg".into(),
+        figure(
+            "Force magnitude command statistics (Santos–Cunha Fig. 14)",
+            "t [s]",
+            &[stat_panel(times, c, "thrust_cmd", "thrust command [N]", 1.0, 0)],
+        )?,
+    ));
+    out.push((
+        "fig15_lift.svg".into(),
+        figure("Aerostatic lift statistics (Santos–Cunha Fig. 15)", "t [s]", &[stat_panel(times, c, "lift", "lift Fᵇ [N]", 1.0, 2)])?,
+    ));
     Ok(out)
 }

@@ -35,7 +35,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Fly one scenario and write timeseries.csv, summary.json and figures.
-    #[command(after_help = "Example:\n  airship simulate scenarios/paper_nominal.json --out out/nominal\n  airship simulate open_loop_rotor_step --out out/open_loop")]
+    #[command(
+        after_help = "Example:\n  airship simulate scenarios/paper_nominal.json --out out/nominal\n  airship simulate open_loop_rotor_step --out out/open_loop"
+    )]
     Simulate {
         /// Scenario file, or the name of a built-in (see `airship list`).
         scenario: String,
@@ -44,7 +46,9 @@ enum Command {
         out: PathBuf,
     },
     /// Run the Monte Carlo study of a scenario: stats.csv, convergence.csv, samples.csv, summary.json, figures, report.html.
-    #[command(after_help = "With no scenario, runs the paper's study (built-in paper_uq).\n\nExamples:\n  airship uq --out out/paper_uq\n  airship uq scenarios/paper_uq.json --samples 1000 --sampler sobol --threads 2 --out out/sobol\n  airship uq paper_uq --samples-from out/paper_uq/samples.csv --out out/replay")]
+    #[command(
+        after_help = "With no scenario, runs the paper's study (built-in paper_uq).\n\nExamples:\n  airship uq --out out/paper_uq\n  airship uq scenarios/paper_uq.json --samples 1000 --sampler sobol --threads 2 --out out/sobol\n  airship uq paper_uq --samples-from out/paper_uq/samples.csv --out out/replay"
+    )]
     Uq {
         /// Scenario file or built-in name (default: paper_uq).
         scenario: Option<String>,
@@ -123,7 +127,13 @@ fn main() -> ExitCode {
             &cli,
             scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
             out,
-            study_cmd::Overrides { samples: *samples, seed: *seed, threads: *threads, sampler: sampler.clone(), samples_from: samples_from.clone() },
+            study_cmd::Overrides {
+                samples: *samples,
+                seed: *seed,
+                threads: *threads,
+                sampler: sampler.clone(),
+                samples_from: samples_from.clone(),
+            },
         ),
         Command::List => {
             for (name, text) in builtin::BUILTINS {
@@ -197,7 +207,10 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
         println!("{}: {} ({} steps in {:.3} s)", scenario.name, summary.outcome, summary.steps, wall);
         for r in &summary.ramps {
             let settle = r.settling_time_5cm_s.map_or("not settled".to_string(), |t| format!("{t:.2} s"));
-            println!("  ramp {}: {:>5.1}-{:>5.1} s  error at ramp end {:.3} m  overshoot {:.3} m  5 cm settling {settle}", r.axis, r.t_start_s, r.t_end_s, r.ramp_error_m, r.overshoot_m);
+            println!(
+                "  ramp {}: {:>5.1}-{:>5.1} s  error at ramp end {:.3} m  overshoot {:.3} m  5 cm settling {settle}",
+                r.axis, r.t_start_s, r.t_end_s, r.ramp_error_m, r.overshoot_m
+            );
         }
         if let (Some(lo), Some(hi)) = (summary.thrust_cmd_min_n, summary.thrust_cmd_max_n) {
             println!("  thrust command {lo:.3}..{hi:.3} N, max inclination {:.3} deg", summary.max_inclination_deg);
@@ -206,6 +219,8 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     }
     match report.outcome {
         airship_sim::RunOutcome::Completed => Ok(()),
-        airship_sim::RunOutcome::Diverged { t_s, reason } => Err(Failure::Run(format!("the run diverged at t = {t_s} s ({reason}); outputs up to then are in {}", out.display()))),
+        airship_sim::RunOutcome::Diverged { t_s, reason } => {
+            Err(Failure::Run(format!("the run diverged at t = {t_s} s ({reason}); outputs up to then are in {}", out.display())))
+        }
     }
 }

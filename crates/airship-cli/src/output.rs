@@ -134,7 +134,12 @@ pub fn read_samples_from(path: &Path) -> Result<Vec<(f64, f64)>, String> {
     let file = path.display().to_string();
     let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
     let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
-    let col = |name: &str| headers.iter().position(|h| h.trim() == name).ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"));
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h.trim() == name)
+            .ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"))
+    };
     let (ti, pi) = (col("temperature_K")?, col("pressure_Pa")?);
     let mut out = Vec::new();
     for (row, rec) in rdr.records().enumerate() {

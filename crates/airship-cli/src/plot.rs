@@ -14,8 +14,14 @@ fn register_font() {
 }
 
 /// A palette that survives greyscale printing and colour blindness (Okabe & Ito).
-pub const PALETTE: [RGBColor; 6] =
-    [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233)];
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+];
 /// Reference / command lines.
 pub const GREY: RGBColor = RGBColor(90, 90, 90);
 
@@ -69,7 +75,8 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
         let root = root.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e:?}"))?;
         let areas = root.split_evenly((panels.len(), 1));
         for (panel, area) in panels.iter().zip(areas.iter()) {
-            let mut xs = panel.series.iter().flat_map(|s| s.xy.iter().map(|p| p.0)).chain(panel.bands.iter().flat_map(|b| b.x.iter().copied()));
+            let mut xs =
+                panel.series.iter().flat_map(|s| s.xy.iter().map(|p| p.0)).chain(panel.bands.iter().flat_map(|b| b.x.iter().copied()));
             let first = xs.next().unwrap_or(0.0);
             let (x0, x1) = xs.fold((first, first), |(a, b), x| (a.min(x), b.max(x)));
             let ys: Vec<f64> = panel
@@ -118,7 +125,10 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 } else {
                     chart.draw_series(LineSeries::new(s.xy.iter().copied(), style)).map_err(|e| anyhow!("{e:?}"))?
                 };
-                anno.label(s.label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+                if !s.label.is_empty() {
+                    anno.label(s.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(if s.dashed { 1 } else { 2 })));
+                }
             }
             chart
                 .configure_series_labels()

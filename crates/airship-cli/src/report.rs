@@ -21,7 +21,11 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
     h.push_str(&format!("<h1>{}</h1><p>{}</p>", esc(&s.name), esc(&s.description)));
     h.push_str("<h2>Uncertain inputs</h2><table><tr><th>input</th><th>maximum-entropy prior</th></tr>");
     for p in doc["priors"].as_array().into_iter().flatten() {
-        h.push_str(&format!("<tr><td>{}</td><td>{}</td></tr>", esc(p["input"].as_str().unwrap_or("")), esc(p["prior"].as_str().unwrap_or(""))));
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td></tr>",
+            esc(p["input"].as_str().unwrap_or("")),
+            esc(p["prior"].as_str().unwrap_or(""))
+        ));
     }
     h.push_str("</table><p>The plant flies with the realized air and helium densities (helium mass, lift, restoring torque, added mass); the controller keeps its nominal model (20 °C, 101 325 Pa).</p>");
     h.push_str(&format!(
@@ -33,12 +37,23 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
 <tr><td>largest |torque command| (x, y, z)</td><td>inside bounds with margin</td><td>{}, {}, {} N m</td></tr>\
 <tr><td>convergence of δp, δa (within 1% of final)</td><td>after about 50 realizations</td><td>n = {} and {}</td></tr>\
 <tr><td>lift at t = 0: mean and 95% CI</td><td>—</td><td>{} N [{}, {}]; closed form {} N</td></tr></table>",
-        fmt(&c["position_envelope_max_m"][0], 4), fmt(&c["position_envelope_max_m"][1], 4), fmt(&c["position_envelope_max_m"][2], 4),
-        fmt(&c["attitude_error_envelope_max_deg"][0], 4), fmt(&c["attitude_error_envelope_max_deg"][1], 4), fmt(&c["attitude_error_envelope_max_deg"][2], 4),
-        fmt(&c["thrust_cmd_envelope_max_n"], 3), fmt(&c["lift_envelope_n"], 3),
-        fmt(&c["torque_cmd_max_abs_nm"][0], 3), fmt(&c["torque_cmd_max_abs_nm"][1], 3), fmt(&c["torque_cmd_max_abs_nm"][2], 4),
-        fmt(&c["converged_within_1pct_at_n"]["delta_p"], 0), fmt(&c["converged_within_1pct_at_n"]["delta_a"], 0),
-        fmt(&c["lift_t0_mean_n"]["estimate"], 4), fmt(&c["lift_t0_mean_n"]["ci_lo"], 4), fmt(&c["lift_t0_mean_n"]["ci_hi"], 4), fmt(&doc["lift_t0_mean_closed_form_n"], 4),
+        fmt(&c["position_envelope_max_m"][0], 4),
+        fmt(&c["position_envelope_max_m"][1], 4),
+        fmt(&c["position_envelope_max_m"][2], 4),
+        fmt(&c["attitude_error_envelope_max_deg"][0], 4),
+        fmt(&c["attitude_error_envelope_max_deg"][1], 4),
+        fmt(&c["attitude_error_envelope_max_deg"][2], 4),
+        fmt(&c["thrust_cmd_envelope_max_n"], 3),
+        fmt(&c["lift_envelope_n"], 3),
+        fmt(&c["torque_cmd_max_abs_nm"][0], 3),
+        fmt(&c["torque_cmd_max_abs_nm"][1], 3),
+        fmt(&c["torque_cmd_max_abs_nm"][2], 4),
+        fmt(&c["converged_within_1pct_at_n"]["delta_p"], 0),
+        fmt(&c["converged_within_1pct_at_n"]["delta_a"], 0),
+        fmt(&c["lift_t0_mean_n"]["estimate"], 4),
+        fmt(&c["lift_t0_mean_n"]["ci_lo"], 4),
+        fmt(&c["lift_t0_mean_n"]["ci_hi"], 4),
+        fmt(&doc["lift_t0_mean_closed_form_n"], 4),
     ));
     let failed = doc["failed"].as_u64().unwrap_or(0);
     h.push_str(&format!(
@@ -50,11 +65,21 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
         h.push_str("<h2>Controller comparison (same realizations, paired)</h2><table><tr><th>difference</th><th>RMS tracking error [m]</th><th>max tracking error [m]</th><th>max inclination [deg]</th><th>max thrust [N]</th></tr>");
         for d in p {
             let cell = |k: &str| format!("{} [{}, {}]", fmt(&d[k]["estimate"], 4), fmt(&d[k]["ci_lo"], 4), fmt(&d[k]["ci_hi"], 4));
-            h.push_str(&format!("<tr><td>{} − {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", esc(d["controller"].as_str().unwrap_or("")), esc(d["minus"].as_str().unwrap_or("")), cell("rms_tracking_error_m"), cell("max_tracking_error_m"), cell("max_inclination_deg"), cell("max_thrust_cmd_n")));
+            h.push_str(&format!(
+                "<tr><td>{} − {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                esc(d["controller"].as_str().unwrap_or("")),
+                esc(d["minus"].as_str().unwrap_or("")),
+                cell("rms_tracking_error_m"),
+                cell("max_tracking_error_m"),
+                cell("max_inclination_deg"),
+                cell("max_thrust_cmd_n")
+            ));
         }
         h.push_str("</table>");
     }
-    h.push_str("<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, dark) and min–max envelope (light) at each output time.</p>");
+    h.push_str(
+        "<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, dark) and min–max envelope (light) at each output time.</p>",
+    );
     for (name, svg) in figs {
         let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
         h.push_str(&format!("<figure>{body}<figcaption>{}</figcaption></figure>", esc(name)));

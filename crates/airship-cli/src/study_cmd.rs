@@ -39,7 +39,10 @@ fn band(c: &ControllerResult, t: usize, v: usize) -> f64 {
 /// The convergence metrics (eqs. 61-62) over the successful realizations, in index order.
 pub fn convergence(c: &ControllerResult) -> (Vec<f64>, Vec<f64>) {
     let ok: Vec<_> = c.summaries.iter().filter(|s| s.ok()).collect();
-    (running_rms(&ok.iter().map(|s| s.int_position_sq).collect::<Vec<_>>()), running_rms(&ok.iter().map(|s| s.int_attitude_sq).collect::<Vec<_>>()))
+    (
+        running_rms(&ok.iter().map(|s| s.int_position_sq).collect::<Vec<_>>()),
+        running_rms(&ok.iter().map(|s| s.int_attitude_sq).collect::<Vec<_>>()),
+    )
 }
 
 fn interval_json(i: &Interval) -> Value {
@@ -52,7 +55,8 @@ pub fn headline(res: &StudyResult, c: &ControllerResult) -> Value {
     let deg = 180.0 / std::f64::consts::PI;
     let lift0: Vec<f64> = c.stats.values(0, var("lift")).map(|v| v.to_vec()).unwrap_or_default();
     let lift_ci = if lift0.len() >= 2 { Some(mean_interval(&lift0, 0.95)) } else { None };
-    let over = |names: [&str; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| names.map(|a| k * max_over_time(res, c, a, f));
+    let over =
+        |names: [&str; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| names.map(|a| k * max_over_time(res, c, a, f));
     let pos_band = over(["x", "y", "z"], 1.0, &band);
     let pos_env = over(["x", "y", "z"], 1.0, &envelope);
     let att_env = over(["roll_err", "pitch_err", "yaw_err"], deg, &envelope);
@@ -104,7 +108,8 @@ pub fn paired(res: &StudyResult) -> Vec<Value> {
         .iter()
         .map(|c| {
             let metric = |f: &dyn Fn(&airship_scenario::study::RealizationSummary) -> f64| {
-                let d: Vec<f64> = base.summaries.iter().zip(&c.summaries).filter(|(a, b)| a.ok() && b.ok()).map(|(a, b)| f(b) - f(a)).collect();
+                let d: Vec<f64> =
+                    base.summaries.iter().zip(&c.summaries).filter(|(a, b)| a.ok() && b.ok()).map(|(a, b)| f(b) - f(a)).collect();
                 if d.len() >= 2 { interval_json(&mean_interval(&d, 0.95)) } else { Value::Null }
             };
             json!({
@@ -159,7 +164,13 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     }
     let priors = scenario.priors(&file)?;
     let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, &priors).filter(|_| res.sampler != "file");
-    let failures: Vec<Value> = res.controllers.iter().flat_map(|c| c.summaries.iter().filter(|s| !s.ok()).map(move |s| json!({"controller": c.name, "index": s.index, "status": s.status}))).collect();
+    let failures: Vec<Value> = res
+        .controllers
+        .iter()
+        .flat_map(|c| {
+            c.summaries.iter().filter(|s| !s.ok()).map(move |s| json!({"controller": c.name, "index": s.index, "status": s.status}))
+        })
+        .collect();
     let quantiles = match study.quantile_mode() {
         QuantileMode::Exact => "exact (numpy linear interpolation)".to_string(),
         QuantileMode::Sketch { k } => format!("KLL sketch, k = {k} (rank error about {:.1}% of n)", 1.65 * 200.0 / k as f64),
@@ -201,13 +212,50 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
 fn print_headline(doc: &Value, out: &Path) {
     let c = &doc["controllers"][0];
     let f = |v: &Value| v.as_f64().map_or("-".into(), |x| format!("{x:.4}"));
-    println!("{} — {} realizations ({} failed), sampler {}, seed {}, {:.2} s on {} threads", doc["scenario"].as_str().unwrap_or(""), doc["completed"], doc["failed"], doc["sampler"].as_str().unwrap_or(""), doc["seed"], doc["wall_time_s"].as_f64().unwrap_or(0.0), doc["threads"]);
-    println!("  position spread (max over t of max-min):  x {} m   y {} m   z {} m", f(&c["position_envelope_max_m"][0]), f(&c["position_envelope_max_m"][1]), f(&c["position_envelope_max_m"][2]));
-    println!("  attitude error spread (max-min):          roll {} deg   pitch {} deg   yaw {} deg", f(&c["attitude_error_envelope_max_deg"][0]), f(&c["attitude_error_envelope_max_deg"][1]), f(&c["attitude_error_envelope_max_deg"][2]));
-    println!("  thrust command range {}..{} N, spread {} N; lift spread {} N", f(&c["thrust_cmd_range_n"][0]), f(&c["thrust_cmd_range_n"][1]), f(&c["thrust_cmd_envelope_max_n"]), f(&c["lift_envelope_n"]));
+    println!(
+        "{} — {} realizations ({} failed), sampler {}, seed {}, {:.2} s on {} threads",
+        doc["scenario"].as_str().unwrap_or(""),
+        doc["completed"],
+        doc["failed"],
+        doc["sampler"].as_str().unwrap_or(""),
+        doc["seed"],
+        doc["wall_time_s"].as_f64().unwrap_or(0.0),
+        doc["threads"]
+    );
+    println!(
+        "  position spread (max over t of max-min):  x {} m   y {} m   z {} m",
+        f(&c["position_envelope_max_m"][0]),
+        f(&c["position_envelope_max_m"][1]),
+        f(&c["position_envelope_max_m"][2])
+    );
+    println!(
+        "  attitude error spread (max-min):          roll {} deg   pitch {} deg   yaw {} deg",
+        f(&c["attitude_error_envelope_max_deg"][0]),
+        f(&c["attitude_error_envelope_max_deg"][1]),
+        f(&c["attitude_error_envelope_max_deg"][2])
+    );
+    println!(
+        "  thrust command range {}..{} N, spread {} N; lift spread {} N",
+        f(&c["thrust_cmd_range_n"][0]),
+        f(&c["thrust_cmd_range_n"][1]),
+        f(&c["thrust_cmd_envelope_max_n"]),
+        f(&c["lift_envelope_n"])
+    );
     if let Some(l) = c["lift_t0_mean_n"].as_object() {
-        println!("  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N", f(&l["estimate"]), f(&l["ci_lo"]), f(&l["ci_hi"]), f(&doc["lift_t0_mean_closed_form_n"]));
+        println!(
+            "  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N",
+            f(&l["estimate"]),
+            f(&l["ci_lo"]),
+            f(&l["ci_hi"]),
+            f(&doc["lift_t0_mean_closed_form_n"])
+        );
     }
-    println!("  convergence: delta_p {} , delta_a {}; within 1% of final from n = {} / {}", f(&c["delta_p_final"]), f(&c["delta_a_final"]), c["converged_within_1pct_at_n"]["delta_p"], c["converged_within_1pct_at_n"]["delta_a"]);
+    println!(
+        "  convergence: delta_p {} , delta_a {}; within 1% of final from n = {} / {}",
+        f(&c["delta_p_final"]),
+        f(&c["delta_a_final"]),
+        c["converged_within_1pct_at_n"]["delta_p"],
+        c["converged_within_1pct_at_n"]["delta_a"]
+    );
     println!("  outputs in {} (report.html, stats.csv, convergence.csv, samples.csv, summary.json, fig*.svg)", out.display());
 }

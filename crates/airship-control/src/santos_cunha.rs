@@ -52,7 +52,13 @@ impl SantosCunhaGains {
     /// Checks signs and orderings; names the offending field.
     pub fn validate(&self) -> Result<(), ControlError> {
         let err = |field: String, value: f64, allowed: &'static str| Err(ControlError::OutOfRange { field, value, allowed });
-        for (name, g) in [("k1_per_s2", self.k1_per_s2), ("k2_per_s", self.k2_per_s), ("k3_per_s2", self.k3_per_s2), ("k4_per_s", self.k4_per_s), ("torque_max_nm", self.torque_max_nm)] {
+        for (name, g) in [
+            ("k1_per_s2", self.k1_per_s2),
+            ("k2_per_s", self.k2_per_s),
+            ("k3_per_s2", self.k3_per_s2),
+            ("k4_per_s", self.k4_per_s),
+            ("torque_max_nm", self.torque_max_nm),
+        ] {
             for (i, v) in g.iter().enumerate() {
                 if !(v.is_finite() && *v > 0.0) {
                     return err(format!("{name}[{i}]"), *v, "a finite number > 0");
@@ -97,10 +103,19 @@ pub fn attitude_command(force_g: &Vec3, heading_rad: f64) -> Mat3 {
 /// N m in B, where `eps` are the Euler 1-2-3 angles of `D Dbar^T` and `omegabar` the rotor
 /// commands held from the previous sample.
 #[inline]
-pub fn attitude_law_gamma_b(model: &NominalAirship, k3: &Vec3, k4: &Vec3, attitude: &Mat3, omega_b: &Vec3, eps: &Vec3, rotor_momentum_sum_rad_s: f64) -> Vec3 {
+pub fn attitude_law_gamma_b(
+    model: &NominalAirship,
+    k3: &Vec3,
+    k4: &Vec3,
+    attitude: &Mat3,
+    omega_b: &Vec3,
+    eps: &Vec3,
+    rotor_momentum_sum_rad_s: f64,
+) -> Vec3 {
     let up_b = attitude.column(2).into_owned();
     let j = &model.inertia_kg_m2;
-    -skew(&Vec3::z()) * up_b * (model.cb_offset_m * model.buoyancy_n) + omega_b.cross(&(j * omega_b))
+    -skew(&Vec3::z()) * up_b * (model.cb_offset_m * model.buoyancy_n)
+        + omega_b.cross(&(j * omega_b))
         + omega_b.cross(&Vec3::z()) * (model.rotor_inertia_kg_m2 * rotor_momentum_sum_rad_s)
         - j * k3.component_mul(eps)
         - j * k4.component_mul(omega_b)
@@ -135,7 +150,11 @@ impl SantosCunha {
         model.validate()?;
         gains.validate()?;
         let allocator = MinNormAllocator::try_new(&model.allocation)?;
-        let (trim, _) = rotor_commands(&allocator.allocate(model.hover_thrust_n(), &Vec3::zeros()), model.thrust_coeff_n_per_rad2_s2, model.rotor_speed_max_rad_s);
+        let (trim, _) = rotor_commands(
+            &allocator.allocate(model.hover_thrust_n(), &Vec3::zeros()),
+            model.thrust_coeff_n_per_rad2_s2,
+            model.rotor_speed_max_rad_s,
+        );
         Ok(SantosCunha {
             k1: Vec3::from(gains.k1_per_s2),
             k2: Vec3::from(gains.k2_per_s),
@@ -180,7 +199,15 @@ impl Controller for SantosCunha {
         let d_cmd = attitude_command(&force_g, r.heading_rad);
         // attitude law, eqs. (37)-(38)
         let eps = euler123_from_attitude(&(m.attitude * d_cmd.transpose())).as_vector();
-        let gamma_a = attitude_law_gamma_b(&self.model, &self.k3, &self.k4, &m.attitude, &m.angular_velocity_b, &eps, signed_rotor_sum(&self.previous_commands));
+        let gamma_a = attitude_law_gamma_b(
+            &self.model,
+            &self.k3,
+            &self.k4,
+            &m.attitude,
+            &m.angular_velocity_b,
+            &eps,
+            signed_rotor_sum(&self.previous_commands),
+        );
         let (torque, torque_sat) = clamp_box_flags(&gamma_a, &(-self.t_max), &self.t_max);
         // allocation, eq. (44), and rotor speeds
         let f = self.allocator.allocate(thrust, &torque);

@@ -39,11 +39,7 @@ impl MuTau {
     /// `mu_tau(s)`.
     #[inline]
     pub fn value(&self, s: f64) -> f64 {
-        if s <= self.tau {
-            (std::f64::consts::PI * s * s / (2.0 * self.tau * self.tau)).sin()
-        } else {
-            1.0
-        }
+        if s <= self.tau { (std::f64::consts::PI * s * s / (2.0 * self.tau * self.tau)).sin() } else { 1.0 }
     }
     /// `d mu_tau / ds`.
     #[inline]

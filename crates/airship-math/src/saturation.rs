@@ -13,11 +13,7 @@ use crate::Vec3;
 /// ```
 #[inline]
 pub fn clamp_box(x: &Vec3, lo: &Vec3, hi: &Vec3) -> Vec3 {
-    Vec3::new(
-        x.x.max(lo.x).min(hi.x),
-        x.y.max(lo.y).min(hi.y),
-        x.z.max(lo.z).min(hi.z),
-    )
+    Vec3::new(x.x.max(lo.x).min(hi.x), x.y.max(lo.y).min(hi.y), x.z.max(lo.z).min(hi.z))
 }
 
 /// As [`clamp_box`], also returning which components were saturated.

@@ -35,17 +35,7 @@ pub fn orthonormalize(d: &Mat3) -> Mat3 {
 pub fn euler123_rate_matrix(eps: &Vec3) -> Mat3 {
     let (s2, c2) = eps.y.sin_cos();
     let (s3, c3) = eps.z.sin_cos();
-    Mat3::new(
-        c3 / c2,
-        -s3 / c2,
-        0.0,
-        s3,
-        c3,
-        0.0,
-        -c3 * s2 / c2,
-        s3 * s2 / c2,
-        1.0,
-    )
+    Mat3::new(c3 / c2, -s3 / c2, 0.0, s3, c3, 0.0, -c3 * s2 / c2, s3 * s2 / c2, 1.0)
 }
 
 #[cfg(test)]

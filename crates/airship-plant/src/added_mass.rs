@@ -94,11 +94,7 @@ impl SpheroidAddedMass {
             AddedMassModel::PaperEq25 => fluid_mass / 5.0 * (a2 + b2) * (beta0 - alpha0) / 2.0,
             AddedMassModel::Lamb => {
                 let den = 2.0 * (a2 - b2) + (a2 + b2) * (alpha0 - beta0);
-                if a2 == b2 || den == 0.0 {
-                    0.0
-                } else {
-                    fluid_mass / 5.0 * (a2 - b2).powi(2) * (beta0 - alpha0) / den
-                }
+                if a2 == b2 || den == 0.0 { 0.0 } else { fluid_mass / 5.0 * (a2 - b2).powi(2) * (beta0 - alpha0) / den }
             }
             AddedMassModel::None => 0.0,
         };

@@ -21,10 +21,30 @@ pub fn allocation_matrix(arm_length_m: f64, torque_to_thrust_m: f64) -> Mat4x6 {
     let k = torque_to_thrust_m;
     let h = 3f64.sqrt() / 2.0 * l;
     Mat4x6::from_row_slice(&[
-        1.0, 1.0, 1.0, 1.0, 1.0, 1.0, //
-        l / 2.0, -l / 2.0, -l, -l / 2.0, l / 2.0, l, //
-        -h, -h, 0.0, h, h, 0.0, //
-        k, -k, k, -k, k, -k,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0, //
+        l / 2.0,
+        -l / 2.0,
+        -l,
+        -l / 2.0,
+        l / 2.0,
+        l, //
+        -h,
+        -h,
+        0.0,
+        h,
+        h,
+        0.0, //
+        k,
+        -k,
+        k,
+        -k,
+        k,
+        -k,
     ])
 }
 

@@ -25,10 +25,7 @@ pub struct Atmosphere {
 
 impl Atmosphere {
     /// The paper's nominal conditions: 20 degC and 101 325 Pa (sec. 4).
-    pub const NOMINAL: Atmosphere = Atmosphere {
-        temperature_k: 293.15,
-        pressure_pa: ATM_PA,
-    };
+    pub const NOMINAL: Atmosphere = Atmosphere { temperature_k: 293.15, pressure_pa: ATM_PA };
 
     /// Ideal-gas density `rho = p / (R T)`, kg/m^3 (eq. 56).
     #[inline]

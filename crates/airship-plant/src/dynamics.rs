@@ -155,13 +155,8 @@ impl AirshipModel {
         let rho_he = atmosphere.rho_helium_kg_m3();
         let mass_kg = params.empty_mass_kg + rho_he * params.volume_m3;
         let inertia = Mat3::from_diagonal(&Vec3::from(params.inertia_kg_m2));
-        let added_mass = SpheroidAddedMass::new(
-            params.semi_major_axis_m,
-            params.semi_minor_axis_m,
-            rho_air,
-            params.added_mass_rotational,
-        )
-        .matrix_at_cm(params.cb_offset_m);
+        let added_mass = SpheroidAddedMass::new(params.semi_major_axis_m, params.semi_minor_axis_m, rho_air, params.added_mass_rotational)
+            .matrix_at_cm(params.cb_offset_m);
         let mut total = added_mass;
         for i in 0..3 {
             total[(i, i)] += mass_kg;
@@ -175,10 +170,7 @@ impl AirshipModel {
             rho_helium_kg_m3: rho_he,
             mass_kg,
             buoyancy_n: buoyancy_n(params.volume_m3, params.gravity_m_s2, rho_air),
-            gamma: allocation_matrix(
-                params.arm_length_m,
-                params.torque_coeff_nm_per_rad2_s2 / params.thrust_coeff_n_per_rad2_s2,
-            ),
+            gamma: allocation_matrix(params.arm_length_m, params.torque_coeff_nm_per_rad2_s2 / params.thrust_coeff_n_per_rad2_s2),
             inertia_kg_m2: inertia,
             added_mass,
             mass_matrix_inv,
@@ -270,12 +262,10 @@ impl AirshipModel {
         let hdot_r = p.rotor_inertia_kg_m2 * self.spin_signs.dot(&rotor_acc);
         let torque_b_b = restoring_torque_b(p.cb_offset_m, self.buoyancy_n, d);
 
-        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * p.gravity_m_s2) + Vec3::z() * thrust_n + m11 * omega_x_v
-            - omega.cross(&pm);
+        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * p.gravity_m_s2) + Vec3::z() * thrust_n + m11 * omega_x_v - omega.cross(&pm);
         let h_total = self.inertia_kg_m2 * omega + Vec3::z() * h_r;
-        let rhs_ang = torque_c_b + torque_b_b - Vec3::z() * hdot_r - omega.cross(&h_total) + m21 * omega_x_v
-            - v_b.cross(&pm)
-            - omega.cross(&qm);
+        let rhs_ang =
+            torque_c_b + torque_b_b - Vec3::z() * hdot_r - omega.cross(&h_total) + m21 * omega_x_v - v_b.cross(&pm) - omega.cross(&qm);
         let rhs = Vec6::new(rhs_lin.x, rhs_lin.y, rhs_lin.z, rhs_ang.x, rhs_ang.y, rhs_ang.z);
         let acc = self.mass_matrix_inv * rhs;
         let a_b = Vec3::new(acc[0], acc[1], acc[2]);

@@ -68,11 +68,7 @@ impl AirshipParams {
     /// Returns the first violation, naming the JSON field.
     pub fn validate(&self) -> Result<(), PlantError> {
         fn positive(field: &'static str, v: f64) -> Result<(), PlantError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(PlantError::OutOfRange { field, value: v, allowed: "a finite number > 0" })
-            }
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(PlantError::OutOfRange { field, value: v, allowed: "a finite number > 0" }) }
         }
         fn non_negative(field: &'static str, v: f64) -> Result<(), PlantError> {
             if v.is_finite() && v >= 0.0 {

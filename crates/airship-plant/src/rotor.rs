@@ -23,7 +23,7 @@ pub fn rotor_torque_nm(torque_coeff: f64, omega_rad_s: f64) -> f64 {
 /// reaction torque on the airframe is `+k_tau omega_1^2` (eq. 6, last row).
 #[inline]
 pub fn spin_sign(i_one_based: usize) -> f64 {
-    if i_one_based % 2 == 0 { 1.0 } else { -1.0 }
+    if i_one_based.is_multiple_of(2) { 1.0 } else { -1.0 }
 }
 
 /// Closed-form response of eq. (4) to a constant command from `omega0`:

@@ -178,7 +178,13 @@ impl Scenario {
         let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            ScenarioError::Parse { file: file.to_string(), line: inner.line(), column: inner.column(), field: path, message: strip_position(&inner.to_string()) }
+            ScenarioError::Parse {
+                file: file.to_string(),
+                line: inner.line(),
+                column: inner.column(),
+                field: path,
+                message: strip_position(&inner.to_string()),
+            }
         })?;
         s.validate(file)?;
         Ok(s)
@@ -263,13 +269,19 @@ impl Scenario {
         for (name, k) in [("temperature_k", &uq.inputs.temperature_k), ("pressure_pa", &uq.inputs.pressure_pa)] {
             let Some(k) = k else { continue };
             let field = format!("uq.inputs.{name}");
-            let p = Prior::from_knowledge(&field, k).map_err(|e| ScenarioError::invalid(file, field.clone(), format!("{k:?}"), e.to_string()))?;
+            let p = Prior::from_knowledge(&field, k)
+                .map_err(|e| ScenarioError::invalid(file, field.clone(), format!("{k:?}"), e.to_string()))?;
             let positive = match p {
                 Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. } => lo > 0.0,
                 Prior::Normal { mean, std } => mean - 8.0 * std > 0.0,
             };
             if !positive {
-                return Err(ScenarioError::invalid(file, field, p.describe(), "a prior on positive values only (support min > 0, or mean > 8 std)"));
+                return Err(ScenarioError::invalid(
+                    file,
+                    field,
+                    p.describe(),
+                    "a prior on positive values only (support min > 0, or mean > 8 std)",
+                ));
             }
             out.push((name, p));
         }
@@ -291,7 +303,9 @@ impl Scenario {
     pub fn build_driver(&self, d: &DriverSpec) -> Driver {
         let nominal = nominal_model(&self.plant, self.nominal_atmosphere);
         match d {
-            DriverSpec::SantosCunha { gains } => Driver::Controller(Box::new(SantosCunha::try_new(nominal, gains.clone()).expect("validated"))),
+            DriverSpec::SantosCunha { gains } => {
+                Driver::Controller(Box::new(SantosCunha::try_new(nominal, gains.clone()).expect("validated")))
+            }
             DriverSpec::OpenLoop { steps } => Driver::OpenLoop(RotorSchedule { base_rad_s: hover_trim(&nominal), steps: steps.clone() }),
         }
     }
@@ -300,7 +314,9 @@ impl Scenario {
     pub fn build_reference(&self) -> Reference {
         match &self.reference {
             None => Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 },
-            Some(ReferenceSpec::Point { position_m, heading_rad }) => Reference::Point { position_g: Vec3::from(*position_m), heading_rad: *heading_rad },
+            Some(ReferenceSpec::Point { position_m, heading_rad }) => {
+                Reference::Point { position_g: Vec3::from(*position_m), heading_rad: *heading_rad }
+            }
             Some(ReferenceSpec::Waypoints { start_m, speed_m_s, waypoints, heading_rad }) => {
                 Reference::Waypoints(WaypointPath::new(Vec3::from(*start_m), waypoints, *speed_m_s, *heading_rad))
             }
@@ -328,7 +344,11 @@ impl Scenario {
 
 fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError> {
     let finite3 = |field: String, v: &[f64; 3]| {
-        if v.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(ScenarioError::invalid(file, field, format!("{v:?}"), "three finite numbers")) }
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(ScenarioError::invalid(file, field, format!("{v:?}"), "three finite numbers"))
+        }
     };
     match r {
         ReferenceSpec::Point { position_m, heading_rad } => {

@@ -16,7 +16,20 @@ use serde::Serialize;
 
 /// The per-time variables of `stats.csv`, in order (spec "Output files").
 pub const STAT_VARS: [&str; 14] = [
-    "x", "y", "z", "roll", "pitch", "yaw", "roll_err", "pitch_err", "yaw_err", "thrust_cmd", "torque_cmd_x", "torque_cmd_y", "torque_cmd_z", "lift",
+    "x",
+    "y",
+    "z",
+    "roll",
+    "pitch",
+    "yaw",
+    "roll_err",
+    "pitch_err",
+    "yaw_err",
+    "thrust_cmd",
+    "torque_cmd_x",
+    "torque_cmd_y",
+    "torque_cmd_z",
+    "lift",
 ];
 
 /// One realization's inputs.
@@ -130,7 +143,8 @@ impl Study {
         let priors = scenario.priors(file)?;
         let seed = opts.seed.unwrap_or(uq.seed);
         let (inputs, sampler): (Vec<RealizationInput>, String) = if let Some(list) = &opts.samples_from {
-            let inputs = list.iter().enumerate().map(|(index, &(t, p))| RealizationInput { index, temperature_k: t, pressure_pa: p }).collect();
+            let inputs =
+                list.iter().enumerate().map(|(index, &(t, p))| RealizationInput { index, temperature_k: t, pressure_pa: p }).collect();
             (inputs, "file".to_string())
         } else {
             let n = opts.samples.unwrap_or(uq.samples);
@@ -138,7 +152,8 @@ impl Study {
                 return Err(ScenarioError::invalid(file, "--samples", 0, "an integer >= 1"));
             }
             let kind = opts.sampler.unwrap_or(uq.sampler);
-            let design = Design::try_new(kind, seed, n, priors.len()).map_err(|e| ScenarioError::invalid(file, "uq.sampler", kind.name(), e.to_string()))?;
+            let design = Design::try_new(kind, seed, n, priors.len())
+                .map_err(|e| ScenarioError::invalid(file, "uq.sampler", kind.name(), e.to_string()))?;
             let mut u = vec![0.0; priors.len()];
             let inputs = (0..n)
                 .map(|index| {
@@ -195,7 +210,11 @@ impl Study {
         let mut controllers: Vec<ControllerResult> = self
             .drivers
             .iter()
-            .map(|(name, _)| ControllerResult { name: name.clone(), stats: TimeSeriesStats::new(times.len(), nv, self.mode), summaries: Vec::new() })
+            .map(|(name, _)| ControllerResult {
+                name: name.clone(),
+                stats: TimeSeriesStats::new(times.len(), nv, self.mode),
+                summaries: Vec::new(),
+            })
             .collect();
         let total = range.len();
         let first = range.start;
@@ -260,9 +279,20 @@ impl Study {
                     let c = s.control.expect("controller");
                     let a = s.attitude.as_vector();
                     record.extend_from_slice(&[
-                        s.position_g.x, s.position_g.y, s.position_g.z, a.x, a.y, a.z,
-                        c.attitude_error_rad.x, c.attitude_error_rad.y, c.attitude_error_rad.z,
-                        c.thrust_n, c.torque_b_nm.x, c.torque_b_nm.y, c.torque_b_nm.z, s.lift_n,
+                        s.position_g.x,
+                        s.position_g.y,
+                        s.position_g.z,
+                        a.x,
+                        a.y,
+                        a.z,
+                        c.attitude_error_rad.x,
+                        c.attitude_error_rad.y,
+                        c.attitude_error_rad.z,
+                        c.thrust_n,
+                        c.torque_b_nm.x,
+                        c.torque_b_nm.y,
+                        c.torque_b_nm.z,
+                        s.lift_n,
                     ]);
                     r2.push(s.position_g.norm_squared());
                     a2.push(a.norm_squared());

@@ -64,14 +64,7 @@ impl SimConfig {
             return err("t_final_s", t_final_s, "a positive integer multiple of output_interval_s");
         };
         let output_stride = out_periods * substeps;
-        Ok(SimConfig {
-            t_final_s,
-            control_period_s,
-            substeps,
-            output_interval_s,
-            n_steps: n_out * output_stride,
-            output_stride,
-        })
+        Ok(SimConfig { t_final_s, control_period_s, substeps, output_interval_s, n_steps: n_out * output_stride, output_stride })
     }
 
     /// The paper's timing: 60 s, 1 kHz control, one RK4 substep (dt = 1 ms), output every 10 ms.
@@ -189,7 +182,14 @@ const DIVERGED_POSITION_M: f64 = 1.0e5;
 const DIVERGED_RATE_RAD_S: f64 = 1.0e3;
 
 /// Runs the loop from `x0`, handing each output sample to `observe`.
-pub fn run(plant: &AirshipModel, driver: &mut Driver, reference: &Reference, cfg: &SimConfig, x0: AirshipState, mut observe: impl FnMut(&Sample)) -> RunReport {
+pub fn run(
+    plant: &AirshipModel,
+    driver: &mut Driver,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState,
+    mut observe: impl FnMut(&Sample),
+) -> RunReport {
     if let Driver::Controller(c) = driver {
         c.reset();
     }
@@ -208,7 +208,12 @@ pub fn run(plant: &AirshipModel, driver: &mut Driver, reference: &Reference, cfg
             let r = reference.sample(t);
             match driver {
                 Driver::Controller(c) => {
-                    let m = Measurement { position_g: x.position_g, velocity_g: x.velocity_g, attitude: x.attitude, angular_velocity_b: x.angular_velocity_b };
+                    let m = Measurement {
+                        position_g: x.position_g,
+                        velocity_g: x.velocity_g,
+                        attitude: x.attitude,
+                        angular_velocity_b: x.angular_velocity_b,
+                    };
                     let out = c.update(t, &m, &r);
                     hold = out.rotor_commands_rad_s;
                     if !last {

@@ -72,7 +72,7 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
             }
             let window_end = ramps[i + 1..].iter().find(|r| (r.3[a] - r.2[a]).abs() > 1e-12).map_or(t_f, |r| r.0);
             let dir = (p1[a] - p0[a]).signum();
-            let at_end = samples.iter().filter(|s| s.t_s <= *t1 + 1e-9).next_back();
+            let at_end = samples.iter().rfind(|s| s.t_s <= *t1 + 1e-9);
             let ramp_error_m = at_end.map_or(f64::NAN, |s| s.reference_g.map_or(p1[a], |r| r[a]) - s.position_g[a]);
             let mut overshoot: f64 = 0.0;
             let mut last_out: Option<f64> = None;
@@ -90,7 +90,14 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
                 Some(t) if t >= last_t - 1e-9 => None,
                 Some(t) => Some(t - t1),
             };
-            out.push(RampMetrics { axis: AXES[a], t_start_s: *t0, t_end_s: *t1, ramp_error_m, overshoot_m: overshoot, settling_time_5cm_s: settling });
+            out.push(RampMetrics {
+                axis: AXES[a],
+                t_start_s: *t0,
+                t_end_s: *t1,
+                ramp_error_m,
+                overshoot_m: overshoot,
+                settling_time_5cm_s: settling,
+            });
         }
     }
     let max_incl = samples

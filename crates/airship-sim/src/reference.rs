@@ -114,10 +114,8 @@ mod tests {
 
     #[test]
     fn paper_path_timing() {
-        let wps: Vec<Waypoint> = [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]]
-            .iter()
-            .map(|p| Waypoint { position_m: *p, hold_s: 0.0 })
-            .collect();
+        let wps: Vec<Waypoint> =
+            [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]].iter().map(|p| Waypoint { position_m: *p, hold_s: 0.0 }).collect();
         let r = Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0));
         assert_eq!(r.sample(0.0).position_g, Vec3::zeros());
         assert!((r.sample(5.0).position_g - Vec3::new(0.0, 0.0, 2.5)).norm() < 1e-12);

@@ -2,9 +2,9 @@
 //! Point `i` is a function of `(seed, i)` (and, for LHS, of `n`), so a study is
 //! reproducible whatever the thread count, and can be split into shards.
 
+use crate::UqError;
 use crate::rng::{realization_rng, study_rng};
 use crate::sobol::{MAX_DIM, Sobol};
-use crate::UqError;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 

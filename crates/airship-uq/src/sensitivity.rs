@@ -36,7 +36,14 @@ fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f6
 /// Sobol' indices of `model` over the unit cube `[0,1)^dim` (map to your priors inside
 /// `model`), from `n` base points, with `bootstrap` resamples for intervals at `level`.
 /// `dim <= 8` (the Sobol' design uses 2 dim dimensions).
-pub fn sobol_indices(dim: usize, n: usize, seed: u64, bootstrap: usize, level: f64, model: impl Fn(&[f64]) -> f64 + Sync) -> Option<SobolIndices> {
+pub fn sobol_indices(
+    dim: usize,
+    n: usize,
+    seed: u64,
+    bootstrap: usize,
+    level: f64,
+    model: impl Fn(&[f64]) -> f64 + Sync,
+) -> Option<SobolIndices> {
     if dim == 0 || 2 * dim > MAX_DIM || n < 2 {
         return None;
     }

@@ -90,12 +90,7 @@ impl Kll {
 
     /// Approximate `p`-quantile: the smallest kept value whose weighted rank reaches `p n`.
     pub fn quantile(&self, p: f64) -> f64 {
-        let mut items: Vec<(f32, u64)> = self
-            .levels
-            .iter()
-            .enumerate()
-            .flat_map(|(h, l)| l.iter().map(move |&x| (x, 1u64 << h)))
-            .collect();
+        let mut items: Vec<(f32, u64)> = self.levels.iter().enumerate().flat_map(|(h, l)| l.iter().map(move |&x| (x, 1u64 << h))).collect();
         if items.is_empty() {
             return f64::NAN;
         }

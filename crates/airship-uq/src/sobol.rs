@@ -66,7 +66,7 @@ pub struct Sobol {
 impl Sobol {
     /// Unscrambled sequence. `dim <= MAX_DIM`.
     pub fn new(dim: usize) -> Option<Self> {
-        (dim >= 1 && dim <= MAX_DIM).then(|| Sobol { dirs: (0..dim).map(direction_numbers).collect(), scramble_seed: None })
+        (1..=MAX_DIM).contains(&dim).then(|| Sobol { dirs: (0..dim).map(direction_numbers).collect(), scramble_seed: None })
     }
     /// Owen-scrambled sequence with the given seed.
     pub fn scrambled(dim: usize, seed: u64) -> Option<Self> {

@@ -12,10 +12,8 @@ fn driver() -> Driver {
 }
 
 fn paper_reference() -> Reference {
-    let wps: Vec<Waypoint> = [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]]
-        .iter()
-        .map(|p| Waypoint { position_m: *p, hold_s: 0.0 })
-        .collect();
+    let wps: Vec<Waypoint> =
+        [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]].iter().map(|p| Waypoint { position_m: *p, hold_s: 0.0 }).collect();
     Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0))
 }
 

@@ -1,0 +1,93 @@
+//! The Monte Carlo study (issue 4 acceptance): reproducibility, replay, the closed-form
+//! lift mean, variance reduction of LHS and Sobol' over plain MC.
+
+use airship_scenario::study::{STAT_VARS, Study, StudyOptions, StudyResult};
+use airship_scenario::Scenario;
+use airship_system_tests::scenario;
+use airship_uq::SamplerKind;
+
+fn short(mut s: Scenario, t_final_s: f64) -> Scenario {
+    s.simulation.t_final_s = t_final_s;
+    s
+}
+
+fn run(s: &Scenario, opts: &StudyOptions) -> StudyResult {
+    Study::new(s, "test", opts).unwrap().run(None, |_, _| {}, || false)
+}
+
+fn bits(r: &StudyResult) -> Vec<u64> {
+    let c = &r.controllers[0];
+    let mut v = Vec::new();
+    for t in 0..r.times.len() {
+        for k in 0..STAT_VARS.len() {
+            let m = c.stats.moments(t, k);
+            v.extend([m.mean(), m.std(), m.min, m.max].map(f64::to_bits));
+            v.extend(c.stats.quantiles(t, k, &[0.025, 0.975]).into_iter().map(f64::to_bits));
+        }
+    }
+    v
+}
+
+#[test]
+fn stats_are_bit_identical_for_one_and_two_threads() {
+    let s = short(scenario("paper_uq"), 12.0);
+    let one = run(&s, &StudyOptions { samples: Some(9), threads: 1, ..Default::default() });
+    let two = run(&s, &StudyOptions { samples: Some(9), threads: 2, ..Default::default() });
+    assert_eq!(one.completed, 9);
+    assert_eq!(bits(&one), bits(&two));
+}
+
+#[test]
+fn replaying_the_realized_inputs_reproduces_the_stats() {
+    let s = short(scenario("paper_uq"), 12.0);
+    let opts = StudyOptions { samples: Some(6), threads: 2, ..Default::default() };
+    let study = Study::new(&s, "test", &opts).unwrap();
+    let list: Vec<(f64, f64)> = study.inputs().iter().map(|i| (i.temperature_k, i.pressure_pa)).collect();
+    let first = study.run(None, |_, _| {}, || false);
+    let replay = run(&s, &StudyOptions { samples_from: Some(list), threads: 1, ..Default::default() });
+    assert_eq!(bits(&first), bits(&replay));
+}
+
+/// `E[F^b] = V g E[P] E[1/T] / R_air` for independent uniforms, `E[1/T] = ln(T2/T1)/(T2 - T1)`.
+fn lift_mean_closed_form() -> f64 {
+    let (t1, t2) = (273.15f64, 313.15f64);
+    let (p1, p2) = (0.7739 * 101325.0, 101325.0);
+    5.3 * 9.81 * 0.5 * (p1 + p2) * ((t2 / t1).ln() / (t2 - t1)) / 286.9
+}
+
+fn lift_t0(r: &StudyResult) -> Vec<f64> {
+    let v = STAT_VARS.iter().position(|n| *n == "lift").unwrap();
+    r.controllers[0].stats.values(0, v).unwrap().to_vec()
+}
+
+#[test]
+fn lift_mean_matches_closed_form_within_three_standard_errors() {
+    let s = short(scenario("paper_uq"), 0.01);
+    let r = run(&s, &StudyOptions { samples: Some(1000), threads: 2, ..Default::default() });
+    let lift = lift_t0(&r);
+    assert_eq!(lift.len(), 1000);
+    let exact = lift_mean_closed_form();
+    let ci = airship_uq::mean_interval(&lift, 0.95);
+    let se = (ci.hi - ci.lo) / (2.0 * 1.959963984540054);
+    assert!((ci.estimate - exact).abs() < 3.0 * se, "mean {} vs {exact}, se {se}", ci.estimate);
+    assert!(ci.contains(exact), "{ci:?} vs {exact}");
+}
+
+#[test]
+fn lhs_and_sobol_beat_plain_monte_carlo_on_the_lift_mean() {
+    let s = short(scenario("paper_uq"), 0.01);
+    let exact = lift_mean_closed_form();
+    let rmse = |kind: SamplerKind| {
+        let se: f64 = (0..20u64)
+            .map(|rep| {
+                let r = run(&s, &StudyOptions { samples: Some(256), seed: Some(1000 + rep), sampler: Some(kind), threads: 2, ..Default::default() });
+                let l = lift_t0(&r);
+                (l.iter().sum::<f64>() / l.len() as f64 - exact).powi(2)
+            })
+            .sum();
+        (se / 20.0).sqrt()
+    };
+    let (mc, lhs, sobol) = (rmse(SamplerKind::Mc), rmse(SamplerKind::Lhs), rmse(SamplerKind::Sobol));
+    eprintln!("lift-mean RMSE over 20 replicates, n = 256: MC {mc:.4e}, LHS {lhs:.4e} (ratio {:.3}), Sobol {sobol:.4e} (ratio {:.3})", lhs / mc, sobol / mc);
+    assert!(lhs < mc && sobol < mc);
+}

@@ -1,0 +1,225 @@
+//! `cargo xtask` — the project's tasks, as a plain binary with no dependencies.
+//!
+//! - `cargo xtask uq [ARGS...]`: builds the CLI in release and runs the paper's study
+//!   (built-in `paper_uq`, or `--scenario NAME|FILE`), outputs under `target/uq/<name>/`.
+//! - `cargo xtask converge [--max N] [--scenario S]`: runs the study with N realizations
+//!   (default 400) and reports the n from which delta_p and delta_a stay within 1% of
+//!   their final value; fails if either only settles in the last quarter.
+//! - `cargo xtask bench [--quick]`: runs the criterion benchmarks and writes `target/bench.json`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+}
+
+fn run(cmd: &mut Command) -> Result<(), String> {
+    let status = cmd.status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed with {status}")) }
+}
+
+fn build_cli() -> Result<PathBuf, String> {
+    run(Command::new(cargo()).current_dir(root()).args(["build", "--quiet", "--release", "-p", "airship-cli"]))?;
+    Ok(root().join("target/release/airship"))
+}
+
+/// Splits `--scenario X` out of `args`; returns (scenario, rest).
+fn take_scenario(args: &[String], default: &str) -> (String, Vec<String>) {
+    let mut scenario = default.to_string();
+    let mut rest = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if a == "--scenario" {
+            if let Some(s) = it.next() {
+                scenario = s.clone();
+            }
+        } else {
+            rest.push(a.clone());
+        }
+    }
+    (scenario, rest)
+}
+
+fn out_dir(scenario: &str) -> PathBuf {
+    let stem = Path::new(scenario).file_stem().map_or("study".into(), |s| s.to_string_lossy().to_string());
+    root().join("target/uq").join(stem)
+}
+
+fn uq(args: &[String]) -> Result<(), String> {
+    let (scenario, rest) = take_scenario(args, "paper_uq");
+    let bin = build_cli()?;
+    let out = out_dir(&scenario);
+    run(Command::new(bin).arg("uq").arg(&scenario).arg("--out").arg(&out).args(rest))?;
+    println!("report: {}", out.join("report.html").display());
+    Ok(())
+}
+
+fn settled_at(d: &[f64], tol: f64) -> usize {
+    let last = *d.last().expect("non-empty");
+    let mut n = d.len();
+    for (i, v) in d.iter().enumerate().rev() {
+        if ((v - last) / last).abs() > tol {
+            break;
+        }
+        n = i + 1;
+    }
+    n
+}
+
+fn converge(args: &[String]) -> Result<(), String> {
+    let (scenario, rest) = take_scenario(args, "paper_uq");
+    let mut max = 400usize;
+    let mut extra = Vec::new();
+    let mut it = rest.iter();
+    while let Some(a) = it.next() {
+        if a == "--max" {
+            max = it.next().and_then(|s| s.parse().ok()).ok_or("--max needs a positive integer")?;
+        } else {
+            extra.push(a.clone());
+        }
+    }
+    let bin = build_cli()?;
+    let out = out_dir(&scenario).join("converge");
+    run(Command::new(bin).args(["uq", &scenario, "--quiet", "--samples", &max.to_string(), "--out"]).arg(&out).args(extra))?;
+    let text = std::fs::read_to_string(out.join("convergence.csv")).map_err(|e| format!("convergence.csv: {e}"))?;
+    let (mut dp, mut da) = (Vec::new(), Vec::new());
+    for line in text.lines().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+        dp.push(f[1]);
+        da.push(f[2]);
+    }
+    if dp.is_empty() {
+        return Err("no successful realization".into());
+    }
+    let n = dp.len();
+    println!("{:>8} {:>14} {:>14}", "n", "delta_p", "delta_a");
+    let mut k = 1;
+    while k <= n {
+        println!("{k:>8} {:>14.6} {:>14.8}", dp[k - 1], da[k - 1]);
+        k *= 2;
+    }
+    if (k / 2) != n {
+        println!("{n:>8} {:>14.6} {:>14.8}", dp[n - 1], da[n - 1]);
+    }
+    let (np, na) = (settled_at(&dp, 0.01), settled_at(&da, 0.01));
+    println!("delta_p stays within 1% of its final value from n = {np}; delta_a from n = {na} (of {n})");
+    println!("paper (Fig. 10): both converge after about 50 realizations");
+    if np > 3 * n / 4 || na > 3 * n / 4 {
+        return Err(format!("not converged: a metric settles only in the last quarter of {n} realizations; rerun with a larger --max"));
+    }
+    Ok(())
+}
+
+fn bench(args: &[String]) -> Result<(), String> {
+    let quick = args.iter().any(|a| a == "--quick");
+    let mut cmd = Command::new(cargo());
+    cmd.current_dir(root()).args(["bench", "--workspace", "--benches", "--"]);
+    if quick {
+        cmd.args(["--warm-up-time", "0.2", "--measurement-time", "0.5", "--sample-size", "10"]);
+    }
+    run(&mut cmd)?;
+    let crit = root().join("target/criterion");
+    let mut rows = Vec::new();
+    collect_estimates(&crit, &crit, &mut rows);
+    rows.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut json = String::from("{\n  \"benchmarks\": [\n");
+    println!("{:<48} {:>14} {:>16} {:>22}", "benchmark", "median", "steps/s", "realization-steps/s/core");
+    for (i, (name, median_ns)) in rows.iter().enumerate() {
+        let steps = steps_of(name);
+        let rate = steps.map(|s| s as f64 / (median_ns * 1e-9));
+        let per_core = rate.map(|r| if name.contains("threads2") { r / 2.0 } else { r });
+        println!(
+            "{name:<48} {:>14} {:>16} {:>22}",
+            human(*median_ns),
+            rate.map_or("-".into(), |r| format!("{r:.3e}")),
+            per_core.map_or("-".into(), |r| format!("{r:.3e}"))
+        );
+        json.push_str(&format!(
+            "    {{\"name\": \"{name}\", \"median_ns\": {median_ns}, \"steps\": {}, \"steps_per_s\": {}, \"steps_per_s_per_core\": {}}}{}\n",
+            steps.map_or("null".into(), |s| s.to_string()),
+            rate.map_or("null".into(), |r| format!("{r}")),
+            per_core.map_or("null".into(), |r| format!("{r}")),
+            if i + 1 < rows.len() { "," } else { "" }
+        ));
+    }
+    json.push_str("  ]\n}\n");
+    let path = root().join("target/bench.json");
+    std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// RK4 steps done by one iteration of a benchmark, from its name (`..._steps<N>...`).
+fn steps_of(name: &str) -> Option<u64> {
+    let i = name.find("steps")?;
+    let digits: String = name[i + 5..].chars().take_while(|c| c.is_ascii_digit()).collect();
+    digits.parse().ok()
+}
+
+fn human(ns: f64) -> String {
+    if ns < 1e3 {
+        format!("{ns:.1} ns")
+    } else if ns < 1e6 {
+        format!("{:.2} µs", ns / 1e3)
+    } else if ns < 1e9 {
+        format!("{:.2} ms", ns / 1e6)
+    } else {
+        format!("{:.3} s", ns / 1e9)
+    }
+}
+
+fn collect_estimates(base: &Path, dir: &Path, rows: &mut Vec<(String, f64)>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            let est = p.join("new/estimates.json");
+            if est.exists() {
+                if let Ok(text) = std::fs::read_to_string(&est)
+                    && let Some(m) = median_of(&text)
+                {
+                    let name = p.strip_prefix(base).map_or(p.display().to_string(), |r| r.display().to_string());
+                    rows.push((name, m));
+                }
+            } else if p.file_name().is_some_and(|n| n != "report") {
+                collect_estimates(base, &p, rows);
+            }
+        }
+    }
+}
+
+/// The median point estimate (ns) in a criterion `estimates.json`.
+fn median_of(text: &str) -> Option<f64> {
+    let i = text.find("\"median\"")?;
+    let rest = &text[i..];
+    let j = rest.find("\"point_estimate\":")? + "\"point_estimate\":".len();
+    let num: String =
+        rest[j..].chars().skip_while(|c| c.is_whitespace()).take_while(|c| c.is_ascii_digit() || ".eE+-".contains(*c)).collect();
+    num.parse().ok()
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (task, rest) = args.split_first().map_or(("help", &[][..]), |(t, r)| (t.as_str(), r));
+    let result = match task {
+        "uq" => uq(rest),
+        "converge" => converge(rest),
+        "bench" => bench(rest),
+        _ => {
+            eprintln!("usage: cargo xtask <uq [--scenario S] [airship uq args...] | converge [--max N] [--scenario S] | bench [--quick]>");
+            return ExitCode::from(if task == "help" || task == "--help" { 0 } else { 2 });
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask {task}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
