@@ -27,7 +27,10 @@ fn dependencies_point_one_way() {
     for (pkg, bad) in forbidden {
         let tree = deps_of(pkg);
         for b in *bad {
-            assert!(!tree.lines().skip(1).any(|l| l.starts_with(b.trim()) && l[b.trim().len()..].starts_with(' ')), "{pkg} depends on {b}:\n{tree}");
+            assert!(
+                !tree.lines().skip(1).any(|l| l.starts_with(b.trim()) && l[b.trim().len()..].starts_with(' ')),
+                "{pkg} depends on {b}:\n{tree}"
+            );
         }
     }
 }

@@ -1,8 +1,8 @@
 //! The Monte Carlo study (issue 4 acceptance): reproducibility, replay, the closed-form
 //! lift mean, variance reduction of LHS and Sobol' over plain MC.
 
-use airship_scenario::study::{STAT_VARS, Study, StudyOptions, StudyResult};
 use airship_scenario::Scenario;
+use airship_scenario::study::{STAT_VARS, Study, StudyOptions, StudyResult};
 use airship_system_tests::scenario;
 use airship_uq::SamplerKind;
 
@@ -80,7 +80,10 @@ fn lhs_and_sobol_beat_plain_monte_carlo_on_the_lift_mean() {
     let rmse = |kind: SamplerKind| {
         let se: f64 = (0..20u64)
             .map(|rep| {
-                let r = run(&s, &StudyOptions { samples: Some(256), seed: Some(1000 + rep), sampler: Some(kind), threads: 2, ..Default::default() });
+                let r = run(
+                    &s,
+                    &StudyOptions { samples: Some(256), seed: Some(1000 + rep), sampler: Some(kind), threads: 2, ..Default::default() },
+                );
                 let l = lift_t0(&r);
                 (l.iter().sum::<f64>() / l.len() as f64 - exact).powi(2)
             })
@@ -88,6 +91,10 @@ fn lhs_and_sobol_beat_plain_monte_carlo_on_the_lift_mean() {
         (se / 20.0).sqrt()
     };
     let (mc, lhs, sobol) = (rmse(SamplerKind::Mc), rmse(SamplerKind::Lhs), rmse(SamplerKind::Sobol));
-    eprintln!("lift-mean RMSE over 20 replicates, n = 256: MC {mc:.4e}, LHS {lhs:.4e} (ratio {:.3}), Sobol {sobol:.4e} (ratio {:.3})", lhs / mc, sobol / mc);
+    eprintln!(
+        "lift-mean RMSE over 20 replicates, n = 256: MC {mc:.4e}, LHS {lhs:.4e} (ratio {:.3}), Sobol {sobol:.4e} (ratio {:.3})",
+        lhs / mc,
+        sobol / mc
+    );
     assert!(lhs < mc && sobol < mc);
 }

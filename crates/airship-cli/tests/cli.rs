@@ -1,0 +1,129 @@
+//! The `airship` command as a user runs it: files written, bits reproduced, bad input refused.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_airship"))
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(o: Output) -> Output {
+    assert!(o.status.success(), "stdout {}\nstderr {}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+#[test]
+fn open_loop_writes_the_spec_timeseries() {
+    let out = tmp("open_loop");
+    ok(bin()
+        .args(["simulate", "--quiet"])
+        .arg(root().join("scenarios/open_loop_rotor_step.json"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap());
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2002, "2001 rows plus header");
+    assert!(lines[0].starts_with("t,x,y,z,x_ref,y_ref,z_ref,roll,pitch,yaw,roll_err"));
+    let last: Vec<&str> = lines[2001].split(',').collect();
+    assert_eq!(last.len(), 24);
+    assert_eq!(last[0], "20.0");
+    // open loop: reference, error and command columns empty
+    for i in [4, 5, 6, 10, 11, 12, 13, 14, 15, 16] {
+        assert_eq!(last[i], "", "column {i}");
+    }
+    // rotors 1 and 2 were spun up for 2 s: the vehicle climbed and pitched
+    let z: f64 = last[3].parse().unwrap();
+    assert!(z.abs() > 1e-3);
+}
+
+#[test]
+fn simulate_writes_summary_and_figures() {
+    let out = tmp("nominal");
+    ok(bin().args(["simulate", "paper_nominal", "--quiet", "--out"]).arg(&out).output().unwrap());
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["outcome"], "completed");
+    assert_eq!(summary["steps"], 60000);
+    assert_eq!(summary["ramps"].as_array().unwrap().len(), 3);
+    for f in ["fig06_position.svg", "fig07_attitude.svg", "fig08_thrust.svg", "fig09_torque.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("<polyline"), "{f}");
+    }
+}
+
+/// A short version of the paper study (8 realizations, 8 s) as a file.
+fn short_study(dir: &Path) -> PathBuf {
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root().join("scenarios/paper_uq.json")).unwrap()).unwrap();
+    v["simulation"]["t_final_s"] = 8.0.into();
+    v["uq"]["samples"] = 8.into();
+    let p = dir.join("short.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    p
+}
+
+#[test]
+fn uq_is_reproducible_across_threads_and_replays() {
+    let dir = tmp("uq");
+    let scen = short_study(&dir);
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        ok(bin().arg("uq").arg(&scen).arg("--quiet").arg("--out").arg(&out).args(extra).output().unwrap());
+        out
+    };
+    let a = run("t1", &["--threads", "1"]);
+    let b = run("t2", &["--threads", "2"]);
+    let stats = |d: &Path| std::fs::read(d.join("stats.csv")).unwrap();
+    assert_eq!(stats(&a), stats(&b), "stats.csv differs between 1 and 2 threads");
+    let samples = a.join("samples.csv");
+    let c = run("replay", &["--samples-from", samples.to_str().unwrap(), "--threads", "2"]);
+    assert_eq!(stats(&a), stats(&c), "replay from samples.csv differs");
+    for f in ["convergence.csv", "summary.json", "report.html", "fig10_convergence.svg", "fig15_lift.svg"] {
+        assert!(a.join(f).exists(), "{f}");
+    }
+    let conv = std::fs::read_to_string(a.join("convergence.csv")).unwrap();
+    assert_eq!(conv.lines().count(), 9);
+    let report = std::fs::read_to_string(a.join("report.html")).unwrap();
+    assert!(report.contains("<svg") && report.contains("Provenance"));
+}
+
+#[test]
+fn bad_input_exits_2_naming_file_and_field() {
+    let dir = tmp("bad");
+    let p = dir.join("bad.json");
+    let text = std::fs::read_to_string(root().join("scenarios/paper_nominal.json"))
+        .unwrap()
+        .replace("\"semi_minor_axis_m\": 0.8", "\"semi_minor_axis_m\": 2.0");
+    std::fs::write(&p, text).unwrap();
+    let o = bin().arg("validate").arg(&p).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.json") && err.contains("plant.semi_minor_axis_m"), "{err}");
+}
+
+#[test]
+fn list_show_and_version() {
+    let o = ok(bin().arg("list").output().unwrap());
+    let list = String::from_utf8_lossy(&o.stdout);
+    for name in ["paper_uq", "paper_nominal", "open_loop_rotor_step"] {
+        assert!(list.contains(name));
+    }
+    let o = ok(bin().args(["show", "paper_nominal"]).output().unwrap());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["name"], "paper_nominal");
+    let o = bin().args(["show", "nope"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let o = ok(bin().arg("--version").output().unwrap());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("git"));
+}
