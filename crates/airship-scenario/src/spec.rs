@@ -217,6 +217,14 @@ impl Scenario {
             _ => {}
         }
         if let Some(uq) = &self.uq {
+            if matches!(self.driver, DriverSpec::OpenLoop { .. }) {
+                return Err(ScenarioError::invalid(
+                    file,
+                    "driver.type",
+                    "open_loop",
+                    "a controller (santos_cunha) when the scenario has a uq block",
+                ));
+            }
             if uq.samples == 0 {
                 return Err(ScenarioError::invalid(file, "uq.samples", 0, "an integer >= 1"));
             }

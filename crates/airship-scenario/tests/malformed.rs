@@ -1,0 +1,158 @@
+//! The malformed-scenario suite: each broken scenario is refused at load time with a
+//! message naming the file, the field path and the allowed range (or the line and
+//! column of a syntax error). None may panic.
+
+use airship_scenario::{Scenario, ScenarioError};
+use serde_json::Value;
+
+fn base() -> Value {
+    serde_json::from_str(include_str!("../../../scenarios/paper_uq.json")).unwrap()
+}
+
+fn set(v: &mut Value, path: &str, x: Value) {
+    let mut cur = v;
+    let parts: Vec<&str> = path.split('.').collect();
+    for p in &parts[..parts.len() - 1] {
+        cur = match p.parse::<usize>() {
+            Ok(i) => &mut cur[i],
+            Err(_) => &mut cur[*p],
+        };
+    }
+    let last = parts[parts.len() - 1];
+    match last.parse::<usize>() {
+        Ok(i) => cur[i] = x,
+        Err(_) => cur[last] = x,
+    }
+}
+
+fn remove(v: &mut Value, path: &str) {
+    let (parent, key) = path.rsplit_once('.').unwrap_or(("", path));
+    let mut cur = v;
+    for p in parent.split('.').filter(|p| !p.is_empty()) {
+        cur = &mut cur[p];
+    }
+    cur.as_object_mut().unwrap().remove(key);
+}
+
+fn refused(text: &str) -> String {
+    match std::panic::catch_unwind(|| Scenario::from_json("case.json", text)) {
+        Ok(Ok(_)) => panic!("accepted:\n{text}"),
+        Ok(Err(e)) => {
+            let m = e.to_string();
+            assert!(m.starts_with("case.json"), "message does not name the file: {m}");
+            m
+        }
+        Err(_) => panic!("panicked on:\n{text}"),
+    }
+}
+
+/// (what to change, new value, substrings the message must contain)
+fn cases() -> Vec<(&'static str, Value, &'static [&'static str])> {
+    use serde_json::json;
+    vec![
+        ("plant.empty_mass_kg", json!(-1.0), &["plant.empty_mass_kg", "> 0"]),
+        ("plant.volume_m3", json!(0.0), &["plant.volume_m3", "> 0"]),
+        ("plant.semi_minor_axis_m", json!(1.5), &["plant.semi_minor_axis_m", "oblate"]),
+        ("plant.semi_major_axis_m", json!(-1.25), &["plant.semi_major_axis_m", "> 0"]),
+        ("plant.inertia_kg_m2", json!([2.0, -1.0, 2.0]), &["plant.inertia_kg_m2[1]", "> 0"]),
+        ("plant.inertia_kg_m2", json!([2.0, 2.0]), &["plant.inertia_kg_m2", "length 3"]),
+        ("plant.rotor_time_constant_s", json!(0.0), &["plant.rotor_time_constant_s", "> 0"]),
+        ("plant.thrust_coeff_n_per_rad2_s2", json!(0.0), &["plant.thrust_coeff_n_per_rad2_s2", "> 0"]),
+        ("plant.rotor_speed_max_rad_s", json!(-5.0), &["plant.rotor_speed_max_rad_s", "> 0"]),
+        ("plant.gravity_m_s2", json!("9.81"), &["plant.gravity_m_s2", "invalid type"]),
+        ("plant.added_mass_rotational", json!("fancy"), &["plant.added_mass_rotational", "paper_eq25"]),
+        ("plant.mass_kg", json!(3.0), &["plant", "unknown field `mass_kg`"]),
+        ("atmosphere.temperature_k", json!(-10.0), &["atmosphere.temperature_k", "> 0"]),
+        ("nominal_atmosphere.pressure_pa", json!(0.0), &["nominal_atmosphere.pressure_pa", "> 0"]),
+        ("simulation.t_final_s", json!(0.0), &["simulation.t_final_s", "> 0"]),
+        ("simulation.t_final_s", json!(-60.0), &["simulation.t_final_s", "> 0"]),
+        ("simulation.control_period_s", json!(0.0), &["simulation.control_period_s", "> 0"]),
+        ("simulation.substeps", json!(0), &["simulation.substeps", "1..="]),
+        ("simulation.substeps", json!(-1), &["simulation.substeps", "invalid value"]),
+        ("simulation.output_interval_s", json!(0.0015), &["simulation.output_interval_s", "multiple of control_period_s"]),
+        ("simulation.t_final_s", json!(60.005), &["simulation.t_final_s", "multiple of output_interval_s"]),
+        ("simulation.dt", json!(0.001), &["simulation", "unknown field `dt`"]),
+        ("driver.type", json!("pid"), &["driver", "unknown variant `pid`"]),
+        ("driver.gains.k1_per_s2", json!([0.5, 0.0, 0.7]), &["driver.gains.k1_per_s2[1]", "> 0"]),
+        ("driver.gains.torque_max_nm", json!([16.3, 14.1, -0.58]), &["driver.gains.torque_max_nm[2]", "> 0"]),
+        ("driver.gains.force_max_n", json!([5.8, -6.0, 54.6]), &["driver.gains.force_max_n[1]", "force_min_n"]),
+        ("driver.gains.force_min_n", json!([-5.8, -5.8, -1.0]), &["driver.gains.force_min_n[2]", "> 0"]),
+        ("driver.gains.max_inclination_deg", json!(95.0), &["driver.gains.max_inclination_deg", "(0, 90)"]),
+        ("reference.speed_m_s", json!(0.0), &["reference.speed_m_s", "> 0"]),
+        ("reference.waypoints.0.hold_s", json!(-1.0), &["reference.waypoints[0].hold_s", ">= 0"]),
+        ("reference.waypoints.1.position_m", json!([1.0, 2.0]), &["reference", "length 3"]),
+        ("reference.type", json!("spiral"), &["reference", "unknown variant `spiral`"]),
+        ("uq.samples", json!(0), &["uq.samples", ">= 1"]),
+        ("uq.sampler", json!("quasi"), &["uq.sampler", "unknown variant `quasi`"]),
+        ("uq.inputs.temperature_k", json!({"support": [313.15, 273.15]}), &["uq.inputs.temperature_k", "min < max"]),
+        ("uq.inputs.temperature_k", json!({"support": [-10.0, 313.15]}), &["uq.inputs.temperature_k", "positive"]),
+        ("uq.inputs.pressure_pa", json!({"support": [0.0, 101325.0]}), &["uq.inputs.pressure_pa", "positive"]),
+        (
+            "uq.inputs.pressure_pa",
+            json!({"support": [78415.0, 101325.0], "mean": 200000.0}),
+            &["uq.inputs.pressure_pa", "inside the support"],
+        ),
+        ("uq.inputs.pressure_pa", json!({"mean": 90000.0, "std": -1.0}), &["uq.inputs.pressure_pa", "std"]),
+        ("uq.inputs.pressure_pa", json!({"std": 100.0}), &["uq.inputs.pressure_pa", "state one of"]),
+        ("uq.inputs.humidity", json!({"support": [0.0, 1.0]}), &["uq.inputs", "unknown field `humidity`"]),
+        ("uq.chunk", json!(0), &["uq.chunk", ">= 1"]),
+    ]
+}
+
+#[test]
+fn every_malformed_scenario_is_refused_with_a_precise_message() {
+    let cases = cases();
+    assert!(cases.len() >= 30);
+    for (path, value, expect) in cases {
+        let mut v = base();
+        set(&mut v, path, value.clone());
+        let m = refused(&serde_json::to_string_pretty(&v).unwrap());
+        for e in expect {
+            assert!(m.contains(e), "case {path} = {value}: message lacks '{e}':\n  {m}");
+        }
+    }
+}
+
+#[test]
+fn syntax_errors_give_line_and_column() {
+    let text = include_str!("../../../scenarios/paper_nominal.json").replacen("\"volume_m3\": 5.3,", "\"volume_m3\": 5.3,,", 1);
+    let m = refused(&text);
+    let line = text.lines().position(|l| l.contains("5.3,,")).unwrap() + 1;
+    assert!(m.starts_with(&format!("case.json:{line}:")), "{m}");
+    let truncated = &include_str!("../../../scenarios/paper_nominal.json")[..200];
+    assert!(refused(truncated).contains("EOF"));
+    assert!(refused("").contains("case.json:1:"));
+    let m = refused("[]");
+    assert!(m.contains("case.json:1:") && m.contains("struct Scenario"), "{m}");
+}
+
+#[test]
+fn missing_required_fields_are_named() {
+    for (path, expect) in
+        [("simulation", "missing field `simulation`"), ("driver", "missing field `driver`"), ("uq.seed", "missing field `seed`")]
+    {
+        let mut v = base();
+        remove(&mut v, path);
+        let m = refused(&serde_json::to_string(&v).unwrap());
+        assert!(m.contains(expect), "{path}: {m}");
+    }
+    let mut v = base();
+    remove(&mut v, "reference");
+    assert!(refused(&serde_json::to_string(&v).unwrap()).contains("reference"));
+}
+
+#[test]
+fn open_loop_study_and_bad_rotor_steps_are_refused() {
+    let ol: Value = serde_json::from_str(include_str!("../../../scenarios/open_loop_rotor_step.json")).unwrap();
+    let mut v = ol.clone();
+    set(&mut v, "driver.steps.0.rotors", serde_json::json!([1, 7]));
+    assert!(refused(&v.to_string()).contains("driver.steps[0].rotors"));
+    let mut v = ol.clone();
+    set(&mut v, "driver.steps.0.end_s", serde_json::json!(0.5));
+    assert!(refused(&v.to_string()).contains("driver.steps[0].end_s"));
+    let mut v = ol;
+    v["uq"] = base()["uq"].clone();
+    assert!(refused(&v.to_string()).contains("driver.type"));
+    let e = Scenario::from_file(std::path::Path::new("/nonexistent/x.json")).unwrap_err();
+    assert!(matches!(e, ScenarioError::Io { .. }) && e.to_string().contains("/nonexistent/x.json"));
+}
