@@ -6,6 +6,7 @@ mod figures;
 mod output;
 mod plot;
 mod report;
+mod shard;
 mod study_cmd;
 
 use airship_scenario::{Scenario, ScenarioError, builtin};
@@ -70,6 +71,29 @@ enum Command {
         /// Run exactly the realizations of this CSV (columns temperature_K, pressure_Pa), in file order.
         #[arg(long)]
         samples_from: Option<PathBuf>,
+        /// Run only block I of N (contiguous realizations) and write DIR/shard-I-of-N.shard for `airship merge`.
+        /// I or N may be `env` (SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT, JOB_COMPLETION_INDEX, AWS_BATCH_JOB_ARRAY_INDEX).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Continue an interrupted run from DIR/checkpoint*.shard (same arguments as the first run).
+        #[arg(long)]
+        resume: bool,
+        /// Test hook: behave as if interrupted once this many realizations are done.
+        #[arg(long, hide = true)]
+        stop_after: Option<usize>,
+        /// Test hook: make these realization indices diverge (NaN initial velocity).
+        #[arg(long, hide = true, value_delimiter = ',')]
+        inject_fault: Vec<usize>,
+    },
+    /// Merge shard files into the outputs of a single run (checks they tile the study exactly once).
+    #[command(after_help = "Example:\n  airship merge out/shards/shard-*-of-8.shard --out out/merged")]
+    Merge {
+        /// Shard files written by `airship uq --shard`.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "out/merged")]
+        out: PathBuf,
     },
     /// List the built-in scenarios.
     List,
@@ -96,6 +120,8 @@ pub enum Failure {
     Input(String),
     /// The run failed: exit 1.
     Run(String),
+    /// Interrupted (progress saved): exit 130.
+    Interrupted(String),
 }
 
 impl From<ScenarioError> for Failure {
@@ -123,18 +149,25 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Simulate { scenario, out } => simulate(&cli, scenario, out),
-        Command::Uq { scenario, out, samples, seed, threads, sampler, samples_from } => study_cmd::uq(
-            &cli,
-            scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
-            out,
-            study_cmd::Overrides {
-                samples: *samples,
-                seed: *seed,
-                threads: *threads,
-                sampler: sampler.clone(),
-                samples_from: samples_from.clone(),
-            },
-        ),
+        Command::Uq { scenario, out, samples, seed, threads, sampler, samples_from, shard, resume, stop_after, inject_fault } => {
+            study_cmd::uq(
+                &cli,
+                scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
+                out,
+                study_cmd::Overrides {
+                    samples: *samples,
+                    seed: *seed,
+                    threads: *threads,
+                    sampler: sampler.clone(),
+                    samples_from: samples_from.clone(),
+                    shard: shard.clone(),
+                    resume: *resume,
+                    stop_after: *stop_after,
+                    inject_faults: inject_fault.clone(),
+                },
+            )
+        }
+        Command::Merge { shards, out } => study_cmd::merge(&cli, shards, out),
         Command::List => {
             for (name, text) in builtin::BUILTINS {
                 let desc = Scenario::from_json(name, text).map(|s| s.description).unwrap_or_default();
@@ -150,7 +183,7 @@ fn main() -> ExitCode {
                 match load_scenario(f) {
                     Ok(_) if !cli.quiet => println!("{f}: ok"),
                     Ok(_) => {}
-                    Err(Failure::Input(m) | Failure::Run(m)) => bad.push(m),
+                    Err(Failure::Input(m) | Failure::Run(m) | Failure::Interrupted(m)) => bad.push(m),
                 }
             }
             if bad.is_empty() { Ok(()) } else { Err(Failure::Input(bad.join("\n"))) }
@@ -169,6 +202,10 @@ fn main() -> ExitCode {
         Err(Failure::Run(m)) => {
             eprintln!("error: {m}");
             ExitCode::from(1)
+        }
+        Err(Failure::Interrupted(m)) => {
+            eprintln!("{m}");
+            ExitCode::from(130)
         }
     }
 }

@@ -1,7 +1,7 @@
 //! `airship uq`: the Monte Carlo study, its files, figures and report.
 
-use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report};
-use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult};
+use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report, shard};
+use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult, block_range};
 use airship_uq::ci::{Interval, mean_interval};
 use airship_uq::convergence::{running_rms, settled_at};
 use airship_uq::{Prior, QuantileMode, RNG_ALGORITHM, SamplerKind};
@@ -16,6 +16,10 @@ pub struct Overrides {
     pub threads: usize,
     pub sampler: Option<String>,
     pub samples_from: Option<PathBuf>,
+    pub shard: Option<String>,
+    pub resume: bool,
+    pub stop_after: Option<usize>,
+    pub inject_faults: Vec<usize>,
 }
 
 fn var(name: &str) -> usize {
@@ -53,8 +57,11 @@ fn interval_json(i: &Interval) -> Value {
 pub fn headline(res: &StudyResult, c: &ControllerResult) -> Value {
     let (dp, da) = convergence(c);
     let deg = 180.0 / std::f64::consts::PI;
-    let lift0: Vec<f64> = c.stats.values(0, var("lift")).map(|v| v.to_vec()).unwrap_or_default();
-    let lift_ci = if lift0.len() >= 2 { Some(mean_interval(&lift0, 0.95)) } else { None };
+    let lm = c.stats.moments(0, var("lift"));
+    let lift_ci = (lm.count >= 2).then(|| {
+        let h = 1.959963984540054 * lm.std() / (lm.count as f64).sqrt();
+        Interval { estimate: lm.mean(), lo: lm.mean() - h, hi: lm.mean() + h, level: 0.95 }
+    });
     let over =
         |names: [&str; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| names.map(|a| k * max_over_time(res, c, a, f));
     let pos_band = over(["x", "y", "z"], 1.0, &band);
@@ -136,33 +143,186 @@ fn write_controller(dir: &Path, res: &StudyResult, c: &ControllerResult) -> Resu
     Ok(figs)
 }
 
+/// Parses `I/N` (either part may be `env`: the index from `SLURM_ARRAY_TASK_ID` (minus
+/// `SLURM_ARRAY_TASK_MIN`), `JOB_COMPLETION_INDEX` or `AWS_BATCH_JOB_ARRAY_INDEX`; the count
+/// from `SLURM_ARRAY_TASK_COUNT`).
+pub fn parse_shard(spec: &str, env: impl Fn(&str) -> Option<String>) -> Result<(usize, usize), String> {
+    let bad = |m: &str| format!("--shard {spec}: {m} (expected I/N with 0 <= I < N, e.g. 3/8, env/8 or env/env)");
+    let (i, n) = spec.split_once('/').ok_or_else(|| bad("no '/'"))?;
+    let num = |name: &str, v: String| v.trim().parse::<usize>().map_err(|_| bad(&format!("{name} = '{v}' is not a non-negative integer")));
+    let count = if n == "env" {
+        num("SLURM_ARRAY_TASK_COUNT", env("SLURM_ARRAY_TASK_COUNT").ok_or_else(|| bad("N = env but SLURM_ARRAY_TASK_COUNT is not set"))?)?
+    } else {
+        num("N", n.to_string())?
+    };
+    let index = if i == "env" {
+        if let Some(v) = env("SLURM_ARRAY_TASK_ID") {
+            let min = env("SLURM_ARRAY_TASK_MIN").map(|m| num("SLURM_ARRAY_TASK_MIN", m)).transpose()?.unwrap_or(0);
+            num("SLURM_ARRAY_TASK_ID", v)?.checked_sub(min).ok_or_else(|| bad("SLURM_ARRAY_TASK_ID < SLURM_ARRAY_TASK_MIN"))?
+        } else if let Some(v) = env("JOB_COMPLETION_INDEX") {
+            num("JOB_COMPLETION_INDEX", v)?
+        } else if let Some(v) = env("AWS_BATCH_JOB_ARRAY_INDEX") {
+            num("AWS_BATCH_JOB_ARRAY_INDEX", v)?
+        } else {
+            return Err(bad("I = env but none of SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX, AWS_BATCH_JOB_ARRAY_INDEX is set"));
+        }
+    } else {
+        num("I", i.to_string())?
+    };
+    if count == 0 || index >= count {
+        return Err(bad(&format!("index {index} of {count}")));
+    }
+    Ok((index, count))
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn quantile_label(m: QuantileMode) -> String {
+    match m {
+        QuantileMode::Exact => "exact (numpy linear interpolation)".to_string(),
+        QuantileMode::Sketch { k } => format!("KLL sketch, k = {k} (rank error about {:.1}% of n)", 1.65 * 200.0 / k as f64),
+    }
+}
+
 pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure> {
     let (scenario, file) = load_scenario(arg)?;
     let samples_from = match &o.samples_from {
         Some(p) => Some(output::read_samples_from(p).map_err(Failure::Input)?),
         None => None,
     };
+    let samples_from_sha = samples_from.as_ref().map(|l| sha256_hex(format!("{l:?}").as_bytes()));
     let sampler = o.sampler.as_deref().map(|s| match s {
         "lhs" => SamplerKind::Lhs,
         "sobol" => SamplerKind::Sobol,
         _ => SamplerKind::Mc,
     });
-    let opts = StudyOptions { samples: o.samples, seed: o.seed, sampler, threads: o.threads, samples_from };
+    let opts = StudyOptions {
+        samples: o.samples,
+        seed: o.seed,
+        sampler,
+        threads: o.threads,
+        samples_from,
+        inject_faults: o.inject_faults.clone(),
+    };
     let study = Study::new(&scenario, &file, &opts)?;
-    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
     let n = study.inputs().len();
-    let bar = if cli.quiet || cli.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(n as u64) };
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} realizations  {per_sec}  ETA {eta}").expect("template"));
-    let start = Instant::now();
-    let res = study.run(None, |done, _| bar.set_position(done as u64), || false);
-    bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-
-    let mut figs = write_controller(out, &res, &res.controllers[0])?;
-    for c in &res.controllers[1..] {
-        write_controller(&out.join(&c.name), &res, c)?;
+    let shard = o.shard.as_deref().map(|s| parse_shard(s, |k| std::env::var(k).ok())).transpose().map_err(Failure::Input)?;
+    let range = shard.map_or(0..n, |(i, k)| block_range(i, k, n));
+    let manifest = shard::Manifest {
+        version: LONG_VERSION.to_string(),
+        scenario: serde_json::to_value(&scenario).map_err(|e| Failure::Run(e.to_string()))?,
+        scenario_sha256: scenario.hash(),
+        seed: study.seed(),
+        sampler: study.sampler().to_string(),
+        rng: RNG_ALGORITHM.to_string(),
+        samples_from_sha256: samples_from_sha,
+        n_total: n,
+        quantile_mode: quantile_label(study.quantile_mode()),
+        controllers: study.controller_names(),
+    };
+    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
+    let ckpt = out.join(match shard {
+        Some((i, k)) => format!("checkpoint-{i}-of-{k}.shard"),
+        None => "checkpoint.shard".into(),
+    });
+    let mut prior: Option<shard::Shard> = None;
+    if o.resume && ckpt.exists() {
+        let c = shard::read(&ckpt).map_err(Failure::Input)?;
+        let diff = manifest.differences(&c.manifest);
+        if !diff.is_empty() {
+            return Err(Failure::Input(format!("{}: the checkpoint is of a different study: {}", ckpt.display(), diff.join("; "))));
+        }
+        if c.result.start != range.start {
+            return Err(Failure::Input(format!(
+                "{}: the checkpoint starts at realization {}, this run at {}",
+                ckpt.display(),
+                c.result.start,
+                range.start
+            )));
+        }
+        prior = Some(c);
     }
-    let priors = scenario.priors(&file)?;
+    let (done_before, wall_before) = prior.as_ref().map_or((0, 0.0), |p| (p.result.completed, p.wall_time_s));
+    let todo = range.start + done_before..range.end;
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
+    }
+    let done = std::sync::atomic::AtomicUsize::new(done_before);
+    let bar = if cli.quiet || cli.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(range.len() as u64) };
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} realizations  {per_sec}  ETA {eta}").expect("template"));
+    bar.set_position(done_before as u64);
+    let start = Instant::now();
+    let res = study.run(
+        Some(todo),
+        |k, _| {
+            done.store(done_before + k, std::sync::atomic::Ordering::SeqCst);
+            bar.set_position((done_before + k) as u64);
+        },
+        || {
+            interrupted.load(std::sync::atomic::Ordering::SeqCst)
+                || o.stop_after.is_some_and(|k| done.load(std::sync::atomic::Ordering::SeqCst) >= k)
+        },
+    );
+    bar.finish_and_clear();
+    let wall = wall_before + start.elapsed().as_secs_f64();
+    let res = match prior {
+        Some(mut p) => {
+            p.result.append(res).map_err(Failure::Run)?;
+            p.result
+        }
+        None => res,
+    };
+    if res.completed < range.len() {
+        shard::write(&ckpt, &manifest, &res, wall).map_err(Failure::Run)?;
+        return Err(Failure::Interrupted(format!(
+            "interrupted after {} of {} realizations; progress saved in {}; run the same command with --resume to continue",
+            res.completed,
+            range.len(),
+            ckpt.display()
+        )));
+    }
+    if ckpt.exists() {
+        let _ = std::fs::remove_file(&ckpt);
+    }
+    if let Some((i, k)) = shard {
+        let path = out.join(format!("shard-{i}-of-{k}.shard"));
+        shard::write(&path, &manifest, &res, wall).map_err(Failure::Run)?;
+        if !cli.quiet {
+            println!("shard {i}/{k}: realizations {}..{} of {n} in {wall:.2} s -> {}", range.start, range.end, path.display());
+        }
+        return Ok(());
+    }
+    let meta = RunMeta { file, wall_time_s: wall, threads: study.threads().to_string(), quantiles: quantile_label(study.quantile_mode()) };
+    write_outputs(cli, out, &scenario, &res, &meta)
+}
+
+/// How a result was obtained, for summary.json and the report.
+pub struct RunMeta {
+    pub file: String,
+    pub wall_time_s: f64,
+    pub threads: String,
+    pub quantiles: String,
+}
+
+/// Writes every output of a study (a single run or merged shards) and prints the headline.
+pub fn write_outputs(
+    cli: &Cli,
+    out: &Path,
+    scenario: &airship_scenario::Scenario,
+    res: &StudyResult,
+    meta: &RunMeta,
+) -> Result<(), Failure> {
+    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
+    let mut figs = write_controller(out, res, &res.controllers[0])?;
+    for c in &res.controllers[1..] {
+        write_controller(&out.join(&c.name), res, c)?;
+    }
+    let priors = scenario.priors(&meta.file)?;
     let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, &priors).filter(|_| res.sampler != "file");
     let failures: Vec<Value> = res
         .controllers
@@ -171,42 +331,85 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             c.summaries.iter().filter(|s| !s.ok()).map(move |s| json!({"controller": c.name, "index": s.index, "status": s.status}))
         })
         .collect();
-    let quantiles = match study.quantile_mode() {
-        QuantileMode::Exact => "exact (numpy linear interpolation)".to_string(),
-        QuantileMode::Sketch { k } => format!("KLL sketch, k = {k} (rank error about {:.1}% of n)", 1.65 * 200.0 / k as f64),
-    };
     let priors_json: Vec<Value> = priors.iter().map(|(n, p)| json!({"input": n, "prior": p.describe()})).collect();
-    let headlines: Vec<Value> = res.controllers.iter().map(|c| headline(&res, c)).collect();
+    let headlines: Vec<Value> = res.controllers.iter().map(|c| headline(res, c)).collect();
     let doc = json!({
         "scenario": scenario.name,
-        "scenario_file": file,
+        "scenario_file": meta.file,
         "scenario_sha256": scenario.hash(),
         "version": LONG_VERSION,
         "seed": res.seed,
         "sampler": res.sampler,
         "rng": RNG_ALGORITHM,
         "priors": priors_json,
-        "requested": res.requested,
+        "requested": res.n_total,
         "completed": res.completed,
         "failed": failures.len(),
         "failures": failures,
-        "threads": study.threads(),
-        "quantiles": quantiles,
-        "wall_time_s": wall,
+        "threads": meta.threads,
+        "quantiles": meta.quantiles,
+        "wall_time_s": meta.wall_time_s,
         "lift_t0_mean_closed_form_n": closed,
         "controllers": headlines,
-        "paired_differences": paired(&res),
+        "paired_differences": paired(res),
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     output::write_file(&out.join("summary.json"), &text)?;
     figs.sort();
-    output::write_file(&out.join("report.html"), &report::study_report(&scenario, &doc, &figs))?;
+    output::write_file(&out.join("report.html"), &report::study_report(scenario, &doc, &figs))?;
     if cli.json {
         print!("{text}");
     } else if !cli.quiet {
         print_headline(&doc, out);
     }
     Ok(())
+}
+
+/// `airship merge`: checks that the shards come from one study and tile `[0, n)` exactly
+/// once, then writes the outputs of a single run.
+pub fn merge(cli: &Cli, paths: &[PathBuf], out: &Path) -> Result<(), Failure> {
+    let mut shards = Vec::new();
+    for p in paths {
+        shards.push((p.display().to_string(), shard::read(p).map_err(Failure::Input)?));
+    }
+    let (first_name, first) = (&shards[0].0.clone(), shards[0].1.manifest.clone());
+    for (name, s) in &shards[1..] {
+        let d = first.differences(&s.manifest);
+        if !d.is_empty() {
+            return Err(Failure::Input(format!("{name} and {first_name} are shards of different studies: {}", d.join("; "))));
+        }
+    }
+    shards.sort_by_key(|(_, s)| (s.result.start, s.result.start + s.result.completed));
+    let mut expect = 0usize;
+    let mut prev = String::new();
+    for (name, s) in &shards {
+        let (a, b) = (s.result.start, s.result.start + s.result.completed);
+        if a > expect {
+            return Err(Failure::Input(format!("realizations {expect}..{a} are missing (gap before {name})")));
+        }
+        if a < expect {
+            return Err(Failure::Input(format!("realizations {a}..{} appear twice: in {prev} and in {name}", expect.min(b))));
+        }
+        expect = b;
+        prev = name.clone();
+    }
+    if expect != first.n_total {
+        return Err(Failure::Input(format!("realizations {expect}..{} are missing (after {prev})", first.n_total)));
+    }
+    let wall: f64 = shards.iter().map(|(_, s)| s.wall_time_s).sum();
+    let mut it = shards.into_iter();
+    let mut res = it.next().expect("at least one shard").1.result;
+    for (_, s) in it {
+        res.append(s.result).map_err(Failure::Run)?;
+    }
+    let scenario = first.scenario().map_err(Failure::Input)?;
+    let meta = RunMeta {
+        file: format!("merged from {} shards", paths.len()),
+        wall_time_s: wall,
+        threads: "sharded".into(),
+        quantiles: first.quantile_mode.clone(),
+    };
+    write_outputs(cli, out, &scenario, &res, &meta)
 }
 
 fn print_headline(doc: &Value, out: &Path) {

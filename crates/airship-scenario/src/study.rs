@@ -103,10 +103,48 @@ pub struct StudyResult {
     pub sampler: String,
     /// Seed.
     pub seed: u64,
-    /// Realizations run (may be fewer than requested if interrupted).
+    /// First realization index covered.
+    pub start: usize,
+    /// Realizations run from `start` (fewer than requested if interrupted): indices `start..start + completed`.
     pub completed: usize,
-    /// Realizations requested.
+    /// Realizations requested in this run.
     pub requested: usize,
+    /// Realizations in the whole study (all shards).
+    pub n_total: usize,
+}
+
+impl StudyResult {
+    /// Appends the realizations of `other`, which must start where `self` ends and come
+    /// from the same study; statistics merge exactly (see `airship_uq::stats`).
+    pub fn append(&mut self, other: StudyResult) -> Result<(), String> {
+        if other.start != self.start + self.completed {
+            return Err(format!(
+                "realizations {}..{} do not continue {}..{}",
+                other.start,
+                other.start + other.completed,
+                self.start,
+                self.start + self.completed
+            ));
+        }
+        if other.controllers.len() != self.controllers.len() || other.times.len() != self.times.len() {
+            return Err("results of different studies".into());
+        }
+        for (a, b) in self.controllers.iter_mut().zip(other.controllers) {
+            a.stats.merge(&b.stats).map_err(|e| e.to_string())?;
+            a.summaries.extend(b.summaries);
+        }
+        self.completed += other.completed;
+        self.requested += other.requested;
+        Ok(())
+    }
+}
+
+/// Realizations `[floor(i n / k), floor((i+1) n / k))` of block `i` of `k`: contiguous,
+/// tiling `[0, n)`; with `n` and `k` powers of two (as the Sobol' sampler wants) every block
+/// is a power-of-two-aligned run.
+pub fn block_range(i: usize, k: usize, n: usize) -> std::ops::Range<usize> {
+    let edge = |j: usize| ((j as u128 * n as u128) / k as u128) as usize;
+    edge(i)..edge(i + 1)
 }
 
 /// How to run a study (command-line overrides of the scenario's `uq` block).
@@ -122,6 +160,9 @@ pub struct StudyOptions {
     pub threads: usize,
     /// Run exactly these `(temperature_k, pressure_pa)` in order instead of sampling.
     pub samples_from: Option<Vec<(f64, f64)>>,
+    /// Test hook: these realization indices get a NaN initial velocity, so they diverge
+    /// (to check that a failed realization is isolated). Not for production use.
+    pub inject_faults: Vec<usize>,
 }
 
 /// A study ready to run: the scenario, its realization inputs, its drivers.
@@ -134,6 +175,7 @@ pub struct Study {
     mode: QuantileMode,
     chunk: usize,
     threads: usize,
+    faults: Vec<usize>,
 }
 
 impl Study {
@@ -184,12 +226,38 @@ impl Study {
         let cells = cfg.n_samples() * STAT_VARS.len();
         let mode = QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib << 20);
         let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
-        Ok(Study { scenario: scenario.clone(), inputs, drivers, sampler, seed, mode, chunk: uq.chunk, threads })
+        Ok(Study {
+            scenario: scenario.clone(),
+            inputs,
+            drivers,
+            sampler,
+            seed,
+            mode,
+            chunk: uq.chunk,
+            threads,
+            faults: opts.inject_faults.clone(),
+        })
     }
 
     /// The realization inputs, in index order.
     pub fn inputs(&self) -> &[RealizationInput] {
         &self.inputs
+    }
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    /// Design name (`mc`, `lhs`, `sobol`, `file`).
+    pub fn sampler(&self) -> &str {
+        &self.sampler
+    }
+    /// Seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+    /// Controller names, primary first.
+    pub fn controller_names(&self) -> Vec<String> {
+        self.drivers.iter().map(|(n, _)| n.clone()).collect()
     }
     /// Worker threads.
     pub fn threads(&self) -> usize {
@@ -234,7 +302,16 @@ impl Study {
             },
             stop,
         );
-        StudyResult { times, controllers, sampler: self.sampler.clone(), seed: self.seed, completed: end - first, requested: total }
+        StudyResult {
+            times,
+            controllers,
+            sampler: self.sampler.clone(),
+            seed: self.seed,
+            start: first,
+            completed: end - first,
+            requested: total,
+            n_total: self.inputs.len(),
+        }
     }
 
     /// Flies every controller on one realization: `(summary, record)` each, where
@@ -270,7 +347,10 @@ impl Study {
             .iter()
             .map(|(_, spec)| {
                 let mut driver = self.scenario.build_driver(spec);
-                let x0 = self.scenario.initial_state(&driver);
+                let mut x0 = self.scenario.initial_state(&driver);
+                if self.faults.contains(&input.index) {
+                    x0.velocity_g.x = f64::NAN;
+                }
                 let mut record = Vec::with_capacity(cfg.n_samples() * nv);
                 let (mut r2, mut a2, mut e2) = (Vec::with_capacity(cfg.n_samples()), Vec::with_capacity(cfg.n_samples()), 0.0);
                 let (mut emax, mut incl, mut fmax) = (0.0f64, 0.0f64, f64::NEG_INFINITY);

@@ -19,6 +19,9 @@ pub enum UqError {
         /// (times, variables) of the right operand.
         right: (usize, usize),
     },
+    /// Serialised statistics that cannot be read back.
+    #[error("corrupt statistics data: {0}")]
+    Corrupt(String),
     /// A sample size outside the sampler's range.
     #[error("{0}")]
     BadSampleSize(String),

@@ -16,6 +16,7 @@
 #![deny(missing_docs)]
 
 pub mod ci;
+pub mod codec;
 pub mod convergence;
 pub mod ensemble;
 pub mod error;

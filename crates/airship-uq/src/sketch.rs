@@ -88,6 +88,32 @@ impl Kll {
         self.compress();
     }
 
+    /// Serialises the sketch (bit-exact round trip).
+    pub fn encode(&self, w: &mut crate::codec::Writer) {
+        w.u64(self.k as u64);
+        w.u64(self.n);
+        w.u64(self.coin);
+        w.u64(self.levels.len() as u64);
+        for l in &self.levels {
+            w.u64(l.len() as u64);
+            l.iter().for_each(|&x| w.f32(x));
+        }
+    }
+
+    /// Reads a sketch written by [`Kll::encode`].
+    pub fn decode(r: &mut crate::codec::Reader) -> Result<Self, crate::UqError> {
+        let k = r.u64()? as usize;
+        let n = r.u64()?;
+        let coin = r.u64()?;
+        let nl = r.len(8)?;
+        let mut levels = Vec::with_capacity(nl);
+        for _ in 0..nl {
+            let len = r.len(4)?;
+            levels.push((0..len).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?);
+        }
+        Ok(Kll { k, levels, n, coin })
+    }
+
     /// Approximate `p`-quantile: the smallest kept value whose weighted rank reaches `p n`.
     pub fn quantile(&self, p: f64) -> f64 {
         let mut items: Vec<(f32, u64)> = self.levels.iter().enumerate().flat_map(|(h, l)| l.iter().map(move |&x| (x, 1u64 << h))).collect();

@@ -319,6 +319,79 @@ impl TimeSeriesStats {
         Ok(())
     }
 
+    /// Serialises the statistics (bit-exact round trip; see [`TimeSeriesStats::decode`]).
+    pub fn encode(&self, w: &mut crate::codec::Writer) {
+        w.bytes(b"TSS1");
+        w.u64(self.n_times as u64);
+        w.u64(self.n_vars as u64);
+        match self.mode {
+            QuantileMode::Exact => w.u64(0),
+            QuantileMode::Sketch { k } => {
+                w.u64(1);
+                w.u64(k as u64);
+            }
+        }
+        for m in &self.moments {
+            w.u64(m.count);
+            m.sum.limbs().iter().chain(m.sum_sq.limbs().iter()).for_each(|&l| w.u64(l));
+            w.f64(m.min);
+            w.f64(m.max);
+        }
+        for e in &self.exact {
+            w.u64(e.len() as u64);
+            e.iter().for_each(|&x| w.f64(x));
+        }
+        for s in &self.sketches {
+            s.encode(w);
+        }
+    }
+
+    /// Reads statistics written by [`TimeSeriesStats::encode`].
+    pub fn decode(r: &mut crate::codec::Reader) -> Result<Self, UqError> {
+        r.expect(b"TSS1")?;
+        let n_times = r.u64()? as usize;
+        let n_vars = r.u64()? as usize;
+        let cells = n_times.checked_mul(n_vars).ok_or_else(|| UqError::Corrupt("shape overflows".into()))?;
+        let mode = match r.u64()? {
+            0 => QuantileMode::Exact,
+            1 => QuantileMode::Sketch { k: r.u64()? as usize },
+            t => return Err(UqError::Corrupt(format!("unknown quantile mode {t}"))),
+        };
+        let mut st = TimeSeriesStats::new(0, 0, mode);
+        st.n_times = n_times;
+        st.n_vars = n_vars;
+        st.moments.reserve(cells);
+        for _ in 0..cells {
+            let count = r.u64()?;
+            let mut l = [0u64; 8];
+            for x in l.iter_mut() {
+                *x = r.u64()?;
+            }
+            let (min, max) = (r.f64()?, r.f64()?);
+            st.moments.push(Moments {
+                count,
+                sum: ExactSum::from_limbs([l[0], l[1], l[2], l[3]]),
+                sum_sq: ExactSum::from_limbs([l[4], l[5], l[6], l[7]]),
+                min,
+                max,
+            });
+        }
+        match mode {
+            QuantileMode::Exact => {
+                for _ in 0..cells {
+                    let len = r.len(8)?;
+                    st.exact.push((0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?);
+                }
+            }
+            QuantileMode::Sketch { .. } => {
+                for _ in 0..cells {
+                    st.sketches.push(Kll::decode(r)?);
+                }
+            }
+        }
+        Ok(st)
+    }
+
     /// Moments of cell `(t, v)`.
     pub fn moments(&self, t: usize, v: usize) -> &Moments {
         &self.moments[t * self.n_vars + v]
@@ -386,6 +459,30 @@ mod tests {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
         assert!((m.mean() - mean).abs() < 1e-14);
         assert!(((m.variance() - var) / var).abs() < 1e-12);
+    }
+
+    #[test]
+    fn encode_decode_round_trips_bit_for_bit() {
+        for mode in [QuantileMode::Exact, QuantileMode::Sketch { k: 16 }] {
+            let mut st = TimeSeriesStats::new(3, 2, mode);
+            for r in 0..40 {
+                let rec: Vec<f64> = (0..6).map(|c| ((r * 7 + c) as f64).sin() * 3.0).collect();
+                assert!(st.push(&rec));
+            }
+            let mut w = crate::codec::Writer::default();
+            st.encode(&mut w);
+            let mut rd = crate::codec::Reader::new(&w.buf);
+            let back = TimeSeriesStats::decode(&mut rd).unwrap();
+            assert!(rd.at_end());
+            for t in 0..3 {
+                for v in 0..2 {
+                    assert_eq!(st.moments(t, v), back.moments(t, v));
+                    assert_eq!(st.quantiles(t, v, &[0.1, 0.9]), back.quantiles(t, v, &[0.1, 0.9]));
+                }
+            }
+            let cut = &w.buf[..w.buf.len() - 3];
+            assert!(TimeSeriesStats::decode(&mut crate::codec::Reader::new(cut)).is_err());
+        }
     }
 
     #[test]

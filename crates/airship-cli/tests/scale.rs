@@ -1,0 +1,170 @@
+//! Nothing lost, nothing silent (issue 7): shards merge into exactly the single run, gaps and
+//! overlaps are refused, an interrupted study resumes to the same bits, a diverging
+//! realization is isolated, and GNU parallel drives the sharded study.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_airship"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(o: Output) -> Output {
+    assert!(o.status.success(), "stdout {}\nstderr {}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// The paper study cut to `t_f` seconds and `n` realizations, as a file.
+fn study_file(dir: &Path, n: usize, t_f: f64) -> PathBuf {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_uq.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["simulation"]["t_final_s"] = t_f.into();
+    v["uq"]["samples"] = n.into();
+    v["uq"]["chunk"] = 16.into();
+    let p = dir.join("study.json");
+    std::fs::write(&p, v.to_string()).unwrap();
+    p
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn merged_shards_equal_the_single_run() {
+    let dir = tmp("shards");
+    let scen = study_file(&dir, 256, 2.0);
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--out"]).arg(dir.join("single")).output().unwrap());
+    for k in [1usize, 2, 3, 8] {
+        let parts = dir.join(format!("parts{k}"));
+        for i in 0..k {
+            ok(bin()
+                .arg("uq")
+                .arg(&scen)
+                .args(["--quiet", "--threads", "1", "--shard", &format!("{i}/{k}"), "--out"])
+                .arg(&parts)
+                .output()
+                .unwrap());
+        }
+        let shards: Vec<PathBuf> = (0..k).rev().map(|i| parts.join(format!("shard-{i}-of-{k}.shard"))).collect();
+        let merged = dir.join(format!("merged{k}"));
+        ok(bin().arg("merge").args(&shards).arg("--out").arg(&merged).arg("--quiet").output().unwrap());
+        for f in ["stats.csv", "samples.csv", "convergence.csv"] {
+            assert!(read(&dir.join("single").join(f)) == read(&merged.join(f)), "{f} differs after merging {k} shards");
+        }
+    }
+    // a gap and an overlap are refused, naming the realizations
+    let p = |i: usize| dir.join("parts3").join(format!("shard-{i}-of-3.shard"));
+    let o = bin().arg("merge").arg(p(0)).arg(p(2)).arg("--out").arg(dir.join("bad")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("realizations 85..170 are missing"), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = bin().arg("merge").arg(p(0)).arg(p(1)).arg(p(1)).arg(p(2)).arg("--out").arg(dir.join("bad")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("appear twice"));
+    // shards of different studies are refused
+    let other = dir.join("other");
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--seed", "5", "--shard", "1/2", "--out"]).arg(&other).output().unwrap());
+    let o = bin()
+        .arg("merge")
+        .arg(dir.join("parts2/shard-0-of-2.shard"))
+        .arg(other.join("shard-1-of-2.shard"))
+        .arg("--out")
+        .arg(dir.join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("seed"));
+}
+
+#[test]
+fn shard_index_from_the_batch_engines_environment() {
+    let dir = tmp("env_shard");
+    let scen = study_file(&dir, 8, 0.5);
+    for (var, val) in [("SLURM_ARRAY_TASK_ID", "1"), ("JOB_COMPLETION_INDEX", "1"), ("AWS_BATCH_JOB_ARRAY_INDEX", "1")] {
+        let out = dir.join(var);
+        let mut c = bin();
+        c.arg("uq").arg(&scen).args(["--quiet", "--shard", "env/4", "--out"]).arg(&out);
+        for v in
+            ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT", "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX"]
+        {
+            c.env_remove(v);
+        }
+        ok(c.env(var, val).output().unwrap());
+        assert!(out.join("shard-1-of-4.shard").exists(), "{var}");
+    }
+    let o = bin().arg("uq").arg(&scen).args(["--shard", "4/4", "--out"]).arg(dir.join("x")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn interrupted_study_resumes_to_the_same_bits() {
+    let dir = tmp("resume");
+    let scen = study_file(&dir, 64, 3.0);
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--out"]).arg(dir.join("whole")).output().unwrap());
+    let part = dir.join("part");
+    let o = bin().arg("uq").arg(&scen).args(["--quiet", "--stop-after", "32", "--out"]).arg(&part).output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(part.join("checkpoint.shard").exists() && !part.join("stats.csv").exists());
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--resume", "--out"]).arg(&part).output().unwrap());
+    assert!(read(&dir.join("whole/stats.csv")) == read(&part.join("stats.csv")));
+    assert!(read(&dir.join("whole/samples.csv")) == read(&part.join("samples.csv")));
+    assert!(!part.join("checkpoint.shard").exists());
+}
+
+/// A realization forced to diverge is reported and excluded; the statistics of the others
+/// are exactly those of a study of the others alone.
+#[test]
+fn a_diverging_realization_is_isolated() {
+    let dir = tmp("fault");
+    let scen = study_file(&dir, 6, 3.0);
+    let faulty = dir.join("faulty");
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--inject-fault", "3", "--out"]).arg(&faulty).output().unwrap());
+    let summary: serde_json::Value = serde_json::from_slice(&read(&faulty.join("summary.json"))).unwrap();
+    assert_eq!(summary["failed"], 1);
+    assert_eq!(summary["failures"][0]["index"], 3);
+    let samples = String::from_utf8(read(&faulty.join("samples.csv"))).unwrap();
+    assert!(samples.lines().nth(4).unwrap().contains("diverged"));
+    let others: String = samples.lines().enumerate().filter(|(i, _)| *i != 4).map(|(_, l)| format!("{l}\n")).collect();
+    std::fs::write(dir.join("others.csv"), others).unwrap();
+    let clean = dir.join("clean");
+    ok(bin()
+        .arg("uq")
+        .arg(&scen)
+        .args(["--quiet", "--samples-from"])
+        .arg(dir.join("others.csv"))
+        .arg("--out")
+        .arg(&clean)
+        .output()
+        .unwrap());
+    assert!(read(&faulty.join("stats.csv")) == read(&clean.join("stats.csv")));
+}
+
+/// GNU parallel runs the shards (docs/scaling.md recipe), then `airship merge`.
+#[test]
+fn gnu_parallel_drives_the_sharded_study() {
+    if Command::new("parallel").arg("--version").output().is_err() {
+        assert!(std::env::var_os("CI").is_none(), "GNU parallel is required in CI (.ci/run installs it)");
+        eprintln!("skipped: GNU parallel not installed (apt-get install parallel)");
+        return;
+    }
+    let dir = tmp("parallel");
+    let scen = study_file(&dir, 32, 2.0);
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--out"]).arg(dir.join("single")).output().unwrap());
+    let b = env!("CARGO_BIN_EXE_airship");
+    let script = format!(
+        "parallel --will-cite --halt now,fail=1 -j 2 '{b} uq {} --quiet --threads 1 --shard {{}}/4 --out {}' ::: 0 1 2 3 && {b} merge {}/shard-*-of-4.shard --quiet --out {}",
+        scen.display(),
+        dir.join("parts").display(),
+        dir.join("parts").display(),
+        dir.join("merged").display()
+    );
+    ok(Command::new("bash").arg("-c").arg(&script).output().unwrap());
+    assert!(read(&dir.join("single/stats.csv")) == read(&dir.join("merged/stats.csv")));
+}
