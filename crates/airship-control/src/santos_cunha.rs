@@ -7,7 +7,7 @@
 
 use crate::allocation::{MinNormAllocator, rotor_commands};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{Mat3, Vec3, attitude_from_euler123, clamp_box_flags, euler123_from_attitude, skew};
+use airship_math::{Mat3, Vec3, clamp_box_flags, euler123_from_attitude, skew};
 use serde::{Deserialize, Serialize};
 
 /// Gains and bounds of Table 2. JSON keys carry units; gains are diagonal entries.
@@ -90,12 +90,28 @@ pub fn position_law_gamma_g(model: &NominalAirship, k1: &Vec3, k2: &Vec3, r_ref_
 /// Attitude command from the force command, eqs. (39)-(42): `nbar = Fbar_G / |Fbar_G|`,
 /// `phibar = -atan(n2 / n3)`, `thetabar = asin(n1)`, then `Dbar` from eq. (42) with `psibar`.
 /// Requires `n3 > 0` (guaranteed by `F^min_3 > 0`).
+///
+/// Evaluated without inverse trigonometry: with `rho = sqrt(n2^2 + n3^2)`, eqs. (40)-(41) give
+/// `s theta = n1`, `c theta = rho`, `c phi = n3 / rho`, `s phi = -n2 / rho`, which are substituted
+/// into eq. (42); `(sin psibar, cos psibar)` is passed in (constant for a constant heading).
 #[inline]
-pub fn attitude_command(force_g: &Vec3, heading_rad: f64) -> Mat3 {
+pub fn attitude_command(force_g: &Vec3, heading_sin_cos: (f64, f64)) -> Mat3 {
     let n = force_g / force_g.norm();
-    let roll = -(n.y / n.z).atan();
-    let pitch = n.x.clamp(-1.0, 1.0).asin();
-    attitude_from_euler123(roll, pitch, heading_rad)
+    let rho = (n.y * n.y + n.z * n.z).sqrt();
+    let (st, ct) = (n.x, rho);
+    let (sf, cf) = (-n.y / rho, n.z / rho);
+    let (sp, cp) = heading_sin_cos;
+    Mat3::new(
+        cp * ct,
+        cp * st * sf + sp * cf,
+        -cp * st * cf + sp * sf,
+        -sp * ct,
+        -sp * st * sf + cp * cf,
+        sp * st * cf + cp * sf,
+        st,
+        -ct * sf,
+        ct * cf,
+    )
 }
 
 /// Attitude law before saturation, eq. (38):
@@ -142,6 +158,7 @@ pub struct SantosCunha {
     allocator: MinNormAllocator,
     trim: Vec6,
     previous_commands: Vec6,
+    heading_cache: (f64, (f64, f64)),
 }
 
 impl SantosCunha {
@@ -168,6 +185,7 @@ impl SantosCunha {
             allocator,
             trim,
             previous_commands: trim,
+            heading_cache: (0.0, (0.0, 1.0)),
         })
     }
 
@@ -196,7 +214,10 @@ impl Controller for SantosCunha {
         let (force_g, force_sat) = clamp_box_flags(&gamma_p, &self.f_min, &self.f_max);
         let thrust = force_g.norm();
         // attitude command, eqs. (39)-(42)
-        let d_cmd = attitude_command(&force_g, r.heading_rad);
+        if r.heading_rad != self.heading_cache.0 {
+            self.heading_cache = (r.heading_rad, r.heading_rad.sin_cos());
+        }
+        let d_cmd = attitude_command(&force_g, self.heading_cache.1);
         // attitude law, eqs. (37)-(38)
         let eps = euler123_from_attitude(&(m.attitude * d_cmd.transpose())).as_vector();
         let gamma_a = attitude_law_gamma_b(
@@ -235,13 +256,18 @@ impl Controller for SantosCunha {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use airship_math::attitude_from_euler123;
     use approx::assert_relative_eq;
 
     #[test]
     fn attitude_command_third_row_is_thrust_direction() {
         let f = Vec3::new(1.5, -2.0, 40.0);
         for &psi in &[0.0, 0.7, -2.0] {
-            let d = attitude_command(&f, psi);
+            let d = attitude_command(&f, f64::sin_cos(psi));
+            // eq. (42) with the angles of eqs. (40)-(41), evaluated with trigonometry
+            let n = f.normalize();
+            let direct = attitude_from_euler123(-(n.y / n.z).atan(), n.x.asin(), psi);
+            assert_relative_eq!(d, direct, epsilon = 1e-15);
             let n = f.normalize();
             assert_relative_eq!(d.row(2).transpose(), n, epsilon = 1e-14);
             // D^T e3 = z_B in G points along the force: F^c_G = F^c D^T e3 (eq. 12)

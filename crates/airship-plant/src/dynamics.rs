@@ -236,8 +236,14 @@ impl AirshipModel {
     /// The state derivative for rotor speed commands `omegabar` (rad/s, clamped to
     /// `[0, omegabar_max]`), held constant over the step.
     pub fn derivative(&self, x: &AirshipState, commands_rad_s: &RotorVector) -> AirshipStateDot {
+        self.derivative_clamped(x, &self.clamp_commands(commands_rad_s))
+    }
+
+    /// [`AirshipModel::derivative`] for commands already inside `[0, omegabar_max]`
+    /// (clamp once per held command with [`AirshipModel::clamp_commands`], not once per RK4 stage).
+    #[inline]
+    pub fn derivative_clamped(&self, x: &AirshipState, cmd: &RotorVector) -> AirshipStateDot {
         let p = &self.params;
-        let cmd = self.clamp_commands(commands_rad_s);
         let rotor_acc = RotorVector::from_fn(|i, _| {
             rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], p.rotor_speed_gain, p.rotor_time_constant_s)
         });

@@ -247,15 +247,21 @@ pub fn run(
         if last {
             break;
         }
-        x = rk4_step(&x, t, dt, |_, s| plant.derivative(s, &hold));
-        k += 1;
-        if !x.is_finite() {
-            outcome = RunOutcome::Diverged { t_s: k as f64 * dt, reason: "non-finite state" };
-            break;
+        if k % cfg.substeps == 0 {
+            hold = plant.clamp_commands(&hold);
         }
-        if x.position_g.amax() > DIVERGED_POSITION_M || x.angular_velocity_b.amax() > DIVERGED_RATE_RAD_S {
-            outcome = RunOutcome::Diverged { t_s: k as f64 * dt, reason: "state left the plausible envelope" };
-            break;
+        x = rk4_step(&x, t, dt, |_, s| plant.derivative_clamped(s, &hold));
+        k += 1;
+        // checked at every output sample (10 ms in the paper), before the sample is handed out
+        if k % cfg.output_stride == 0 || k == cfg.n_steps {
+            if !x.is_finite() {
+                outcome = RunOutcome::Diverged { t_s: k as f64 * dt, reason: "non-finite state" };
+                break;
+            }
+            if x.position_g.amax() > DIVERGED_POSITION_M || x.angular_velocity_b.amax() > DIVERGED_RATE_RAD_S {
+                outcome = RunOutcome::Diverged { t_s: k as f64 * dt, reason: "state left the plausible envelope" };
+                break;
+            }
         }
     }
     RunReport { outcome, steps: k, control_samples, saturation_counts: sat, final_state: x }

@@ -12,6 +12,7 @@
 #![deny(missing_docs)]
 
 pub mod closed_loop;
+pub mod fixtures;
 pub mod metrics;
 pub mod nominal;
 pub mod open_loop;

@@ -1,21 +1,12 @@
 //! Closed-loop tests of the Santos–Cunha hierarchy on the true plant, against
 //! closed-form truths of the law (issue 3 acceptance).
 
-use airship_control::{SantosCunha, SantosCunhaGains};
+use airship_control::SantosCunhaGains;
 use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipParams, Atmosphere};
-use airship_sim::{Driver, Reference, Sample, SimConfig, Waypoint, WaypointPath, initial_state, nominal_model, run, summarize};
+use airship_sim::{Reference, Sample, SimConfig, Waypoint, WaypointPath, initial_state, nominal_model, run, summarize};
 
-fn driver() -> Driver {
-    let nominal = nominal_model(&AirshipParams::paper(), Atmosphere::NOMINAL);
-    Driver::Controller(Box::new(SantosCunha::try_new(nominal, SantosCunhaGains::paper()).unwrap()))
-}
-
-fn paper_reference() -> Reference {
-    let wps: Vec<Waypoint> =
-        [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]].iter().map(|p| Waypoint { position_m: *p, hold_s: 0.0 }).collect();
-    Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0))
-}
+use airship_sim::fixtures::{paper_driver as driver, paper_reference};
 
 fn fly(reference: &Reference, cfg: &SimConfig) -> (Vec<Sample>, airship_sim::RunReport) {
     let plant = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
