@@ -7,6 +7,8 @@ use airship_scenario::study::{Study, StudyOptions};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn benches(c: &mut Criterion) {
+    // `cargo xtask bench --quick` (CI) sets this: a tenth of the realizations, to catch breakage fast.
+    let quick = std::env::var_os("AIRSHIP_BENCH_QUICK").is_some();
     let s = builtin::load("paper_uq").unwrap();
     let mut half_t = s.clone();
     half_t.simulation.t_final_s = 30.0;
@@ -18,8 +20,13 @@ fn benches(c: &mut Criterion) {
         ("paper_uq_n50_threads2_steps3000000", &s, 50, 2),
         ("paper_uq_n100_tf30_threads2_steps3000000", &half_t, 100, 2),
     ] {
+        let (name, n) = if quick {
+            (format!("quick_{}", name.replace(&format!("n{n}_"), &format!("n{}_", n / 10)).replace("000000", "00000")), n / 10)
+        } else {
+            (name.to_string(), n)
+        };
         let study = Study::new(scen, "bench", &StudyOptions { samples: Some(n), threads, ..Default::default() }).unwrap();
-        g.bench_function(name, |b| b.iter(|| study.run(None, |_, _| {}, || false)));
+        g.bench_function(&name, |b| b.iter(|| study.run(None, |_, _| {}, || false)));
     }
     g.finish();
 }
