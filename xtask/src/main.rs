@@ -118,7 +118,19 @@ fn converge(args: &[String]) -> Result<(), String> {
 fn bench(args: &[String]) -> Result<(), String> {
     let quick = args.iter().any(|a| a == "--quick");
     let mut cmd = Command::new(cargo());
-    cmd.current_dir(root()).args(["bench", "--workspace", "--bench", "plant", "--bench", "control", "--bench", "closed_loop", "--bench", "study", "--"]);
+    cmd.current_dir(root()).args([
+        "bench",
+        "--workspace",
+        "--bench",
+        "plant",
+        "--bench",
+        "control",
+        "--bench",
+        "closed_loop",
+        "--bench",
+        "study",
+        "--",
+    ]);
     if quick {
         cmd.env("AIRSHIP_BENCH_QUICK", "1");
         cmd.args(["--warm-up-time", "0.1", "--measurement-time", "0.3", "--sample-size", "10"]);

@@ -58,6 +58,7 @@ fn benches(c: &mut Criterion) {
         position_g: Vec3::new(2.5, 0.0, 5.0),
         velocity_g: Vec3::new(0.5, 0.0, 0.0),
         acceleration_g: Vec3::zeros(),
+        jerk_g: Vec3::zeros(),
         heading_rad: 0.0,
     };
     c.bench_function("control/santos_cunha_update", |b| b.iter(|| sc.update(0.0, black_box(&m), black_box(&r))));

@@ -25,6 +25,8 @@ pub struct ReferenceSample {
     pub velocity_g: Vec3,
     /// Its second derivative in G, m/s^2.
     pub acceleration_g: Vec3,
+    /// Its third derivative in G, m/s^3 (the Hua laws' analytic gammadot needs it).
+    pub jerk_g: Vec3,
     /// Heading command `psibar`, rad.
     pub heading_rad: f64,
 }

@@ -16,6 +16,7 @@
 
 pub mod allocation;
 pub mod error;
+pub mod hua;
 pub mod interface;
 pub mod nominal;
 pub mod santos_cunha;

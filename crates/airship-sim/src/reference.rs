@@ -96,7 +96,7 @@ impl Reference {
                 (p, v, w.heading_rad)
             }
         };
-        ReferenceSample { position_g: p, velocity_g: v, acceleration_g: Vec3::zeros(), heading_rad: h }
+        ReferenceSample { position_g: p, velocity_g: v, acceleration_g: Vec3::zeros(), jerk_g: Vec3::zeros(), heading_rad: h }
     }
 
     /// The moving segments (none for a point).
