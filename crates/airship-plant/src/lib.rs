@@ -22,6 +22,7 @@ pub mod error;
 pub mod integrator;
 pub mod params;
 pub mod rotor;
+pub mod vtol;
 
 pub use added_mass::{AddedMassModel, SpheroidAddedMass};
 pub use allocation::allocation_matrix;

@@ -17,6 +17,7 @@ pub mod metrics;
 pub mod nominal;
 pub mod open_loop;
 pub mod reference;
+pub mod vtol;
 
 pub use closed_loop::{Driver, RunOutcome, RunReport, Sample, SimConfig, SimError, initial_state, run};
 pub use metrics::{FlightSummary, summarize};
