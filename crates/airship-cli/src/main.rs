@@ -8,8 +8,9 @@ mod plot;
 mod report;
 mod shard;
 mod study_cmd;
+mod vtol_cmd;
 
-use airship_scenario::{Scenario, ScenarioError, builtin};
+use airship_scenario::{AnyScenario, Scenario, ScenarioError, builtin};
 use airship_sim::{Sample, run, summarize};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -135,13 +136,23 @@ impl From<anyhow::Error> for Failure {
     }
 }
 
-/// Loads a scenario from a path, or a built-in by name.
-pub fn load_scenario(arg: &str) -> Result<(Scenario, String), Failure> {
+/// Loads any scenario (airship or VTOL) from a path, or a built-in by name.
+pub fn load_any(arg: &str) -> Result<(AnyScenario, String), Failure> {
     let p = Path::new(arg);
     if p.exists() || arg.ends_with(".json") {
-        Ok((Scenario::from_file(p)?, arg.to_string()))
+        Ok((AnyScenario::from_file(p)?, arg.to_string()))
     } else {
-        Ok((builtin::load(arg)?, format!("<built-in {arg}>")))
+        Ok((builtin::load_any(arg)?, format!("<built-in {arg}>")))
+    }
+}
+
+/// Loads an airship scenario from a path, or a built-in by name.
+pub fn load_scenario(arg: &str) -> Result<(Scenario, String), Failure> {
+    match load_any(arg)? {
+        (AnyScenario::Airship(s), f) => Ok((*s, f)),
+        (AnyScenario::Vtol(_), f) => {
+            Err(Failure::Input(format!("{f}: a VTOL scenario: `airship simulate` runs it; `airship uq` needs an airship scenario")))
+        }
     }
 }
 
@@ -170,7 +181,11 @@ fn main() -> ExitCode {
         Command::Merge { shards, out } => study_cmd::merge(&cli, shards, out),
         Command::List => {
             for (name, text) in builtin::BUILTINS {
-                let desc = Scenario::from_json(name, text).map(|s| s.description).unwrap_or_default();
+                let desc = match AnyScenario::from_json(name, text) {
+                    Ok(AnyScenario::Airship(s)) => s.description,
+                    Ok(AnyScenario::Vtol(s)) => s.description,
+                    Err(e) => e.to_string(),
+                };
                 let first = desc.split(": ").next().unwrap_or("");
                 println!("{name:<22} {}", if first.len() < desc.len() { first } else { &desc });
             }
@@ -180,7 +195,7 @@ fn main() -> ExitCode {
         Command::Validate { files } => {
             let mut bad = Vec::new();
             for f in files {
-                match load_scenario(f) {
+                match load_any(f) {
                     Ok(_) if !cli.quiet => println!("{f}: ok"),
                     Ok(_) => {}
                     Err(Failure::Input(m) | Failure::Run(m) | Failure::Interrupted(m)) => bad.push(m),
@@ -211,7 +226,10 @@ fn main() -> ExitCode {
 }
 
 fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
-    let (scenario, _file) = load_scenario(arg)?;
+    let scenario = match load_any(arg)? {
+        (AnyScenario::Vtol(v), _) => return vtol_cmd::simulate(cli, &v, out),
+        (AnyScenario::Airship(s), _) => *s,
+    };
     let cfg = scenario.sim_config().map_err(|e| Failure::Input(e.to_string()))?;
     let plant = scenario.plant_at(scenario.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
     let mut driver = scenario.build_driver(&scenario.driver);

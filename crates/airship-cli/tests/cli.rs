@@ -127,3 +127,33 @@ fn list_show_and_version() {
     let o = ok(bin().arg("--version").output().unwrap());
     assert!(String::from_utf8_lossy(&o.stdout).contains("git"));
 }
+
+#[test]
+fn vtol_scenarios_run_and_write_the_spec_columns() {
+    let out = tmp("vtol");
+    ok(bin().args(["simulate", "--quiet"]).arg(root().join("scenarios/hua_sim1_observer.json")).arg("--out").arg(&out).output().unwrap());
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 12002);
+    let last: Vec<&str> = lines[12001].split(',').collect();
+    assert_eq!(last.len(), 24);
+    for i in [10, 11, 12, 17, 18, 23] {
+        assert_eq!(last[i], "", "column {i} should be empty for the VTOL");
+    }
+    let t: f64 = last[13].parse().unwrap();
+    assert!(t > 25.0 && t < 40.0, "hover thrust about m* g* |gamma_e|: {t}");
+    for f in [
+        "hua.csv",
+        "summary.json",
+        "fig_hua_position_attitude.svg",
+        "fig_hua_gamma_e.svg",
+        "fig_hua_wind_thrust.svg",
+        "fig_hua_trajectory3d.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // a VTOL scenario is refused by `uq` with a clear message
+    let o = bin().args(["uq", "hua_sim2_spiral", "--out"]).arg(tmp("vtol_uq")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("VTOL"));
+}

@@ -1,12 +1,16 @@
 //! Built-in scenarios, embedded in the binary from `scenarios/`.
 
-use crate::{Scenario, ScenarioError};
+use crate::{AnyScenario, Scenario, ScenarioError};
 
 /// `(name, JSON text)` of every built-in scenario.
 pub const BUILTINS: &[(&str, &str)] = &[
     ("paper_uq", include_str!("../../../scenarios/paper_uq.json")),
     ("paper_nominal", include_str!("../../../scenarios/paper_nominal.json")),
     ("open_loop_rotor_step", include_str!("../../../scenarios/open_loop_rotor_step.json")),
+    ("hua_sim1_no_integral", include_str!("../../../scenarios/hua_sim1_no_integral.json")),
+    ("hua_sim1_integral", include_str!("../../../scenarios/hua_sim1_integral.json")),
+    ("hua_sim1_observer", include_str!("../../../scenarios/hua_sim1_observer.json")),
+    ("hua_sim2_spiral", include_str!("../../../scenarios/hua_sim2_spiral.json")),
 ];
 
 /// The default scenario of `airship uq` with no file: the paper's study.
@@ -17,9 +21,22 @@ pub fn text(name: &str) -> Result<&'static str, ScenarioError> {
     BUILTINS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t).ok_or_else(|| ScenarioError::UnknownBuiltin(name.to_string()))
 }
 
-/// A built-in, parsed and validated.
+/// A built-in airship scenario, parsed and validated.
 pub fn load(name: &str) -> Result<Scenario, ScenarioError> {
-    Scenario::from_json(&format!("<built-in {name}>"), text(name)?)
+    match load_any(name)? {
+        AnyScenario::Airship(s) => Ok(*s),
+        AnyScenario::Vtol(_) => Err(ScenarioError::invalid(
+            &format!("<built-in {name}>"),
+            "vehicle",
+            "vtol",
+            "an airship scenario here (VTOL scenarios run with `airship simulate`)",
+        )),
+    }
+}
+
+/// Any built-in, parsed and validated.
+pub fn load_any(name: &str) -> Result<AnyScenario, ScenarioError> {
+    AnyScenario::from_json(&format!("<built-in {name}>"), text(name)?)
 }
 
 #[cfg(test)]
@@ -29,8 +46,11 @@ mod tests {
     #[test]
     fn every_builtin_loads() {
         for (name, _) in BUILTINS {
-            let s = load(name).unwrap();
-            assert_eq!(&s.name, name);
+            let n = match load_any(name).unwrap() {
+                AnyScenario::Airship(s) => s.name,
+                AnyScenario::Vtol(s) => s.name,
+            };
+            assert_eq!(&n, name);
         }
     }
 }

@@ -14,6 +14,8 @@ pub mod builtin;
 pub mod error;
 pub mod spec;
 pub mod study;
+pub mod vtol;
 
 pub use error::ScenarioError;
 pub use spec::{DriverSpec, ReferenceSpec, Scenario, SimulationSpec, UqInputs, UqSpec};
+pub use vtol::{AnyScenario, VtolScenario};

@@ -384,6 +384,22 @@ fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError
     Ok(())
 }
 
+/// Deserialises with the field path and position of the first error.
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<T, ScenarioError> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        ScenarioError::Parse {
+            file: file.to_string(),
+            line: inner.line(),
+            column: inner.column(),
+            field: path,
+            message: strip_position(&inner.to_string()),
+        }
+    })
+}
+
 /// serde_json appends " at line L column C"; we print the position ourselves.
 fn strip_position(msg: &str) -> String {
     match msg.rfind(" at line ") {
@@ -392,9 +408,9 @@ fn strip_position(msg: &str) -> String {
     }
 }
 
-/// The JSON Schema of the scenario format, pretty-printed.
+/// The JSON Schema of the scenario format (airship or VTOL), pretty-printed.
 pub fn schema_json() -> String {
-    serde_json::to_string_pretty(&schemars::schema_for!(Scenario)).expect("schema serialises") + "\n"
+    serde_json::to_string_pretty(&schemars::schema_for!(crate::vtol::AnyScenario)).expect("schema serialises") + "\n"
 }
 
 impl From<PlantError> for ScenarioError {

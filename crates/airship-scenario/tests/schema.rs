@@ -140,7 +140,9 @@ fn schema_rejects_unknown_fields_and_wrong_types() {
     v["plant"]["mass_kg"] = 1.0.into();
     v["simulation"]["t_final_s"] = "sixty".into();
     v["driver"]["type"] = "pid".into();
-    let errs = validate(&schema, &schema, &v, "$");
+    assert!(!validate(&schema, &schema, &v, "$").is_empty());
+    // the airship branch names each problem
+    let errs = validate(&schema, &schema["$defs"]["Scenario"], &v, "$");
     assert!(errs.iter().any(|e| e.contains("mass_kg")), "{errs:?}");
     assert!(errs.iter().any(|e| e.contains("t_final_s")), "{errs:?}");
     assert!(errs.iter().any(|e| e.contains("$.driver")), "{errs:?}");
