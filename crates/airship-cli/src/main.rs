@@ -245,6 +245,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     output::write_file(&out.join("timeseries.csv"), &output::timeseries_csv(&samples))?;
     let tmax = match &scenario.driver {
         airship_scenario::DriverSpec::SantosCunha { gains } => Some(gains.torque_max_nm),
+        airship_scenario::DriverSpec::Hua { config } => Some(config.torque_max_nm),
         _ => None,
     };
     let mut doc = serde_json::to_value(&summary).map_err(|e| Failure::Run(e.to_string()))?;

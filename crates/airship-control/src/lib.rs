@@ -17,6 +17,7 @@
 pub mod allocation;
 pub mod error;
 pub mod hua;
+pub mod hua_airship;
 pub mod interface;
 pub mod nominal;
 pub mod santos_cunha;

@@ -6,6 +6,8 @@ use crate::{AnyScenario, Scenario, ScenarioError};
 pub const BUILTINS: &[(&str, &str)] = &[
     ("paper_uq", include_str!("../../../scenarios/paper_uq.json")),
     ("paper_nominal", include_str!("../../../scenarios/paper_nominal.json")),
+    ("paper_nominal_hua", include_str!("../../../scenarios/paper_nominal_hua.json")),
+    ("paper_uq_compare", include_str!("../../../scenarios/paper_uq_compare.json")),
     ("open_loop_rotor_step", include_str!("../../../scenarios/open_loop_rotor_step.json")),
     ("hua_sim1_no_integral", include_str!("../../../scenarios/hua_sim1_no_integral.json")),
     ("hua_sim1_integral", include_str!("../../../scenarios/hua_sim1_integral.json")),

@@ -1,6 +1,7 @@
 //! The scenario types (the JSON format) and their validation.
 
 use crate::ScenarioError;
+use airship_control::hua_airship::{HuaAirship, HuaAirshipConfig};
 use airship_control::{ControlError, SantosCunha, SantosCunhaGains};
 use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, PlantError};
@@ -64,6 +65,11 @@ pub enum DriverSpec {
         /// Gains and bounds.
         #[serde(default = "SantosCunhaGains::paper")]
         gains: SantosCunhaGains,
+    },
+    /// The Hua–Hamel–Morin–Samson position law (Prop. 5, bounded integrator, sec. 4) on the airship.
+    Hua {
+        /// Gains, estimate, limits.
+        config: HuaAirshipConfig,
     },
     /// Open loop: the nominal hover trim times the factors of the steps.
     OpenLoop {
@@ -210,7 +216,7 @@ impl Scenario {
         self.sim_config().map_err(|e| sim_err(file, e))?;
         self.validate_driver(file, "driver.", &self.driver)?;
         match (&self.driver, &self.reference) {
-            (DriverSpec::SantosCunha { .. }, None) => {
+            (DriverSpec::SantosCunha { .. } | DriverSpec::Hua { .. }, None) => {
                 return Err(ScenarioError::invalid(file, "reference", "null", "a reference trajectory is required with a controller"));
             }
             (_, Some(r)) => validate_reference(file, r)?,
@@ -222,7 +228,7 @@ impl Scenario {
                     file,
                     "driver.type",
                     "open_loop",
-                    "a controller (santos_cunha) when the scenario has a uq block",
+                    "a controller (santos_cunha or hua) when the scenario has a uq block",
                 ));
             }
             if uq.samples == 0 {
@@ -234,7 +240,12 @@ impl Scenario {
             self.priors(file)?;
             for (i, d) in uq.compare.iter().enumerate() {
                 if matches!(d, DriverSpec::OpenLoop { .. }) {
-                    return Err(ScenarioError::invalid(file, format!("uq.compare[{i}].type"), "open_loop", "a controller (santos_cunha)"));
+                    return Err(ScenarioError::invalid(
+                        file,
+                        format!("uq.compare[{i}].type"),
+                        "open_loop",
+                        "a controller (santos_cunha or hua)",
+                    ));
                 }
                 self.validate_driver(file, &format!("uq.compare[{i}]."), d)?;
             }
@@ -248,6 +259,10 @@ impl Scenario {
                 gains.validate().map_err(|e| control_err(file, &format!("{prefix}gains."), e))?;
                 SantosCunha::try_new(nominal_model(&self.plant, self.nominal_atmosphere), gains.clone())
                     .map_err(|e| control_err(file, prefix, e))?;
+            }
+            DriverSpec::Hua { config } => {
+                HuaAirship::try_new(nominal_model(&self.plant, self.nominal_atmosphere), config.clone(), self.simulation.control_period_s)
+                    .map_err(|e| control_err(file, &format!("{prefix}config."), e))?;
             }
             DriverSpec::OpenLoop { steps } => {
                 for (i, s) in steps.iter().enumerate() {
@@ -314,6 +329,9 @@ impl Scenario {
             DriverSpec::SantosCunha { gains } => {
                 Driver::Controller(Box::new(SantosCunha::try_new(nominal, gains.clone()).expect("validated")))
             }
+            DriverSpec::Hua { config } => Driver::Controller(Box::new(
+                HuaAirship::try_new(nominal, config.clone(), self.simulation.control_period_s).expect("validated"),
+            )),
             DriverSpec::OpenLoop { steps } => Driver::OpenLoop(RotorSchedule { base_rad_s: hover_trim(&nominal), steps: steps.clone() }),
         }
     }

@@ -409,6 +409,7 @@ impl Study {
 fn driver_name(d: &DriverSpec) -> String {
     match d {
         DriverSpec::SantosCunha { .. } => "santos_cunha".into(),
+        DriverSpec::Hua { .. } => "hua".into(),
         DriverSpec::OpenLoop { .. } => "open_loop".into(),
     }
 }

@@ -1,0 +1,176 @@
+//! The Hua–Hamel–Morin–Samson position law (Prop. 5 with the bounded integrator and the
+//! section-4 robustification) flying the hexa-rotor airship, behind the [`Controller`] interface.
+//!
+//! - **Frames**: the airship's z-up ground frame and z-up body (thrust `+z_B`) are mapped to the
+//!   paper's NED frames by [`FrameAdapter`] (rotation of pi about x of both frames).
+//! - **Design model**: `m xddot = F^c z_B + (F^b - m g) e3` (z up), i.e. the paper's eq. (5) with
+//!   `u = F^c / m` and `gamma_e = (g - F^b/m) k` (NED), `m = m_t + m_h` without added mass, as the
+//!   Santos–Cunha position law assumes.
+//! - **Inner loop**: eq. (37) with the nominal J, plus the feed-forward cancellation of the
+//!   restoring torque and of the rotor gyroscopic torque (the first and third terms of
+//!   Santos–Cunha eq. 38); torque clamped to `±T_max`, thrust to `[0, F_max]`, then the
+//!   minimum-norm allocation (eq. 44) and rotor clamps, as in the Santos–Cunha case.
+//! - **Heading**: `omega_d3 = k_psi (psi - psibar)` in the NED body frame (yaw rate about `z_B`
+//!   is `-omega_3`), a first-order heading hold.
+//! - **Internal states** (eq. 17 integrator, observer) advance once per control period by one
+//!   RK4 step with the measured state extrapolated at constant velocity over the period (a
+//!   discrete-time implementation; the VTOL reproduction integrates them with the plant instead).
+
+use crate::allocation::{MinNormAllocator, rotor_commands};
+use crate::hua::{FrameAdapter, GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, hua_command, internal_derivative};
+use crate::santos_cunha::{attitude_command, signed_rotor_sum};
+use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
+use airship_math::{Vec3, clamp_box_flags, euler123_from_attitude, skew};
+use serde::{Deserialize, Serialize};
+
+/// Configuration of the Hua law on the airship.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct HuaAirshipConfig {
+    /// Gains (see `docs/reproduction.md` for the A.10 tuning used).
+    pub gains: HuaGains,
+    /// Use the bounded integrator (eq. 17).
+    pub integral: bool,
+    /// gammahat_e (NED): a constant or the observer.
+    pub estimate: GammaEstimate,
+    /// Heading-hold gain k_psi, 1/s.
+    pub heading_gain_per_s: f64,
+    /// Torque bound T_max, N m (Table 2: [16.3, 14.1, 0.58]).
+    pub torque_max_nm: [f64; 3],
+    /// Thrust bound, N (Table 2's F_max_3: 54.6).
+    pub thrust_max_n: f64,
+}
+
+/// The controller.
+#[derive(Clone, Debug)]
+pub struct HuaAirship {
+    model: NominalAirship,
+    cfg: HuaAirshipConfig,
+    mode: HuaMode,
+    allocator: MinNormAllocator,
+    trim: Vec6,
+    previous_commands: Vec6,
+    internal: HuaInternal,
+    period_s: f64,
+}
+
+impl HuaAirship {
+    /// Builds the controller for a control period `period_s`.
+    pub fn try_new(model: NominalAirship, cfg: HuaAirshipConfig, period_s: f64) -> Result<Self, ControlError> {
+        model.validate()?;
+        cfg.gains.validate()?;
+        for (i, t) in cfg.torque_max_nm.iter().enumerate() {
+            if !(t.is_finite() && *t > 0.0) {
+                return Err(ControlError::OutOfRange { field: format!("torque_max_nm[{i}]"), value: *t, allowed: "a finite number > 0" });
+            }
+        }
+        if !(cfg.thrust_max_n > model.hover_thrust_n()) {
+            return Err(ControlError::OutOfRange {
+                field: "thrust_max_n".into(),
+                value: cfg.thrust_max_n,
+                allowed: "above the hover thrust m g - F^b",
+            });
+        }
+        if !(cfg.heading_gain_per_s.is_finite() && cfg.heading_gain_per_s >= 0.0) {
+            return Err(ControlError::OutOfRange {
+                field: "heading_gain_per_s".into(),
+                value: cfg.heading_gain_per_s,
+                allowed: "a finite number >= 0",
+            });
+        }
+        let allocator = MinNormAllocator::try_new(&model.allocation)?;
+        let (trim, _) = rotor_commands(
+            &allocator.allocate(model.hover_thrust_n(), &Vec3::zeros()),
+            model.thrust_coeff_n_per_rad2_s2,
+            model.rotor_speed_max_rad_s,
+        );
+        let mode = HuaMode::Position { integral: cfg.integral };
+        let mut c = HuaAirship { model, cfg, mode, allocator, trim, previous_commands: trim, internal: HuaInternal::default(), period_s };
+        c.reset();
+        Ok(c)
+    }
+
+    /// The nominal `gamma_e = (g - F^b/m) k` in NED, m/s^2.
+    pub fn nominal_gamma_e(model: &NominalAirship) -> [f64; 3] {
+        [0.0, 0.0, model.gravity_m_s2 - model.buoyancy_n / model.mass_kg]
+    }
+}
+
+impl Controller for HuaAirship {
+    fn name(&self) -> &str {
+        "hua"
+    }
+
+    fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
+        let a = FrameAdapter;
+        let s = HuaState {
+            x: a.vec(&m.position_g),
+            xdot: a.vec(&m.velocity_g),
+            r: a.rotation_from_attitude(&m.attitude),
+            omega: a.vec(&m.angular_velocity_b),
+        };
+        let rf = HuaReference { x: a.vec(&r.position_g), v: a.vec(&r.velocity_g), a: a.vec(&r.acceleration_g), j: a.vec(&r.jerk_g) };
+        let psi = euler123_from_attitude(&m.attitude).yaw_rad;
+        let dpsi = (psi - r.heading_rad + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        let c = hua_command(
+            &self.cfg.gains,
+            &self.mode,
+            &self.cfg.estimate,
+            true,
+            &self.model.inertia_kg_m2,
+            self.cfg.heading_gain_per_s * dpsi,
+            &s,
+            &rf,
+            &self.internal,
+        );
+        let thrust = (self.model.mass_kg * c.u).clamp(0.0, self.cfg.thrust_max_n);
+        let thrust_sat = thrust != self.model.mass_kg * c.u;
+        // eq. (37) back in the airship body frame, plus restoring-torque and gyroscopic feed-forward
+        let up_b = m.attitude.column(2).into_owned();
+        let w = m.angular_velocity_b;
+        let gamma = a.vec(&c.torque) - skew(&Vec3::z()) * up_b * (self.model.cb_offset_m * self.model.buoyancy_n)
+            + w.cross(&Vec3::z()) * (self.model.rotor_inertia_kg_m2 * signed_rotor_sum(&self.previous_commands));
+        let tmax = Vec3::from(self.cfg.torque_max_nm);
+        let (torque, torque_sat) = clamp_box_flags(&gamma, &(-tmax), &tmax);
+        let f = self.allocator.allocate(thrust, &torque);
+        let (wcmd, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+        self.previous_commands = wcmd;
+        // advance the integrator and the observer over one control period (one RK4 step)
+        let (g, mode, est, h) = (&self.cfg.gains, &self.mode, &self.cfg.estimate, self.period_s);
+        let u = thrust / self.model.mass_kg;
+        let at = |tau: f64| (HuaState { x: s.x + s.xdot * tau, ..s }, HuaReference { x: rf.x + rf.v * tau, ..rf });
+        let f0 = |tau: f64, y: &HuaInternal| {
+            let (st, rr) = at(tau);
+            internal_derivative(g, mode, est, &st, &rr, y, u)
+        };
+        let i0 = self.internal;
+        let k1 = f0(0.0, &i0);
+        let k2 = f0(h / 2.0, &(i0 + k1 * (h / 2.0)));
+        let k3 = f0(h / 2.0, &(i0 + k2 * (h / 2.0)));
+        let k4 = f0(h, &(i0 + k3 * h));
+        self.internal = i0 + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        // the attitude whose z_B points along the commanded force, for logs (eps columns)
+        let force_g = a.vec(&(-c.terms.gamma));
+        let d_cmd = attitude_command(&force_g, r.heading_rad.sin_cos());
+        ControlOutput {
+            rotor_commands_rad_s: wcmd,
+            thrust_n: thrust,
+            torque_b_nm: torque,
+            attitude_command: d_cmd,
+            attitude_error_rad: euler123_from_attitude(&(m.attitude * d_cmd.transpose())).as_vector(),
+            saturation: SaturationFlags { force: [false, false, thrust_sat], torque: torque_sat, rotor: rotor_sat },
+        }
+    }
+
+    /// Back to t = 0: integrator at zero; the observer starts at the nominal `gamma_e` (so the
+    /// first thrust command is the hover trim, not zero) and at zero velocity.
+    fn reset(&mut self) {
+        self.previous_commands = self.trim;
+        self.internal = HuaInternal { gamma_hat: Vec3::from(Self::nominal_gamma_e(&self.model)), ..HuaInternal::default() };
+    }
+
+    fn initial_rotor_commands(&self) -> Vec6 {
+        self.trim
+    }
+}
