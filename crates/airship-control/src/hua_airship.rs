@@ -65,7 +65,7 @@ impl HuaAirship {
                 return Err(ControlError::OutOfRange { field: format!("torque_max_nm[{i}]"), value: *t, allowed: "a finite number > 0" });
             }
         }
-        if !(cfg.thrust_max_n > model.hover_thrust_n()) {
+        if cfg.thrust_max_n.is_nan() || cfg.thrust_max_n <= model.hover_thrust_n() {
             return Err(ControlError::OutOfRange {
                 field: "thrust_max_n".into(),
                 value: cfg.thrust_max_n,
