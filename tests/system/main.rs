@@ -3,3 +3,4 @@
 mod closed_loop;
 mod layering;
 mod uq;
+mod wind;

@@ -11,7 +11,7 @@ mod study_cmd;
 mod vtol_cmd;
 
 use airship_scenario::{AnyScenario, Scenario, ScenarioError, builtin};
-use airship_sim::{Sample, run, summarize};
+use airship_sim::{Sample, summarize};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -237,7 +237,8 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     let x0 = scenario.initial_state(&driver);
     let mut samples: Vec<Sample> = Vec::with_capacity(cfg.n_samples());
     let start = Instant::now();
-    let report = run(&plant, &mut driver, &reference, &cfg, x0, |s| samples.push(*s));
+    let mut wind = scenario.wind.as_ref().map(|w| airship_sim::wind::WindField::new(w, 0, cfg.control_period_s()));
+    let report = airship_sim::run_in_wind(&plant, &mut driver, &reference, &cfg, x0, wind.as_mut(), |s| samples.push(*s));
     let wall = start.elapsed().as_secs_f64();
     let mut summary = summarize(&samples, &reference, &report);
     summary.wall_time_s = wall;

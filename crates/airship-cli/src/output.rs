@@ -99,61 +99,78 @@ pub fn convergence_csv(dp: &[f64], da: &[f64]) -> String {
     s
 }
 
-/// `samples.csv` text: the spec's columns, then this tool's per-realization metrics.
+/// `samples.csv` text: the spec's columns, then this tool's per-realization inputs and metrics.
 pub fn samples_csv(c: &ControllerResult) -> String {
     let mut s = String::from(
-        "index,temperature_K,pressure_Pa,rho_air,rho_he,status,x,y,z,int_position_sq,int_attitude_sq,rms_tracking_error_m,max_tracking_error_m,max_inclination_deg,max_thrust_cmd_n\n",
+        "index,temperature_K,pressure_Pa,rho_air,rho_he,status,x,y,z,wind_speed_m_s,wind_direction_deg,int_position_sq,int_attitude_sq,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction\n",
     );
     for r in &c.summaries {
         let status = if r.status.contains(',') { format!("\"{}\"", r.status.replace('"', "'")) } else { r.status.clone() };
+        let nums = [
+            r.final_position_m[0],
+            r.final_position_m[1],
+            r.final_position_m[2],
+            r.wind_speed_m_s,
+            r.wind_direction_deg,
+            r.int_position_sq,
+            r.int_attitude_sq,
+            r.rms_tracking_error_m,
+            r.max_tracking_error_m,
+            r.max_error_last_quarter_m,
+            r.max_inclination_deg,
+            r.max_thrust_cmd_n,
+            r.saturation_fraction[0],
+            r.saturation_fraction[1],
+            r.saturation_fraction[2],
+        ]
+        .map(num)
+        .join(",");
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{}",
             r.index,
             num(r.temperature_k),
             num(r.pressure_pa),
             num(r.rho_air),
             num(r.rho_he),
             status,
-            num(r.final_position_m[0]),
-            num(r.final_position_m[1]),
-            num(r.final_position_m[2]),
-            num(r.int_position_sq),
-            num(r.int_attitude_sq),
-            num(r.rms_tracking_error_m),
-            num(r.max_tracking_error_m),
-            num(r.max_inclination_deg),
-            num(r.max_thrust_cmd_n)
+            nums
         );
     }
     s
 }
 
-/// Reads `(temperature_K, pressure_Pa)` rows from a CSV with those columns (any others ignored).
-pub fn read_samples_from(path: &Path) -> Result<Vec<(f64, f64)>, String> {
+/// One row of `--samples-from`: temperature, pressure, and the wind if the file has it.
+pub type SampleRow = (f64, f64, Option<(f64, f64)>);
+
+/// Reads realizations from a CSV with columns `temperature_K` and `pressure_Pa` (and, if
+/// present, `wind_speed_m_s` and `wind_direction_deg`); any other column is ignored.
+pub fn read_samples_from(path: &Path) -> Result<Vec<SampleRow>, String> {
     let file = path.display().to_string();
     let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
     let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h.trim() == name)
-            .ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"))
-    };
+    let find = |name: &str| headers.iter().position(|h| h.trim() == name);
+    let col =
+        |name: &str| find(name).ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"));
     let (ti, pi) = (col("temperature_K")?, col("pressure_Pa")?);
+    let wind = find("wind_speed_m_s").zip(find("wind_direction_deg"));
     let mut out = Vec::new();
     for (row, rec) in rdr.records().enumerate() {
         let rec = rec.map_err(|e| format!("{file}: {e}"))?;
         let line = row + 2;
-        let get = |i: usize, name: &str| -> Result<f64, String> {
+        let get = |i: usize, name: &str, positive: bool| -> Result<f64, String> {
             let txt = rec.get(i).unwrap_or("").trim();
             let v: f64 = txt.parse().map_err(|_| format!("{file}:{line}: {name} = '{txt}' is not a number"))?;
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{file}:{line}: {name} = {v}: out of range: a finite number > 0"));
+            if !(v.is_finite() && (!positive || v > 0.0)) {
+                return Err(format!("{file}:{line}: {name} = {v}: out of range: a finite number{}", if positive { " > 0" } else { "" }));
             }
             Ok(v)
         };
-        out.push((get(ti, "temperature_K")?, get(pi, "pressure_Pa")?));
+        let w = match wind {
+            Some((si, di)) => Some((get(si, "wind_speed_m_s", false)?, get(di, "wind_direction_deg", false)?)),
+            None => None,
+        };
+        out.push((get(ti, "temperature_K", true)?, get(pi, "pressure_Pa", true)?, w));
     }
     if out.is_empty() {
         return Err(format!("{file}: no rows: at least one realization is needed"));

@@ -81,7 +81,7 @@ impl Manifest {
 
 fn encode_summary(w: &mut Writer, s: &RealizationSummary) {
     w.u64(s.index as u64);
-    for x in [s.temperature_k, s.pressure_pa, s.rho_air, s.rho_he] {
+    for x in [s.temperature_k, s.pressure_pa, s.rho_air, s.rho_he, s.wind_speed_m_s, s.wind_direction_deg] {
         w.f64(x);
     }
     w.u64(s.status.len() as u64);
@@ -99,7 +99,7 @@ fn encode_summary(w: &mut Writer, s: &RealizationSummary) {
 fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
     let e = |e: airship_uq::UqError| e.to_string();
     let index = r.u64().map_err(e)? as usize;
-    let mut f = [0.0; 4];
+    let mut f = [0.0; 6];
     for x in f.iter_mut() {
         *x = r.f64().map_err(e)?;
     }
@@ -109,7 +109,7 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
     for x in p.iter_mut() {
         *x = r.f64().map_err(e)?;
     }
-    let mut m = [0.0; 6];
+    let mut m = [0.0; 10];
     for x in m.iter_mut() {
         *x = r.f64().map_err(e)?;
     }
@@ -119,6 +119,8 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
         pressure_pa: f[1],
         rho_air: f[2],
         rho_he: f[3],
+        wind_speed_m_s: f[4],
+        wind_direction_deg: f[5],
         status,
         final_position_m: p,
         int_position_sq: m[0],
@@ -127,6 +129,8 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
         max_tracking_error_m: m[3],
         max_inclination_deg: m[4],
         max_thrust_cmd_n: m[5],
+        max_error_last_quarter_m: m[6],
+        saturation_fraction: [m[7], m[8], m[9]],
     })
 }
 

@@ -75,9 +75,22 @@ pub fn headline(res: &StudyResult, c: &ControllerResult) -> Value {
     let tv = var("thrust_cmd");
     let thrust_lo = (0..res.times.len()).map(|t| c.stats.moments(t, tv).min).fold(f64::INFINITY, f64::min);
     let thrust_hi = (0..res.times.len()).map(|t| c.stats.moments(t, tv).max).fold(f64::NEG_INFINITY, f64::max);
+    let ok: Vec<_> = c.summaries.iter().filter(|s| s.ok()).collect();
+    let within = ok.iter().filter(|s| s.max_error_last_quarter_m < 0.5).count() as u64;
+    let p_hold = airship_uq::ci::clopper_pearson(within, ok.len() as u64, 0.95);
+    let mean_of = |f: &dyn Fn(&airship_scenario::study::RealizationSummary) -> f64| {
+        let v: Vec<f64> = ok.iter().map(|s| f(s)).collect();
+        if v.len() >= 2 { interval_json(&mean_interval(&v, 0.95)) } else { Value::Null }
+    };
     json!({
         "name": c.name,
-        "realizations_ok": c.summaries.iter().filter(|s| s.ok()).count(),
+        "realizations_ok": ok.len(),
+        "rms_tracking_error_m": mean_of(&|s| s.rms_tracking_error_m),
+        "max_error_last_quarter_m": mean_of(&|s| s.max_error_last_quarter_m),
+        "saturation_fraction_force": mean_of(&|s| s.saturation_fraction[0]),
+        "saturation_fraction_torque": mean_of(&|s| s.saturation_fraction[1]),
+        "saturation_fraction_rotor": mean_of(&|s| s.saturation_fraction[2]),
+        "p_error_last_quarter_below_0_5m": interval_json(&p_hold),
         "position_band95_max_m": pos_band,
         "position_envelope_max_m": pos_env,
         "attitude_error_envelope_max_deg": att_env,
@@ -125,6 +138,7 @@ pub fn paired(res: &StudyResult) -> Vec<Value> {
                 "max_tracking_error_m": metric(&|s| s.max_tracking_error_m),
                 "max_inclination_deg": metric(&|s| s.max_inclination_deg),
                 "max_thrust_cmd_n": metric(&|s| s.max_thrust_cmd_n),
+                "max_error_last_quarter_m": metric(&|s| s.max_error_last_quarter_m),
             })
         })
         .collect()

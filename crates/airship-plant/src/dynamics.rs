@@ -243,6 +243,17 @@ impl AirshipModel {
     /// (clamp once per held command with [`AirshipModel::clamp_commands`], not once per RK4 stage).
     #[inline]
     pub fn derivative_clamped(&self, x: &AirshipState, cmd: &RotorVector) -> AirshipStateDot {
+        self.derivative_in_wind(x, cmd, &Vec3::zeros())
+    }
+
+    /// The state derivative in a wind `wind_g` (m/s, in G, held over the step). The added-mass
+    /// terms of eq. (18) use the air-relative velocity `v_r = v_b - D w` and its body derivative
+    /// `D vdot - Omega x v_r` (Thomasson 2000, steady uniform wind; for gusts the fluid-acceleration
+    /// terms are neglected: docs/wind.md), and the hull drag (if any) acts at the CB on the
+    /// air-relative velocity of the CB. With `wind_g = 0` and no drag every operation reduces to
+    /// the windless model bit for bit (`v - 0 = v`).
+    #[inline]
+    pub fn derivative_in_wind(&self, x: &AirshipState, cmd: &RotorVector, wind_g: &Vec3) -> AirshipStateDot {
         let p = &self.params;
         let rotor_acc = RotorVector::from_fn(|i, _| {
             rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], p.rotor_speed_gain, p.rotor_time_constant_s)
@@ -253,7 +264,7 @@ impl AirshipModel {
 
         let d = &x.attitude;
         let omega = x.angular_velocity_b;
-        let v_b = d * x.velocity_g;
+        let v_b = d * x.velocity_g - d * wind_g; // air-relative velocity of the CM, body frame
         let up_b = d.column(2).into_owned();
 
         let m11 = self.added_mass.fixed_view::<3, 3>(0, 0);
@@ -272,6 +283,13 @@ impl AirshipModel {
         let h_total = self.inertia_kg_m2 * omega + Vec3::z() * h_r;
         let rhs_ang =
             torque_c_b + torque_b_b - Vec3::z() * hdot_r - omega.cross(&h_total) + m21 * omega_x_v - v_b.cross(&pm) - omega.cross(&qm);
+        let (rhs_lin, rhs_ang) = match p.hull_drag {
+            None => (rhs_lin, rhs_ang),
+            Some(hd) => {
+                let f = self.hull_drag_b(&hd, &v_b, &omega);
+                (rhs_lin + f, rhs_ang + Vec3::z().cross(&f) * p.cb_offset_m)
+            }
+        };
         let rhs = Vec6::new(rhs_lin.x, rhs_lin.y, rhs_lin.z, rhs_ang.x, rhs_ang.y, rhs_ang.z);
         let acc = self.mass_matrix_inv * rhs;
         let a_b = Vec3::new(acc[0], acc[1], acc[2]);
@@ -284,6 +302,17 @@ impl AirshipModel {
             angular_acceleration_b: omega_dot,
             rotor_accelerations: rotor_acc,
         }
+    }
+
+    /// Hull drag force in body axes at the CB for the air-relative CM velocity `v_r_b`
+    /// (the CB moves at `v_r + Omega x d e3`), N.
+    pub fn hull_drag_b(&self, hd: &crate::HullDrag, v_r_b: &Vec3, omega_b: &Vec3) -> Vec3 {
+        let p = &self.params;
+        let v = v_r_b + omega_b.cross(&Vec3::z()) * p.cb_offset_m;
+        let (a, b) = (p.semi_major_axis_m, p.semi_minor_axis_m);
+        let k_lat = hd.cd_lateral * std::f64::consts::PI * a * b;
+        let k_ax = hd.cd_axial * std::f64::consts::PI * a * a;
+        Vec3::new(k_lat * v.x, k_lat * v.y, k_ax * v.z) * (-0.5 * self.rho_air_kg_m3 * v.norm())
     }
 
     /// Kinetic energy of body plus fluid, `1/2 nu^T (M_rb + M^a) nu`, `nu = [v_b; Omega_b]`, J.

@@ -30,7 +30,7 @@ pub use atmosphere::{Atmosphere, R_AIR_J_KG_K, R_HELIUM_J_KG_K};
 pub use dynamics::{AirshipModel, AirshipState, AirshipStateDot, RotorVector};
 pub use error::PlantError;
 pub use integrator::{OdeState, rk4_step};
-pub use params::AirshipParams;
+pub use params::{AirshipParams, HullDrag};
 
 /// 6-vector (rotor quantities, or a [force; torque] wrench).
 pub type Vec6 = nalgebra::Vector6<f64>;

@@ -40,6 +40,30 @@ pub struct AirshipParams {
     /// Which rotational added-inertia formula to use (eq. 25 by default).
     #[serde(default)]
     pub added_mass_rotational: AddedMassModel,
+    /// Quadratic hull drag on the air-relative velocity (none in the papers' windless model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hull_drag: Option<HullDrag>,
+}
+
+/// Quadratic drag of the oblate hull, applied at the centre of buoyancy:
+/// `F_b = -1/2 rho_air |v_r| diag(Cd_lat A_lat, Cd_lat A_lat, Cd_ax A_ax) v_r` with `v_r` the
+/// air-relative velocity of the CB in body axes, `A_lat = pi a b` (the hull seen from the side)
+/// and `A_ax = pi a^2` (seen from above). See `docs/wind.md` for the coefficients' provenance.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct HullDrag {
+    /// Drag coefficient for flow in the equatorial plane (edge-on), dimensionless.
+    pub cd_lateral: f64,
+    /// Drag coefficient for flow along the polar axis (face-on), dimensionless.
+    pub cd_axial: f64,
+}
+
+impl HullDrag {
+    /// Subcritical-Reynolds estimates for a 1.56:1 oblate spheroid (Hoerner, *Fluid-Dynamic Drag*,
+    /// 1965, ch. 3): edge-on close to a sphere's 0.47 -> 0.45; face-on between the sphere and a
+    /// thick disk -> 0.7. Uncertain by +-30%: make them an input of a study when it matters.
+    pub const HOERNER: HullDrag = HullDrag { cd_lateral: 0.45, cd_axial: 0.7 };
 }
 
 impl AirshipParams {
@@ -61,6 +85,7 @@ impl AirshipParams {
             rotor_inertia_kg_m2: 0.001,
             empty_mass_kg: 9.392,
             added_mass_rotational: AddedMassModel::PaperEq25,
+            hull_drag: None,
         }
     }
 
@@ -102,6 +127,10 @@ impl AirshipParams {
         }
         non_negative("rotor_inertia_kg_m2", self.rotor_inertia_kg_m2)?;
         positive("empty_mass_kg", self.empty_mass_kg)?;
+        if let Some(d) = self.hull_drag {
+            non_negative("hull_drag.cd_lateral", d.cd_lateral)?;
+            non_negative("hull_drag.cd_axial", d.cd_axial)?;
+        }
         Ok(())
     }
 }

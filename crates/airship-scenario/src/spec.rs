@@ -5,6 +5,7 @@ use airship_control::hua_airship::{HuaAirship, HuaAirshipConfig};
 use airship_control::{ControlError, SantosCunha, SantosCunhaGains};
 use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, PlantError};
+use airship_sim::wind::WindSpec;
 use airship_sim::{Driver, Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, hover_trim, nominal_model};
 use airship_uq::{Knowledge, Prior, SamplerKind};
 use schemars::JsonSchema;
@@ -51,6 +52,9 @@ pub struct Scenario {
     pub reference: Option<ReferenceSpec>,
     /// Timing.
     pub simulation: SimulationSpec,
+    /// Wind (none: the papers' still air).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<WindSpec>,
     /// The uncertainty study (for `airship uq`).
     #[serde(default)]
     pub uq: Option<UqSpec>,
@@ -131,6 +135,12 @@ pub struct UqInputs {
     /// Ambient pressure, Pa (support must be > 0).
     #[serde(default)]
     pub pressure_pa: Option<Knowledge>,
+    /// Mean wind speed, m/s (needs a `wind` block; support must be >= 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind_speed_m_s: Option<Knowledge>,
+    /// Mean wind direction, deg (needs a `wind` block).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind_direction_deg: Option<Knowledge>,
 }
 
 /// The Monte Carlo study.
@@ -214,6 +224,9 @@ impl Scenario {
             }
         }
         self.sim_config().map_err(|e| sim_err(file, e))?;
+        if let Some(w) = &self.wind {
+            validate_wind(file, w)?;
+        }
         self.validate_driver(file, "driver.", &self.driver)?;
         match (&self.driver, &self.reference) {
             (DriverSpec::SantosCunha { .. } | DriverSpec::Hua { .. }, None) => {
@@ -366,6 +379,42 @@ impl Scenario {
         let d = sha2::Sha256::digest(canon.as_bytes());
         d.iter().map(|b| format!("{b:02x}")).collect()
     }
+}
+
+fn validate_wind(file: &str, w: &WindSpec) -> Result<(), ScenarioError> {
+    let bad = |f: String, v: String, a: &str| Err(ScenarioError::invalid(file, f, v, a));
+    if !(w.mean_speed_m_s.is_finite() && w.mean_speed_m_s >= 0.0) {
+        return bad("wind.mean_speed_m_s".into(), w.mean_speed_m_s.to_string(), "a finite number >= 0");
+    }
+    if !w.direction_deg.is_finite() {
+        return bad("wind.direction_deg".into(), w.direction_deg.to_string(), "a finite number");
+    }
+    for (i, r) in w.ramps.iter().enumerate() {
+        if !(r.t1_s > r.t0_s) {
+            return bad(format!("wind.ramps[{i}].t1_s"), r.t1_s.to_string(), "> t0_s");
+        }
+    }
+    for (i, s) in w.sinusoids.iter().enumerate() {
+        if !(s.period_s.is_finite() && s.period_s > 0.0) {
+            return bad(format!("wind.sinusoids[{i}].period_s"), s.period_s.to_string(), "a finite number > 0");
+        }
+    }
+    if let Some(d) = &w.dryden {
+        for i in 0..3 {
+            if !(d.sigma_m_s[i].is_finite() && d.sigma_m_s[i] >= 0.0) {
+                return bad(format!("wind.dryden.sigma_m_s[{i}]"), d.sigma_m_s[i].to_string(), "a finite number >= 0");
+            }
+            if !(d.length_m[i].is_finite() && d.length_m[i] > 0.0) {
+                return bad(format!("wind.dryden.length_m[{i}]"), d.length_m[i].to_string(), "a finite number > 0");
+            }
+        }
+        if let Some(v) = d.airspeed_m_s
+            && !(v.is_finite() && v > 0.0)
+        {
+            return bad("wind.dryden.airspeed_m_s".into(), v.to_string(), "a finite number > 0");
+        }
+    }
+    Ok(())
 }
 
 fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError> {

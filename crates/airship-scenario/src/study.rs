@@ -9,7 +9,8 @@
 use crate::{DriverSpec, Scenario, ScenarioError};
 use airship_math::Vec3;
 use airship_plant::Atmosphere;
-use airship_sim::{RunOutcome, Sample, run};
+use airship_sim::wind::{WindField, WindSpec};
+use airship_sim::{RunOutcome, Sample, run_in_wind};
 use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_ordered};
 use serde::Serialize;
@@ -41,6 +42,10 @@ pub struct RealizationInput {
     pub temperature_k: f64,
     /// Ambient pressure, Pa.
     pub pressure_pa: f64,
+    /// Mean wind speed, m/s (the scenario's if not uncertain; 0 without wind).
+    pub wind_speed_m_s: f64,
+    /// Mean wind direction, deg.
+    pub wind_direction_deg: f64,
 }
 
 /// One realization's scalar outcome for one controller (a row of `samples.csv`).
@@ -56,6 +61,10 @@ pub struct RealizationSummary {
     pub rho_air: f64,
     /// Realized helium density, kg/m^3.
     pub rho_he: f64,
+    /// Mean wind speed, m/s.
+    pub wind_speed_m_s: f64,
+    /// Mean wind direction, deg.
+    pub wind_direction_deg: f64,
     /// `ok`, or why the realization was excluded from the statistics.
     pub status: String,
     /// Final position x, y, z in G, m.
@@ -72,6 +81,10 @@ pub struct RealizationSummary {
     pub max_inclination_deg: f64,
     /// Largest thrust command, N.
     pub max_thrust_cmd_n: f64,
+    /// Largest `|rbar - r|` over the last quarter of the flight (the final hold), m.
+    pub max_error_last_quarter_m: f64,
+    /// Fractions of control samples with a force, torque or rotor saturation active.
+    pub saturation_fraction: [f64; 3],
 }
 
 impl RealizationSummary {
@@ -158,8 +171,9 @@ pub struct StudyOptions {
     pub sampler: Option<SamplerKind>,
     /// Worker threads (default: all cores).
     pub threads: usize,
-    /// Run exactly these `(temperature_k, pressure_pa)` in order instead of sampling.
-    pub samples_from: Option<Vec<(f64, f64)>>,
+    /// Run exactly these realizations, in order, instead of sampling: `(temperature_k, pressure_pa,
+    /// wind speed and direction if given)`.
+    pub samples_from: Option<Vec<(f64, f64, Option<(f64, f64)>)>>,
     /// Test hook: these realization indices get a NaN initial velocity, so they diverge
     /// (to check that a failed realization is isolated). Not for production use.
     pub inject_faults: Vec<usize>,
@@ -185,8 +199,15 @@ impl Study {
         let priors = scenario.priors(file)?;
         let seed = opts.seed.unwrap_or(uq.seed);
         let (inputs, sampler): (Vec<RealizationInput>, String) = if let Some(list) = &opts.samples_from {
-            let inputs =
-                list.iter().enumerate().map(|(index, &(t, p))| RealizationInput { index, temperature_k: t, pressure_pa: p }).collect();
+            let (ws, wd) = scenario.wind.as_ref().map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
+            let inputs = list
+                .iter()
+                .enumerate()
+                .map(|(index, &(t, p, w))| {
+                    let (wind_speed_m_s, wind_direction_deg) = w.unwrap_or((ws, wd));
+                    RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s, wind_direction_deg }
+                })
+                .collect();
             (inputs, "file".to_string())
         } else {
             let n = opts.samples.unwrap_or(uq.samples);
@@ -202,13 +223,17 @@ impl Study {
                     design.point(index, &mut u);
                     let mut t = scenario.atmosphere.temperature_k;
                     let mut p = scenario.atmosphere.pressure_pa;
+                    let (mut ws, mut wd) = scenario.wind.as_ref().map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
                     for ((name, prior), &ui) in priors.iter().zip(&u) {
+                        let x = prior.inverse_cdf(ui);
                         match *name {
-                            "temperature_k" => t = prior.inverse_cdf(ui),
-                            _ => p = prior.inverse_cdf(ui),
+                            "temperature_k" => t = x,
+                            "pressure_pa" => p = x,
+                            "wind_speed_m_s" => ws = x,
+                            _ => wd = x,
                         }
                     }
-                    RealizationInput { index, temperature_k: t, pressure_pa: p }
+                    RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s: ws, wind_direction_deg: wd }
                 })
                 .collect();
             (inputs, kind.name().to_string())
@@ -326,6 +351,8 @@ impl Study {
             pressure_pa: input.pressure_pa,
             rho_air: atm.rho_air_kg_m3(),
             rho_he: atm.rho_helium_kg_m3(),
+            wind_speed_m_s: input.wind_speed_m_s,
+            wind_direction_deg: input.wind_direction_deg,
             status: "ok".into(),
             final_position_m: [f64::NAN; 3],
             int_position_sq: f64::NAN,
@@ -334,6 +361,8 @@ impl Study {
             max_tracking_error_m: f64::NAN,
             max_inclination_deg: f64::NAN,
             max_thrust_cmd_n: f64::NAN,
+            max_error_last_quarter_m: f64::NAN,
+            saturation_fraction: [f64::NAN; 3],
         };
         let plant = match self.scenario.plant_at(atm) {
             Ok(p) => p,
@@ -353,9 +382,14 @@ impl Study {
                 }
                 let mut record = Vec::with_capacity(cfg.n_samples() * nv);
                 let (mut r2, mut a2, mut e2) = (Vec::with_capacity(cfg.n_samples()), Vec::with_capacity(cfg.n_samples()), 0.0);
-                let (mut emax, mut incl, mut fmax) = (0.0f64, 0.0f64, f64::NEG_INFINITY);
+                let (mut emax, mut incl, mut fmax, mut elate) = (0.0f64, 0.0f64, f64::NEG_INFINITY, 0.0f64);
+                let t_late = 0.75 * cfg.t_final_s();
                 let mut last = Vec3::zeros();
-                let rep = run(&plant, &mut driver, &reference, &cfg, x0, |s: &Sample| {
+                let mut wind = self.scenario.wind.as_ref().map(|w| {
+                    let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
+                    WindField::new(&spec, input.index as u64, cfg.control_period_s())
+                });
+                let rep = run_in_wind(&plant, &mut driver, &reference, &cfg, x0, wind.as_mut(), |s: &Sample| {
                     let c = s.control.expect("controller");
                     let a = s.attitude.as_vector();
                     record.extend_from_slice(&[
@@ -379,6 +413,9 @@ impl Study {
                     let e = (s.reference_g.expect("controller") - s.position_g).norm();
                     e2 += e * e;
                     emax = emax.max(e);
+                    if s.t_s >= t_late - 1e-9 {
+                        elate = elate.max(e);
+                    }
                     incl = incl.max((a.x.cos() * a.y.cos()).clamp(-1.0, 1.0).acos());
                     fmax = fmax.max(c.thrust_n);
                     last = s.position_g;
@@ -398,6 +435,16 @@ impl Study {
                     max_tracking_error_m: emax,
                     max_inclination_deg: incl.to_degrees(),
                     max_thrust_cmd_n: fmax,
+                    max_error_last_quarter_m: elate,
+                    saturation_fraction: {
+                        let n = rep.control_samples.max(1) as f64;
+                        let c = &rep.saturation_counts;
+                        [
+                            (c[0] + c[1] + c[2]).min(rep.control_samples) as f64 / n,
+                            (c[3] + c[4] + c[5]).min(rep.control_samples) as f64 / n,
+                            c[6] as f64 / n,
+                        ]
+                    },
                     ..base.clone()
                 };
                 (summary, record)

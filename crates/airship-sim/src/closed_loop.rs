@@ -141,6 +141,8 @@ pub struct Sample {
     pub lift_n: f64,
     /// Rotor speeds, rad/s.
     pub rotor_speeds_rad_s: Vec6,
+    /// Wind held over this control period, m/s, G (zero in still air).
+    pub wind_g: Vec3,
 }
 
 /// How a run ended. Divergence is an outcome, not an error: the caller isolates it.
@@ -181,13 +183,27 @@ pub fn initial_state(driver: &Driver, position_g: Vec3) -> AirshipState {
 const DIVERGED_POSITION_M: f64 = 1.0e5;
 const DIVERGED_RATE_RAD_S: f64 = 1.0e3;
 
-/// Runs the loop from `x0`, handing each output sample to `observe`.
+/// Runs the loop from `x0` in still air, handing each output sample to `observe`.
 pub fn run(
     plant: &AirshipModel,
     driver: &mut Driver,
     reference: &Reference,
     cfg: &SimConfig,
     x0: AirshipState,
+    observe: impl FnMut(&Sample),
+) -> RunReport {
+    run_in_wind(plant, driver, reference, cfg, x0, None, observe)
+}
+
+/// Runs the loop in a wind field: the wind is sampled at each control instant (advancing its
+/// turbulence by one control period) and held with the commands over the period's RK4 steps.
+pub fn run_in_wind(
+    plant: &AirshipModel,
+    driver: &mut Driver,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState,
+    mut wind: Option<&mut crate::wind::WindField>,
     mut observe: impl FnMut(&Sample),
 ) -> RunReport {
     if let Driver::Controller(c) = driver {
@@ -200,11 +216,15 @@ pub fn run(
     let mut sat = [0usize; 7];
     let mut control_samples = 0;
     let mut outcome = RunOutcome::Completed;
+    let mut wind_g = Vec3::zeros();
     let mut k = 0;
     loop {
         let t = k as f64 * dt;
         let last = k == cfg.n_steps;
         if k % cfg.substeps == 0 {
+            if let Some(w) = wind.as_deref_mut() {
+                wind_g = w.sample(t, cfg.control_period_s);
+            }
             let r = reference.sample(t);
             match driver {
                 Driver::Controller(c) => {
@@ -242,6 +262,7 @@ pub fn run(
                 control: ctl,
                 lift_n: plant.buoyancy_n(),
                 rotor_speeds_rad_s: x.rotor_speeds_rad_s,
+                wind_g,
             });
         }
         if last {
@@ -250,7 +271,11 @@ pub fn run(
         if k % cfg.substeps == 0 {
             hold = plant.clamp_commands(&hold);
         }
-        x = rk4_step(&x, t, dt, |_, s| plant.derivative_clamped(s, &hold));
+        x = if wind.is_some() {
+            rk4_step(&x, t, dt, |_, s| plant.derivative_in_wind(s, &hold, &wind_g))
+        } else {
+            rk4_step(&x, t, dt, |_, s| plant.derivative_clamped(s, &hold))
+        };
         k += 1;
         // checked at every output sample (10 ms in the paper), before the sample is handed out
         if k % cfg.output_stride == 0 || k == cfg.n_steps {

@@ -18,8 +18,9 @@ pub mod nominal;
 pub mod open_loop;
 pub mod reference;
 pub mod vtol;
+pub mod wind;
 
-pub use closed_loop::{Driver, RunOutcome, RunReport, Sample, SimConfig, SimError, initial_state, run};
+pub use closed_loop::{Driver, RunOutcome, RunReport, Sample, SimConfig, SimError, initial_state, run, run_in_wind};
 pub use metrics::{FlightSummary, summarize};
 pub use nominal::{hover_trim, nominal_model};
 pub use open_loop::{RotorSchedule, RotorStep};

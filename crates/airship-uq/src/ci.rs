@@ -49,11 +49,33 @@ pub fn std_interval(xs: &[f64], level: f64) -> Interval {
     Interval { estimate: s, lo: (s - h).max(0.0), hi: s + h, level }
 }
 
+/// Clopper–Pearson (exact binomial) interval on a probability from `k` successes in `n` trials.
+pub fn clopper_pearson(k: u64, n: u64, level: f64) -> Interval {
+    use statrs::distribution::Beta;
+    let a = 1.0 - level;
+    let (kf, nf) = (k as f64, n as f64);
+    let lo = if k == 0 { 0.0 } else { Beta::new(kf, nf - kf + 1.0).expect("valid").inverse_cdf(a / 2.0) };
+    let hi = if k == n { 1.0 } else { Beta::new(kf + 1.0, nf - kf).expect("valid").inverse_cdf(1.0 - a / 2.0) };
+    Interval { estimate: if n == 0 { f64::NAN } else { kf / nf }, lo, hi, level }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::realization_rng;
     use crate::sampler::open01;
+
+    /// Closed forms: with k = 0 the upper end is 1 - (alpha/2)^(1/n); with k = n the lower end is (alpha/2)^(1/n).
+    #[test]
+    fn clopper_pearson_edges_are_closed_form() {
+        let i = clopper_pearson(0, 20, 0.95);
+        assert_eq!(i.lo, 0.0);
+        assert!((i.hi - (1.0 - 0.025f64.powf(1.0 / 20.0))).abs() < 1e-9);
+        let j = clopper_pearson(20, 20, 0.95);
+        assert!((j.lo - 0.025f64.powf(1.0 / 20.0)).abs() < 1e-9 && j.hi == 1.0);
+        let m = clopper_pearson(7, 20, 0.95);
+        assert!(m.lo < 0.35 && 0.35 < m.hi);
+    }
 
     /// Coverage check: over 400 replicates of n = 200 uniforms, the 95% intervals on the
     /// mean (1/2) and std (1/sqrt 12) cover the truth about 95% of the time.

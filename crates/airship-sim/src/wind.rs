@@ -1,0 +1,252 @@
+//! Wind fields for the airship: a mean, steps, ramps, sums of sinusoids and Dryden turbulence
+//! (MIL-F-8785C / MIL-HDBK-1797 continuous forms), all deterministic given a seed.
+//!
+//! The field is a function of time only: the airship hovers or moves at 0.5 m/s, far below
+//! the turbulence's advection speed, so a frozen field (Taylor's hypothesis) seen by a slowly
+//! moving vehicle is a function of time; position dependence would matter only for the hull's
+//! 2.5 m span against turbulence scales of tens of metres (docs/wind.md).
+//!
+//! Dryden, one-sided PSDs in rad/s with airspeed `V` (the mean wind speed, or `airspeed_m_s`):
+//! `Phi_u(w) = sigma_u^2 (2 L_u/(pi V)) / (1 + (L_u w/V)^2)`,
+//! `Phi_v(w) = sigma_v^2 (L_v/(pi V)) (1 + 3 (L_v w/V)^2) / (1 + (L_v w/V)^2)^2`, and `w` like `v`.
+//! Shaping filters driven by unit-intensity white noise: `H_u = sigma_u sqrt(2 L_u/V) / (1 + T_u s)`,
+//! `H_v = sigma_v sqrt(L_v/V) (1 + sqrt(3) T_v s) / (1 + T_v s)^2`, `T = L/V`. `u` is discretised
+//! exactly (an AR(1) with the exact variance), `v` and `w` by Euler–Maruyama at the control period
+//! (error of order dt/T, below 1e-3 for the defaults). `u` is along the mean wind, `v` across it
+//! (horizontal), `w` vertical (up).
+
+use airship_math::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+/// A change of the wind at `t_s` by `delta_m_s` (in G), held afterwards.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct WindStep {
+    /// Time, s.
+    pub t_s: f64,
+    /// Change, m/s, G.
+    pub delta_m_s: [f64; 3],
+}
+
+/// A linear change by `delta_m_s` between `t0_s` and `t1_s`, held afterwards.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct WindRamp {
+    /// Start, s.
+    pub t0_s: f64,
+    /// End, s (> start).
+    pub t1_s: f64,
+    /// Change, m/s, G.
+    pub delta_m_s: [f64; 3],
+}
+
+/// `amplitude sin(2 pi t / period + phase)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct WindSinusoid {
+    /// Amplitude, m/s, G.
+    pub amplitude_m_s: [f64; 3],
+    /// Period, s (> 0).
+    pub period_s: f64,
+    /// Phase, rad.
+    #[serde(default)]
+    pub phase_rad: f64,
+}
+
+/// Dryden turbulence parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct DrydenSpec {
+    /// sigma_u, sigma_v, sigma_w (along, across, vertical), m/s.
+    pub sigma_m_s: [f64; 3],
+    /// L_u, L_v, L_w, m.
+    pub length_m: [f64; 3],
+    /// Airspeed V used by the filters, m/s (default: the mean wind speed, at least 0.5 m/s).
+    #[serde(default)]
+    pub airspeed_m_s: Option<f64>,
+    /// Seed of the noise (a study mixes in the realization index).
+    pub seed: u64,
+}
+
+/// The wind of a scenario: the sum of every component. Directions: `direction_deg` is where the
+/// wind blows *towards*, from +x towards +y in the horizontal plane of G.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct WindSpec {
+    /// Mean horizontal speed, m/s.
+    #[serde(default)]
+    pub mean_speed_m_s: f64,
+    /// Direction of the mean wind, deg.
+    #[serde(default)]
+    pub direction_deg: f64,
+    /// Steps.
+    #[serde(default)]
+    pub steps: Vec<WindStep>,
+    /// Ramps.
+    #[serde(default)]
+    pub ramps: Vec<WindRamp>,
+    /// Sinusoids.
+    #[serde(default)]
+    pub sinusoids: Vec<WindSinusoid>,
+    /// Dryden turbulence.
+    #[serde(default)]
+    pub dryden: Option<DrydenSpec>,
+}
+
+impl WindSpec {
+    /// The mean wind vector in G.
+    pub fn mean_g(&self) -> Vec3 {
+        let a = self.direction_deg.to_radians();
+        Vec3::new(a.cos(), a.sin(), 0.0) * self.mean_speed_m_s
+    }
+}
+
+/// The Dryden filter states.
+#[derive(Clone, Debug)]
+pub struct Dryden {
+    spec: DrydenSpec,
+    rng: Pcg64Mcg,
+    u: f64,
+    v: [f64; 2],
+    w: [f64; 2],
+    airspeed: f64,
+}
+
+fn normal(rng: &mut Pcg64Mcg) -> f64 {
+    // Box–Muller on two open-interval uniforms
+    let u1 = ((rng.next_u64() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0;
+    let u2 = ((rng.next_u64() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0;
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+impl Dryden {
+    /// Filters at rest (zero output), noise seeded with `seed`.
+    pub fn new(spec: &DrydenSpec, mean_speed_m_s: f64, seed: u64) -> Self {
+        let airspeed = spec.airspeed_m_s.unwrap_or(mean_speed_m_s).max(0.5);
+        Dryden { spec: spec.clone(), rng: Pcg64Mcg::seed_from_u64(seed), u: 0.0, v: [0.0; 2], w: [0.0; 2], airspeed }
+    }
+
+    /// Draws the initial state from the stationary distribution (u exactly; v, w approximately
+    /// by running the filters for 5 correlation times).
+    pub fn warm_up(&mut self, dt: f64) {
+        let [su, _, _] = self.spec.sigma_m_s;
+        self.u = su * normal(&mut self.rng);
+        let t = self.spec.length_m[1].max(self.spec.length_m[2]) / self.airspeed;
+        for _ in 0..((5.0 * t / dt).ceil() as usize) {
+            self.step_vw(dt);
+        }
+    }
+
+    fn second_order(x: &mut [f64; 2], sigma: f64, l: f64, v: f64, dt: f64, n: f64) -> f64 {
+        // state space of K (1 + sqrt(3) T s)/(1 + T s)^2 driven by unit-intensity white noise
+        let t = l / v;
+        let k = sigma * (l / v).sqrt();
+        let (x1, x2) = (x[0], x[1]);
+        x[0] = x1 + dt * x2;
+        x[1] = x2 + dt * (-x1 / (t * t) - 2.0 * x2 / t) + dt.sqrt() * n;
+        k / (t * t) * x[0] + k * 3f64.sqrt() / t * x[1]
+    }
+
+    fn step_vw(&mut self, dt: f64) -> (f64, f64) {
+        let [_, sv, sw] = self.spec.sigma_m_s;
+        let [_, lv, lw] = self.spec.length_m;
+        let (nv, nw) = (normal(&mut self.rng), normal(&mut self.rng));
+        (Self::second_order(&mut self.v, sv, lv, self.airspeed, dt, nv), Self::second_order(&mut self.w, sw, lw, self.airspeed, dt, nw))
+    }
+
+    /// Advances by `dt` and returns `(u, v, w)` (along, across, vertical), m/s.
+    pub fn step(&mut self, dt: f64) -> Vec3 {
+        let [su, _, _] = self.spec.sigma_m_s;
+        let a = (-dt * self.airspeed / self.spec.length_m[0]).exp();
+        self.u = a * self.u + su * (1.0 - a * a).sqrt() * normal(&mut self.rng);
+        let (v, w) = self.step_vw(dt);
+        Vec3::new(self.u, v, w)
+    }
+}
+
+/// A wind field being played: deterministic components plus the turbulence state.
+#[derive(Clone, Debug)]
+pub struct WindField {
+    spec: WindSpec,
+    mean: Vec3,
+    along: Vec3,
+    across: Vec3,
+    dryden: Option<Dryden>,
+    gust: Vec3,
+}
+
+impl WindField {
+    /// A field from its spec; the turbulence (if any) is seeded with `dryden.seed` mixed with `stream`
+    /// (a realization index), and starts from its stationary distribution.
+    pub fn new(spec: &WindSpec, stream: u64, dt: f64) -> Self {
+        let mean = spec.mean_g();
+        let a = spec.direction_deg.to_radians();
+        let along = Vec3::new(a.cos(), a.sin(), 0.0);
+        let across = Vec3::new(-a.sin(), a.cos(), 0.0);
+        let dryden = spec.dryden.as_ref().map(|d| {
+            let seed = d.seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
+            let mut dr = Dryden::new(d, spec.mean_speed_m_s, seed);
+            dr.warm_up(dt);
+            dr
+        });
+        WindField { spec: spec.clone(), mean, along, across, dryden, gust: Vec3::zeros() }
+    }
+
+    /// The wind at `t` after advancing the turbulence by `dt` (call once per control period, in order).
+    pub fn sample(&mut self, t: f64, dt: f64) -> Vec3 {
+        let mut w = self.mean + self.deterministic(t);
+        if let Some(d) = &mut self.dryden {
+            let g = d.step(dt);
+            self.gust = self.along * g.x + self.across * g.y + Vec3::z() * g.z;
+            w += self.gust;
+        }
+        w
+    }
+
+    /// Steps, ramps and sinusoids at `t` (no mean, no turbulence), m/s, G.
+    pub fn deterministic(&self, t: f64) -> Vec3 {
+        let mut w = Vec3::zeros();
+        for s in &self.spec.steps {
+            if t >= s.t_s {
+                w += Vec3::from(s.delta_m_s);
+            }
+        }
+        for r in &self.spec.ramps {
+            let f = ((t - r.t0_s) / (r.t1_s - r.t0_s)).clamp(0.0, 1.0);
+            w += Vec3::from(r.delta_m_s) * f;
+        }
+        for s in &self.spec.sinusoids {
+            w += Vec3::from(s.amplitude_m_s) * (2.0 * std::f64::consts::PI * t / s.period_s + s.phase_rad).sin();
+        }
+        w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deterministic_components_add_up() {
+        let spec = WindSpec {
+            mean_speed_m_s: 2.0,
+            direction_deg: 90.0,
+            steps: vec![WindStep { t_s: 10.0, delta_m_s: [1.0, 0.0, 0.0] }],
+            ramps: vec![WindRamp { t0_s: 0.0, t1_s: 4.0, delta_m_s: [0.0, 0.0, 2.0] }],
+            sinusoids: vec![WindSinusoid { amplitude_m_s: [0.0, 0.5, 0.0], period_s: 8.0, phase_rad: 0.0 }],
+            dryden: None,
+        };
+        let mut f = WindField::new(&spec, 0, 0.01);
+        let w = f.sample(12.0, 0.01);
+        let expect = Vec3::new(1.0, 2.0 + 0.5 * (2.0 * std::f64::consts::PI * 12.0 / 8.0).sin(), 2.0);
+        assert!((w - expect).norm() < 1e-12, "{w:?}");
+        assert!((f.sample(2.0, 0.01).z - 1.0).abs() < 1e-12);
+    }
+}
