@@ -42,7 +42,7 @@ fn replaying_the_realized_inputs_reproduces_the_stats() {
     let s = short(scenario("paper_uq"), 12.0);
     let opts = StudyOptions { samples: Some(6), threads: 2, ..Default::default() };
     let study = Study::new(&s, "test", &opts).unwrap();
-    let list: Vec<(f64, f64, Option<(f64, f64)>)> = study.inputs().iter().map(|i| (i.temperature_k, i.pressure_pa, None)).collect();
+    let list: Vec<airship_scenario::study::SampleRow> = study.inputs().iter().map(|i| (i.temperature_k, i.pressure_pa, None)).collect();
     let first = study.run(None, |_, _| {}, || false);
     let replay = run(&s, &StudyOptions { samples_from: Some(list), threads: 1, ..Default::default() });
     assert_eq!(bits(&first), bits(&replay));

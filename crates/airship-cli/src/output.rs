@@ -140,8 +140,7 @@ pub fn samples_csv(c: &ControllerResult) -> String {
     s
 }
 
-/// One row of `--samples-from`: temperature, pressure, and the wind if the file has it.
-pub type SampleRow = (f64, f64, Option<(f64, f64)>);
+pub use airship_scenario::study::SampleRow;
 
 /// Reads realizations from a CSV with columns `temperature_K` and `pressure_Pa` (and, if
 /// present, `wind_speed_m_s` and `wind_direction_deg`); any other column is ignored.

@@ -89,9 +89,9 @@ fn encode_summary(w: &mut Writer, s: &RealizationSummary) {
     for x in s.final_position_m {
         w.f64(x);
     }
-    for x in
-        [s.int_position_sq, s.int_attitude_sq, s.rms_tracking_error_m, s.max_tracking_error_m, s.max_inclination_deg, s.max_thrust_cmd_n]
-    {
+    let metrics =
+        [s.int_position_sq, s.int_attitude_sq, s.rms_tracking_error_m, s.max_tracking_error_m, s.max_inclination_deg, s.max_thrust_cmd_n];
+    for x in metrics.into_iter().chain([s.max_error_last_quarter_m]).chain(s.saturation_fraction) {
         w.f64(x);
     }
 }

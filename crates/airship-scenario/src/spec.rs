@@ -390,7 +390,7 @@ fn validate_wind(file: &str, w: &WindSpec) -> Result<(), ScenarioError> {
         return bad("wind.direction_deg".into(), w.direction_deg.to_string(), "a finite number");
     }
     for (i, r) in w.ramps.iter().enumerate() {
-        if !(r.t1_s > r.t0_s) {
+        if r.t1_s.partial_cmp(&r.t0_s) != Some(std::cmp::Ordering::Greater) {
             return bad(format!("wind.ramps[{i}].t1_s"), r.t1_s.to_string(), "> t0_s");
         }
     }

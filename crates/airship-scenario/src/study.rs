@@ -160,6 +160,9 @@ pub fn block_range(i: usize, k: usize, n: usize) -> std::ops::Range<usize> {
     edge(i)..edge(i + 1)
 }
 
+/// One realization given by hand: `(temperature_k, pressure_pa, Some((wind speed m/s, wind direction deg)))`.
+pub type SampleRow = (f64, f64, Option<(f64, f64)>);
+
 /// How to run a study (command-line overrides of the scenario's `uq` block).
 #[derive(Clone, Debug, Default)]
 pub struct StudyOptions {
@@ -173,7 +176,7 @@ pub struct StudyOptions {
     pub threads: usize,
     /// Run exactly these realizations, in order, instead of sampling: `(temperature_k, pressure_pa,
     /// wind speed and direction if given)`.
-    pub samples_from: Option<Vec<(f64, f64, Option<(f64, f64)>)>>,
+    pub samples_from: Option<Vec<SampleRow>>,
     /// Test hook: these realization indices get a NaN initial velocity, so they diverge
     /// (to check that a failed realization is isolated). Not for production use.
     pub inject_faults: Vec<usize>,
