@@ -61,18 +61,34 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
         if failed == 0 { "ok" } else { "note" },
         doc["completed"], failed
     ));
+    h.push_str("<h2>Per controller</h2><table><tr><th>controller</th><th>RMS tracking error [m]</th><th>max error over the last quarter [m]</th><th>P(last-quarter error &lt; 0.5 m), Clopper–Pearson 95%</th><th>saturation time: force / torque / rotor</th></tr>");
+    for c in doc["controllers"].as_array().into_iter().flatten() {
+        let ci = |v: &Value| format!("{} [{}, {}]", fmt(&v["estimate"], 4), fmt(&v["ci_lo"], 4), fmt(&v["ci_hi"], 4));
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} / {} / {}</td></tr>",
+            esc(c["name"].as_str().unwrap_or("")),
+            ci(&c["rms_tracking_error_m"]),
+            ci(&c["max_error_last_quarter_m"]),
+            ci(&c["p_error_last_quarter_below_0_5m"]),
+            fmt(&c["saturation_fraction_force"]["estimate"], 4),
+            fmt(&c["saturation_fraction_torque"]["estimate"], 4),
+            fmt(&c["saturation_fraction_rotor"]["estimate"], 4)
+        ));
+    }
+    h.push_str("</table><p>Intervals on means are CLT 95% intervals over the realizations.</p>");
     if let Some(p) = doc["paired_differences"].as_array().filter(|a| !a.is_empty()) {
-        h.push_str("<h2>Controller comparison (same realizations, paired)</h2><table><tr><th>difference</th><th>RMS tracking error [m]</th><th>max tracking error [m]</th><th>max inclination [deg]</th><th>max thrust [N]</th></tr>");
+        h.push_str("<h2>Controller comparison (same realizations, paired)</h2><table><tr><th>difference</th><th>RMS tracking error [m]</th><th>max tracking error [m]</th><th>max inclination [deg]</th><th>max thrust [N]</th><th>last-quarter error [m]</th></tr>");
         for d in p {
             let cell = |k: &str| format!("{} [{}, {}]", fmt(&d[k]["estimate"], 4), fmt(&d[k]["ci_lo"], 4), fmt(&d[k]["ci_hi"], 4));
             h.push_str(&format!(
-                "<tr><td>{} − {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                "<tr><td>{} − {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 esc(d["controller"].as_str().unwrap_or("")),
                 esc(d["minus"].as_str().unwrap_or("")),
                 cell("rms_tracking_error_m"),
                 cell("max_tracking_error_m"),
                 cell("max_inclination_deg"),
-                cell("max_thrust_cmd_n")
+                cell("max_thrust_cmd_n"),
+                cell("max_error_last_quarter_m")
             ));
         }
         h.push_str("</table>");
