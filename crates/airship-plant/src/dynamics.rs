@@ -140,6 +140,38 @@ pub struct AirshipModel {
     added_mass: Mat6,
     mass_matrix_inv: Mat6,
     spin_signs: RotorVector,
+    sparse: Option<SparseAddedMass>,
+}
+
+/// The non-zero entries of `M^a` for the spheroid with its CB on `z_B` (eqs. 29-30):
+/// `M11 = diag(m1, m2, m3)`, `M12 = [[0, c04, 0], [c13, 0, 0], 0]`, `M21 = M12^T`,
+/// `M22 = diag(j1, j2, j3)`. Used only when the computed matrix has exactly this pattern,
+/// so the sparse products equal the dense ones bit for bit (only exact zeros are skipped).
+#[derive(Clone, Copy, Debug)]
+struct SparseAddedMass {
+    m: [f64; 3],
+    c04: f64,
+    c13: f64,
+    j: [f64; 3],
+}
+
+impl SparseAddedMass {
+    fn detect(a: &Mat6) -> Option<Self> {
+        let nz = [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (0, 4), (4, 0), (1, 3), (3, 1)];
+        for i in 0..6 {
+            for j in 0..6 {
+                if !nz.contains(&(i, j)) && a[(i, j)] != 0.0 {
+                    return None;
+                }
+            }
+        }
+        (a[(0, 4)] == a[(4, 0)] && a[(1, 3)] == a[(3, 1)]).then_some(SparseAddedMass {
+            m: [a[(0, 0)], a[(1, 1)], a[(2, 2)]],
+            c04: a[(0, 4)],
+            c13: a[(1, 3)],
+            j: [a[(3, 3)], a[(4, 4)], a[(5, 5)]],
+        })
+    }
 }
 
 impl AirshipModel {
@@ -175,6 +207,7 @@ impl AirshipModel {
             added_mass,
             mass_matrix_inv,
             spin_signs: RotorVector::from_fn(|i, _| spin_sign(i + 1)),
+            sparse: SparseAddedMass::detect(&added_mass),
         })
     }
 
@@ -243,7 +276,7 @@ impl AirshipModel {
     /// (clamp once per held command with [`AirshipModel::clamp_commands`], not once per RK4 stage).
     #[inline]
     pub fn derivative_clamped(&self, x: &AirshipState, cmd: &RotorVector) -> AirshipStateDot {
-        self.derivative_in_wind(x, cmd, &Vec3::zeros())
+        self.derivative_impl::<false>(x, cmd, &Vec3::zeros())
     }
 
     /// The state derivative in a wind `wind_g` (m/s, in G, held over the step). The added-mass
@@ -254,6 +287,11 @@ impl AirshipModel {
     /// the windless model bit for bit (`v - 0 = v`).
     #[inline]
     pub fn derivative_in_wind(&self, x: &AirshipState, cmd: &RotorVector, wind_g: &Vec3) -> AirshipStateDot {
+        self.derivative_impl::<true>(x, cmd, wind_g)
+    }
+
+    #[inline(always)]
+    fn derivative_impl<const WIND: bool>(&self, x: &AirshipState, cmd: &RotorVector, wind_g: &Vec3) -> AirshipStateDot {
         let p = &self.params;
         let rotor_acc = RotorVector::from_fn(|i, _| {
             rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], p.rotor_speed_gain, p.rotor_time_constant_s)
@@ -264,25 +302,35 @@ impl AirshipModel {
 
         let d = &x.attitude;
         let omega = x.angular_velocity_b;
-        let v_b = d * x.velocity_g - d * wind_g; // air-relative velocity of the CM, body frame
+        // air-relative velocity of the CM, body frame (in still air, D v: the same bits as D v - D 0)
+        let v_b = if WIND { d * x.velocity_g - d * wind_g } else { d * x.velocity_g };
         let up_b = d.column(2).into_owned();
 
-        let m11 = self.added_mass.fixed_view::<3, 3>(0, 0);
-        let m12 = self.added_mass.fixed_view::<3, 3>(0, 3);
-        let m21 = self.added_mass.fixed_view::<3, 3>(3, 0);
-        let m22 = self.added_mass.fixed_view::<3, 3>(3, 3);
-        let pm = m11 * v_b + m12 * omega;
-        let qm = m21 * v_b + m22 * omega;
         let omega_x_v = omega.cross(&v_b);
+        // p = M11 v + M12 Omega, q = M21 v + M22 Omega, M11 (Omega x v), M21 (Omega x v)
+        let (pm, qm, m11_oxv, m21_oxv) = match &self.sparse {
+            Some(a) => (
+                Vec3::new(a.m[0] * v_b.x + a.c04 * omega.y, a.m[1] * v_b.y + a.c13 * omega.x, a.m[2] * v_b.z),
+                Vec3::new(a.c13 * v_b.y + a.j[0] * omega.x, a.c04 * v_b.x + a.j[1] * omega.y, a.j[2] * omega.z),
+                Vec3::new(a.m[0] * omega_x_v.x, a.m[1] * omega_x_v.y, a.m[2] * omega_x_v.z),
+                Vec3::new(a.c13 * omega_x_v.y, a.c04 * omega_x_v.x, 0.0),
+            ),
+            None => {
+                let m11 = self.added_mass.fixed_view::<3, 3>(0, 0);
+                let m12 = self.added_mass.fixed_view::<3, 3>(0, 3);
+                let m21 = self.added_mass.fixed_view::<3, 3>(3, 0);
+                let m22 = self.added_mass.fixed_view::<3, 3>(3, 3);
+                (m11 * v_b + m12 * omega, m21 * v_b + m22 * omega, m11 * omega_x_v, m21 * omega_x_v)
+            }
+        };
 
         let h_r = p.rotor_inertia_kg_m2 * self.spin_signs.dot(&x.rotor_speeds_rad_s);
         let hdot_r = p.rotor_inertia_kg_m2 * self.spin_signs.dot(&rotor_acc);
         let torque_b_b = restoring_torque_b(p.cb_offset_m, self.buoyancy_n, d);
 
-        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * p.gravity_m_s2) + Vec3::z() * thrust_n + m11 * omega_x_v - omega.cross(&pm);
+        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * p.gravity_m_s2) + Vec3::z() * thrust_n + m11_oxv - omega.cross(&pm);
         let h_total = self.inertia_kg_m2 * omega + Vec3::z() * h_r;
-        let rhs_ang =
-            torque_c_b + torque_b_b - Vec3::z() * hdot_r - omega.cross(&h_total) + m21 * omega_x_v - v_b.cross(&pm) - omega.cross(&qm);
+        let rhs_ang = torque_c_b + torque_b_b - Vec3::z() * hdot_r - omega.cross(&h_total) + m21_oxv - v_b.cross(&pm) - omega.cross(&qm);
         let (rhs_lin, rhs_ang) = match p.hull_drag {
             None => (rhs_lin, rhs_ang),
             Some(hd) => {
@@ -342,3 +390,34 @@ impl AirshipModel {
 }
 
 use std::ops::AddAssign as _;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use airship_math::attitude_from_euler123;
+
+    /// The sparse added-mass path is taken for the paper's spheroid and gives the dense products' bits.
+    #[test]
+    fn sparse_added_mass_equals_dense() {
+        let m = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
+        assert!(m.sparse.is_some());
+        let dense = AirshipModel { sparse: None, ..m.clone() };
+        for k in 0..20 {
+            let f = k as f64;
+            let x = AirshipState {
+                position_g: Vec3::new(f, -f, 0.5 * f),
+                velocity_g: Vec3::new((0.3 * f).sin(), (0.7 * f).cos(), 0.1 * f),
+                attitude: attitude_from_euler123(0.1 * f.sin(), -0.2 * f.cos(), 0.05 * f),
+                angular_velocity_b: Vec3::new((1.1 * f).sin(), (0.4 * f).cos() * 0.3, 0.2),
+                rotor_speeds_rad_s: RotorVector::repeat(600.0 + f),
+            };
+            let cmd = RotorVector::repeat(700.0);
+            let (a, b) = (m.derivative(&x, &cmd), dense.derivative(&x, &cmd));
+            assert_eq!(a.acceleration_g.map(f64::to_bits), b.acceleration_g.map(f64::to_bits));
+            assert_eq!(a.angular_acceleration_b.map(f64::to_bits), b.angular_acceleration_b.map(f64::to_bits));
+            let w = Vec3::new(1.0, -0.5, 0.2);
+            let (a, b) = (m.derivative_in_wind(&x, &cmd, &w), dense.derivative_in_wind(&x, &cmd, &w));
+            assert_eq!(a.acceleration_g.map(f64::to_bits), b.acceleration_g.map(f64::to_bits));
+        }
+    }
+}
