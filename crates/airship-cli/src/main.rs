@@ -97,6 +97,7 @@ enum Command {
         out: PathBuf,
     },
     /// List the built-in scenarios.
+    #[command(after_help = "Example:\n  airship list")]
     List,
     /// Print a built-in scenario's JSON (a starting point for your own).
     #[command(after_help = "Example:\n  airship show paper_nominal > my_flight.json")]
@@ -112,6 +113,7 @@ enum Command {
         files: Vec<String>,
     },
     /// Print the JSON Schema of the scenario format.
+    #[command(after_help = "Example:\n  airship schema > scenarios/schema.json")]
     Schema,
 }
 

@@ -168,3 +168,28 @@ fn gnu_parallel_drives_the_sharded_study() {
     ok(Command::new("bash").arg("-c").arg(&script).output().unwrap());
     assert!(read(&dir.join("single/stats.csv")) == read(&dir.join("merged/stats.csv")));
 }
+
+/// A real Ctrl-C (SIGINT) in the middle of a study: exit 130 with a checkpoint, then `--resume`
+/// gives the same bits as an uninterrupted run.
+#[test]
+fn sigint_saves_a_checkpoint_and_resume_completes_it() {
+    let dir = tmp("sigint");
+    let scen = study_file(&dir, 96, 20.0);
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--out"]).arg(dir.join("whole")).output().unwrap());
+    let part = dir.join("part");
+    let mut child = bin().arg("uq").arg(&scen).args(["--quiet", "--threads", "1", "--out"]).arg(&part).spawn().unwrap();
+    // let it run part of the way (96 x 20 s flights on one thread take about a second)
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let killed = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    if status.code() == Some(0) {
+        eprintln!("the study finished before the signal arrived; nothing to resume");
+        assert!(read(&dir.join("whole/stats.csv")) == read(&part.join("stats.csv")));
+        return;
+    }
+    assert_eq!(status.code(), Some(130));
+    assert!(part.join("checkpoint.shard").exists());
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--resume", "--out"]).arg(&part).output().unwrap());
+    assert!(read(&dir.join("whole/stats.csv")) == read(&part.join("stats.csv")));
+}

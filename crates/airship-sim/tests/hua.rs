@@ -148,3 +148,67 @@ fn analytic_gammadot_matches_finite_difference() {
     }
     assert!(checked >= 20);
 }
+
+fn calm_run(mode: HuaMode, unidirectional: bool, reference: VtolReference, t_f: f64) -> Vec<VtolSample> {
+    calm_run_on(VtolParams::paper_true(), mode, unidirectional, reference, t_f)
+}
+
+fn calm_run_on(params: VtolParams, mode: HuaMode, unidirectional: bool, reference: VtolReference, t_f: f64) -> Vec<VtolSample> {
+    let plant = VtolModel::new(&params).unwrap();
+    let ctl = HuaVtolController {
+        gains: HuaGains::paper(),
+        mode,
+        estimate: gravity(),
+        unidirectional,
+        omega_d3_rad_s: 0.0,
+        nominal: VtolParams::paper_nominal(),
+    };
+    let x0 =
+        VtolState { position_i: Vec3::new(3.0, -2.0, -5.0), velocity_i: Vec3::zeros(), rotation: Mat3::identity(), omega_b: Vec3::zeros() };
+    let mut out = Vec::new();
+    let rep = run_vtol(&plant, &ctl, &reference, &VtolWind::Calm, &SimConfig::try_new(t_f, 0.001, 1, 0.01).unwrap(), x0, |s| out.push(*s));
+    assert_eq!(rep.outcome, airship_sim::RunOutcome::Completed);
+    out
+}
+
+/// Every law of the paper stabilises its own objective on the VTOL (calm air, the model errors
+/// of the spec, gammahat_e = g e3): Prop. 1 the thrust direction, Prop. 2 the velocity up to the
+/// bias the model error causes, Prop. 3 the velocity exactly (its integral absorbs the bias),
+/// Prop. 4 (bidirectional thrust) and Prop. 5 (unidirectional) the position.
+#[test]
+fn every_law_reaches_its_objective() {
+    // Prop. 1: align the thrust axis (R e3, body z down) with a direction 10 deg off the vertical;
+    // the law is kinematic (it commands omega only), so the aerodynamic moment that builds up
+    // as the vehicle accelerates sideways is switched off here
+    let dir = Vec3::new(10f64.to_radians().sin(), 0.0, 10f64.to_radians().cos());
+    let no_aero = VtolParams { aero_k: [0.0; 4], momentum_drag: 0.0, ..VtolParams::paper_true() };
+    let s = calm_run_on(
+        no_aero,
+        HuaMode::ThrustDirection { direction: dir.into(), k: 4.0, thrust_accel_m_s2: 9.8 },
+        true,
+        VtolReference::Point { position_m: [0.0; 3] },
+        10.0,
+    );
+    let last = s.last().unwrap();
+    let angle = (last.state.rotation.column(2).into_owned().dot(&dir)).clamp(-1.0, 1.0).acos().to_degrees();
+    assert!(angle < 0.1, "thrust direction off by {angle} deg");
+    // Props. 2 and 3: climb at 1 m/s (a helix of zero radius)
+    let climb = VtolReference::Helix { center_m: [0.0; 3], radius_m: 0.0, rate_rad_s: 0.0, vertical_speed_m_s: -1.0 };
+    let verr = |s: &[VtolSample]| {
+        let x = s.last().unwrap();
+        (x.state.velocity_i - Vec3::new(0.0, 0.0, -1.0)).norm()
+    };
+    let p2 = calm_run(HuaMode::Velocity, true, climb.clone(), 40.0);
+    let p3 = calm_run(HuaMode::VelocityIntegral, true, climb, 40.0);
+    assert!(verr(&p2) > 0.05, "Prop. 2 should keep the bias of the mass error: {}", verr(&p2));
+    assert!(verr(&p3) < 1e-3, "Prop. 3 velocity error {}", verr(&p3));
+    // Prop. 4 (u may be negative) and Prop. 5 (u >= 0), with the integrator: back to the point
+    for uni in [false, true] {
+        let s = calm_run(HuaMode::Position { integral: true }, uni, VtolReference::Point { position_m: [0.0; 3] }, 60.0);
+        let e = s.last().unwrap().position_i.norm();
+        assert!(e < 1e-3, "position law (unidirectional {uni}): {e}");
+        if uni {
+            assert!(s.iter().all(|x| x.command.u >= 0.0));
+        }
+    }
+}
