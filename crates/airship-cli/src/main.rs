@@ -188,8 +188,11 @@ fn main() -> ExitCode {
                     Ok(AnyScenario::Vtol(s)) => s.description,
                     Err(e) => e.to_string(),
                 };
-                let first = desc.split(": ").next().unwrap_or("");
-                println!("{name:<22} {}", if first.len() < desc.len() { first } else { &desc });
+                // the first clause, at most 90 characters
+                let first = desc.split([':', ';']).next().unwrap_or("").trim_end_matches('.');
+                let short: String =
+                    if first.chars().count() > 90 { first.chars().take(89).chain(['…']).collect() } else { first.to_string() };
+                println!("{name:<22} {short}");
             }
             Ok(())
         }
