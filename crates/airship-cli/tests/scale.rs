@@ -2,24 +2,11 @@
 //! overlaps are refused, an interrupted study resumes to the same bits, a diverging
 //! realization is isolated, and GNU parallel drives the sharded study.
 
+mod common;
+
+use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_airship"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn ok(o: Output) -> Output {
-    assert!(o.status.success(), "stdout {}\nstderr {}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    o
-}
+use std::process::Command;
 
 /// The paper study cut to `t_f` seconds and `n` realizations, as a file.
 fn study_file(dir: &Path, n: usize, t_f: f64) -> PathBuf {

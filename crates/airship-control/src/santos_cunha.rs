@@ -7,7 +7,7 @@
 
 use crate::allocation::{MinNormAllocator, rotor_commands};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{Mat3, Vec3, clamp_box_flags, euler123_from_attitude, skew};
+use airship_math::{Mat3, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_from_attitude, skew};
 use serde::{Deserialize, Serialize};
 
 /// Gains and bounds of Table 2. JSON keys carry units; gains are diagonal entries.
@@ -100,18 +100,7 @@ pub fn attitude_command(force_g: &Vec3, heading_sin_cos: (f64, f64)) -> Mat3 {
     let rho = (n.y * n.y + n.z * n.z).sqrt();
     let (st, ct) = (n.x, rho);
     let (sf, cf) = (-n.y / rho, n.z / rho);
-    let (sp, cp) = heading_sin_cos;
-    Mat3::new(
-        cp * ct,
-        cp * st * sf + sp * cf,
-        -cp * st * cf + sp * sf,
-        -sp * ct,
-        -sp * st * sf + cp * cf,
-        sp * st * cf + cp * sf,
-        st,
-        -ct * sf,
-        ct * cf,
-    )
+    attitude_from_euler123_sin_cos((sf, cf), (st, ct), heading_sin_cos)
 }
 
 /// Attitude law before saturation, eq. (38):

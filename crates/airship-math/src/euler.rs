@@ -33,9 +33,13 @@ impl EulerAngles123 {
 /// approx::assert_relative_eq!(d[(2, 1)], -0.2f64.cos() * 0.1f64.sin(), epsilon = 1e-15);
 /// ```
 pub fn attitude_from_euler123(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Mat3 {
-    let (sf, cf) = roll_rad.sin_cos();
-    let (st, ct) = pitch_rad.sin_cos();
-    let (sp, cp) = yaw_rad.sin_cos();
+    attitude_from_euler123_sin_cos(roll_rad.sin_cos(), pitch_rad.sin_cos(), yaw_rad.sin_cos())
+}
+
+/// Eq. (42) from the sines and cosines `(s, c)` of roll, pitch and yaw (for callers that have
+/// them without the angles, e.g. the Santos–Cunha attitude command, eqs. 40-41).
+#[inline]
+pub fn attitude_from_euler123_sin_cos((sf, cf): (f64, f64), (st, ct): (f64, f64), (sp, cp): (f64, f64)) -> Mat3 {
     Mat3::new(
         cp * ct,
         cp * st * sf + sp * cf,

@@ -29,7 +29,7 @@ pub mod saturation;
 pub mod so3;
 
 pub use bounded::{BoundedH, MuTau, SigmaKind, SmoothSigma};
-pub use euler::{EulerAngles123, attitude_from_euler123, euler123_from_attitude};
+pub use euler::{EulerAngles123, attitude_from_euler123, attitude_from_euler123_sin_cos, euler123_from_attitude};
 pub use saturation::{ball_saturate, clamp_box, clamp_box_flags};
 pub use so3::{euler123_rate_matrix, orthonormalize, skew};
 

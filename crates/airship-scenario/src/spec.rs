@@ -190,18 +190,7 @@ pub type Priors = Vec<(&'static str, Prior)>;
 impl Scenario {
     /// Parses `text` (from `file`, for messages) and validates it.
     pub fn from_json(file: &str, text: &str) -> Result<Scenario, ScenarioError> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            ScenarioError::Parse {
-                file: file.to_string(),
-                line: inner.line(),
-                column: inner.column(),
-                field: path,
-                message: strip_position(&inner.to_string()),
-            }
-        })?;
+        let s: Scenario = parse(file, text)?;
         s.validate(file)?;
         Ok(s)
     }
