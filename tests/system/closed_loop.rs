@@ -7,16 +7,8 @@ use airship_system_tests::scenario;
 #[test]
 fn paper_nominal_from_file_meets_the_papers_claims() {
     let s = scenario("paper_nominal");
-    let cfg = s.sim_config().unwrap();
-    let plant = s.plant_at(s.atmosphere).unwrap();
-    let mut driver = s.build_driver(&s.driver);
-    let reference = s.build_reference();
-    let x0 = s.initial_state(&driver);
-    let mut samples = Vec::new();
-    let rep = run(&plant, &mut driver, &reference, &cfg, x0, |x| samples.push(*x));
-    assert_eq!(rep.outcome, RunOutcome::Completed);
+    let (samples, sum) = fly(&s, s.atmosphere);
     assert_eq!(samples.len(), 6001);
-    let sum = summarize(&samples, &reference, &rep);
     let DriverSpec::SantosCunha { gains } = &s.driver else { panic!("controller") };
     // hover thrust = m g - V g rho_air with the spec's constants, computed here from scratch
     let rho_air = 101325.0 / (286.9 * 293.15);
