@@ -62,6 +62,11 @@ fn benches(c: &mut Criterion) {
         heading_rad: 0.0,
     };
     c.bench_function("control/santos_cunha_update", |b| b.iter(|| sc.update(0.0, black_box(&m), black_box(&r))));
+    // the Hua law of scenarios/paper_nominal_hua.json, on the same measurement
+    let scen: serde_json::Value = serde_json::from_str(include_str!("../../../scenarios/paper_nominal_hua.json")).unwrap();
+    let cfg: airship_control::hua_airship::HuaAirshipConfig = serde_json::from_value(scen["driver"]["config"].clone()).unwrap();
+    let mut hua = airship_control::hua_airship::HuaAirship::try_new(nominal(), cfg, 0.001).unwrap();
+    c.bench_function("control/hua_airship_update", |b| b.iter(|| hua.update(0.0, black_box(&m), black_box(&r))));
 }
 
 criterion_group!(control, benches);

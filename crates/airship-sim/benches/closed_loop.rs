@@ -29,6 +29,19 @@ fn benches(c: &mut Criterion) {
             })
         })
     });
+    // the Hua law of scenarios/paper_nominal_hua.json on the same flight (issue 6: within 2x)
+    let scen: serde_json::Value = serde_json::from_str(include_str!("../../../scenarios/paper_nominal_hua.json")).unwrap();
+    let hcfg: airship_control::hua_airship::HuaAirshipConfig = serde_json::from_value(scen["driver"]["config"].clone()).unwrap();
+    let nominal = airship_sim::nominal_model(&airship_plant::AirshipParams::paper(), airship_plant::Atmosphere::NOMINAL);
+    let mut hua =
+        airship_sim::Driver::Controller(Box::new(airship_control::hua_airship::HuaAirship::try_new(nominal, hcfg, 0.001).unwrap()));
+    g.bench_function("paper_flight_hua_60s_steps60000", |b| {
+        b.iter(|| {
+            run(&plant, &mut hua, &reference, &cfg, black_box(x0), |s| {
+                black_box(s);
+            })
+        })
+    });
     g.finish();
 }
 
