@@ -12,7 +12,7 @@ use airship_plant::Atmosphere;
 use airship_sim::wind::{WindField, WindSpec};
 use airship_sim::{RunOutcome, Sample, run_in_wind};
 use airship_uq::convergence::trapezoid;
-use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_ordered};
+use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_folded, run_ordered};
 use serde::Serialize;
 
 /// The per-time variables of `stats.csv`, in order (spec "Output files").
@@ -314,22 +314,65 @@ impl Study {
             .collect();
         let total = range.len();
         let first = range.start;
-        let end = run_ordered(
-            range,
-            self.threads,
-            self.chunk,
-            |i| self.realize(&self.inputs[i]),
-            |i, per_ctl| {
-                for (c, (mut summary, record)) in controllers.iter_mut().zip(per_ctl) {
-                    if summary.ok() && !c.stats.push(&record) {
-                        summary.status = "rejected: non-finite or out-of-range output".into();
+        let push = |stats: &mut TimeSeriesStats, summary: &mut RealizationSummary, record: &[f64]| {
+            if summary.ok() && !stats.push(record) {
+                summary.status = "rejected: non-finite or out-of-range output".into();
+            }
+        };
+        let end = if self.mode == QuantileMode::Exact {
+            // order-independent accumulation (exact sums, sorted value stores): fold in the workers
+            type Acc = (Vec<TimeSeriesStats>, Vec<(usize, Vec<RealizationSummary>)>);
+            let fresh = || -> Acc { (self.drivers.iter().map(|_| TimeSeriesStats::new(times.len(), nv, self.mode)).collect(), Vec::new()) };
+            run_folded(
+                range,
+                self.threads,
+                self.chunk,
+                fresh,
+                |acc: &mut Acc, i| {
+                    let mut sums = Vec::with_capacity(self.drivers.len());
+                    for (st, (mut summary, record)) in acc.0.iter_mut().zip(self.realize(&self.inputs[i])) {
+                        push(st, &mut summary, &record);
+                        sums.push(summary);
                     }
-                    c.summaries.push(summary);
-                }
-                progress(i + 1 - first, total);
-            },
-            stop,
-        );
+                    acc.1.push((i, sums));
+                },
+                |a: &mut Acc, b: Acc| {
+                    for (x, y) in a.0.iter_mut().zip(&b.0) {
+                        x.merge(y).expect("same shape");
+                    }
+                    a.1.extend(b.1);
+                },
+                |(stats, mut sums): Acc, r| {
+                    for (c, s) in controllers.iter_mut().zip(&stats) {
+                        c.stats.merge(s).expect("same shape");
+                    }
+                    sums.sort_by_key(|(i, _)| *i);
+                    for (_, per_ctl) in sums {
+                        for (c, s) in controllers.iter_mut().zip(per_ctl) {
+                            c.summaries.push(s);
+                        }
+                    }
+                    progress(r.end - first, total);
+                },
+                stop,
+            )
+        } else {
+            // the KLL sketch depends on insertion order: fold in index order
+            run_ordered(
+                range,
+                self.threads,
+                self.chunk,
+                |i| self.realize(&self.inputs[i]),
+                |i, per_ctl| {
+                    for (c, (mut summary, record)) in controllers.iter_mut().zip(per_ctl) {
+                        push(&mut c.stats, &mut summary, &record);
+                        c.summaries.push(summary);
+                    }
+                    progress(i + 1 - first, total);
+                },
+                stop,
+            )
+        };
         StudyResult {
             times,
             controllers,

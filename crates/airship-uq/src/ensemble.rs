@@ -34,9 +34,89 @@ pub fn run_ordered<R: Send>(
     range.end
 }
 
+/// Like [`run_ordered`], but each worker folds its realizations into its own accumulator
+/// (`init`, `fold`) and the accumulators of a batch are merged (`merge`) before `consume_batch`
+/// gets them, with the batch's range. Use it when the accumulation is order-independent (exact
+/// sums, sorted value stores): nothing is serialised in index order, so the workers never wait
+/// for a single-threaded fold. Returns the index of the first realization not run.
+pub fn run_folded<A: Send>(
+    range: std::ops::Range<usize>,
+    threads: usize,
+    chunk: usize,
+    init: impl Fn() -> A + Sync + Send,
+    fold: impl Fn(&mut A, usize) + Sync + Send,
+    merge: impl Fn(&mut A, A) + Sync + Send,
+    mut consume_batch: impl FnMut(A, std::ops::Range<usize>),
+    should_stop: impl Fn() -> bool,
+) -> usize {
+    let threads = threads.max(1);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    let chunk = chunk.max(1);
+    let mut start = range.start;
+    while start < range.end {
+        if should_stop() {
+            return start;
+        }
+        let end = (start + chunk).min(range.end);
+        let per = (end - start).div_ceil(threads);
+        let acc = pool.install(|| {
+            (start..end)
+                .into_par_iter()
+                .with_min_len(per)
+                .fold(
+                    || None,
+                    |a: Option<A>, i| {
+                        let mut a = a.unwrap_or_else(&init);
+                        fold(&mut a, i);
+                        Some(a)
+                    },
+                )
+                .filter_map(|a| a)
+                .reduce_with(|mut a, b| {
+                    merge(&mut a, b);
+                    a
+                })
+        });
+        consume_batch(acc.unwrap_or_else(&init), start..end);
+        start = end;
+    }
+    range.end
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn folded_sums_cover_every_index_once() {
+        for threads in [1, 2, 3] {
+            let mut total = 0u64;
+            let mut seen = 0usize;
+            let end = run_folded(
+                3..1003,
+                threads,
+                128,
+                || (0u64, 0usize),
+                |a, i| {
+                    a.0 += i as u64;
+                    a.1 += 1;
+                },
+                |a, b| {
+                    a.0 += b.0;
+                    a.1 += b.1;
+                },
+                |a, r| {
+                    assert_eq!(a.1, r.len());
+                    total += a.0;
+                    seen += a.1;
+                },
+                || false,
+            );
+            assert_eq!(end, 1003);
+            assert_eq!(seen, 1000);
+            assert_eq!(total, (3..1003u64).sum::<u64>());
+        }
+    }
 
     #[test]
     fn order_is_index_order_for_any_thread_count() {

@@ -29,7 +29,7 @@ pub mod sobol;
 pub mod stats;
 
 pub use ci::{Interval, mean_interval, std_interval};
-pub use ensemble::run_ordered;
+pub use ensemble::{run_folded, run_ordered};
 pub use error::UqError;
 pub use prior::{Knowledge, Prior};
 pub use rng::{RNG_ALGORITHM, realization_rng};
