@@ -141,6 +141,39 @@ pub struct AirshipModel {
     mass_matrix_inv: Mat6,
     spin_signs: RotorVector,
     sparse: Option<SparseAddedMass>,
+    block_inv: Option<BlockInverse>,
+}
+
+/// The inverse mass matrix when it decouples into heave, yaw and the two (surge, pitch) and
+/// (sway, roll) pairs — the pattern of the spheroid with its CB on `z_B`. Only entries that are
+/// exactly zero in the dense inverse are skipped.
+#[derive(Clone, Copy, Debug)]
+struct BlockInverse {
+    zz: f64,
+    yaw: f64,
+    xp: [f64; 4],
+    yr: [f64; 4],
+}
+
+impl BlockInverse {
+    fn detect(a: &Mat6) -> Option<Self> {
+        let nz = [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (0, 4), (4, 0), (1, 3), (3, 1)];
+        for i in 0..6 {
+            for j in 0..6 {
+                if !nz.contains(&(i, j)) && a[(i, j)] != 0.0 {
+                    return None;
+                }
+            }
+        }
+        Some(BlockInverse { zz: a[(2, 2)], yaw: a[(5, 5)], xp: [a[(0, 0)], a[(0, 4)], a[(4, 0)], a[(4, 4)]], yr: [a[(1, 1)], a[(1, 3)], a[(3, 1)], a[(3, 3)]] })
+    }
+
+    #[inline]
+    fn mul(&self, r: &Vec6) -> Vec6 {
+        let [a, b, c, d] = self.xp;
+        let [e, f, g, h] = self.yr;
+        Vec6::new(a * r[0] + b * r[4], e * r[1] + f * r[3], self.zz * r[2], g * r[1] + h * r[3], c * r[0] + d * r[4], self.yaw * r[5])
+    }
 }
 
 /// The non-zero entries of `M^a` for the spheroid with its CB on `z_B` (eqs. 29-30):
@@ -208,6 +241,7 @@ impl AirshipModel {
             mass_matrix_inv,
             spin_signs: RotorVector::from_fn(|i, _| spin_sign(i + 1)),
             sparse: SparseAddedMass::detect(&added_mass),
+            block_inv: BlockInverse::detect(&mass_matrix_inv),
         })
     }
 
@@ -339,7 +373,10 @@ impl AirshipModel {
             }
         };
         let rhs = Vec6::new(rhs_lin.x, rhs_lin.y, rhs_lin.z, rhs_ang.x, rhs_ang.y, rhs_ang.z);
-        let acc = self.mass_matrix_inv * rhs;
+        let acc = match &self.block_inv {
+            Some(b) => b.mul(&rhs),
+            None => self.mass_matrix_inv * rhs,
+        };
         let a_b = Vec3::new(acc[0], acc[1], acc[2]);
         let omega_dot = Vec3::new(acc[3], acc[4], acc[5]);
 
@@ -401,7 +438,8 @@ mod tests {
     fn sparse_added_mass_equals_dense() {
         let m = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
         assert!(m.sparse.is_some());
-        let dense = AirshipModel { sparse: None, ..m.clone() };
+        assert!(m.block_inv.is_some());
+        let dense = AirshipModel { sparse: None, block_inv: None, ..m.clone() };
         for k in 0..20 {
             let f = k as f64;
             let x = AirshipState {
