@@ -157,15 +157,12 @@ struct BlockInverse {
 
 impl BlockInverse {
     fn detect(a: &Mat6) -> Option<Self> {
-        let nz = [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (0, 4), (4, 0), (1, 3), (3, 1)];
-        for i in 0..6 {
-            for j in 0..6 {
-                if !nz.contains(&(i, j)) && a[(i, j)] != 0.0 {
-                    return None;
-                }
-            }
-        }
-        Some(BlockInverse { zz: a[(2, 2)], yaw: a[(5, 5)], xp: [a[(0, 0)], a[(0, 4)], a[(4, 0)], a[(4, 4)]], yr: [a[(1, 1)], a[(1, 3)], a[(3, 1)], a[(3, 3)]] })
+        has_spheroid_pattern(a).then_some(BlockInverse {
+            zz: a[(2, 2)],
+            yaw: a[(5, 5)],
+            xp: [a[(0, 0)], a[(0, 4)], a[(4, 0)], a[(4, 4)]],
+            yr: [a[(1, 1)], a[(1, 3)], a[(3, 1)], a[(3, 3)]],
+        })
     }
 
     #[inline]
@@ -174,6 +171,14 @@ impl BlockInverse {
         let [e, f, g, h] = self.yr;
         Vec6::new(a * r[0] + b * r[4], e * r[1] + f * r[3], self.zz * r[2], g * r[1] + h * r[3], c * r[0] + d * r[4], self.yaw * r[5])
     }
+}
+
+/// True if every entry outside the diagonal and the (surge, pitch), (sway, roll) couplings is
+/// exactly zero: the pattern of `M^a`, and of the mass matrix and its inverse, for a spheroid
+/// whose CB lies on `z_B`.
+fn has_spheroid_pattern(a: &Mat6) -> bool {
+    let nz = [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (0, 4), (4, 0), (1, 3), (3, 1)];
+    (0..6).all(|i| (0..6).all(|j| nz.contains(&(i, j)) || a[(i, j)] == 0.0))
 }
 
 /// The non-zero entries of `M^a` for the spheroid with its CB on `z_B` (eqs. 29-30):
@@ -190,15 +195,7 @@ struct SparseAddedMass {
 
 impl SparseAddedMass {
     fn detect(a: &Mat6) -> Option<Self> {
-        let nz = [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4), (5, 5), (0, 4), (4, 0), (1, 3), (3, 1)];
-        for i in 0..6 {
-            for j in 0..6 {
-                if !nz.contains(&(i, j)) && a[(i, j)] != 0.0 {
-                    return None;
-                }
-            }
-        }
-        (a[(0, 4)] == a[(4, 0)] && a[(1, 3)] == a[(3, 1)]).then_some(SparseAddedMass {
+        (has_spheroid_pattern(a) && a[(0, 4)] == a[(4, 0)] && a[(1, 3)] == a[(3, 1)]).then_some(SparseAddedMass {
             m: [a[(0, 0)], a[(1, 1)], a[(2, 2)]],
             c04: a[(0, 4)],
             c13: a[(1, 3)],
