@@ -98,3 +98,23 @@ fn lhs_and_sobol_beat_plain_monte_carlo_on_the_lift_mean() {
     );
     assert!(lhs < mc && sobol < mc);
 }
+
+/// The wind inputs of `paper_uq_wind` are realized from their priors: U[0, 4] m/s and U[0, 360) deg
+/// have means 2 m/s and 180 deg (checked within 3 standard errors over 400 realizations of a
+/// 10 ms flight), and every realization flies in its own wind.
+#[test]
+fn wind_inputs_follow_their_priors() {
+    let s = short(scenario("paper_uq_wind"), 0.01);
+    let study = Study::new(&s, "test", &StudyOptions { samples: Some(400), threads: 2, ..Default::default() }).unwrap();
+    let speeds: Vec<f64> = study.inputs().iter().map(|i| i.wind_speed_m_s).collect();
+    let dirs: Vec<f64> = study.inputs().iter().map(|i| i.wind_direction_deg).collect();
+    for (v, mean, half) in [(&speeds, 2.0, 2.0), (&dirs, 180.0, 180.0)] {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let se = half / 3f64.sqrt() / (v.len() as f64).sqrt();
+        assert!((m - mean).abs() < 3.0 * se, "mean {m} vs {mean}");
+        assert!(v.iter().all(|x| (mean - half..=mean + half).contains(x)));
+    }
+    let r = study.run(None, |_, _| {}, || false);
+    let c = &r.controllers[0];
+    assert!(c.summaries.iter().zip(study.inputs()).all(|(s, i)| s.wind_speed_m_s == i.wind_speed_m_s));
+}

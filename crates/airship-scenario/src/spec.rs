@@ -291,21 +291,34 @@ impl Scenario {
     pub fn priors(&self, file: &str) -> Result<Priors, ScenarioError> {
         let Some(uq) = &self.uq else { return Ok(Vec::new()) };
         let mut out = Vec::new();
-        for (name, k) in [("temperature_k", &uq.inputs.temperature_k), ("pressure_pa", &uq.inputs.pressure_pa)] {
+        let i = &uq.inputs;
+        let inputs = [
+            ("temperature_k", &i.temperature_k),
+            ("pressure_pa", &i.pressure_pa),
+            ("wind_speed_m_s", &i.wind_speed_m_s),
+            ("wind_direction_deg", &i.wind_direction_deg),
+        ];
+        for (name, k) in inputs {
             let Some(k) = k else { continue };
             let field = format!("uq.inputs.{name}");
+            if name.starts_with("wind") && self.wind.is_none() {
+                return Err(ScenarioError::invalid(file, field, "given", "a wind input needs a top-level wind block"));
+            }
             let p = Prior::from_knowledge(&field, k)
                 .map_err(|e| ScenarioError::invalid(file, field.clone(), format!("{k:?}"), e.to_string()))?;
-            let positive = match p {
-                Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. } => lo > 0.0,
-                Prior::Normal { mean, std } => mean - 8.0 * std > 0.0,
+            let possible = match (name, p) {
+                ("wind_direction_deg", _) => true,
+                ("wind_speed_m_s", Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. }) => lo >= 0.0,
+                ("wind_speed_m_s", Prior::Normal { mean, std }) => mean - 8.0 * std >= 0.0,
+                (_, Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. }) => lo > 0.0,
+                (_, Prior::Normal { mean, std }) => mean - 8.0 * std > 0.0,
             };
-            if !positive {
+            if !possible {
                 return Err(ScenarioError::invalid(
                     file,
                     field,
                     p.describe(),
-                    "a prior on positive values only (support min > 0, or mean > 8 std)",
+                    "a prior on physically possible values only: positive (support min > 0; >= 0 for a wind speed) or mean > 8 std",
                 ));
             }
             out.push((name, p));

@@ -96,6 +96,7 @@ fn cases() -> Vec<(&'static str, Value, &'static [&'static str])> {
         ("uq.inputs.pressure_pa", json!({"std": 100.0}), &["uq.inputs.pressure_pa", "state one of"]),
         ("uq.inputs.humidity", json!({"support": [0.0, 1.0]}), &["uq.inputs", "unknown field `humidity`"]),
         ("uq.chunk", json!(0), &["uq.chunk", ">= 1"]),
+        ("uq.inputs.wind_speed_m_s", json!({"support": [0.0, 4.0]}), &["uq.inputs.wind_speed_m_s", "wind block"]),
     ]
 }
 
@@ -155,4 +156,21 @@ fn open_loop_study_and_bad_rotor_steps_are_refused() {
     assert!(refused(&v.to_string()).contains("driver.type"));
     let e = Scenario::from_file(std::path::Path::new("/nonexistent/x.json")).unwrap_err();
     assert!(matches!(e, ScenarioError::Io { .. }) && e.to_string().contains("/nonexistent/x.json"));
+}
+
+#[test]
+fn wind_blocks_and_wind_priors_are_checked() {
+    let w: Value = serde_json::from_str(include_str!("../../../scenarios/paper_uq_wind.json")).unwrap();
+    for (path, value, expect) in [
+        ("uq.inputs.wind_speed_m_s", serde_json::json!({"support": [-1.0, 4.0]}), "uq.inputs.wind_speed_m_s"),
+        ("wind.mean_speed_m_s", serde_json::json!(-2.0), "wind.mean_speed_m_s"),
+        ("wind.dryden.length_m", serde_json::json!([30.0, 0.0, 5.0]), "wind.dryden.length_m[1]"),
+        ("wind.dryden.sigma_m_s", serde_json::json!([0.3, -0.3, 0.1]), "wind.dryden.sigma_m_s[1]"),
+        ("plant.hull_drag.cd_axial", serde_json::json!(-0.7), "plant.hull_drag.cd_axial"),
+    ] {
+        let mut v = w.clone();
+        set(&mut v, path, value);
+        let m = refused(&v.to_string());
+        assert!(m.contains(expect), "{path}: {m}");
+    }
 }
