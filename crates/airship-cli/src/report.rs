@@ -94,7 +94,7 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
         h.push_str("</table>");
     }
     h.push_str(
-        "<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, dark) and min–max envelope (light) at each output time.</p>",
+        "<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, shaded) and min / max (dashed) at each output time.</p>",
     );
     for (name, svg) in figs {
         let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);

@@ -437,7 +437,7 @@ fn print_headline(doc: &Value, out: &Path) {
         doc["sampler"].as_str().unwrap_or(""),
         doc["seed"],
         doc["wall_time_s"].as_f64().unwrap_or(0.0),
-        doc["threads"]
+        doc["threads"].as_str().unwrap_or("")
     );
     println!(
         "  position spread (max over t of max-min):  x {} m   y {} m   z {} m",
