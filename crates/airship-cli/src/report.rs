@@ -93,9 +93,7 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
         }
         h.push_str("</table>");
     }
-    h.push_str(
-        "<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, shaded) and min / max (dashed) at each output time.</p>",
-    );
+    h.push_str("<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, shaded) and min / max (dashed) at each output time.</p>");
     for (name, svg) in figs {
         let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
         h.push_str(&format!("<figure>{body}<figcaption>{}</figcaption></figure>", esc(name)));
