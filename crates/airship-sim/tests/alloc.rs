@@ -8,22 +8,34 @@
 use airship_sim::fixtures::paper_nominal;
 use airship_sim::{initial_state, run};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // const-initialised, no destructor: safe to touch from inside the allocator.
+    // Only the test's own thread counts (the harness allocates on other threads meanwhile).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    if COUNTING.with(|c| c.get()) {
+        ALLOCS.with(|n| n.set(n.get() + 1));
+    }
+}
 
 // Forwards to the system allocator (so its safety contract is the system allocator's) and counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -36,10 +48,17 @@ fn a_whole_flight_allocates_nothing() {
     let (plant, mut driver, reference, cfg) = paper_nominal();
     let x0 = initial_state(&driver, nalgebra::Vector3::zeros());
     let mut last_z = 0.0;
-    let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
     let rep = run(&plant, &mut driver, &reference, &cfg, x0, |s| last_z = s.position_g.z);
-    let after = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
+    let n = ALLOCS.with(|n| n.get());
     assert_eq!(rep.steps, 60_000);
     assert!(last_z > 4.9);
-    assert_eq!(after - before, 0, "the closed loop allocated {} times", after - before);
+    assert_eq!(n, 0, "the closed loop allocated {n} times");
+    // the counter is live: an allocation on this thread is seen
+    COUNTING.with(|c| c.set(true));
+    let v = std::hint::black_box(vec![1u8; 64]);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(v.len(), 64);
+    assert_eq!(ALLOCS.with(|n| n.get()), 1);
 }
