@@ -17,6 +17,24 @@ pub fn run_ordered<R: Send>(
     mut consume: impl FnMut(usize, R),
     should_stop: impl Fn() -> bool,
 ) -> usize {
+    for_each_batch(range, threads, chunk, should_stop, |pool, batch| {
+        let results: Vec<R> = pool.install(|| batch.clone().into_par_iter().map(&model).collect());
+        for (i, r) in batch.zip(results) {
+            consume(i, r);
+        }
+    })
+}
+
+/// The batch loop shared by both runners: a pool of `threads` workers, batches of `chunk`
+/// consecutive indices handed to `run_batch` in order, `should_stop` polled between batches.
+/// Returns the index of the first realization not run.
+fn for_each_batch(
+    range: std::ops::Range<usize>,
+    threads: usize,
+    chunk: usize,
+    should_stop: impl Fn() -> bool,
+    mut run_batch: impl FnMut(&rayon::ThreadPool, std::ops::Range<usize>),
+) -> usize {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().expect("thread pool");
     let chunk = chunk.max(1);
     let mut start = range.start;
@@ -25,10 +43,7 @@ pub fn run_ordered<R: Send>(
             return start;
         }
         let end = (start + chunk).min(range.end);
-        let results: Vec<R> = pool.install(|| (start..end).into_par_iter().map(&model).collect());
-        for (i, r) in (start..end).zip(results) {
-            consume(i, r);
-        }
+        run_batch(&pool, start..end);
         start = end;
     }
     range.end
@@ -50,14 +65,8 @@ pub fn run_folded<A: Send>(
     should_stop: impl Fn() -> bool,
 ) -> usize {
     let threads = threads.max(1);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
-    let chunk = chunk.max(1);
-    let mut start = range.start;
-    while start < range.end {
-        if should_stop() {
-            return start;
-        }
-        let end = (start + chunk).min(range.end);
+    for_each_batch(range, threads, chunk, should_stop, |pool, batch| {
+        let (start, end) = (batch.start, batch.end);
         let per = (end - start).div_ceil(threads);
         let acc = pool.install(|| {
             (start..end)
@@ -78,9 +87,7 @@ pub fn run_folded<A: Send>(
                 })
         });
         consume_batch(acc.unwrap_or_else(&init), start..end);
-        start = end;
-    }
-    range.end
+    })
 }
 
 #[cfg(test)]
