@@ -1,7 +1,8 @@
 //! Minimum-norm control allocation (Santos–Cunha eq. 44) and rotor speed commands.
 
-use crate::{ControlError, Mat4x6, Vec6};
-use airship_math::Vec3;
+use crate::{ControlError, Mat4x6};
+use airship_math::Real;
+use nalgebra::{Vector3, Vector6};
 
 /// `fbar = Gamma^T (Gamma Gamma^T)^{-1} [Fbar; Tbar]` (eq. 44), the rotor thrusts of least
 /// Euclidean norm that produce the commanded wrench. The pseudo-inverse is computed once.
@@ -38,8 +39,8 @@ impl MinNormAllocator {
 
     /// Eq. (44): rotor thrusts (N, may be negative) for thrust `f_n` along z_B and body torque `t_b_nm`.
     #[inline]
-    pub fn allocate(&self, thrust_n: f64, torque_b_nm: &Vec3) -> Vec6 {
-        self.pinv * nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z)
+    pub fn allocate<T: Real>(&self, thrust_n: T, torque_b_nm: &Vector3<T>) -> Vector6<T> {
+        self.pinv.map(T::splat) * nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z)
     }
 }
 
@@ -47,17 +48,13 @@ impl MinNormAllocator {
 /// `omegabar_i = sqrt(fbar_i / k_f)` clamped to `[0, omegabar_max]` (spec "allocation").
 /// Returns the commands and whether any clamp was active.
 #[inline]
-pub fn rotor_commands(thrusts_n: &Vec6, thrust_coeff: f64, speed_max_rad_s: f64) -> (Vec6, bool) {
-    let mut clamped = false;
+pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_max_rad_s: f64) -> (Vector6<T>, T::SimdBool) {
+    let (zero, k, max) = (T::zero(), T::splat(thrust_coeff), T::splat(speed_max_rad_s));
+    let mut clamped = zero.simd_ne(zero);
     let w = thrusts_n.map(|f| {
-        if f < 0.0 {
-            clamped = true;
-        }
-        let w = (f.max(0.0) / thrust_coeff).sqrt();
-        if w > speed_max_rad_s {
-            clamped = true;
-        }
-        w.min(speed_max_rad_s)
+        let w = (f.simd_max(zero) / k).simd_sqrt();
+        clamped = clamped | f.simd_lt(zero) | w.simd_gt(max);
+        w.simd_min(max)
     });
     (w, clamped)
 }
@@ -65,6 +62,8 @@ pub fn rotor_commands(thrusts_n: &Vec6, thrust_coeff: f64, speed_max_rad_s: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Vec6;
+    use airship_math::Vec3;
     use approx::assert_relative_eq;
 
     fn gamma() -> Mat4x6 {

@@ -1,19 +1,21 @@
 //! The controller interface shared by every law.
 
 use crate::Vec6;
-use airship_math::{Mat3, Vec3};
+use airship_math::{Real, Vec3};
+use nalgebra::{Matrix3, Vector3, Vector6};
 
-/// What a controller measures (perfect state feedback, as in both papers).
+/// What a controller measures (perfect state feedback, as in both papers); `T = F64x4` holds
+/// four realizations in lanes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
+pub struct Measurement<T: Real = f64> {
     /// Position of the CM in G, m.
-    pub position_g: Vec3,
+    pub position_g: Vector3<T>,
     /// Velocity in G, m/s.
-    pub velocity_g: Vec3,
+    pub velocity_g: Vector3<T>,
     /// Attitude `D = D^{B/G}`.
-    pub attitude: Mat3,
+    pub attitude: Matrix3<T>,
     /// Angular velocity in B, rad/s.
-    pub angular_velocity_b: Vec3,
+    pub angular_velocity_b: Vector3<T>,
 }
 
 /// The reference at one instant.
@@ -31,33 +33,33 @@ pub struct ReferenceSample {
     pub heading_rad: f64,
 }
 
-/// Which saturations were active at one controller sample.
+/// Which saturations were active at one controller sample (`B` is `bool`, or a lane mask).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct SaturationFlags {
+pub struct SaturationFlags<B = bool> {
     /// Force command clamped on G axis x, y, z (eqs. 34-35).
-    pub force: [bool; 3],
+    pub force: [B; 3],
     /// Torque command clamped on B axis x, y, z (eq. 37).
-    pub torque: [bool; 3],
+    pub torque: [B; 3],
     /// Some rotor command clamped at 0 thrust or at omegabar_max (allocation infeasible).
-    pub rotor: bool,
+    pub rotor: B,
 }
 
 /// What a controller returns at one sample: the rotor commands applied to the plant
 /// and the intermediate commands, for logging.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControlOutput {
+pub struct ControlOutput<T: Real = f64> {
     /// Rotor speed commands omegabar_1..6, rad/s, already clamped to `[0, omegabar_max]`.
-    pub rotor_commands_rad_s: Vec6,
+    pub rotor_commands_rad_s: Vector6<T>,
     /// Total thrust magnitude command `Fbar^c`, N.
-    pub thrust_n: f64,
+    pub thrust_n: T,
     /// Torque command `Tbar^c_b`, N m, body frame.
-    pub torque_b_nm: Vec3,
+    pub torque_b_nm: Vector3<T>,
     /// Commanded attitude `Dbar^{B/G}`.
-    pub attitude_command: Mat3,
+    pub attitude_command: Matrix3<T>,
     /// Euler 1-2-3 angles of the attitude error `Dtilde = D Dbar^T`, rad.
-    pub attitude_error_rad: Vec3,
+    pub attitude_error_rad: Vector3<T>,
     /// Saturations active at this sample.
-    pub saturation: SaturationFlags,
+    pub saturation: SaturationFlags<T::SimdBool>,
 }
 
 /// A sampled-data flight controller: called once per control period with the

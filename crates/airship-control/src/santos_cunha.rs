@@ -7,7 +7,8 @@
 
 use crate::allocation::{MinNormAllocator, rotor_commands};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{Mat3, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_from_attitude, skew};
+use airship_math::{Real, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_vector_from_attitude, skew};
+use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 /// Gains and bounds of Table 2. JSON keys carry units; gains are diagonal entries.
@@ -83,8 +84,15 @@ impl SantosCunhaGains {
 /// Position law before saturation, eq. (33) with the spec's erratum (`rbar - r`, not `rdot - r`):
 /// `gamma_p = (m g - F^b) e3 + m K1 (rbar - r) - m K2 v`, N, in G.
 #[inline]
-pub fn position_law_gamma_g(model: &NominalAirship, k1: &Vec3, k2: &Vec3, r_ref_g: &Vec3, r_g: &Vec3, v_g: &Vec3) -> Vec3 {
-    Vec3::z() * model.hover_thrust_n() + (k1.component_mul(&(r_ref_g - r_g)) - k2.component_mul(v_g)) * model.mass_kg
+pub fn position_law_gamma_g<T: Real>(
+    model: &NominalAirship,
+    k1: &Vector3<T>,
+    k2: &Vector3<T>,
+    r_ref_g: &Vector3<T>,
+    r_g: &Vector3<T>,
+    v_g: &Vector3<T>,
+) -> Vector3<T> {
+    Vector3::z() * T::splat(model.hover_thrust_n()) + (k1.component_mul(&(r_ref_g - r_g)) - k2.component_mul(v_g)) * T::splat(model.mass_kg)
 }
 
 /// Attitude command from the force command, eqs. (39)-(42): `nbar = Fbar_G / |Fbar_G|`,
@@ -95,12 +103,12 @@ pub fn position_law_gamma_g(model: &NominalAirship, k1: &Vec3, k2: &Vec3, r_ref_
 /// `s theta = n1`, `c theta = rho`, `c phi = n3 / rho`, `s phi = -n2 / rho`, which are substituted
 /// into eq. (42); `(sin psibar, cos psibar)` is passed in (constant for a constant heading).
 #[inline]
-pub fn attitude_command(force_g: &Vec3, heading_sin_cos: (f64, f64)) -> Mat3 {
+pub fn attitude_command<T: Real>(force_g: &Vector3<T>, (sp, cp): (f64, f64)) -> Matrix3<T> {
     let n = force_g / force_g.norm();
-    let rho = (n.y * n.y + n.z * n.z).sqrt();
+    let rho = (n.y * n.y + n.z * n.z).simd_sqrt();
     let (st, ct) = (n.x, rho);
     let (sf, cf) = (-n.y / rho, n.z / rho);
-    attitude_from_euler123_sin_cos((sf, cf), (st, ct), heading_sin_cos)
+    attitude_from_euler123_sin_cos((sf, cf), (st, ct), (T::splat(sp), T::splat(cp)))
 }
 
 /// Attitude law before saturation, eq. (38):
@@ -108,27 +116,27 @@ pub fn attitude_command(force_g: &Vec3, heading_sin_cos: (f64, f64)) -> Mat3 {
 /// N m in B, where `eps` are the Euler 1-2-3 angles of `D Dbar^T` and `omegabar` the rotor
 /// commands held from the previous sample.
 #[inline]
-pub fn attitude_law_gamma_b(
+pub fn attitude_law_gamma_b<T: Real>(
     model: &NominalAirship,
-    k3: &Vec3,
-    k4: &Vec3,
-    attitude: &Mat3,
-    omega_b: &Vec3,
-    eps: &Vec3,
-    rotor_momentum_sum_rad_s: f64,
-) -> Vec3 {
+    k3: &Vector3<T>,
+    k4: &Vector3<T>,
+    attitude: &Matrix3<T>,
+    omega_b: &Vector3<T>,
+    eps: &Vector3<T>,
+    rotor_momentum_sum_rad_s: T,
+) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned();
-    let j = &model.inertia_kg_m2;
-    -skew(&Vec3::z()) * up_b * (model.cb_offset_m * model.buoyancy_n)
+    let j = model.inertia_kg_m2.map(T::splat);
+    -skew(&Vector3::z()) * up_b * T::splat(model.cb_offset_m * model.buoyancy_n)
         + omega_b.cross(&(j * omega_b))
-        + omega_b.cross(&Vec3::z()) * (model.rotor_inertia_kg_m2 * rotor_momentum_sum_rad_s)
+        + omega_b.cross(&Vector3::z()) * (T::splat(model.rotor_inertia_kg_m2) * rotor_momentum_sum_rad_s)
         - j * k3.component_mul(eps)
         - j * k4.component_mul(omega_b)
 }
 
 /// Sum `sum_i (-1)^i omega_i` (i = 1..6) of eq. (16).
 #[inline]
-pub fn signed_rotor_sum(w: &Vec6) -> f64 {
+pub fn signed_rotor_sum<T: Real>(w: &Vector6<T>) -> T {
     -w[0] + w[1] - w[2] + w[3] - w[4] + w[5]
 }
 
@@ -190,39 +198,41 @@ impl SantosCunha {
     pub fn hover_trim(&self) -> Vec6 {
         self.trim
     }
-}
 
-impl Controller for SantosCunha {
-    fn name(&self) -> &str {
-        "santos_cunha"
-    }
-
-    fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
+    /// The whole hierarchy at one sample, for one realization or one per lane (every lane
+    /// shares the reference and the nominal model): position law (eqs. 32-35), attitude
+    /// command (eqs. 39-42, heading given as `(sin, cos)`), attitude law (eqs. 37-38, with the
+    /// rotor commands `previous` held from the last sample) and allocation (eq. 44).
+    #[inline]
+    pub fn law<T: Real>(
+        &self,
+        heading_sin_cos: (f64, f64),
+        previous: &Vector6<T>,
+        m: &Measurement<T>,
+        r: &ReferenceSample,
+    ) -> ControlOutput<T> {
+        let s = |v: &Vec3| v.map(T::splat);
         // position law, eqs. (32)-(35)
-        let gamma_p = position_law_gamma_g(&self.model, &self.k1, &self.k2, &r.position_g, &m.position_g, &m.velocity_g);
-        let (force_g, force_sat) = clamp_box_flags(&gamma_p, &self.f_min, &self.f_max);
+        let gamma_p = position_law_gamma_g(&self.model, &s(&self.k1), &s(&self.k2), &s(&r.position_g), &m.position_g, &m.velocity_g);
+        let (force_g, force_sat) = clamp_box_flags(&gamma_p, &s(&self.f_min), &s(&self.f_max));
         let thrust = force_g.norm();
         // attitude command, eqs. (39)-(42)
-        if r.heading_rad != self.heading_cache.0 {
-            self.heading_cache = (r.heading_rad, r.heading_rad.sin_cos());
-        }
-        let d_cmd = attitude_command(&force_g, self.heading_cache.1);
+        let d_cmd = attitude_command(&force_g, heading_sin_cos);
         // attitude law, eqs. (37)-(38)
-        let eps = euler123_from_attitude(&(m.attitude * d_cmd.transpose())).as_vector();
+        let eps = euler123_vector_from_attitude(&(m.attitude * d_cmd.transpose()));
         let gamma_a = attitude_law_gamma_b(
             &self.model,
-            &self.k3,
-            &self.k4,
+            &s(&self.k3),
+            &s(&self.k4),
             &m.attitude,
             &m.angular_velocity_b,
             &eps,
-            signed_rotor_sum(&self.previous_commands),
+            signed_rotor_sum(previous),
         );
-        let (torque, torque_sat) = clamp_box_flags(&gamma_a, &(-self.t_max), &self.t_max);
+        let (torque, torque_sat) = clamp_box_flags(&gamma_a, &s(&(-self.t_max)), &s(&self.t_max));
         // allocation, eq. (44), and rotor speeds
         let f = self.allocator.allocate(thrust, &torque);
         let (w, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
-        self.previous_commands = w;
         ControlOutput {
             rotor_commands_rad_s: w,
             thrust_n: thrust,
@@ -231,6 +241,21 @@ impl Controller for SantosCunha {
             attitude_error_rad: eps,
             saturation: SaturationFlags { force: force_sat, torque: torque_sat, rotor: rotor_sat },
         }
+    }
+}
+
+impl Controller for SantosCunha {
+    fn name(&self) -> &str {
+        "santos_cunha"
+    }
+
+    fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
+        if r.heading_rad != self.heading_cache.0 {
+            self.heading_cache = (r.heading_rad, r.heading_rad.sin_cos());
+        }
+        let out = self.law(self.heading_cache.1, &self.previous_commands, m, r);
+        self.previous_commands = out.rotor_commands_rad_s;
+        out
     }
 
     fn reset(&mut self) {
@@ -245,7 +270,7 @@ impl Controller for SantosCunha {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use airship_math::attitude_from_euler123;
+    use airship_math::{attitude_from_euler123, euler123_from_attitude};
     use approx::assert_relative_eq;
 
     #[test]

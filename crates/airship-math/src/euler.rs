@@ -1,6 +1,7 @@
 //! Euler 1-2-3 angles and the attitude matrix `D = D^{B/G}` (Santos–Cunha eq. 42).
 
-use crate::{Mat3, Vec3};
+use crate::{Mat3, Real, Vec3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Euler angles of the 1-2-3 sequence, in radians: roll `phi` (about x), pitch
 /// `theta` (about y), yaw `psi` (about z). See the crate docs for the convention.
@@ -39,8 +40,8 @@ pub fn attitude_from_euler123(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Ma
 /// Eq. (42) from the sines and cosines `(s, c)` of roll, pitch and yaw (for callers that have
 /// them without the angles, e.g. the Santos–Cunha attitude command, eqs. 40-41).
 #[inline]
-pub fn attitude_from_euler123_sin_cos((sf, cf): (f64, f64), (st, ct): (f64, f64), (sp, cp): (f64, f64)) -> Mat3 {
-    Mat3::new(
+pub fn attitude_from_euler123_sin_cos<T: Real>((sf, cf): (T, T), (st, ct): (T, T), (sp, cp): (T, T)) -> Matrix3<T> {
+    Matrix3::new(
         cp * ct,
         cp * st * sf + sp * cf,
         -cp * st * cf + sp * sf,
@@ -57,11 +58,15 @@ pub fn attitude_from_euler123_sin_cos((sf, cf): (f64, f64), (st, ct): (f64, f64)
 /// `theta = asin(D31)`, `phi = atan2(-D32, D33)`, `psi = atan2(-D21, D11)` (1-based).
 /// `D31` is clamped to [-1, 1] so rounding never produces NaN.
 pub fn euler123_from_attitude(d: &Mat3) -> EulerAngles123 {
-    EulerAngles123 {
-        roll_rad: (-d[(2, 1)]).atan2(d[(2, 2)]),
-        pitch_rad: d[(2, 0)].clamp(-1.0, 1.0).asin(),
-        yaw_rad: (-d[(1, 0)]).atan2(d[(0, 0)]),
-    }
+    let e = euler123_vector_from_attitude(d);
+    EulerAngles123 { roll_rad: e.x, pitch_rad: e.y, yaw_rad: e.z }
+}
+
+/// [`euler123_from_attitude`] as the vector `[phi, theta, psi]`, for any [`Real`] (lanes too).
+#[inline]
+pub fn euler123_vector_from_attitude<T: Real>(d: &Matrix3<T>) -> Vector3<T> {
+    let one = T::one();
+    Vector3::new((-d[(2, 1)]).simd_atan2(d[(2, 2)]), d[(2, 0)].simd_clamp(-one, one).simd_asin(), (-d[(1, 0)]).simd_atan2(d[(0, 0)]))
 }
 
 #[cfg(test)]

@@ -20,16 +20,24 @@
 //! - **Euler angles.** The 1-2-3 sequence (roll phi about x, pitch theta about y,
 //!   yaw psi about z) with `D = R3(psi) R2(theta) R1(phi)` built from *passive*
 //!   elementary rotations, as Santos–Cunha eq. (42) (Markley & Crassidis p. 52).
+//! - **Scalars.** The hot-path equations are generic over [`Real`]: `f64` for one
+//!   realization, or [`F64x4`] for four realizations in SIMD lanes. Every lane computes
+//!   exactly the operations of the `f64` code (same order, same `libm` calls), so a
+//!   realization gives the same bits whichever way it is flown.
 
 #![deny(missing_docs)]
 
 pub mod bounded;
 pub mod euler;
+pub mod lanes;
 pub mod saturation;
 pub mod so3;
 
 pub use bounded::{BoundedH, MuTau, SigmaKind, SmoothSigma};
-pub use euler::{EulerAngles123, attitude_from_euler123, attitude_from_euler123_sin_cos, euler123_from_attitude};
+pub use euler::{
+    EulerAngles123, attitude_from_euler123, attitude_from_euler123_sin_cos, euler123_from_attitude, euler123_vector_from_attitude,
+};
+pub use lanes::{F64x4, LANES, Real, lane, lanes_from_fn};
 pub use saturation::{ball_saturate, clamp_box, clamp_box_flags};
 pub use so3::{euler123_rate_matrix, orthonormalize, skew};
 

@@ -1,7 +1,8 @@
 //! Saturations: componentwise clamp to a box (Santos–Cunha eqs. 34-35) and the
 //! ball saturation `sat_Delta(x) = x min(1, Delta/|x|)` (Hua et al. eqs. 18 and 28).
 
-use crate::Vec3;
+use crate::{Real, Vec3};
+use nalgebra::Vector3;
 
 /// Componentwise clamp of `x` to the box `[lo, hi]`, Santos–Cunha eqs. (34)-(35).
 ///
@@ -12,15 +13,15 @@ use crate::Vec3;
 /// assert_eq!(y, Vec3::new(-5.8, 0.5, 54.6));
 /// ```
 #[inline]
-pub fn clamp_box(x: &Vec3, lo: &Vec3, hi: &Vec3) -> Vec3 {
-    Vec3::new(x.x.max(lo.x).min(hi.x), x.y.max(lo.y).min(hi.y), x.z.max(lo.z).min(hi.z))
+pub fn clamp_box<T: Real>(x: &Vector3<T>, lo: &Vector3<T>, hi: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(x.x.simd_max(lo.x).simd_min(hi.x), x.y.simd_max(lo.y).simd_min(hi.y), x.z.simd_max(lo.z).simd_min(hi.z))
 }
 
-/// As [`clamp_box`], also returning which components were saturated.
+/// As [`clamp_box`], also returning which components were saturated (per lane).
 #[inline]
-pub fn clamp_box_flags(x: &Vec3, lo: &Vec3, hi: &Vec3) -> (Vec3, [bool; 3]) {
+pub fn clamp_box_flags<T: Real>(x: &Vector3<T>, lo: &Vector3<T>, hi: &Vector3<T>) -> (Vector3<T>, [T::SimdBool; 3]) {
     let y = clamp_box(x, lo, hi);
-    (y, [y.x != x.x, y.y != x.y, y.z != x.z])
+    (y, [y.x.simd_ne(x.x), y.y.simd_ne(x.y), y.z.simd_ne(x.z)])
 }
 
 /// Ball saturation `sat_Delta(x) = x min(1, Delta/|x|)`, Hua et al. eq. (18) / (28).

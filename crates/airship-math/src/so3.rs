@@ -1,6 +1,7 @@
 //! SO(3) helpers: skew matrix, re-orthonormalisation, Euler-angle error kinematics.
 
-use crate::{Mat3, Vec3};
+use crate::{Mat3, Real, Vec3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Skew-symmetric cross-product matrix `[a x]` (Santos–Cunha eq. 1): `skew(a) * b == a.cross(b)`.
 ///
@@ -12,8 +13,9 @@ use crate::{Mat3, Vec3};
 /// approx::assert_relative_eq!(skew(&a) * b, a.cross(&b), epsilon = 1e-15);
 /// ```
 #[inline]
-pub fn skew(a: &Vec3) -> Mat3 {
-    Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    Matrix3::new(z, -a.z, a.y, a.z, z, -a.x, -a.y, a.x, z)
 }
 
 /// Projects a nearly orthogonal matrix back onto SO(3).
@@ -23,9 +25,9 @@ pub fn skew(a: &Vec3) -> Mat3 {
 /// after each integration step, when the drift is ~1e-16, and it is exact to
 /// rounding. For large drift, call it repeatedly.
 #[inline]
-pub fn orthonormalize(d: &Mat3) -> Mat3 {
+pub fn orthonormalize<T: Real>(d: &Matrix3<T>) -> Matrix3<T> {
     let dtd = d.transpose() * d;
-    d * (Mat3::identity() * 3.0 - dtd) * 0.5
+    d * (Matrix3::identity() * T::splat(3.0) - dtd) * T::splat(0.5)
 }
 
 /// Euler 1-2-3 angle-rate matrix `A(eps)` of Santos–Cunha eq. (53):

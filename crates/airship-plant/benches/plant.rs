@@ -1,7 +1,7 @@
 //! Plant benchmarks: the state derivative and one RK4 step at hover trim and in a tumble.
 
-use airship_math::{Vec3, attitude_from_euler123};
-use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, RotorVector, rk4_step};
+use airship_math::{F64x4, Vec3, attitude_from_euler123};
+use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, PlantKernel, RotorVector, rk4_step};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -22,6 +22,19 @@ fn benches(c: &mut Criterion) {
     let (model, x, cmd) = state();
     c.bench_function("plant/derivative", |b| b.iter(|| model.derivative(black_box(&x), black_box(&cmd))));
     c.bench_function("plant/rk4_step_steps1", |b| b.iter(|| rk4_step(black_box(&x), 0.0, 1e-3, |_, s| model.derivative(s, &cmd))));
+    // four realizations (four air densities) in SIMD lanes: compare with 4x the scalar figures
+    let models: Vec<AirshipModel> = [1.0, 0.9, 0.8, 0.95]
+        .iter()
+        .map(|f| AirshipModel::new(&AirshipParams::paper(), Atmosphere { pressure_pa: 101325.0 * f, ..Atmosphere::NOMINAL }).unwrap())
+        .collect();
+    let refs: Vec<&AirshipModel> = models.iter().collect();
+    let k4 = PlantKernel::<F64x4>::gather(&refs).unwrap();
+    let x4 = AirshipState::<F64x4>::gather(&[x; 4]);
+    let cmd4 = AirshipState::<F64x4>::gather(&[AirshipState { rotor_speeds_rad_s: cmd, ..x }; 4]).rotor_speeds_rad_s;
+    c.bench_function("plant/derivative_lanes4", |b| b.iter(|| k4.derivative_clamped(black_box(&x4), black_box(&cmd4))));
+    c.bench_function("plant/rk4_step_lanes4_steps4", |b| {
+        b.iter(|| rk4_step(black_box(&x4), 0.0, 1e-3, |_, s| k4.derivative_clamped(s, &cmd4)))
+    });
     c.bench_function("plant/model_new", |b| b.iter(|| AirshipModel::new(black_box(&AirshipParams::paper()), Atmosphere::NOMINAL)));
 }
 

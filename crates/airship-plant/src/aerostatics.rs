@@ -1,6 +1,7 @@
 //! Aerostatic lift, restoring torque and gravity (Santos–Cunha eqs. 7, 9, 11).
 
-use airship_math::{Mat3, Vec3};
+use airship_math::{Real, Vec3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Buoyancy magnitude `F^b = V g rho_air`, N (eq. 7); the force is `F^b e3` in G (z up).
 #[inline]
@@ -11,9 +12,9 @@ pub fn buoyancy_n(volume_m3: f64, gravity_m_s2: f64, rho_air_kg_m3: f64) -> f64 
 /// Restoring torque in body frame, eq. (9): `T^b_b = d [e3 x] D e3 F^b`, N m.
 /// `d` is the CB offset above the CM along `+z_B`; `D = D^{B/G}`.
 #[inline]
-pub fn restoring_torque_b(cb_offset_m: f64, buoyancy_n: f64, attitude: &Mat3) -> Vec3 {
+pub fn restoring_torque_b<T: Real>(cb_offset_m: T, buoyancy_n: T, attitude: &Matrix3<T>) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned(); // D e3: ground "up" in body components
-    Vec3::z().cross(&up_b) * (cb_offset_m * buoyancy_n)
+    Vector3::z().cross(&up_b) * (cb_offset_m * buoyancy_n)
 }
 
 /// Gravity force in G, eq. (11): `F^g_g = -m g e3`, N.

@@ -19,40 +19,41 @@ use crate::added_mass::SpheroidAddedMass;
 use crate::aerostatics::{buoyancy_n, restoring_torque_b};
 use crate::rotor::{rotor_speed_derivative, spin_sign};
 use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6, allocation_matrix};
-use airship_math::{Mat3, Vec3, orthonormalize};
+use airship_math::{Mat3, Real, Vec3, lane, lanes_from_fn, orthonormalize};
+use nalgebra::{Matrix3, Matrix4x6, Matrix6, Vector3, Vector6};
 use std::ops::{Add, Mul};
 
 /// Six rotor quantities (speeds in rad/s, thrusts in N), rotor 1 first.
 pub type RotorVector = Vec6;
 
-/// The airship's state (spec "Frames and state").
+/// The airship's state (spec "Frames and state"); `T = F64x4` holds four realizations in lanes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AirshipState {
+pub struct AirshipState<T: Real = f64> {
     /// Position of the CM in G, m.
-    pub position_g: Vec3,
+    pub position_g: Vector3<T>,
     /// Velocity of the CM in G, m/s.
-    pub velocity_g: Vec3,
+    pub velocity_g: Vector3<T>,
     /// Attitude matrix `D = D^{B/G}` (ground -> body components).
-    pub attitude: Mat3,
+    pub attitude: Matrix3<T>,
     /// Angular velocity of B w.r.t. G in body components, rad/s.
-    pub angular_velocity_b: Vec3,
+    pub angular_velocity_b: Vector3<T>,
     /// Rotor speeds omega_1..6, rad/s.
-    pub rotor_speeds_rad_s: RotorVector,
+    pub rotor_speeds_rad_s: Vector6<T>,
 }
 
 /// Time derivative of [`AirshipState`], component by component.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AirshipStateDot {
+pub struct AirshipStateDot<T: Real = f64> {
     /// `rdot_g = v_g`, m/s.
-    pub velocity_g: Vec3,
+    pub velocity_g: Vector3<T>,
     /// `vdot_g`, m/s^2.
-    pub acceleration_g: Vec3,
+    pub acceleration_g: Vector3<T>,
     /// `Ddot = -[Omega x] D`, 1/s (eq. 14).
-    pub attitude_rate: Mat3,
+    pub attitude_rate: Matrix3<T>,
     /// `Omegadot_b`, rad/s^2.
-    pub angular_acceleration_b: Vec3,
+    pub angular_acceleration_b: Vector3<T>,
     /// `omegadot_i`, rad/s^2 (eq. 4).
-    pub rotor_accelerations: RotorVector,
+    pub rotor_accelerations: Vector6<T>,
 }
 
 impl AirshipState {
@@ -77,7 +78,32 @@ impl AirshipState {
     }
 }
 
-impl Add for AirshipStateDot {
+impl<T: Real> AirshipState<T> {
+    /// Lanes `0..n` packed from `states` (lane `i` from `states[i.min(len - 1)]`).
+    pub fn gather(states: &[AirshipState]) -> Self {
+        let at = |i: usize| &states[i.min(states.len() - 1)];
+        AirshipState {
+            position_g: Vector3::from_fn(|r, _| lanes_from_fn(|i| at(i).position_g[r])),
+            velocity_g: Vector3::from_fn(|r, _| lanes_from_fn(|i| at(i).velocity_g[r])),
+            attitude: Matrix3::from_fn(|r, c| lanes_from_fn(|i| at(i).attitude[(r, c)])),
+            angular_velocity_b: Vector3::from_fn(|r, _| lanes_from_fn(|i| at(i).angular_velocity_b[r])),
+            rotor_speeds_rad_s: Vector6::from_fn(|r, _| lanes_from_fn(|i| at(i).rotor_speeds_rad_s[r])),
+        }
+    }
+
+    /// The realization in lane `i`.
+    pub fn lane(&self, i: usize) -> AirshipState {
+        AirshipState {
+            position_g: self.position_g.map(|x| lane(x, i)),
+            velocity_g: self.velocity_g.map(|x| lane(x, i)),
+            attitude: self.attitude.map(|x| lane(x, i)),
+            angular_velocity_b: self.angular_velocity_b.map(|x| lane(x, i)),
+            rotor_speeds_rad_s: self.rotor_speeds_rad_s.map(|x| lane(x, i)),
+        }
+    }
+}
+
+impl<T: Real> Add for AirshipStateDot<T> {
     type Output = Self;
     #[inline]
     fn add(self, o: Self) -> Self {
@@ -91,10 +117,11 @@ impl Add for AirshipStateDot {
     }
 }
 
-impl Mul<f64> for AirshipStateDot {
+impl<T: Real> Mul<f64> for AirshipStateDot<T> {
     type Output = Self;
     #[inline]
     fn mul(self, s: f64) -> Self {
+        let s = T::splat(s);
         AirshipStateDot {
             velocity_g: self.velocity_g * s,
             acceleration_g: self.acceleration_g * s,
@@ -105,10 +132,11 @@ impl Mul<f64> for AirshipStateDot {
     }
 }
 
-impl OdeState for AirshipState {
-    type Deriv = AirshipStateDot;
+impl<T: Real> OdeState for AirshipState<T> {
+    type Deriv = AirshipStateDot<T>;
     #[inline]
-    fn add_scaled(&self, k: &AirshipStateDot, h: f64) -> Self {
+    fn add_scaled(&self, k: &AirshipStateDot<T>, h: f64) -> Self {
+        let h = T::splat(h);
         AirshipState {
             position_g: self.position_g + k.velocity_g * h,
             velocity_g: self.velocity_g + k.acceleration_g * h,
@@ -138,24 +166,46 @@ pub struct AirshipModel {
     gamma: Mat4x6,
     inertia_kg_m2: Mat3,
     added_mass: Mat6,
-    mass_matrix_inv: Mat6,
-    spin_signs: RotorVector,
-    sparse: Option<SparseAddedMass>,
-    block_inv: Option<BlockInverse>,
+    kernel: PlantKernel<f64>,
+}
+
+/// What one right-hand-side evaluation reads, precomputed per run: for one realization
+/// (`T = f64`, inside [`AirshipModel`]) or for one realization per lane
+/// ([`PlantKernel::gather`]). Units as in [`AirshipParams`]; matrices in body axes.
+#[derive(Clone, Copy, Debug)]
+pub struct PlantKernel<T: Real> {
+    thrust_coeff: T,
+    rotor_gain: T,
+    rotor_time_constant_s: T,
+    rotor_inertia: T,
+    cb_offset_m: T,
+    gravity_m_s2: T,
+    buoyancy_n: T,
+    mass_kg: T,
+    rho_air_kg_m3: T,
+    gamma: Matrix4x6<T>,
+    inertia_kg_m2: Matrix3<T>,
+    spin_signs: Vector6<T>,
+    added_mass: Matrix6<T>,
+    mass_matrix_inv: Matrix6<T>,
+    sparse: Option<SparseAddedMass<T>>,
+    block_inv: Option<BlockInverse<T>>,
+    /// `(k_lat, k_ax)` of [`hull_drag_force_b`], if the hull has drag.
+    hull_drag: Option<(T, T)>,
 }
 
 /// The inverse mass matrix when it decouples into heave, yaw and the two (surge, pitch) and
 /// (sway, roll) pairs — the pattern of the spheroid with its CB on `z_B`. Only entries that are
 /// exactly zero in the dense inverse are skipped.
 #[derive(Clone, Copy, Debug)]
-struct BlockInverse {
-    zz: f64,
-    yaw: f64,
-    xp: [f64; 4],
-    yr: [f64; 4],
+struct BlockInverse<T: Real> {
+    zz: T,
+    yaw: T,
+    xp: [T; 4],
+    yr: [T; 4],
 }
 
-impl BlockInverse {
+impl BlockInverse<f64> {
     fn detect(a: &Mat6) -> Option<Self> {
         has_spheroid_pattern(a).then_some(BlockInverse {
             zz: a[(2, 2)],
@@ -164,12 +214,14 @@ impl BlockInverse {
             yr: [a[(1, 1)], a[(1, 3)], a[(3, 1)], a[(3, 3)]],
         })
     }
+}
 
+impl<T: Real> BlockInverse<T> {
     #[inline]
-    fn mul(&self, r: &Vec6) -> Vec6 {
+    fn mul(&self, r: &Vector6<T>) -> Vector6<T> {
         let [a, b, c, d] = self.xp;
         let [e, f, g, h] = self.yr;
-        Vec6::new(a * r[0] + b * r[4], e * r[1] + f * r[3], self.zz * r[2], g * r[1] + h * r[3], c * r[0] + d * r[4], self.yaw * r[5])
+        Vector6::new(a * r[0] + b * r[4], e * r[1] + f * r[3], self.zz * r[2], g * r[1] + h * r[3], c * r[0] + d * r[4], self.yaw * r[5])
     }
 }
 
@@ -186,14 +238,14 @@ fn has_spheroid_pattern(a: &Mat6) -> bool {
 /// `M22 = diag(j1, j2, j3)`. Used only when the computed matrix has exactly this pattern,
 /// so the sparse products equal the dense ones bit for bit (only exact zeros are skipped).
 #[derive(Clone, Copy, Debug)]
-struct SparseAddedMass {
-    m: [f64; 3],
-    c04: f64,
-    c13: f64,
-    j: [f64; 3],
+struct SparseAddedMass<T: Real> {
+    m: [T; 3],
+    c04: T,
+    c13: T,
+    j: [T; 3],
 }
 
-impl SparseAddedMass {
+impl SparseAddedMass<f64> {
     fn detect(a: &Mat6) -> Option<Self> {
         (has_spheroid_pattern(a) && a[(0, 4)] == a[(4, 0)] && a[(1, 3)] == a[(3, 1)]).then_some(SparseAddedMass {
             m: [a[(0, 0)], a[(1, 1)], a[(2, 2)]],
@@ -202,6 +254,26 @@ impl SparseAddedMass {
             j: [a[(3, 3)], a[(4, 4)], a[(5, 5)]],
         })
     }
+}
+
+/// Hull drag force in body axes at the CB, N: `-1/2 rho |v| (k_lat v_x, k_lat v_y, k_ax v_z)`
+/// with `v = v_r + Omega x d e3` the air-relative velocity of the CB (docs/wind.md),
+/// `k_lat = C_lat pi a b`, `k_ax = C_ax pi a^2`.
+#[inline]
+pub fn hull_drag_force_b<T: Real>(
+    (k_lat, k_ax): (T, T),
+    rho_air_kg_m3: T,
+    cb_offset_m: T,
+    v_r_b: &Vector3<T>,
+    omega_b: &Vector3<T>,
+) -> Vector3<T> {
+    let v = v_r_b + omega_b.cross(&Vector3::z()) * cb_offset_m;
+    Vector3::new(k_lat * v.x, k_lat * v.y, k_ax * v.z) * (T::splat(-0.5) * rho_air_kg_m3 * v.norm())
+}
+
+fn hull_drag_coefficients(p: &AirshipParams, hd: &crate::HullDrag) -> (f64, f64) {
+    let (a, b) = (p.semi_major_axis_m, p.semi_minor_axis_m);
+    (hd.cd_lateral * std::f64::consts::PI * a * b, hd.cd_axial * std::f64::consts::PI * a * a)
 }
 
 impl AirshipModel {
@@ -225,20 +297,38 @@ impl AirshipModel {
         }
         total.fixed_view_mut::<3, 3>(3, 3).add_assign(&inertia);
         let mass_matrix_inv = total.cholesky().ok_or(PlantError::MassMatrixNotPositiveDefinite)?.inverse();
+        let buoyancy = buoyancy_n(params.volume_m3, params.gravity_m_s2, rho_air);
+        let gamma = allocation_matrix(params.arm_length_m, params.torque_coeff_nm_per_rad2_s2 / params.thrust_coeff_n_per_rad2_s2);
+        let kernel = PlantKernel {
+            thrust_coeff: params.thrust_coeff_n_per_rad2_s2,
+            rotor_gain: params.rotor_speed_gain,
+            rotor_time_constant_s: params.rotor_time_constant_s,
+            rotor_inertia: params.rotor_inertia_kg_m2,
+            cb_offset_m: params.cb_offset_m,
+            gravity_m_s2: params.gravity_m_s2,
+            buoyancy_n: buoyancy,
+            mass_kg,
+            rho_air_kg_m3: rho_air,
+            gamma,
+            inertia_kg_m2: inertia,
+            spin_signs: RotorVector::from_fn(|i, _| spin_sign(i + 1)),
+            added_mass,
+            mass_matrix_inv,
+            sparse: SparseAddedMass::detect(&added_mass),
+            block_inv: BlockInverse::detect(&mass_matrix_inv),
+            hull_drag: params.hull_drag.map(|hd| hull_drag_coefficients(params, &hd)),
+        };
         Ok(AirshipModel {
             params: params.clone(),
             atmosphere,
             rho_air_kg_m3: rho_air,
             rho_helium_kg_m3: rho_he,
             mass_kg,
-            buoyancy_n: buoyancy_n(params.volume_m3, params.gravity_m_s2, rho_air),
-            gamma: allocation_matrix(params.arm_length_m, params.torque_coeff_nm_per_rad2_s2 / params.thrust_coeff_n_per_rad2_s2),
+            buoyancy_n: buoyancy,
+            gamma,
             inertia_kg_m2: inertia,
             added_mass,
-            mass_matrix_inv,
-            spin_signs: RotorVector::from_fn(|i, _| spin_sign(i + 1)),
-            sparse: SparseAddedMass::detect(&added_mass),
-            block_inv: BlockInverse::detect(&mass_matrix_inv),
+            kernel,
         })
     }
 
@@ -274,6 +364,10 @@ impl AirshipModel {
     pub fn added_mass(&self) -> &Mat6 {
         &self.added_mass
     }
+    /// What the right-hand side reads (for [`PlantKernel::gather`]).
+    pub fn kernel(&self) -> &PlantKernel<f64> {
+        &self.kernel
+    }
     /// The rigid-body mass matrix `blkdiag(m I, J)`.
     pub fn rigid_body_mass(&self) -> Mat6 {
         let mut m = Mat6::zeros();
@@ -287,14 +381,13 @@ impl AirshipModel {
     /// `[F^c; T^c_b] = Gamma f` from the rotor speeds (eqs. 2, 5-6): N and N m, body frame.
     #[inline]
     pub fn control_wrench(&self, rotor_speeds_rad_s: &RotorVector) -> nalgebra::Vector4<f64> {
-        let f = rotor_speeds_rad_s.component_mul(rotor_speeds_rad_s) * self.params.thrust_coeff_n_per_rad2_s2;
-        self.gamma * f
+        self.kernel.control_wrench(rotor_speeds_rad_s)
     }
 
     /// Clamps rotor speed commands to the physical range `[0, omegabar_max]`.
     #[inline]
     pub fn clamp_commands(&self, commands_rad_s: &RotorVector) -> RotorVector {
-        commands_rad_s.map(|w| w.clamp(0.0, self.params.rotor_speed_max_rad_s))
+        clamp_rotor_commands(commands_rad_s, self.params.rotor_speed_max_rad_s)
     }
 
     /// The state derivative for rotor speed commands `omegabar` (rad/s, clamped to
@@ -307,7 +400,7 @@ impl AirshipModel {
     /// (clamp once per held command with [`AirshipModel::clamp_commands`], not once per RK4 stage).
     #[inline]
     pub fn derivative_clamped(&self, x: &AirshipState, cmd: &RotorVector) -> AirshipStateDot {
-        self.derivative_impl::<false>(x, cmd, &Vec3::zeros())
+        self.kernel.derivative_impl::<false>(x, cmd, &Vec3::zeros())
     }
 
     /// The state derivative in a wind `wind_g` (m/s, in G, held over the step). The added-mass
@@ -318,83 +411,13 @@ impl AirshipModel {
     /// the windless model bit for bit (`v - 0 = v`).
     #[inline]
     pub fn derivative_in_wind(&self, x: &AirshipState, cmd: &RotorVector, wind_g: &Vec3) -> AirshipStateDot {
-        self.derivative_impl::<true>(x, cmd, wind_g)
-    }
-
-    #[inline(always)]
-    fn derivative_impl<const WIND: bool>(&self, x: &AirshipState, cmd: &RotorVector, wind_g: &Vec3) -> AirshipStateDot {
-        let p = &self.params;
-        let rotor_acc = RotorVector::from_fn(|i, _| {
-            rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], p.rotor_speed_gain, p.rotor_time_constant_s)
-        });
-        let w = self.control_wrench(&x.rotor_speeds_rad_s);
-        let thrust_n = w[0];
-        let torque_c_b = Vec3::new(w[1], w[2], w[3]);
-
-        let d = &x.attitude;
-        let omega = x.angular_velocity_b;
-        // air-relative velocity of the CM, body frame (in still air, D v: the same bits as D v - D 0)
-        let v_b = if WIND { d * x.velocity_g - d * wind_g } else { d * x.velocity_g };
-        let up_b = d.column(2).into_owned();
-
-        let omega_x_v = omega.cross(&v_b);
-        // p = M11 v + M12 Omega, q = M21 v + M22 Omega, M11 (Omega x v), M21 (Omega x v)
-        let (pm, qm, m11_oxv, m21_oxv) = match &self.sparse {
-            Some(a) => (
-                Vec3::new(a.m[0] * v_b.x + a.c04 * omega.y, a.m[1] * v_b.y + a.c13 * omega.x, a.m[2] * v_b.z),
-                Vec3::new(a.c13 * v_b.y + a.j[0] * omega.x, a.c04 * v_b.x + a.j[1] * omega.y, a.j[2] * omega.z),
-                Vec3::new(a.m[0] * omega_x_v.x, a.m[1] * omega_x_v.y, a.m[2] * omega_x_v.z),
-                Vec3::new(a.c13 * omega_x_v.y, a.c04 * omega_x_v.x, 0.0),
-            ),
-            None => {
-                let m11 = self.added_mass.fixed_view::<3, 3>(0, 0);
-                let m12 = self.added_mass.fixed_view::<3, 3>(0, 3);
-                let m21 = self.added_mass.fixed_view::<3, 3>(3, 0);
-                let m22 = self.added_mass.fixed_view::<3, 3>(3, 3);
-                (m11 * v_b + m12 * omega, m21 * v_b + m22 * omega, m11 * omega_x_v, m21 * omega_x_v)
-            }
-        };
-
-        let h_r = p.rotor_inertia_kg_m2 * self.spin_signs.dot(&x.rotor_speeds_rad_s);
-        let hdot_r = p.rotor_inertia_kg_m2 * self.spin_signs.dot(&rotor_acc);
-        let torque_b_b = restoring_torque_b(p.cb_offset_m, self.buoyancy_n, d);
-
-        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * p.gravity_m_s2) + Vec3::z() * thrust_n + m11_oxv - omega.cross(&pm);
-        let h_total = self.inertia_kg_m2 * omega + Vec3::z() * h_r;
-        let rhs_ang = torque_c_b + torque_b_b - Vec3::z() * hdot_r - omega.cross(&h_total) + m21_oxv - v_b.cross(&pm) - omega.cross(&qm);
-        let (rhs_lin, rhs_ang) = match p.hull_drag {
-            None => (rhs_lin, rhs_ang),
-            Some(hd) => {
-                let f = self.hull_drag_b(&hd, &v_b, &omega);
-                (rhs_lin + f, rhs_ang + Vec3::z().cross(&f) * p.cb_offset_m)
-            }
-        };
-        let rhs = Vec6::new(rhs_lin.x, rhs_lin.y, rhs_lin.z, rhs_ang.x, rhs_ang.y, rhs_ang.z);
-        let acc = match &self.block_inv {
-            Some(b) => b.mul(&rhs),
-            None => self.mass_matrix_inv * rhs,
-        };
-        let a_b = Vec3::new(acc[0], acc[1], acc[2]);
-        let omega_dot = Vec3::new(acc[3], acc[4], acc[5]);
-
-        AirshipStateDot {
-            velocity_g: x.velocity_g,
-            acceleration_g: d.transpose() * a_b,
-            attitude_rate: -airship_math::skew(&omega) * d,
-            angular_acceleration_b: omega_dot,
-            rotor_accelerations: rotor_acc,
-        }
+        self.kernel.derivative_impl::<true>(x, cmd, wind_g)
     }
 
     /// Hull drag force in body axes at the CB for the air-relative CM velocity `v_r_b`
     /// (the CB moves at `v_r + Omega x d e3`), N.
     pub fn hull_drag_b(&self, hd: &crate::HullDrag, v_r_b: &Vec3, omega_b: &Vec3) -> Vec3 {
-        let p = &self.params;
-        let v = v_r_b + omega_b.cross(&Vec3::z()) * p.cb_offset_m;
-        let (a, b) = (p.semi_major_axis_m, p.semi_minor_axis_m);
-        let k_lat = hd.cd_lateral * std::f64::consts::PI * a * b;
-        let k_ax = hd.cd_axial * std::f64::consts::PI * a * a;
-        Vec3::new(k_lat * v.x, k_lat * v.y, k_ax * v.z) * (-0.5 * self.rho_air_kg_m3 * v.norm())
+        hull_drag_force_b(hull_drag_coefficients(&self.params, hd), self.rho_air_kg_m3, self.params.cb_offset_m, v_r_b, omega_b)
     }
 
     /// Kinetic energy of body plus fluid, `1/2 nu^T (M_rb + M^a) nu`, `nu = [v_b; Omega_b]`, J.
@@ -423,6 +446,149 @@ impl AirshipModel {
     }
 }
 
+/// Clamps rotor speed commands to `[0, omegabar_max]`, lane by lane.
+#[inline]
+pub fn clamp_rotor_commands<T: Real>(commands_rad_s: &Vector6<T>, speed_max_rad_s: f64) -> Vector6<T> {
+    let (lo, hi) = (T::zero(), T::splat(speed_max_rad_s));
+    commands_rad_s.map(|w| w.simd_max(lo).simd_min(hi))
+}
+
+impl<T: Real> PlantKernel<T> {
+    /// The kernels of `models` in lanes (lane `i` from `models[i.min(len - 1)]`), or `None`
+    /// if they do not share the sparse added-mass and block-inverse forms or the hull drag.
+    pub fn gather(models: &[&AirshipModel]) -> Option<Self> {
+        let k = |i: usize| &models[i.min(models.len() - 1)].kernel;
+        let all = |f: &dyn Fn(&PlantKernel<f64>) -> bool| models.iter().all(|m| f(&m.kernel));
+        let same = |f: &dyn Fn(&PlantKernel<f64>) -> bool| all(f) || all(&|x| !f(x));
+        if !(same(&|x| x.sparse.is_some()) && same(&|x| x.block_inv.is_some()) && same(&|x| x.hull_drag.is_some())) {
+            return None;
+        }
+        let s = |f: &dyn Fn(&PlantKernel<f64>) -> f64| -> T { lanes_from_fn(|i| f(k(i))) };
+        let arr =
+            |f: &dyn Fn(&PlantKernel<f64>, usize) -> f64, n: usize| -> Vec<T> { (0..n).map(|j| lanes_from_fn(|i| f(k(i), j))).collect() };
+        Some(PlantKernel {
+            thrust_coeff: s(&|x| x.thrust_coeff),
+            rotor_gain: s(&|x| x.rotor_gain),
+            rotor_time_constant_s: s(&|x| x.rotor_time_constant_s),
+            rotor_inertia: s(&|x| x.rotor_inertia),
+            cb_offset_m: s(&|x| x.cb_offset_m),
+            gravity_m_s2: s(&|x| x.gravity_m_s2),
+            buoyancy_n: s(&|x| x.buoyancy_n),
+            mass_kg: s(&|x| x.mass_kg),
+            rho_air_kg_m3: s(&|x| x.rho_air_kg_m3),
+            gamma: Matrix4x6::from_fn(|r, c| s(&|x| x.gamma[(r, c)])),
+            inertia_kg_m2: Matrix3::from_fn(|r, c| s(&|x| x.inertia_kg_m2[(r, c)])),
+            spin_signs: Vector6::from_fn(|r, _| s(&|x| x.spin_signs[r])),
+            added_mass: Matrix6::from_fn(|r, c| s(&|x| x.added_mass[(r, c)])),
+            mass_matrix_inv: Matrix6::from_fn(|r, c| s(&|x| x.mass_matrix_inv[(r, c)])),
+            sparse: k(0).sparse.map(|_| {
+                let m = arr(&|x, j| x.sparse.unwrap().m[j], 3);
+                let j = arr(&|x, j| x.sparse.unwrap().j[j], 3);
+                SparseAddedMass {
+                    m: [m[0], m[1], m[2]],
+                    c04: s(&|x| x.sparse.unwrap().c04),
+                    c13: s(&|x| x.sparse.unwrap().c13),
+                    j: [j[0], j[1], j[2]],
+                }
+            }),
+            block_inv: k(0).block_inv.map(|_| {
+                let xp = arr(&|x, j| x.block_inv.unwrap().xp[j], 4);
+                let yr = arr(&|x, j| x.block_inv.unwrap().yr[j], 4);
+                BlockInverse {
+                    zz: s(&|x| x.block_inv.unwrap().zz),
+                    yaw: s(&|x| x.block_inv.unwrap().yaw),
+                    xp: [xp[0], xp[1], xp[2], xp[3]],
+                    yr: [yr[0], yr[1], yr[2], yr[3]],
+                }
+            }),
+            hull_drag: k(0).hull_drag.map(|_| (s(&|x| x.hull_drag.unwrap().0), s(&|x| x.hull_drag.unwrap().1))),
+        })
+    }
+
+    /// `[F^c; T^c_b] = Gamma f` from the rotor speeds (eqs. 2, 5-6): N and N m, body frame.
+    #[inline]
+    pub fn control_wrench(&self, rotor_speeds_rad_s: &Vector6<T>) -> nalgebra::Vector4<T> {
+        let f = rotor_speeds_rad_s.component_mul(rotor_speeds_rad_s) * self.thrust_coeff;
+        self.gamma * f
+    }
+
+    /// The state derivative in still air for commands inside `[0, omegabar_max]`
+    /// ([`AirshipModel::derivative_clamped`], lane by lane).
+    #[inline]
+    pub fn derivative_clamped(&self, x: &AirshipState<T>, cmd: &Vector6<T>) -> AirshipStateDot<T> {
+        self.derivative_impl::<false>(x, cmd, &Vector3::zeros())
+    }
+
+    /// The state derivative in the wind `wind_g` ([`AirshipModel::derivative_in_wind`], lane by lane).
+    #[inline]
+    pub fn derivative_in_wind(&self, x: &AirshipState<T>, cmd: &Vector6<T>, wind_g: &Vector3<T>) -> AirshipStateDot<T> {
+        self.derivative_impl::<true>(x, cmd, wind_g)
+    }
+
+    #[inline(always)]
+    fn derivative_impl<const WIND: bool>(&self, x: &AirshipState<T>, cmd: &Vector6<T>, wind_g: &Vector3<T>) -> AirshipStateDot<T> {
+        let rotor_acc =
+            Vector6::from_fn(|i, _| rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], self.rotor_gain, self.rotor_time_constant_s));
+        let w = self.control_wrench(&x.rotor_speeds_rad_s);
+        let thrust_n = w[0];
+        let torque_c_b = Vector3::new(w[1], w[2], w[3]);
+
+        let d = &x.attitude;
+        let omega = x.angular_velocity_b;
+        // air-relative velocity of the CM, body frame (in still air, D v: the same bits as D v - D 0)
+        let v_b = if WIND { d * x.velocity_g - d * wind_g } else { d * x.velocity_g };
+        let up_b = d.column(2).into_owned();
+
+        let omega_x_v = omega.cross(&v_b);
+        // p = M11 v + M12 Omega, q = M21 v + M22 Omega, M11 (Omega x v), M21 (Omega x v)
+        let (pm, qm, m11_oxv, m21_oxv) = match &self.sparse {
+            Some(a) => (
+                Vector3::new(a.m[0] * v_b.x + a.c04 * omega.y, a.m[1] * v_b.y + a.c13 * omega.x, a.m[2] * v_b.z),
+                Vector3::new(a.c13 * v_b.y + a.j[0] * omega.x, a.c04 * v_b.x + a.j[1] * omega.y, a.j[2] * omega.z),
+                Vector3::new(a.m[0] * omega_x_v.x, a.m[1] * omega_x_v.y, a.m[2] * omega_x_v.z),
+                Vector3::new(a.c13 * omega_x_v.y, a.c04 * omega_x_v.x, T::zero()),
+            ),
+            None => {
+                let m11 = self.added_mass.fixed_view::<3, 3>(0, 0);
+                let m12 = self.added_mass.fixed_view::<3, 3>(0, 3);
+                let m21 = self.added_mass.fixed_view::<3, 3>(3, 0);
+                let m22 = self.added_mass.fixed_view::<3, 3>(3, 3);
+                (m11 * v_b + m12 * omega, m21 * v_b + m22 * omega, m11 * omega_x_v, m21 * omega_x_v)
+            }
+        };
+
+        let h_r = self.rotor_inertia * self.spin_signs.dot(&x.rotor_speeds_rad_s);
+        let hdot_r = self.rotor_inertia * self.spin_signs.dot(&rotor_acc);
+        let torque_b_b = restoring_torque_b(self.cb_offset_m, self.buoyancy_n, d);
+
+        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * self.gravity_m_s2) + Vector3::z() * thrust_n + m11_oxv - omega.cross(&pm);
+        let h_total = self.inertia_kg_m2 * omega + Vector3::z() * h_r;
+        let rhs_ang = torque_c_b + torque_b_b - Vector3::z() * hdot_r - omega.cross(&h_total) + m21_oxv - v_b.cross(&pm) - omega.cross(&qm);
+        let (rhs_lin, rhs_ang) = match self.hull_drag {
+            None => (rhs_lin, rhs_ang),
+            Some(k) => {
+                let f = hull_drag_force_b(k, self.rho_air_kg_m3, self.cb_offset_m, &v_b, &omega);
+                (rhs_lin + f, rhs_ang + Vector3::z().cross(&f) * self.cb_offset_m)
+            }
+        };
+        let rhs = Vector6::new(rhs_lin.x, rhs_lin.y, rhs_lin.z, rhs_ang.x, rhs_ang.y, rhs_ang.z);
+        let acc = match &self.block_inv {
+            Some(b) => b.mul(&rhs),
+            None => self.mass_matrix_inv * rhs,
+        };
+        let a_b = Vector3::new(acc[0], acc[1], acc[2]);
+        let omega_dot = Vector3::new(acc[3], acc[4], acc[5]);
+
+        AirshipStateDot {
+            velocity_g: x.velocity_g,
+            acceleration_g: d.transpose() * a_b,
+            attitude_rate: -airship_math::skew(&omega) * d,
+            angular_acceleration_b: omega_dot,
+            rotor_accelerations: rotor_acc,
+        }
+    }
+}
+
 use std::ops::AddAssign as _;
 
 #[cfg(test)]
@@ -434,9 +600,11 @@ mod tests {
     #[test]
     fn sparse_added_mass_equals_dense() {
         let m = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
-        assert!(m.sparse.is_some());
-        assert!(m.block_inv.is_some());
-        let dense = AirshipModel { sparse: None, block_inv: None, ..m.clone() };
+        assert!(m.kernel.sparse.is_some());
+        assert!(m.kernel.block_inv.is_some());
+        let mut dense = m.clone();
+        dense.kernel.sparse = None;
+        dense.kernel.block_inv = None;
         for k in 0..20 {
             let f = k as f64;
             let x = AirshipState {

@@ -27,7 +27,7 @@ pub mod vtol;
 pub use added_mass::{AddedMassModel, SpheroidAddedMass};
 pub use allocation::allocation_matrix;
 pub use atmosphere::{Atmosphere, R_AIR_J_KG_K, R_HELIUM_J_KG_K};
-pub use dynamics::{AirshipModel, AirshipState, AirshipStateDot, RotorVector};
+pub use dynamics::{AirshipModel, AirshipState, AirshipStateDot, PlantKernel, RotorVector, clamp_rotor_commands, hull_drag_force_b};
 pub use error::PlantError;
 pub use integrator::{OdeState, rk4_step};
 pub use params::{AirshipParams, HullDrag};

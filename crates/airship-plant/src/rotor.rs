@@ -2,7 +2,7 @@
 
 /// Rotor speed derivative, eq. (4): `omega_dot = (k_omega omegabar - omega) / tau_omega`, rad/s^2.
 #[inline]
-pub fn rotor_speed_derivative(omega_rad_s: f64, command_rad_s: f64, gain: f64, time_constant_s: f64) -> f64 {
+pub fn rotor_speed_derivative<T: airship_math::Real>(omega_rad_s: T, command_rad_s: T, gain: T, time_constant_s: T) -> T {
     (gain * command_rad_s - omega_rad_s) / time_constant_s
 }
 

@@ -1,0 +1,58 @@
+//! Scalars of the hot path: one realization (`f64`) or [`LANES`] realizations in SIMD lanes
+//! ([`F64x4`], simba's array-backed vector, which the compiler maps onto SSE2/AVX registers).
+//!
+//! Code written for `T: Real` uses only lane-wise operations: `+ - * /`, `sqrt`, `min`/`max`
+//! and the `libm` functions `atan2`, `asin`, `sin`, `cos` applied lane by lane. A lane therefore
+//! carries out exactly the floating-point operations of the same code instantiated with `f64`:
+//! batching realizations changes no bit of any of them.
+
+use nalgebra::SimdRealField;
+
+/// A scalar for the equations of motion and the control laws: `f64`, or [`F64x4`].
+pub trait Real: SimdRealField<Element = f64> + Copy {}
+impl<T: SimdRealField<Element = f64> + Copy> Real for T {}
+
+/// Four `f64` realizations side by side.
+pub type F64x4 = simba::simd::AutoF64x4;
+
+/// Lanes of [`F64x4`].
+pub const LANES: usize = 4;
+
+/// Lane `i` of `x` (`x` itself for `f64`).
+#[inline(always)]
+pub fn lane<T: Real>(x: T, i: usize) -> f64 {
+    x.extract(i)
+}
+
+/// A `T` whose lane `i` is `f(i)`.
+#[inline(always)]
+pub fn lanes_from_fn<T: Real>(mut f: impl FnMut(usize) -> f64) -> T {
+    let mut x = T::splat(f(0));
+    for i in 1..T::LANES {
+        x.replace(i, f(i));
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::SimdComplexField;
+
+    /// Every lane of a lane-wise expression equals the scalar expression bit for bit,
+    /// transcendental functions included.
+    #[test]
+    fn lanes_compute_the_scalar_operations() {
+        let xs = [0.3, -1.7, 2.5e-3, 12.0];
+        let ys = [1.1, 0.2, -4.0, 3.0];
+        let x: F64x4 = lanes_from_fn(|i| xs[i]);
+        let y: F64x4 = lanes_from_fn(|i| ys[i]);
+        let v = (x * y + x / y).simd_atan2(y) + (x.simd_sin() * y.simd_cos()).simd_asin() + (x * x + y).simd_abs().simd_sqrt();
+        for i in 0..LANES {
+            let (a, b) = (xs[i], ys[i]);
+            let s = (a * b + a / b).atan2(b) + (a.sin() * b.cos()).asin() + (a * a + b).abs().sqrt();
+            assert_eq!(lane(v, i).to_bits(), s.to_bits(), "lane {i}");
+        }
+        assert_eq!(lane(2.5f64, 0), 2.5);
+    }
+}
