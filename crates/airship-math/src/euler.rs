@@ -1,24 +1,24 @@
 //! Euler 1-2-3 angles and the attitude matrix `D = D^{B/G}` (Santos–Cunha eq. 42).
 
-use crate::{Mat3, Real, Vec3};
+use crate::{Mat3, Real};
 use nalgebra::{Matrix3, Vector3};
 
 /// Euler angles of the 1-2-3 sequence, in radians: roll `phi` (about x), pitch
 /// `theta` (about y), yaw `psi` (about z). See the crate docs for the convention.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct EulerAngles123 {
+pub struct EulerAngles123<T: Real = f64> {
     /// Roll angle phi, rad.
-    pub roll_rad: f64,
+    pub roll_rad: T,
     /// Pitch angle theta, rad, in [-pi/2, pi/2].
-    pub pitch_rad: f64,
+    pub pitch_rad: T,
     /// Yaw angle psi, rad.
-    pub yaw_rad: f64,
+    pub yaw_rad: T,
 }
 
-impl EulerAngles123 {
+impl<T: Real> EulerAngles123<T> {
     /// The angles as a vector `[phi, theta, psi]`.
-    pub fn as_vector(&self) -> Vec3 {
-        Vec3::new(self.roll_rad, self.pitch_rad, self.yaw_rad)
+    pub fn as_vector(&self) -> Vector3<T> {
+        Vector3::new(self.roll_rad, self.pitch_rad, self.yaw_rad)
     }
 }
 
@@ -57,7 +57,7 @@ pub fn attitude_from_euler123_sin_cos<T: Real>((sf, cf): (T, T), (st, ct): (T, T
 /// Euler 1-2-3 angles of an attitude matrix (inverse of eq. 42, Markley & Crassidis):
 /// `theta = asin(D31)`, `phi = atan2(-D32, D33)`, `psi = atan2(-D21, D11)` (1-based).
 /// `D31` is clamped to [-1, 1] so rounding never produces NaN.
-pub fn euler123_from_attitude(d: &Mat3) -> EulerAngles123 {
+pub fn euler123_from_attitude<T: Real>(d: &Matrix3<T>) -> EulerAngles123<T> {
     let e = euler123_vector_from_attitude(d);
     EulerAngles123 { roll_rad: e.x, pitch_rad: e.y, yaw_rad: e.z }
 }
@@ -72,6 +72,7 @@ pub fn euler123_vector_from_attitude<T: Real>(d: &Matrix3<T>) -> Vector3<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Vec3;
     use approx::assert_relative_eq;
 
     fn r1(a: f64) -> Mat3 {

@@ -9,8 +9,8 @@
 use nalgebra::SimdRealField;
 
 /// A scalar for the equations of motion and the control laws: `f64`, or [`F64x4`].
-pub trait Real: SimdRealField<Element = f64> + Copy {}
-impl<T: SimdRealField<Element = f64> + Copy> Real for T {}
+pub trait Real: SimdRealField<Element = f64, SimdBool: std::fmt::Debug + PartialEq> + Copy {}
+impl<T: SimdRealField<Element = f64, SimdBool: std::fmt::Debug + PartialEq> + Copy> Real for T {}
 
 /// Four `f64` realizations side by side.
 pub type F64x4 = simba::simd::AutoF64x4;

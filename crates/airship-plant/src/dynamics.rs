@@ -192,6 +192,7 @@ pub struct PlantKernel<T: Real> {
     block_inv: Option<BlockInverse<T>>,
     /// `(k_lat, k_ax)` of [`hull_drag_force_b`], if the hull has drag.
     hull_drag: Option<(T, T)>,
+    rotor_speed_max_rad_s: f64,
 }
 
 /// The inverse mass matrix when it decouples into heave, yaw and the two (surge, pitch) and
@@ -317,6 +318,7 @@ impl AirshipModel {
             sparse: SparseAddedMass::detect(&added_mass),
             block_inv: BlockInverse::detect(&mass_matrix_inv),
             hull_drag: params.hull_drag.map(|hd| hull_drag_coefficients(params, &hd)),
+            rotor_speed_max_rad_s: params.rotor_speed_max_rad_s,
         };
         Ok(AirshipModel {
             params: params.clone(),
@@ -460,7 +462,12 @@ impl<T: Real> PlantKernel<T> {
         let k = |i: usize| &models[i.min(models.len() - 1)].kernel;
         let all = |f: &dyn Fn(&PlantKernel<f64>) -> bool| models.iter().all(|m| f(&m.kernel));
         let same = |f: &dyn Fn(&PlantKernel<f64>) -> bool| all(f) || all(&|x| !f(x));
-        if !(same(&|x| x.sparse.is_some()) && same(&|x| x.block_inv.is_some()) && same(&|x| x.hull_drag.is_some())) {
+        let speed_max = k(0).rotor_speed_max_rad_s;
+        if !(same(&|x| x.sparse.is_some())
+            && same(&|x| x.block_inv.is_some())
+            && same(&|x| x.hull_drag.is_some())
+            && all(&|x| x.rotor_speed_max_rad_s == speed_max))
+        {
             return None;
         }
         let s = |f: &dyn Fn(&PlantKernel<f64>) -> f64| -> T { lanes_from_fn(|i| f(k(i))) };
@@ -502,7 +509,19 @@ impl<T: Real> PlantKernel<T> {
                 }
             }),
             hull_drag: k(0).hull_drag.map(|_| (s(&|x| x.hull_drag.unwrap().0), s(&|x| x.hull_drag.unwrap().1))),
+            rotor_speed_max_rad_s: speed_max,
         })
+    }
+
+    /// Buoyancy magnitude `F^b = V g rho_air`, N (eq. 7).
+    #[inline]
+    pub fn buoyancy_n(&self) -> T {
+        self.buoyancy_n
+    }
+    /// Rotor speed bound `omegabar_max`, rad/s (the same in every lane).
+    #[inline]
+    pub fn rotor_speed_max_rad_s(&self) -> f64 {
+        self.rotor_speed_max_rad_s
     }
 
     /// `[F^c; T^c_b] = Gamma f` from the rotor speeds (eqs. 2, 5-6): N and N m, body frame.

@@ -7,10 +7,13 @@
 //! restoring torque, added mass); every controller keeps its nominal model.
 
 use crate::{DriverSpec, Scenario, ScenarioError};
+use airship_control::SantosCunha;
 use airship_math::Vec3;
+use airship_math::{F64x4, LANES};
 use airship_plant::Atmosphere;
+use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::{WindField, WindSpec};
-use airship_sim::{RunOutcome, Sample, run_in_wind};
+use airship_sim::{Driver, LaneWinds, RunOutcome, RunReport, Sample, SantosCunhaLanes, run_in_wind, run_lanes};
 use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_folded, run_ordered};
 use serde::Serialize;
@@ -314,6 +317,11 @@ impl Study {
             .collect();
         let total = range.len();
         let first = range.start;
+        // work items are batches of up to LANES consecutive realizations (flown in SIMD lanes)
+        let batch = |b: usize| first + b * LANES..(first + (b + 1) * LANES).min(range.end);
+        let n_batches = total.div_ceil(LANES);
+        let chunk = self.chunk.div_ceil(LANES).max(1);
+        let batch_inputs = |b: usize| &self.inputs[batch(b)];
         let push = |stats: &mut TimeSeriesStats, summary: &mut RealizationSummary, record: &[f64]| {
             if summary.ok() && !stats.push(record) {
                 summary.status = "rejected: non-finite or out-of-range output".into();
@@ -324,17 +332,19 @@ impl Study {
             type Acc = (Vec<TimeSeriesStats>, Vec<(usize, Vec<RealizationSummary>)>);
             let fresh = || -> Acc { (self.drivers.iter().map(|_| TimeSeriesStats::new(times.len(), nv, self.mode)).collect(), Vec::new()) };
             run_folded(
-                range,
+                0..n_batches,
                 self.threads,
-                self.chunk,
+                chunk,
                 fresh,
-                |acc: &mut Acc, i| {
-                    let mut sums = Vec::with_capacity(self.drivers.len());
-                    for (st, (mut summary, record)) in acc.0.iter_mut().zip(self.realize(&self.inputs[i])) {
-                        push(st, &mut summary, &record);
-                        sums.push(summary);
+                |acc: &mut Acc, b| {
+                    for (i, per_ctl) in batch(b).zip(self.realize_batch(batch_inputs(b))) {
+                        let mut sums = Vec::with_capacity(self.drivers.len());
+                        for (st, (mut summary, record)) in acc.0.iter_mut().zip(per_ctl) {
+                            push(st, &mut summary, &record);
+                            sums.push(summary);
+                        }
+                        acc.1.push((i, sums));
                     }
-                    acc.1.push((i, sums));
                 },
                 |a: &mut Acc, b: Acc| {
                     for (x, y) in a.0.iter_mut().zip(&b.0) {
@@ -352,27 +362,31 @@ impl Study {
                             c.summaries.push(s);
                         }
                     }
-                    progress(r.end - first, total);
+                    progress(batch(r.end - 1).end - first, total);
                 },
                 stop,
             )
         } else {
             // the KLL sketch depends on insertion order: fold in index order
             run_ordered(
-                range,
+                0..n_batches,
                 self.threads,
-                self.chunk,
-                |i| self.realize(&self.inputs[i]),
-                |i, per_ctl| {
-                    for (c, (mut summary, record)) in controllers.iter_mut().zip(per_ctl) {
-                        push(&mut c.stats, &mut summary, &record);
-                        c.summaries.push(summary);
+                chunk,
+                |b| self.realize_batch(batch_inputs(b)),
+                |b, per_batch| {
+                    for per_ctl in per_batch {
+                        for (c, (mut summary, record)) in controllers.iter_mut().zip(per_ctl) {
+                            push(&mut c.stats, &mut summary, &record);
+                            c.summaries.push(summary);
+                        }
                     }
-                    progress(i + 1 - first, total);
+                    progress(batch(b).end - first, total);
                 },
                 stop,
             )
         };
+        // first realization not run
+        let end = if end == n_batches { range.end } else { batch(end).start };
         StudyResult {
             times,
             controllers,
@@ -388,10 +402,98 @@ impl Study {
     /// Flies every controller on one realization: `(summary, record)` each, where
     /// `record[t * 14 + v]` holds [`STAT_VARS`] at output time `t`.
     pub fn realize(&self, input: &RealizationInput) -> Vec<(RealizationSummary, Vec<f64>)> {
-        let atm = Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
+        self.realize_batch(std::slice::from_ref(input)).pop().expect("one realization")
+    }
+
+    /// [`Study::realize`] for up to [`LANES`] realizations at once: the Santos–Cunha law flies
+    /// them in SIMD lanes (bit-identical to one at a time, see `airship_math::lanes`); other
+    /// drivers, and realizations whose plant cannot be built, fly one by one.
+    pub fn realize_batch(&self, inputs: &[RealizationInput]) -> Vec<Vec<(RealizationSummary, Vec<f64>)>> {
+        assert!((1..=LANES).contains(&inputs.len()), "1..={LANES} realizations per batch");
         let cfg = self.scenario.sim_config().expect("validated");
         let reference = self.scenario.build_reference();
-        let base = RealizationSummary {
+        let plants: Vec<Result<AirshipModel, String>> = inputs
+            .iter()
+            .map(|i| {
+                self.scenario.plant_at(Atmosphere { temperature_k: i.temperature_k, pressure_pa: i.pressure_pa }).map_err(|e| e.to_string())
+            })
+            .collect();
+        let mut out: Vec<Vec<(RealizationSummary, Vec<f64>)>> = inputs.iter().map(|_| Vec::with_capacity(self.drivers.len())).collect();
+        let ok: Vec<usize> = (0..inputs.len()).filter(|&i| plants[i].is_ok()).collect();
+        let models: Vec<&AirshipModel> = ok.iter().map(|&i| plants[i].as_ref().expect("ok")).collect();
+        let kernel = if ok.len() > 1 { PlantKernel::<F64x4>::gather(&models) } else { None };
+        for (_, spec) in &self.drivers {
+            let mut tallies: Vec<Option<Tally>> = inputs.iter().map(|_| None).collect();
+            let mut reports: Vec<Option<RunReport>> = inputs.iter().map(|_| None).collect();
+            let x0 = |i: usize, driver: &Driver| {
+                let mut x0 = self.scenario.initial_state(driver);
+                if self.faults.contains(&inputs[i].index) {
+                    x0.velocity_g.x = f64::NAN;
+                }
+                x0
+            };
+            let mut winds: Vec<WindField> = ok.iter().filter_map(|&i| self.wind_field(&inputs[i], &cfg)).collect();
+            match (spec, &kernel) {
+                (DriverSpec::SantosCunha { gains }, Some(kernel)) => {
+                    let driver = self.scenario.build_driver(spec);
+                    let law = SantosCunha::try_new(
+                        airship_sim::nominal_model(&self.scenario.plant, self.scenario.nominal_atmosphere),
+                        gains.clone(),
+                    )
+                    .expect("validated");
+                    let x0s: Vec<AirshipState> = ok.iter().map(|&i| x0(i, &driver)).collect();
+                    let mut t: Vec<Tally> = ok.iter().map(|_| Tally::new(&cfg)).collect();
+                    let mut lanes = SantosCunhaLanes::<F64x4>::new(law);
+                    let mut wind = (!winds.is_empty()).then_some(LaneWinds(&mut winds));
+                    let reps = run_lanes(kernel, &mut lanes, &reference, &cfg, AirshipState::gather(&x0s), wind.as_mut(), |s, alive| {
+                        for (l, tally) in t.iter_mut().enumerate() {
+                            if alive & (1 << l) != 0 {
+                                tally.observe(&s.lane(l));
+                            }
+                        }
+                    });
+                    for ((&i, tally), rep) in ok.iter().zip(t).zip(reps) {
+                        tallies[i] = Some(tally);
+                        reports[i] = Some(rep);
+                    }
+                }
+                _ => {
+                    for (j, &i) in ok.iter().enumerate() {
+                        let mut driver = self.scenario.build_driver(spec);
+                        let x = x0(i, &driver);
+                        let mut tally = Tally::new(&cfg);
+                        let wind = winds.get_mut(j);
+                        let rep = run_in_wind(models[j], &mut driver, &reference, &cfg, x, wind, |s| tally.observe(s));
+                        tallies[i] = Some(tally);
+                        reports[i] = Some(rep);
+                    }
+                }
+            }
+            for (i, input) in inputs.iter().enumerate() {
+                let base = RealizationSummary::base(input);
+                out[i].push(match (&plants[i], tallies[i].take(), &reports[i]) {
+                    (Ok(_), Some(tally), Some(rep)) => tally.finish(rep, base, &cfg),
+                    (Err(e), ..) => (RealizationSummary { status: format!("rejected: {e}"), ..base }, Vec::new()),
+                    _ => unreachable!("every built plant flies"),
+                });
+            }
+        }
+        out
+    }
+
+    fn wind_field(&self, input: &RealizationInput, cfg: &airship_sim::SimConfig) -> Option<WindField> {
+        self.scenario.wind.as_ref().map(|w| {
+            let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
+            WindField::new(&spec, input.index as u64, cfg.control_period_s())
+        })
+    }
+}
+
+impl RealizationSummary {
+    /// The inputs of `input`, outcome fields not yet known (NaN), status `ok`.
+    fn base(input: &RealizationInput) -> Self {
+        let atm = Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
+        RealizationSummary {
             index: input.index,
             temperature_k: input.temperature_k,
             pressure_pa: input.pressure_pa,
@@ -409,93 +511,104 @@ impl Study {
             max_thrust_cmd_n: f64::NAN,
             max_error_last_quarter_m: f64::NAN,
             saturation_fraction: [f64::NAN; 3],
+        }
+    }
+}
+
+/// What one realization's samples add up to: the statistics record and the running
+/// figures of its summary.
+struct Tally {
+    record: Vec<f64>,
+    r2: Vec<f64>,
+    a2: Vec<f64>,
+    e2: f64,
+    emax: f64,
+    incl: f64,
+    fmax: f64,
+    elate: f64,
+    t_late: f64,
+    last: Vec3,
+}
+
+impl Tally {
+    fn new(cfg: &airship_sim::SimConfig) -> Self {
+        let n = cfg.n_samples();
+        Tally {
+            record: Vec::with_capacity(n * STAT_VARS.len()),
+            r2: Vec::with_capacity(n),
+            a2: Vec::with_capacity(n),
+            e2: 0.0,
+            emax: 0.0,
+            incl: 0.0,
+            fmax: f64::NEG_INFINITY,
+            elate: 0.0,
+            t_late: 0.75 * cfg.t_final_s(),
+            last: Vec3::zeros(),
+        }
+    }
+
+    fn observe(&mut self, s: &Sample) {
+        let c = s.control.expect("controller");
+        let a = s.attitude.as_vector();
+        self.record.extend_from_slice(&[
+            s.position_g.x,
+            s.position_g.y,
+            s.position_g.z,
+            a.x,
+            a.y,
+            a.z,
+            c.attitude_error_rad.x,
+            c.attitude_error_rad.y,
+            c.attitude_error_rad.z,
+            c.thrust_n,
+            c.torque_b_nm.x,
+            c.torque_b_nm.y,
+            c.torque_b_nm.z,
+            s.lift_n,
+        ]);
+        self.r2.push(s.position_g.norm_squared());
+        self.a2.push(a.norm_squared());
+        let e = (s.reference_g.expect("controller") - s.position_g).norm();
+        self.e2 += e * e;
+        self.emax = self.emax.max(e);
+        if s.t_s >= self.t_late - 1e-9 {
+            self.elate = self.elate.max(e);
+        }
+        self.incl = self.incl.max((a.x.cos() * a.y.cos()).clamp(-1.0, 1.0).acos());
+        self.fmax = self.fmax.max(c.thrust_n);
+        self.last = s.position_g;
+    }
+
+    fn finish(self, rep: &RunReport, base: RealizationSummary, cfg: &airship_sim::SimConfig) -> (RealizationSummary, Vec<f64>) {
+        let status = match rep.outcome {
+            RunOutcome::Completed => "ok".to_string(),
+            RunOutcome::Diverged { t_s, reason } => format!("diverged at t = {t_s} s: {reason}"),
         };
-        let plant = match self.scenario.plant_at(atm) {
-            Ok(p) => p,
-            Err(e) => {
-                let s = RealizationSummary { status: format!("rejected: {e}"), ..base };
-                return self.drivers.iter().map(|_| (s.clone(), Vec::new())).collect();
-            }
+        let h = cfg.output_interval_s();
+        let n = self.r2.len().max(1) as f64;
+        let last = self.last;
+        let summary = RealizationSummary {
+            status,
+            final_position_m: [last.x, last.y, last.z],
+            int_position_sq: trapezoid(self.r2.iter().copied(), h),
+            int_attitude_sq: trapezoid(self.a2.iter().copied(), h),
+            rms_tracking_error_m: (self.e2 / n).sqrt(),
+            max_tracking_error_m: self.emax,
+            max_inclination_deg: self.incl.to_degrees(),
+            max_thrust_cmd_n: self.fmax,
+            max_error_last_quarter_m: self.elate,
+            saturation_fraction: {
+                let n = rep.control_samples.max(1) as f64;
+                let c = &rep.saturation_counts;
+                [
+                    (c[0] + c[1] + c[2]).min(rep.control_samples) as f64 / n,
+                    (c[3] + c[4] + c[5]).min(rep.control_samples) as f64 / n,
+                    c[6] as f64 / n,
+                ]
+            },
+            ..base
         };
-        let nv = STAT_VARS.len();
-        self.drivers
-            .iter()
-            .map(|(_, spec)| {
-                let mut driver = self.scenario.build_driver(spec);
-                let mut x0 = self.scenario.initial_state(&driver);
-                if self.faults.contains(&input.index) {
-                    x0.velocity_g.x = f64::NAN;
-                }
-                let mut record = Vec::with_capacity(cfg.n_samples() * nv);
-                let (mut r2, mut a2, mut e2) = (Vec::with_capacity(cfg.n_samples()), Vec::with_capacity(cfg.n_samples()), 0.0);
-                let (mut emax, mut incl, mut fmax, mut elate) = (0.0f64, 0.0f64, f64::NEG_INFINITY, 0.0f64);
-                let t_late = 0.75 * cfg.t_final_s();
-                let mut last = Vec3::zeros();
-                let mut wind = self.scenario.wind.as_ref().map(|w| {
-                    let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
-                    WindField::new(&spec, input.index as u64, cfg.control_period_s())
-                });
-                let rep = run_in_wind(&plant, &mut driver, &reference, &cfg, x0, wind.as_mut(), |s: &Sample| {
-                    let c = s.control.expect("controller");
-                    let a = s.attitude.as_vector();
-                    record.extend_from_slice(&[
-                        s.position_g.x,
-                        s.position_g.y,
-                        s.position_g.z,
-                        a.x,
-                        a.y,
-                        a.z,
-                        c.attitude_error_rad.x,
-                        c.attitude_error_rad.y,
-                        c.attitude_error_rad.z,
-                        c.thrust_n,
-                        c.torque_b_nm.x,
-                        c.torque_b_nm.y,
-                        c.torque_b_nm.z,
-                        s.lift_n,
-                    ]);
-                    r2.push(s.position_g.norm_squared());
-                    a2.push(a.norm_squared());
-                    let e = (s.reference_g.expect("controller") - s.position_g).norm();
-                    e2 += e * e;
-                    emax = emax.max(e);
-                    if s.t_s >= t_late - 1e-9 {
-                        elate = elate.max(e);
-                    }
-                    incl = incl.max((a.x.cos() * a.y.cos()).clamp(-1.0, 1.0).acos());
-                    fmax = fmax.max(c.thrust_n);
-                    last = s.position_g;
-                });
-                let status = match rep.outcome {
-                    RunOutcome::Completed => "ok".to_string(),
-                    RunOutcome::Diverged { t_s, reason } => format!("diverged at t = {t_s} s: {reason}"),
-                };
-                let h = cfg.output_interval_s();
-                let n = r2.len().max(1) as f64;
-                let summary = RealizationSummary {
-                    status,
-                    final_position_m: [last.x, last.y, last.z],
-                    int_position_sq: trapezoid(r2.iter().copied(), h),
-                    int_attitude_sq: trapezoid(a2.iter().copied(), h),
-                    rms_tracking_error_m: (e2 / n).sqrt(),
-                    max_tracking_error_m: emax,
-                    max_inclination_deg: incl.to_degrees(),
-                    max_thrust_cmd_n: fmax,
-                    max_error_last_quarter_m: elate,
-                    saturation_fraction: {
-                        let n = rep.control_samples.max(1) as f64;
-                        let c = &rep.saturation_counts;
-                        [
-                            (c[0] + c[1] + c[2]).min(rep.control_samples) as f64 / n,
-                            (c[3] + c[4] + c[5]).min(rep.control_samples) as f64 / n,
-                            c[6] as f64 / n,
-                        ]
-                    },
-                    ..base.clone()
-                };
-                (summary, record)
-            })
-            .collect()
+        (summary, self.record)
     }
 }
 

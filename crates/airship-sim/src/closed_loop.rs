@@ -7,9 +7,10 @@
 //! more for the last sample, though that command is never applied.
 
 use crate::{Reference, RotorSchedule};
-use airship_control::{ControlOutput, Controller, Measurement, Vec6};
-use airship_math::{EulerAngles123, Vec3, euler123_from_attitude};
-use airship_plant::{AirshipModel, AirshipState, rk4_step};
+use airship_control::{ControlOutput, Controller, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
+use airship_math::{EulerAngles123, LANES, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn};
+use airship_plant::{AirshipModel, AirshipState, PlantKernel, clamp_rotor_commands, rk4_step};
+use nalgebra::{SimdBool, Vector3, Vector6};
 
 /// Timing of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -122,27 +123,64 @@ impl Driver {
     }
 }
 
-/// One output sample (spec `timeseries.csv` row).
+/// One output sample (spec `timeseries.csv` row); `T = F64x4` holds four realizations in lanes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample {
+pub struct Sample<T: Real = f64> {
     /// Time, s.
     pub t_s: f64,
     /// Position in G, m.
-    pub position_g: Vec3,
+    pub position_g: Vector3<T>,
     /// Velocity in G, m/s.
-    pub velocity_g: Vec3,
+    pub velocity_g: Vector3<T>,
     /// Reference position in G, m (None in open loop).
     pub reference_g: Option<Vec3>,
     /// Euler 1-2-3 angles of D, rad.
-    pub attitude: EulerAngles123,
+    pub attitude: EulerAngles123<T>,
     /// Controller outputs at this instant (None in open loop).
-    pub control: Option<ControlOutput>,
+    pub control: Option<ControlOutput<T>>,
     /// Plant buoyancy magnitude, N.
-    pub lift_n: f64,
+    pub lift_n: T,
     /// Rotor speeds, rad/s.
-    pub rotor_speeds_rad_s: Vec6,
+    pub rotor_speeds_rad_s: Vector6<T>,
     /// Wind held over this control period, m/s, G (zero in still air).
-    pub wind_g: Vec3,
+    pub wind_g: Vector3<T>,
+}
+
+impl<T: Real> Sample<T> {
+    /// The sample of the realization in lane `i`.
+    pub fn lane(&self, i: usize) -> Sample {
+        let v = |x: &Vector3<T>| x.map(|a| lane(a, i));
+        Sample {
+            t_s: self.t_s,
+            position_g: v(&self.position_g),
+            velocity_g: v(&self.velocity_g),
+            reference_g: self.reference_g,
+            attitude: EulerAngles123 {
+                roll_rad: lane(self.attitude.roll_rad, i),
+                pitch_rad: lane(self.attitude.pitch_rad, i),
+                yaw_rad: lane(self.attitude.yaw_rad, i),
+            },
+            control: self.control.map(|c| ControlOutput {
+                rotor_commands_rad_s: c.rotor_commands_rad_s.map(|a| lane(a, i)),
+                thrust_n: lane(c.thrust_n, i),
+                torque_b_nm: v(&c.torque_b_nm),
+                attitude_command: c.attitude_command.map(|a| lane(a, i)),
+                attitude_error_rad: v(&c.attitude_error_rad),
+                saturation: SaturationFlags {
+                    force: c.saturation.force.map(|b| lane_flag(b, i)),
+                    torque: c.saturation.torque.map(|b| lane_flag(b, i)),
+                    rotor: lane_flag(c.saturation.rotor, i),
+                },
+            }),
+            lift_n: lane(self.lift_n, i),
+            rotor_speeds_rad_s: self.rotor_speeds_rad_s.map(|a| lane(a, i)),
+            wind_g: v(&self.wind_g),
+        }
+    }
+}
+
+fn lane_flag<B: SimdBool>(b: B, i: usize) -> bool {
+    (b.bitmask() >> i) & 1 == 1
 }
 
 /// How a run ended. Divergence is an outcome, not an error: the caller isolates it.
@@ -183,6 +221,102 @@ pub fn initial_state(driver: &Driver, position_g: Vec3) -> AirshipState {
 const DIVERGED_POSITION_M: f64 = 1.0e5;
 const DIVERGED_RATE_RAD_S: f64 = 1.0e3;
 
+/// What the loop asks of whatever drives the rotors, for one realization (`T = f64`) or one
+/// per lane. [`Driver`] is the `f64` one; [`SantosCunhaLanes`] flies the Santos–Cunha law in lanes.
+pub trait LoopDriver<T: Real> {
+    /// Returns to the state at t = 0.
+    fn reset(&mut self);
+    /// Commands held before the first sample.
+    fn initial_commands(&self) -> Vector6<T>;
+    /// Rotor commands at a control instant, with the controller's outputs if it has any.
+    fn sample(&mut self, t_s: f64, x: &AirshipState<T>, reference: &ReferenceSample) -> (Vector6<T>, Option<ControlOutput<T>>);
+}
+
+impl LoopDriver<f64> for Driver {
+    fn reset(&mut self) {
+        if let Driver::Controller(c) = self {
+            c.reset();
+        }
+    }
+    fn initial_commands(&self) -> Vec6 {
+        Driver::initial_commands(self)
+    }
+    fn sample(&mut self, t_s: f64, x: &AirshipState, r: &ReferenceSample) -> (Vec6, Option<ControlOutput>) {
+        match self {
+            Driver::Controller(c) => {
+                let out = c.update(t_s, &measure(x), r);
+                (out.rotor_commands_rad_s, Some(out))
+            }
+            Driver::OpenLoop(s) => (s.commands_at(t_s), None),
+        }
+    }
+}
+
+/// Perfect state feedback (both papers).
+fn measure<T: Real>(x: &AirshipState<T>) -> Measurement<T> {
+    Measurement { position_g: x.position_g, velocity_g: x.velocity_g, attitude: x.attitude, angular_velocity_b: x.angular_velocity_b }
+}
+
+/// The Santos–Cunha controller flying one realization per lane: the law of
+/// [`SantosCunha::law`] with each lane's held rotor commands.
+pub struct SantosCunhaLanes<T: Real> {
+    law: SantosCunha,
+    previous: Vector6<T>,
+    heading: (f64, (f64, f64)),
+}
+
+impl<T: Real> SantosCunhaLanes<T> {
+    /// The controller `law` in every lane.
+    pub fn new(law: SantosCunha) -> Self {
+        let previous = law.hover_trim().map(T::splat);
+        SantosCunhaLanes { law, previous, heading: (0.0, (0.0, 1.0)) }
+    }
+}
+
+impl<T: Real> LoopDriver<T> for SantosCunhaLanes<T> {
+    fn reset(&mut self) {
+        self.previous = self.law.hover_trim().map(T::splat);
+    }
+    fn initial_commands(&self) -> Vector6<T> {
+        self.law.hover_trim().map(T::splat)
+    }
+    fn sample(&mut self, _t_s: f64, x: &AirshipState<T>, r: &ReferenceSample) -> (Vector6<T>, Option<ControlOutput<T>>) {
+        // the same heading cache as `SantosCunha::update`
+        if r.heading_rad != self.heading.0 {
+            self.heading = (r.heading_rad, r.heading_rad.sin_cos());
+        }
+        let out = self.law.law(self.heading.1, &self.previous, &measure(x), r);
+        self.previous = out.rotor_commands_rad_s;
+        (out.rotor_commands_rad_s, Some(out))
+    }
+}
+
+/// A wind source for the loop: one field, or one per lane.
+pub trait WindSource<T: Real> {
+    /// The wind at `t` after advancing by `dt` (once per control period, in order), m/s, G.
+    fn sample(&mut self, t: f64, dt: f64) -> Vector3<T>;
+}
+
+impl WindSource<f64> for crate::wind::WindField {
+    fn sample(&mut self, t: f64, dt: f64) -> Vec3 {
+        crate::wind::WindField::sample(self, t, dt)
+    }
+}
+
+/// One wind field per lane (lane `i` from `fields[i.min(len - 1)]`; padding lanes repeat the last).
+pub struct LaneWinds<'a>(pub &'a mut [crate::wind::WindField]);
+
+impl<T: Real> WindSource<T> for LaneWinds<'_> {
+    fn sample(&mut self, t: f64, dt: f64) -> Vector3<T> {
+        let n = self.0.len();
+        let mut w = [Vec3::zeros(); LANES];
+        for (i, f) in self.0.iter_mut().enumerate() {
+            w[i] = f.sample(t, dt);
+        }
+        Vector3::from_fn(|r, _| lanes_from_fn(|i| w[i.min(n - 1)][r]))
+    }
+}
+
 /// Runs the loop from `x0` in still air, handing each output sample to `observe`.
 pub fn run(
     plant: &AirshipModel,
@@ -203,20 +337,41 @@ pub fn run_in_wind(
     reference: &Reference,
     cfg: &SimConfig,
     x0: AirshipState,
-    mut wind: Option<&mut crate::wind::WindField>,
+    wind: Option<&mut crate::wind::WindField>,
     mut observe: impl FnMut(&Sample),
 ) -> RunReport {
-    if let Driver::Controller(c) = driver {
-        c.reset();
-    }
+    let [rep, ..] = run_lanes(plant.kernel(), driver, reference, cfg, x0, wind, |s, _| observe(s));
+    rep
+}
+
+/// The loop for one realization per lane of `T` (for `f64`, [`run_in_wind`]): every lane
+/// runs exactly the operations of its own scalar run. `observe(sample, alive)` gets each
+/// output sample with the bit mask of the lanes that have not diverged; a diverged lane is
+/// reported (its [`RunReport`]) and left out of later samples, the others go on. Reports
+/// beyond `T::LANES` are copies of lane 0.
+pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    mut wind: Option<&mut W>,
+    mut observe: impl FnMut(&Sample<T>, u64),
+) -> [RunReport; LANES] {
+    driver.reset();
     let dt = cfg.dt_s();
+    let lanes = T::LANES;
+    let all = (1u64 << lanes) - 1;
+    let mut alive = all;
     let mut x = x0;
     let mut hold = driver.initial_commands();
-    let mut control: Option<ControlOutput> = None;
-    let mut sat = [0usize; 7];
+    let mut control: Option<ControlOutput<T>> = None;
+    let mut sat = [[0usize; 7]; LANES];
     let mut control_samples = 0;
-    let mut outcome = RunOutcome::Completed;
-    let mut wind_g = Vec3::zeros();
+    let blank =
+        || RunReport { outcome: RunOutcome::Completed, steps: 0, control_samples: 0, saturation_counts: [0; 7], final_state: x0.lane(0) };
+    let mut reports: [RunReport; LANES] = std::array::from_fn(|_| blank());
+    let mut wind_g = Vector3::zeros();
     let mut k = 0;
     loop {
         let t = k as f64 * dt;
@@ -226,50 +381,42 @@ pub fn run_in_wind(
                 wind_g = w.sample(t, cfg.control_period_s);
             }
             let r = reference.sample(t);
-            match driver {
-                Driver::Controller(c) => {
-                    let m = Measurement {
-                        position_g: x.position_g,
-                        velocity_g: x.velocity_g,
-                        attitude: x.attitude,
-                        angular_velocity_b: x.angular_velocity_b,
-                    };
-                    let out = c.update(t, &m, &r);
-                    hold = out.rotor_commands_rad_s;
-                    if !last {
-                        control_samples += 1;
-                        let s = &out.saturation;
-                        for (i, f) in s.force.iter().chain(s.torque.iter()).chain(std::iter::once(&s.rotor)).enumerate() {
-                            sat[i] += *f as usize;
-                        }
+            let (cmd, out) = driver.sample(t, &x, &r);
+            hold = cmd;
+            if let (Some(o), false) = (&out, last) {
+                control_samples += 1;
+                let s = &o.saturation;
+                for (i, f) in s.force.iter().chain(s.torque.iter()).chain(std::iter::once(&s.rotor)).enumerate() {
+                    let m = f.bitmask() & alive;
+                    for (l, c) in sat.iter_mut().enumerate().take(lanes) {
+                        c[i] += ((m >> l) & 1) as usize;
                     }
-                    control = Some(out);
                 }
-                Driver::OpenLoop(s) => hold = s.commands_at(t),
             }
+            control = out;
         }
         if k % cfg.output_stride == 0 {
-            let (reference_g, ctl) = match driver {
-                Driver::Controller(_) => (Some(reference.sample(t).position_g), control),
-                Driver::OpenLoop(_) => (None, None),
-            };
-            observe(&Sample {
-                t_s: t,
-                position_g: x.position_g,
-                velocity_g: x.velocity_g,
-                reference_g,
-                attitude: euler123_from_attitude(&x.attitude),
-                control: ctl,
-                lift_n: plant.buoyancy_n(),
-                rotor_speeds_rad_s: x.rotor_speeds_rad_s,
-                wind_g,
-            });
+            let reference_g = control.is_some().then(|| reference.sample(t).position_g);
+            observe(
+                &Sample {
+                    t_s: t,
+                    position_g: x.position_g,
+                    velocity_g: x.velocity_g,
+                    reference_g,
+                    attitude: euler123_from_attitude(&x.attitude),
+                    control,
+                    lift_n: plant.buoyancy_n(),
+                    rotor_speeds_rad_s: x.rotor_speeds_rad_s,
+                    wind_g,
+                },
+                alive,
+            );
         }
         if last {
             break;
         }
         if k % cfg.substeps == 0 {
-            hold = plant.clamp_commands(&hold);
+            hold = clamp_rotor_commands(&hold, plant.rotor_speed_max_rad_s());
         }
         x = if wind.is_some() {
             rk4_step(&x, t, dt, |_, s| plant.derivative_in_wind(s, &hold, &wind_g))
@@ -279,15 +426,42 @@ pub fn run_in_wind(
         k += 1;
         // checked at every output sample (10 ms in the paper), before the sample is handed out
         if k % cfg.output_stride == 0 || k == cfg.n_steps {
-            if !x.is_finite() {
-                outcome = RunOutcome::Diverged { t_s: k as f64 * dt, reason: "non-finite state" };
-                break;
+            for l in 0..lanes {
+                if alive & (1 << l) == 0 {
+                    continue;
+                }
+                let xl = x.lane(l);
+                let reason = if !xl.is_finite() {
+                    Some("non-finite state")
+                } else if xl.position_g.amax() > DIVERGED_POSITION_M || xl.angular_velocity_b.amax() > DIVERGED_RATE_RAD_S {
+                    Some("state left the plausible envelope")
+                } else {
+                    None
+                };
+                if let Some(reason) = reason {
+                    alive &= !(1 << l);
+                    reports[l] = RunReport {
+                        outcome: RunOutcome::Diverged { t_s: k as f64 * dt, reason },
+                        steps: k,
+                        control_samples,
+                        saturation_counts: sat[l],
+                        final_state: xl,
+                    };
+                }
             }
-            if x.position_g.amax() > DIVERGED_POSITION_M || x.angular_velocity_b.amax() > DIVERGED_RATE_RAD_S {
-                outcome = RunOutcome::Diverged { t_s: k as f64 * dt, reason: "state left the plausible envelope" };
+            if alive == 0 {
                 break;
             }
         }
     }
-    RunReport { outcome, steps: k, control_samples, saturation_counts: sat, final_state: x }
+    for l in 0..lanes {
+        if alive & (1 << l) != 0 {
+            reports[l] =
+                RunReport { outcome: RunOutcome::Completed, steps: k, control_samples, saturation_counts: sat[l], final_state: x.lane(l) };
+        }
+    }
+    for l in lanes..LANES {
+        reports[l] = reports[0].clone();
+    }
+    reports
 }

@@ -20,7 +20,10 @@ pub mod reference;
 pub mod vtol;
 pub mod wind;
 
-pub use closed_loop::{Driver, RunOutcome, RunReport, Sample, SimConfig, SimError, initial_state, run, run_in_wind};
+pub use closed_loop::{
+    Driver, LaneWinds, LoopDriver, RunOutcome, RunReport, Sample, SantosCunhaLanes, SimConfig, SimError, WindSource, initial_state, run,
+    run_in_wind, run_lanes,
+};
 pub use metrics::{FlightSummary, summarize};
 pub use nominal::{hover_trim, nominal_model};
 pub use open_loop::{RotorSchedule, RotorStep};
