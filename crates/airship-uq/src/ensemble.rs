@@ -67,20 +67,20 @@ pub fn run_folded<A: Send>(
     let threads = threads.max(1);
     for_each_batch(range, threads, chunk, should_stop, |pool, batch| {
         let (start, end) = (batch.start, batch.end);
-        let per = (end - start).div_ceil(threads);
+        // one contiguous piece per worker (sizes differ by at most one), each folded into its own
+        // accumulator; a piece is never split further, so every worker gets its share
+        let n = end - start;
+        let pieces: Vec<std::ops::Range<usize>> =
+            (0..threads).map(|w| start + w * n / threads..start + (w + 1) * n / threads).filter(|r| !r.is_empty()).collect();
         let acc = pool.install(|| {
-            (start..end)
+            pieces
                 .into_par_iter()
-                .with_min_len(per)
-                .fold(
-                    || None,
-                    |a: Option<A>, i| {
-                        let mut a = a.unwrap_or_else(&init);
-                        fold(&mut a, i);
-                        Some(a)
-                    },
-                )
-                .filter_map(|a| a)
+                .with_max_len(1)
+                .map(|r| {
+                    let mut a = init();
+                    r.for_each(|i| fold(&mut a, i));
+                    a
+                })
                 .reduce_with(|mut a, b| {
                     merge(&mut a, b);
                     a
@@ -123,6 +123,27 @@ mod tests {
             assert_eq!(seen, 1000);
             assert_eq!(total, (3..1003u64).sum::<u64>());
         }
+    }
+
+    /// Every worker gets a share of an odd-sized batch (a piece of 12 of 25 items once stayed
+    /// unsplit behind a minimum length of 13, leaving one core idle).
+    #[test]
+    fn folded_batches_use_every_worker() {
+        let ids = std::sync::Mutex::new(std::collections::HashSet::new());
+        run_folded(
+            0..25,
+            2,
+            25,
+            || (),
+            |_, _| {
+                std::thread::sleep(std::time::Duration::from_millis(2));
+                ids.lock().unwrap().insert(std::thread::current().id());
+            },
+            |_, _| {},
+            |_, _| {},
+            || false,
+        );
+        assert_eq!(ids.lock().unwrap().len(), 2);
     }
 
     #[test]

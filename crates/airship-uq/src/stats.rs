@@ -251,7 +251,9 @@ pub struct TimeSeriesStats {
     n_vars: usize,
     moments: Vec<Moments>,
     mode: QuantileMode,
-    exact: Vec<Vec<f64>>,
+    /// Exact mode: the folded records one after another (`exact[r * cells + c]`), so folding
+    /// and merging are appends; a cell's values are gathered when its quantiles are asked for.
+    exact: Vec<f64>,
     sketches: Vec<Kll>,
 }
 
@@ -264,7 +266,7 @@ impl TimeSeriesStats {
             n_vars,
             moments: vec![Moments::default(); cells],
             mode,
-            exact: if mode == QuantileMode::Exact { vec![Vec::new(); cells] } else { Vec::new() },
+            exact: Vec::new(),
             sketches: match mode {
                 QuantileMode::Sketch { k } => vec![Kll::new(k); cells],
                 QuantileMode::Exact => Vec::new(),
@@ -296,7 +298,7 @@ impl TimeSeriesStats {
             m.push(x);
         }
         match self.mode {
-            QuantileMode::Exact => self.exact.iter_mut().zip(values).for_each(|(e, &x)| e.push(x)),
+            QuantileMode::Exact => self.exact.extend_from_slice(values),
             QuantileMode::Sketch { .. } => self.sketches.iter_mut().zip(values).for_each(|(s, &x)| s.insert(x)),
         }
         true
@@ -310,9 +312,7 @@ impl TimeSeriesStats {
         for (a, b) in self.moments.iter_mut().zip(&other.moments) {
             a.merge(b);
         }
-        for (a, b) in self.exact.iter_mut().zip(&other.exact) {
-            a.extend_from_slice(b);
-        }
+        self.exact.extend_from_slice(&other.exact);
         for (a, b) in self.sketches.iter_mut().zip(&other.sketches) {
             a.merge(b);
         }
@@ -337,9 +337,12 @@ impl TimeSeriesStats {
             w.f64(m.min);
             w.f64(m.max);
         }
-        for e in &self.exact {
-            w.u64(e.len() as u64);
-            e.iter().for_each(|&x| w.f64(x));
+        if self.mode == QuantileMode::Exact {
+            for c in 0..self.moments.len() {
+                let values = self.cell_values(c);
+                w.u64(values.len() as u64);
+                values.iter().for_each(|&x| w.f64(x));
+            }
         }
         for s in &self.sketches {
             s.encode(w);
@@ -378,10 +381,16 @@ impl TimeSeriesStats {
         }
         match mode {
             QuantileMode::Exact => {
+                let mut columns = Vec::with_capacity(cells);
                 for _ in 0..cells {
                     let len = r.len(8)?;
-                    st.exact.push((0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?);
+                    columns.push((0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?);
                 }
+                let n = columns.first().map_or(0, Vec::len);
+                if columns.iter().any(|c| c.len() != n) {
+                    return Err(UqError::Corrupt("cells hold different numbers of values".into()));
+                }
+                st.exact = (0..n).flat_map(|r| columns.iter().map(move |c| c[r])).collect();
             }
             QuantileMode::Sketch { .. } => {
                 for _ in 0..cells {
@@ -397,9 +406,17 @@ impl TimeSeriesStats {
         &self.moments[t * self.n_vars + v]
     }
 
-    /// The kept values of cell `(t, v)` (exact mode only; unsorted).
-    pub fn values(&self, t: usize, v: usize) -> Option<&[f64]> {
-        self.exact.get(t * self.n_vars + v).map(|v| v.as_slice())
+    /// The kept values of cell `(t, v)` in the order they were folded (exact mode only).
+    pub fn values(&self, t: usize, v: usize) -> Option<Vec<f64>> {
+        (self.mode == QuantileMode::Exact && t < self.n_times && v < self.n_vars).then(|| self.cell_values(t * self.n_vars + v))
+    }
+
+    fn cell_values(&self, c: usize) -> Vec<f64> {
+        let cells = self.moments.len();
+        if cells == 0 {
+            return Vec::new();
+        }
+        self.exact.iter().skip(c).step_by(cells).copied().collect()
     }
 
     /// Quantiles `ps` of cell `(t, v)`: exact (numpy linear) or from the sketch.
@@ -407,7 +424,7 @@ impl TimeSeriesStats {
         let c = t * self.n_vars + v;
         match self.mode {
             QuantileMode::Exact => {
-                let mut s = self.exact[c].clone();
+                let mut s = self.cell_values(c);
                 s.sort_by(f64::total_cmp);
                 ps.iter().map(|&p| quantile_sorted(&s, p)).collect()
             }
