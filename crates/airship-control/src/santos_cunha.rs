@@ -7,7 +7,9 @@
 
 use crate::allocation::{MinNormAllocator, rotor_commands};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{Real, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_vector_from_attitude, skew};
+use airship_math::{
+    Real, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_vector_from_attitude, mat3_mul, mat3_mul_vec, skew,
+};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
@@ -127,11 +129,11 @@ pub fn attitude_law_gamma_b<T: Real>(
 ) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned();
     let j = model.inertia_kg_m2.map(T::splat);
-    -skew(&Vector3::z()) * up_b * T::splat(model.cb_offset_m * model.buoyancy_n)
-        + omega_b.cross(&(j * omega_b))
+    mat3_mul_vec(&-skew(&Vector3::z()), &up_b) * T::splat(model.cb_offset_m * model.buoyancy_n)
+        + omega_b.cross(&mat3_mul_vec(&j, omega_b))
         + omega_b.cross(&Vector3::z()) * (T::splat(model.rotor_inertia_kg_m2) * rotor_momentum_sum_rad_s)
-        - j * k3.component_mul(eps)
-        - j * k4.component_mul(omega_b)
+        - mat3_mul_vec(&j, &k3.component_mul(eps))
+        - mat3_mul_vec(&j, &k4.component_mul(omega_b))
 }
 
 /// Sum `sum_i (-1)^i omega_i` (i = 1..6) of eq. (16).
@@ -219,7 +221,7 @@ impl SantosCunha {
         // attitude command, eqs. (39)-(42)
         let d_cmd = attitude_command(&force_g, heading_sin_cos);
         // attitude law, eqs. (37)-(38)
-        let eps = euler123_vector_from_attitude(&(m.attitude * d_cmd.transpose()));
+        let eps = euler123_vector_from_attitude(&mat3_mul(&m.attitude, &d_cmd.transpose()));
         let gamma_a = attitude_law_gamma_b(
             &self.model,
             &s(&self.k3),

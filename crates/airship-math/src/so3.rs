@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 /// let b = Vec3::new(-0.5, 0.25, 4.0);
 /// approx::assert_relative_eq!(skew(&a) * b, a.cross(&b), epsilon = 1e-15);
 /// ```
-#[inline]
+#[inline(always)]
 pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
     let z = T::zero();
     Matrix3::new(z, -a.z, a.y, a.z, z, -a.x, -a.y, a.x, z)
@@ -24,10 +24,10 @@ pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
 /// which converges quadratically and is exact to first order in the drift; apply it
 /// after each integration step, when the drift is ~1e-16, and it is exact to
 /// rounding. For large drift, call it repeatedly.
-#[inline]
+#[inline(always)]
 pub fn orthonormalize<T: Real>(d: &Matrix3<T>) -> Matrix3<T> {
-    let dtd = d.transpose() * d;
-    d * (Matrix3::identity() * T::splat(3.0) - dtd) * T::splat(0.5)
+    let dtd = mat3_mul(&d.transpose(), d);
+    mat3_mul(d, &(Matrix3::identity() * T::splat(3.0) - dtd)) * T::splat(0.5)
 }
 
 /// Euler 1-2-3 angle-rate matrix `A(eps)` of Santos–Cunha eq. (53):
@@ -83,5 +83,49 @@ mod tests {
         let fd = (e_p.as_vector() - e_m.as_vector()) / (2.0 * h);
         let eps = euler123_from_attitude(&d0).as_vector();
         assert_relative_eq!(fd, euler123_rate_matrix(&eps) * omega, epsilon = 1e-8);
+    }
+}
+
+/// `a b` for 3x3 matrices, written out so that it inlines for lane scalars; each entry is
+/// summed in nalgebra's order, `(a_i0 b_0j + a_i1 b_1j) + a_i2 b_2j`, so the product has
+/// the same bits as `a * b`.
+#[inline(always)]
+pub fn mat3_mul<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    Matrix3::from_fn(|i, j| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)])
+}
+
+/// `a v` for a 3x3 matrix, written out like [`mat3_mul`] (same bits as `a * v`).
+#[inline(always)]
+pub fn mat3_mul_vec<T: Real>(a: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        a[(0, 0)] * v.x + a[(0, 1)] * v.y + a[(0, 2)] * v.z,
+        a[(1, 0)] * v.x + a[(1, 1)] * v.y + a[(1, 2)] * v.z,
+        a[(2, 0)] * v.x + a[(2, 1)] * v.y + a[(2, 2)] * v.z,
+    )
+}
+
+#[cfg(test)]
+mod product_tests {
+    use super::*;
+
+    /// The written-out products give nalgebra's bits on scrambled inputs.
+    #[test]
+    fn written_out_products_equal_nalgebra_bit_for_bit() {
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 7) as i32 - 3)
+        };
+        for _ in 0..2000 {
+            let a = Mat3::from_fn(|_, _| next());
+            let b = Mat3::from_fn(|_, _| next());
+            let v = Vec3::from_fn(|_, _| next());
+            assert_eq!(mat3_mul(&a, &b).map(f64::to_bits), (a * b).map(f64::to_bits));
+            assert_eq!(mat3_mul(&a, &b.transpose()).map(f64::to_bits), (a * b.transpose()).map(f64::to_bits));
+            assert_eq!(mat3_mul_vec(&a, &v).map(f64::to_bits), (a * v).map(f64::to_bits));
+            assert_eq!(mat3_mul_vec(&a.transpose(), &v).map(f64::to_bits), (a.transpose() * v).map(f64::to_bits));
+        }
     }
 }

@@ -19,7 +19,7 @@ use crate::added_mass::SpheroidAddedMass;
 use crate::aerostatics::{buoyancy_n, restoring_torque_b};
 use crate::rotor::{rotor_speed_derivative, spin_sign};
 use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6, allocation_matrix};
-use airship_math::{Mat3, Real, Vec3, lane, lanes_from_fn, orthonormalize};
+use airship_math::{Mat3, Real, Vec3, lane, lanes_from_fn, mat3_mul, mat3_mul_vec, orthonormalize};
 use nalgebra::{Matrix3, Matrix4x6, Matrix6, Vector3, Vector6};
 use std::ops::{Add, Mul};
 
@@ -105,7 +105,7 @@ impl<T: Real> AirshipState<T> {
 
 impl<T: Real> Add for AirshipStateDot<T> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(self, o: Self) -> Self {
         AirshipStateDot {
             velocity_g: self.velocity_g + o.velocity_g,
@@ -119,7 +119,7 @@ impl<T: Real> Add for AirshipStateDot<T> {
 
 impl<T: Real> Mul<f64> for AirshipStateDot<T> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn mul(self, s: f64) -> Self {
         let s = T::splat(s);
         AirshipStateDot {
@@ -134,7 +134,7 @@ impl<T: Real> Mul<f64> for AirshipStateDot<T> {
 
 impl<T: Real> OdeState for AirshipState<T> {
     type Deriv = AirshipStateDot<T>;
-    #[inline]
+    #[inline(always)]
     fn add_scaled(&self, k: &AirshipStateDot<T>, h: f64) -> Self {
         let h = T::splat(h);
         AirshipState {
@@ -146,7 +146,7 @@ impl<T: Real> OdeState for AirshipState<T> {
         }
     }
     /// Re-orthonormalises D after each step, keeping the attitude on SO(3).
-    #[inline]
+    #[inline(always)]
     fn project(&mut self) {
         self.attitude = orthonormalize(&self.attitude);
     }
@@ -218,7 +218,7 @@ impl BlockInverse<f64> {
 }
 
 impl<T: Real> BlockInverse<T> {
-    #[inline]
+    #[inline(always)]
     fn mul(&self, r: &Vector6<T>) -> Vector6<T> {
         let [a, b, c, d] = self.xp;
         let [e, f, g, h] = self.yr;
@@ -525,7 +525,7 @@ impl<T: Real> PlantKernel<T> {
     }
 
     /// `[F^c; T^c_b] = Gamma f` from the rotor speeds (eqs. 2, 5-6): N and N m, body frame.
-    #[inline]
+    #[inline(always)]
     pub fn control_wrench(&self, rotor_speeds_rad_s: &Vector6<T>) -> nalgebra::Vector4<T> {
         let f = rotor_speeds_rad_s.component_mul(rotor_speeds_rad_s) * self.thrust_coeff;
         self.gamma * f
@@ -533,13 +533,13 @@ impl<T: Real> PlantKernel<T> {
 
     /// The state derivative in still air for commands inside `[0, omegabar_max]`
     /// ([`AirshipModel::derivative_clamped`], lane by lane).
-    #[inline]
+    #[inline(always)]
     pub fn derivative_clamped(&self, x: &AirshipState<T>, cmd: &Vector6<T>) -> AirshipStateDot<T> {
         self.derivative_impl::<false>(x, cmd, &Vector3::zeros())
     }
 
     /// The state derivative in the wind `wind_g` ([`AirshipModel::derivative_in_wind`], lane by lane).
-    #[inline]
+    #[inline(always)]
     pub fn derivative_in_wind(&self, x: &AirshipState<T>, cmd: &Vector6<T>, wind_g: &Vector3<T>) -> AirshipStateDot<T> {
         self.derivative_impl::<true>(x, cmd, wind_g)
     }
@@ -555,7 +555,7 @@ impl<T: Real> PlantKernel<T> {
         let d = &x.attitude;
         let omega = x.angular_velocity_b;
         // air-relative velocity of the CM, body frame (in still air, D v: the same bits as D v - D 0)
-        let v_b = if WIND { d * x.velocity_g - d * wind_g } else { d * x.velocity_g };
+        let v_b = if WIND { mat3_mul_vec(d, &x.velocity_g) - mat3_mul_vec(d, wind_g) } else { mat3_mul_vec(d, &x.velocity_g) };
         let up_b = d.column(2).into_owned();
 
         let omega_x_v = omega.cross(&v_b);
@@ -581,7 +581,7 @@ impl<T: Real> PlantKernel<T> {
         let torque_b_b = restoring_torque_b(self.cb_offset_m, self.buoyancy_n, d);
 
         let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * self.gravity_m_s2) + Vector3::z() * thrust_n + m11_oxv - omega.cross(&pm);
-        let h_total = self.inertia_kg_m2 * omega + Vector3::z() * h_r;
+        let h_total = mat3_mul_vec(&self.inertia_kg_m2, &omega) + Vector3::z() * h_r;
         let rhs_ang = torque_c_b + torque_b_b - Vector3::z() * hdot_r - omega.cross(&h_total) + m21_oxv - v_b.cross(&pm) - omega.cross(&qm);
         let (rhs_lin, rhs_ang) = match self.hull_drag {
             None => (rhs_lin, rhs_ang),
@@ -600,8 +600,8 @@ impl<T: Real> PlantKernel<T> {
 
         AirshipStateDot {
             velocity_g: x.velocity_g,
-            acceleration_g: d.transpose() * a_b,
-            attitude_rate: -airship_math::skew(&omega) * d,
+            acceleration_g: mat3_mul_vec(&d.transpose(), &a_b),
+            attitude_rate: mat3_mul(&-airship_math::skew(&omega), d),
             angular_acceleration_b: omega_dot,
             rotor_accelerations: rotor_acc,
         }

@@ -16,7 +16,7 @@ pub trait OdeState: Copy {
 /// One classic RK4 step of `xdot = f(t, x)` from `(t, x)` with step `h`:
 /// `x + h/6 (k1 + 2 k2 + 2 k3 + k4)`, then [`OdeState::project`].
 /// The right-hand side's inputs (commands) are whatever `f` closes over: a zero-order hold.
-#[inline]
+#[inline(always)]
 pub fn rk4_step<S: OdeState>(x: &S, t: f64, h: f64, mut f: impl FnMut(f64, &S) -> S::Deriv) -> S {
     let k1 = f(t, x);
     let k2 = f(t + 0.5 * h, &x.add_scaled(&k1, 0.5 * h));
