@@ -40,7 +40,7 @@ impl MinNormAllocator {
     /// Eq. (44): rotor thrusts (N, may be negative) for thrust `f_n` along z_B and body torque `t_b_nm`.
     #[inline]
     pub fn allocate<T: Real>(&self, thrust_n: T, torque_b_nm: &Vector3<T>) -> Vector6<T> {
-        self.pinv.map(T::splat) * nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z)
+        airship_math::mat_mul_vec(&self.pinv.map(T::splat), &nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z))
     }
 }
 

@@ -205,7 +205,7 @@ impl SantosCunha {
     /// shares the reference and the nominal model): position law (eqs. 32-35), attitude
     /// command (eqs. 39-42, heading given as `(sin, cos)`), attitude law (eqs. 37-38, with the
     /// rotor commands `previous` held from the last sample) and allocation (eq. 44).
-    #[inline]
+    #[inline(always)]
     pub fn law<T: Real>(
         &self,
         heading_sin_cos: (f64, f64),

@@ -91,7 +91,8 @@ mod tests {
 /// the same bits as `a * b`.
 #[inline(always)]
 pub fn mat3_mul<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
-    Matrix3::from_fn(|i, j| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)])
+    let e = |i: usize, j: usize| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)];
+    Matrix3::new(e(0, 0), e(0, 1), e(0, 2), e(1, 0), e(1, 1), e(1, 2), e(2, 0), e(2, 1), e(2, 2))
 }
 
 /// `a v` for a 3x3 matrix, written out like [`mat3_mul`] (same bits as `a * v`).
@@ -102,6 +103,24 @@ pub fn mat3_mul_vec<T: Real>(a: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
         a[(1, 0)] * v.x + a[(1, 1)] * v.y + a[(1, 2)] * v.z,
         a[(2, 0)] * v.x + a[(2, 1)] * v.y + a[(2, 2)] * v.z,
     )
+}
+
+/// `a x` for any fixed-size matrix, written out like [`mat3_mul`] (same bits as `a * x`:
+/// `sum_j a_ij x_j` from `j = 0` up).
+#[inline(always)]
+pub fn mat_mul_vec<T: Real, const R: usize, const C: usize>(
+    a: &nalgebra::SMatrix<T, R, C>,
+    x: &nalgebra::SVector<T, C>,
+) -> nalgebra::SVector<T, R> {
+    let mut y = nalgebra::SVector::<T, R>::zeros();
+    for i in 0..R {
+        let mut s = a[(i, 0)] * x[0];
+        for j in 1..C {
+            s += a[(i, j)] * x[j];
+        }
+        y[i] = s;
+    }
+    y
 }
 
 #[cfg(test)]
@@ -126,6 +145,11 @@ mod product_tests {
             assert_eq!(mat3_mul(&a, &b.transpose()).map(f64::to_bits), (a * b.transpose()).map(f64::to_bits));
             assert_eq!(mat3_mul_vec(&a, &v).map(f64::to_bits), (a * v).map(f64::to_bits));
             assert_eq!(mat3_mul_vec(&a.transpose(), &v).map(f64::to_bits), (a.transpose() * v).map(f64::to_bits));
+            let g = nalgebra::Matrix4x6::from_fn(|_, _| next());
+            let f = nalgebra::Vector6::from_fn(|_, _| next());
+            assert_eq!(mat_mul_vec(&g, &f).map(f64::to_bits), (g * f).map(f64::to_bits));
+            let q = nalgebra::Vector4::from_fn(|_, _| next());
+            assert_eq!(mat_mul_vec(&g.transpose(), &q).map(f64::to_bits), (g.transpose() * q).map(f64::to_bits));
         }
     }
 }

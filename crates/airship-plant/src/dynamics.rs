@@ -528,7 +528,7 @@ impl<T: Real> PlantKernel<T> {
     #[inline(always)]
     pub fn control_wrench(&self, rotor_speeds_rad_s: &Vector6<T>) -> nalgebra::Vector4<T> {
         let f = rotor_speeds_rad_s.component_mul(rotor_speeds_rad_s) * self.thrust_coeff;
-        self.gamma * f
+        airship_math::mat_mul_vec(&self.gamma, &f)
     }
 
     /// The state derivative in still air for commands inside `[0, omegabar_max]`

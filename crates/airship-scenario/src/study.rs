@@ -13,7 +13,7 @@ use airship_math::{F64x4, LANES};
 use airship_plant::Atmosphere;
 use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::{WindField, WindSpec};
-use airship_sim::{Driver, LaneWinds, RunOutcome, RunReport, Sample, SantosCunhaLanes, run_in_wind, run_lanes};
+use airship_sim::{Driver, LaneWinds, RunOutcome, RunReport, Sample, SantosCunhaLanes, run_in_wind, run_lanes_dispatch};
 use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_folded, run_ordered};
 use serde::Serialize;
@@ -445,13 +445,14 @@ impl Study {
                     let mut t: Vec<Tally> = ok.iter().map(|_| Tally::new(&cfg)).collect();
                     let mut lanes = SantosCunhaLanes::<F64x4>::new(law);
                     let mut wind = (!winds.is_empty()).then_some(LaneWinds(&mut winds));
-                    let reps = run_lanes(kernel, &mut lanes, &reference, &cfg, AirshipState::gather(&x0s), wind.as_mut(), |s, alive| {
-                        for (l, tally) in t.iter_mut().enumerate() {
-                            if alive & (1 << l) != 0 {
-                                tally.observe(&s.lane(l));
+                    let reps =
+                        run_lanes_dispatch(kernel, &mut lanes, &reference, &cfg, AirshipState::gather(&x0s), wind.as_mut(), |s, alive| {
+                            for (l, tally) in t.iter_mut().enumerate() {
+                                if alive & (1 << l) != 0 {
+                                    tally.observe(&s.lane(l));
+                                }
                             }
-                        }
-                    });
+                        });
                     for ((&i, tally), rep) in ok.iter().zip(t).zip(reps) {
                         tallies[i] = Some(tally);
                         reports[i] = Some(rep);

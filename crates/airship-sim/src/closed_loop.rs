@@ -274,12 +274,15 @@ impl<T: Real> SantosCunhaLanes<T> {
 }
 
 impl<T: Real> LoopDriver<T> for SantosCunhaLanes<T> {
+    #[inline(always)]
     fn reset(&mut self) {
         self.previous = self.law.hover_trim().map(T::splat);
     }
+    #[inline(always)]
     fn initial_commands(&self) -> Vector6<T> {
         self.law.hover_trim().map(T::splat)
     }
+    #[inline(always)]
     fn sample(&mut self, _t_s: f64, x: &AirshipState<T>, r: &ReferenceSample) -> (Vector6<T>, Option<ControlOutput<T>>) {
         // the same heading cache as `SantosCunha::update`
         if r.heading_rad != self.heading.0 {
@@ -349,6 +352,7 @@ pub fn run_in_wind(
 /// output sample with the bit mask of the lanes that have not diverged; a diverged lane is
 /// reported (its [`RunReport`]) and left out of later samples, the others go on. Reports
 /// beyond `T::LANES` are copies of lane 0.
+#[inline(always)]
 pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
@@ -419,9 +423,21 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
             hold = clamp_rotor_commands(&hold, plant.rotor_speed_max_rad_s());
         }
         x = if wind.is_some() {
-            rk4_step(&x, t, dt, |_, s| plant.derivative_in_wind(s, &hold, &wind_g))
+            rk4_step(
+                &x,
+                t,
+                dt,
+                #[inline(always)]
+                |_, s| plant.derivative_in_wind(s, &hold, &wind_g),
+            )
         } else {
-            rk4_step(&x, t, dt, |_, s| plant.derivative_clamped(s, &hold))
+            rk4_step(
+                &x,
+                t,
+                dt,
+                #[inline(always)]
+                |_, s| plant.derivative_clamped(s, &hold),
+            )
         };
         k += 1;
         // checked at every output sample (10 ms in the paper), before the sample is handed out
@@ -464,4 +480,39 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
         reports[l] = reports[0].clone();
     }
     reports
+}
+
+/// [`run_lanes`] compiled for AVX2 when the CPU has it (checked at run time), else for the
+/// build's baseline. Only the speed differs: Rust never contracts `a * b + c` into an FMA, so
+/// both builds carry out the same IEEE operations and give the same bits.
+pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: impl FnMut(&Sample<T>, u64),
+) -> [RunReport; LANES] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, the only feature the callee is compiled for.
+        #[allow(unsafe_code)]
+        return unsafe { run_lanes_avx2(plant, driver, reference, cfg, x0, wind, observe) };
+    }
+    run_lanes(plant, driver, reference, cfg, x0, wind, observe)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_lanes_avx2<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: impl FnMut(&Sample<T>, u64),
+) -> [RunReport; LANES] {
+    run_lanes(plant, driver, reference, cfg, x0, wind, observe)
 }

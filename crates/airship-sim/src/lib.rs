@@ -22,7 +22,7 @@ pub mod wind;
 
 pub use closed_loop::{
     Driver, LaneWinds, LoopDriver, RunOutcome, RunReport, Sample, SantosCunhaLanes, SimConfig, SimError, WindSource, initial_state, run,
-    run_in_wind, run_lanes,
+    run_in_wind, run_lanes, run_lanes_dispatch,
 };
 pub use metrics::{FlightSummary, summarize};
 pub use nominal::{hover_trim, nominal_model};
