@@ -38,7 +38,7 @@ impl MinNormAllocator {
     }
 
     /// Eq. (44): rotor thrusts (N, may be negative) for thrust `f_n` along z_B and body torque `t_b_nm`.
-    #[inline]
+    #[inline(always)]
     pub fn allocate<T: Real>(&self, thrust_n: T, torque_b_nm: &Vector3<T>) -> Vector6<T> {
         airship_math::mat_mul_vec(&self.pinv.map(T::splat), &nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z))
     }
@@ -47,7 +47,7 @@ impl MinNormAllocator {
 /// Rotor speed commands from thrusts: `fbar_i` clamped at `>= 0`, then
 /// `omegabar_i = sqrt(fbar_i / k_f)` clamped to `[0, omegabar_max]` (spec "allocation").
 /// Returns the commands and whether any clamp was active.
-#[inline]
+#[inline(always)]
 pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_max_rad_s: f64) -> (Vector6<T>, T::SimdBool) {
     let (zero, k, max) = (T::zero(), T::splat(thrust_coeff), T::splat(speed_max_rad_s));
     let mut clamped = zero.simd_ne(zero);

@@ -85,7 +85,7 @@ impl SantosCunhaGains {
 
 /// Position law before saturation, eq. (33) with the spec's erratum (`rbar - r`, not `rdot - r`):
 /// `gamma_p = (m g - F^b) e3 + m K1 (rbar - r) - m K2 v`, N, in G.
-#[inline]
+#[inline(always)]
 pub fn position_law_gamma_g<T: Real>(
     model: &NominalAirship,
     k1: &Vector3<T>,
@@ -104,7 +104,7 @@ pub fn position_law_gamma_g<T: Real>(
 /// Evaluated without inverse trigonometry: with `rho = sqrt(n2^2 + n3^2)`, eqs. (40)-(41) give
 /// `s theta = n1`, `c theta = rho`, `c phi = n3 / rho`, `s phi = -n2 / rho`, which are substituted
 /// into eq. (42); `(sin psibar, cos psibar)` is passed in (constant for a constant heading).
-#[inline]
+#[inline(always)]
 pub fn attitude_command<T: Real>(force_g: &Vector3<T>, (sp, cp): (f64, f64)) -> Matrix3<T> {
     let n = force_g / force_g.norm();
     let rho = (n.y * n.y + n.z * n.z).simd_sqrt();
@@ -117,7 +117,7 @@ pub fn attitude_command<T: Real>(force_g: &Vector3<T>, (sp, cp): (f64, f64)) -> 
 /// `gamma_a = -d F^b [e3 x] D e3 + Omega x J Omega + J_r (Omega x e3) sum_i (-1)^i omegabar_i - J K3 eps - J K4 Omega`,
 /// N m in B, where `eps` are the Euler 1-2-3 angles of `D Dbar^T` and `omegabar` the rotor
 /// commands held from the previous sample.
-#[inline]
+#[inline(always)]
 pub fn attitude_law_gamma_b<T: Real>(
     model: &NominalAirship,
     k3: &Vector3<T>,
@@ -137,7 +137,7 @@ pub fn attitude_law_gamma_b<T: Real>(
 }
 
 /// Sum `sum_i (-1)^i omega_i` (i = 1..6) of eq. (16).
-#[inline]
+#[inline(always)]
 pub fn signed_rotor_sum<T: Real>(w: &Vector6<T>) -> T {
     -w[0] + w[1] - w[2] + w[3] - w[4] + w[5]
 }

@@ -39,7 +39,7 @@ pub fn attitude_from_euler123(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Ma
 
 /// Eq. (42) from the sines and cosines `(s, c)` of roll, pitch and yaw (for callers that have
 /// them without the angles, e.g. the Santos–Cunha attitude command, eqs. 40-41).
-#[inline]
+#[inline(always)]
 pub fn attitude_from_euler123_sin_cos<T: Real>((sf, cf): (T, T), (st, ct): (T, T), (sp, cp): (T, T)) -> Matrix3<T> {
     Matrix3::new(
         cp * ct,
@@ -63,7 +63,7 @@ pub fn euler123_from_attitude<T: Real>(d: &Matrix3<T>) -> EulerAngles123<T> {
 }
 
 /// [`euler123_from_attitude`] as the vector `[phi, theta, psi]`, for any [`Real`] (lanes too).
-#[inline]
+#[inline(always)]
 pub fn euler123_vector_from_attitude<T: Real>(d: &Matrix3<T>) -> Vector3<T> {
     let one = T::one();
     Vector3::new((-d[(2, 1)]).simd_atan2(d[(2, 2)]), d[(2, 0)].simd_clamp(-one, one).simd_asin(), (-d[(1, 0)]).simd_atan2(d[(0, 0)]))

@@ -12,13 +12,13 @@ use nalgebra::Vector3;
 /// let y = clamp_box(&Vec3::new(-9.0, 0.5, 70.0), &Vec3::new(-5.8, -5.8, 2.7), &Vec3::new(5.8, 5.8, 54.6));
 /// assert_eq!(y, Vec3::new(-5.8, 0.5, 54.6));
 /// ```
-#[inline]
+#[inline(always)]
 pub fn clamp_box<T: Real>(x: &Vector3<T>, lo: &Vector3<T>, hi: &Vector3<T>) -> Vector3<T> {
     Vector3::new(x.x.simd_max(lo.x).simd_min(hi.x), x.y.simd_max(lo.y).simd_min(hi.y), x.z.simd_max(lo.z).simd_min(hi.z))
 }
 
 /// As [`clamp_box`], also returning which components were saturated (per lane).
-#[inline]
+#[inline(always)]
 pub fn clamp_box_flags<T: Real>(x: &Vector3<T>, lo: &Vector3<T>, hi: &Vector3<T>) -> (Vector3<T>, [T::SimdBool; 3]) {
     let y = clamp_box(x, lo, hi);
     (y, [y.x.simd_ne(x.x), y.y.simd_ne(x.y), y.z.simd_ne(x.z)])

@@ -11,7 +11,7 @@ pub fn buoyancy_n(volume_m3: f64, gravity_m_s2: f64, rho_air_kg_m3: f64) -> f64 
 
 /// Restoring torque in body frame, eq. (9): `T^b_b = d [e3 x] D e3 F^b`, N m.
 /// `d` is the CB offset above the CM along `+z_B`; `D = D^{B/G}`.
-#[inline]
+#[inline(always)]
 pub fn restoring_torque_b<T: Real>(cb_offset_m: T, buoyancy_n: T, attitude: &Matrix3<T>) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned(); // D e3: ground "up" in body components
     Vector3::z().cross(&up_b) * (cb_offset_m * buoyancy_n)

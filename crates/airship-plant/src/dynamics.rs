@@ -546,8 +546,8 @@ impl<T: Real> PlantKernel<T> {
 
     #[inline(always)]
     fn derivative_impl<const WIND: bool>(&self, x: &AirshipState<T>, cmd: &Vector6<T>, wind_g: &Vector3<T>) -> AirshipStateDot<T> {
-        let rotor_acc =
-            Vector6::from_fn(|i, _| rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], self.rotor_gain, self.rotor_time_constant_s));
+        let rd = |i: usize| rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], self.rotor_gain, self.rotor_time_constant_s);
+        let rotor_acc = Vector6::new(rd(0), rd(1), rd(2), rd(3), rd(4), rd(5));
         let w = self.control_wrench(&x.rotor_speeds_rad_s);
         let thrust_n = w[0];
         let torque_c_b = Vector3::new(w[1], w[2], w[3]);

@@ -1,7 +1,7 @@
 //! Rotor first-order dynamics and aerodynamic efforts (Santos–Cunha eqs. 2-4).
 
 /// Rotor speed derivative, eq. (4): `omega_dot = (k_omega omegabar - omega) / tau_omega`, rad/s^2.
-#[inline]
+#[inline(always)]
 pub fn rotor_speed_derivative<T: airship_math::Real>(omega_rad_s: T, command_rad_s: T, gain: T, time_constant_s: T) -> T {
     (gain * command_rad_s - omega_rad_s) / time_constant_s
 }
