@@ -118,3 +118,32 @@ fn wind_inputs_follow_their_priors() {
     let c = &r.controllers[0];
     assert!(c.summaries.iter().zip(study.inputs()).all(|(s, i)| s.wind_speed_m_s == i.wind_speed_m_s));
 }
+
+/// Four realizations flown in SIMD lanes give every realization's record and summary bit for
+/// bit as flown alone (the scalar path), with one lane diverging (an injected NaN): that lane
+/// is reported as diverged, at the same time, and the other three are untouched by it. Runs
+/// the Santos–Cunha and the Hua laws (the latter flies one by one) on the wind scenario, whose
+/// turbulence is per realization.
+#[test]
+fn realizations_in_lanes_equal_realizations_flown_alone() {
+    for name in ["paper_uq", "paper_uq_compare", "paper_uq_wind"] {
+        let s = short(scenario(name), 8.0);
+        let study = Study::new(&s, "test", &StudyOptions { samples: Some(8), inject_faults: vec![5], ..Default::default() }).unwrap();
+        for start in [0, 4] {
+            let inputs = &study.inputs()[start..start + 4];
+            let batched = study.realize_batch(inputs);
+            for (input, in_lanes) in inputs.iter().zip(&batched) {
+                let alone = study.realize(input);
+                assert_eq!(alone.len(), in_lanes.len());
+                for ((sa, ra), (sb, rb)) in alone.iter().zip(in_lanes) {
+                    assert_eq!(format!("{sa:?}"), format!("{sb:?}"), "{name}: summary of realization {}", input.index);
+                    assert_eq!(ra.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), rb.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+                }
+                assert_eq!(in_lanes[0].0.ok(), input.index != 5, "{name}: {}", in_lanes[0].0.status);
+            }
+        }
+        // a partial batch (fewer realizations than lanes) too
+        let one = study.realize_batch(&study.inputs()[2..5]);
+        assert_eq!(format!("{:?}", one[1][0].0), format!("{:?}", study.realize(&study.inputs()[3])[0].0));
+    }
+}

@@ -39,22 +39,63 @@ impl ExactSum {
         let frac = bits & ((1u64 << 52) - 1);
         let (m, e) = if exp == 0 { (frac, -1074) } else { (frac | (1u64 << 52), exp - 1075) };
         let shift = e + FRAC_BITS;
-        let mut mag = [0u64; 4];
-        if shift >= 0 {
+        // the magnitude occupies two adjacent limbs `li`, `li + 1` (|x| < 2^100 keeps them in range)
+        let (li, lo, hi) = if shift >= 0 {
             let (li, b) = ((shift / 64) as usize, (shift % 64) as u32);
             let wide = (m as u128) << b;
-            mag[li] = wide as u64;
-            if li + 1 < 4 {
-                mag[li + 1] = (wide >> 64) as u64;
-            }
+            (li, wide as u64, (wide >> 64) as u64)
         } else {
             let s = (-shift) as u32;
             if s >= 54 {
                 return; // below half a quantum: rounds to zero
             }
-            mag[0] = (m + (1u64 << (s - 1))) >> s;
+            (0, (m + (1u64 << (s - 1))) >> s, 0)
+        };
+        if neg { self.sub_at(li, lo, hi) } else { self.add_at(li, lo, hi) }
+    }
+
+    /// Adds `lo + 2^64 hi` at limb `li` (modulo 2^256), carrying only as far as needed.
+    #[inline]
+    fn add_at(&mut self, li: usize, lo: u64, hi: u64) {
+        let (s, c) = self.limbs[li].overflowing_add(lo);
+        self.limbs[li] = s;
+        let mut carry = c;
+        let mut j = li + 1;
+        if j < 4 {
+            let (s1, c1) = self.limbs[j].overflowing_add(hi);
+            let (s2, c2) = s1.overflowing_add(carry as u64);
+            self.limbs[j] = s2;
+            carry = c1 || c2;
+            j += 1;
         }
-        if neg { self.sub_mag(&mag) } else { self.add_mag(&mag) }
+        while carry && j < 4 {
+            let (s, c) = self.limbs[j].overflowing_add(1);
+            self.limbs[j] = s;
+            carry = c;
+            j += 1;
+        }
+    }
+
+    /// Subtracts `lo + 2^64 hi` at limb `li` (modulo 2^256), borrowing only as far as needed.
+    #[inline]
+    fn sub_at(&mut self, li: usize, lo: u64, hi: u64) {
+        let (s, b) = self.limbs[li].overflowing_sub(lo);
+        self.limbs[li] = s;
+        let mut borrow = b;
+        let mut j = li + 1;
+        if j < 4 {
+            let (s1, b1) = self.limbs[j].overflowing_sub(hi);
+            let (s2, b2) = s1.overflowing_sub(borrow as u64);
+            self.limbs[j] = s2;
+            borrow = b1 || b2;
+            j += 1;
+        }
+        while borrow && j < 4 {
+            let (s, b) = self.limbs[j].overflowing_sub(1);
+            self.limbs[j] = s;
+            borrow = b;
+            j += 1;
+        }
     }
 
     #[inline]
@@ -68,7 +109,8 @@ impl ExactSum {
         }
     }
 
-    #[inline]
+    /// Full-width subtraction (the reference the limb-local [`ExactSum::add`] is tested against).
+    #[cfg(test)]
     fn sub_mag(&mut self, m: &[u64; 4]) {
         let mut borrow = false;
         for (l, &v) in self.limbs.iter_mut().zip(m) {
@@ -453,6 +495,25 @@ mod tests {
         assert_eq!(a, c1);
         let naive: f64 = xs.iter().sum();
         assert!((a.to_f64() - naive).abs() < 1e-9);
+    }
+
+    /// The two-limb add/sub equals the full four-limb one on values of every magnitude and sign.
+    #[test]
+    fn limb_local_add_equals_full_width_add() {
+        let mut fast = ExactSum::default();
+        let mut full = ExactSum::default();
+        for i in 0..5000u64 {
+            let x = (((i * 2654435761) % 1000) as f64 - 500.0) * 2f64.powi((i % 140) as i32 - 100);
+            fast.add(x);
+            let mut mag = ExactSum::default();
+            mag.add(x.abs());
+            if x < 0.0 {
+                full.sub_mag(&mag.limbs)
+            } else {
+                full.add_mag(&mag.limbs)
+            }
+            assert_eq!(fast, full, "after {i} values");
+        }
     }
 
     #[test]
