@@ -35,6 +35,11 @@ fn stats_are_bit_identical_for_one_and_two_threads() {
     let two = run(&s, &StudyOptions { samples: Some(9), threads: 2, ..Default::default() });
     assert_eq!(one.completed, 9);
     assert_eq!(bits(&one), bits(&two));
+    // nor on how many realizations share a SIMD batch (1 = the scalar path)
+    for lanes in [1, 3, 4, 8] {
+        let l = run(&s, &StudyOptions { samples: Some(9), threads: 2, lanes: Some(lanes), ..Default::default() });
+        assert_eq!(bits(&one), bits(&l), "lanes = {lanes}");
+    }
 }
 
 #[test]
@@ -119,8 +124,8 @@ fn wind_inputs_follow_their_priors() {
     assert!(c.summaries.iter().zip(study.inputs()).all(|(s, i)| s.wind_speed_m_s == i.wind_speed_m_s));
 }
 
-/// Four realizations flown in SIMD lanes give every realization's record and summary bit for
-/// bit as flown alone (the scalar path), with one lane diverging (an injected NaN): that lane
+/// Realizations flown in SIMD lanes (eight or four) give every realization's record and summary
+/// bit for bit as flown alone (the scalar path), with one lane diverging (an injected NaN): that lane
 /// is reported as diverged, at the same time, and the other three are untouched by it. Runs
 /// the Santos–Cunha and the Hua laws (the latter flies one by one) on the wind scenario, whose
 /// turbulence is per realization.
@@ -129,8 +134,9 @@ fn realizations_in_lanes_equal_realizations_flown_alone() {
     for name in ["paper_uq", "paper_uq_compare", "paper_uq_wind"] {
         let s = short(scenario(name), 8.0);
         let study = Study::new(&s, "test", &StudyOptions { samples: Some(8), inject_faults: vec![5], ..Default::default() }).unwrap();
-        for start in [0, 4] {
-            let inputs = &study.inputs()[start..start + 4];
+        // eight lanes, four lanes, and partial batches of both (padding lanes repeat the last)
+        for range in [0..8, 0..4, 4..8, 2..5, 1..7] {
+            let inputs = &study.inputs()[range];
             let batched = study.realize_batch(inputs);
             for (input, in_lanes) in inputs.iter().zip(&batched) {
                 let alone = study.realize(input);
@@ -142,8 +148,5 @@ fn realizations_in_lanes_equal_realizations_flown_alone() {
                 assert_eq!(in_lanes[0].0.ok(), input.index != 5, "{name}: {}", in_lanes[0].0.status);
             }
         }
-        // a partial batch (fewer realizations than lanes) too
-        let one = study.realize_batch(&study.inputs()[2..5]);
-        assert_eq!(format!("{:?}", one[1][0].0), format!("{:?}", study.realize(&study.inputs()[3])[0].0));
     }
 }

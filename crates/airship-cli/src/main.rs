@@ -66,6 +66,10 @@ enum Command {
         /// Worker threads (default: all cores). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Realizations flown together in SIMD lanes, 1-8 (default 4; 1 flies each on its own).
+        /// Results do not depend on it.
+        #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
+        lanes: Option<u8>,
         /// Design: mc (plain Monte Carlo, the paper's), lhs, sobol (overrides uq.sampler).
         #[arg(long, value_parser = ["mc", "lhs", "sobol"])]
         sampler: Option<String>,
@@ -162,7 +166,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Simulate { scenario, out } => simulate(&cli, scenario, out),
-        Command::Uq { scenario, out, samples, seed, threads, sampler, samples_from, shard, resume, stop_after, inject_fault } => {
+        Command::Uq { scenario, out, samples, seed, threads, lanes, sampler, samples_from, shard, resume, stop_after, inject_fault } => {
             study_cmd::uq(
                 &cli,
                 scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
@@ -171,6 +175,7 @@ fn main() -> ExitCode {
                     samples: *samples,
                     seed: *seed,
                     threads: *threads,
+                    lanes: lanes.map(usize::from),
                     sampler: sampler.clone(),
                     samples_from: samples_from.clone(),
                     shard: shard.clone(),

@@ -14,6 +14,7 @@ pub struct Overrides {
     pub samples: Option<usize>,
     pub seed: Option<u64>,
     pub threads: usize,
+    pub lanes: Option<usize>,
     pub sampler: Option<String>,
     pub samples_from: Option<PathBuf>,
     pub shard: Option<String>,
@@ -218,6 +219,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         seed: o.seed,
         sampler,
         threads: o.threads,
+        lanes: o.lanes,
         samples_from,
         inject_faults: o.inject_faults.clone(),
     };

@@ -12,11 +12,14 @@ use nalgebra::SimdRealField;
 pub trait Real: SimdRealField<Element = f64, SimdBool: std::fmt::Debug + PartialEq> + Copy {}
 impl<T: SimdRealField<Element = f64, SimdBool: std::fmt::Debug + PartialEq> + Copy> Real for T {}
 
-/// Four `f64` realizations side by side.
+/// Four `f64` realizations side by side (one AVX2 register).
 pub type F64x4 = simba::simd::AutoF64x4;
 
-/// Lanes of [`F64x4`].
-pub const LANES: usize = 4;
+/// Eight `f64` realizations side by side (one AVX-512 register).
+pub type F64x8 = simba::simd::AutoF64x8;
+
+/// The most lanes of any lane scalar here ([`F64x8`]).
+pub const MAX_LANES: usize = 8;
 
 /// Lane `i` of `x` (`x` itself for `f64`).
 #[inline(always)]
@@ -48,7 +51,7 @@ mod tests {
         let x: F64x4 = lanes_from_fn(|i| xs[i]);
         let y: F64x4 = lanes_from_fn(|i| ys[i]);
         let v = (x * y + x / y).simd_atan2(y) + (x.simd_sin() * y.simd_cos()).simd_asin() + (x * x + y).simd_abs().simd_sqrt();
-        for i in 0..LANES {
+        for i in 0..4 {
             let (a, b) = (xs[i], ys[i]);
             let s = (a * b + a / b).atan2(b) + (a.sin() * b.cos()).asin() + (a * a + b).abs().sqrt();
             assert_eq!(lane(v, i).to_bits(), s.to_bits(), "lane {i}");

@@ -9,7 +9,7 @@
 use crate::{DriverSpec, Scenario, ScenarioError};
 use airship_control::SantosCunha;
 use airship_math::Vec3;
-use airship_math::{F64x4, LANES};
+use airship_math::{F64x4, F64x8, MAX_LANES, Real};
 use airship_plant::Atmosphere;
 use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::{WindField, WindSpec};
@@ -180,6 +180,9 @@ pub struct StudyOptions {
     /// Run exactly these realizations, in order, instead of sampling: `(temperature_k, pressure_pa,
     /// wind speed and direction if given)`.
     pub samples_from: Option<Vec<SampleRow>>,
+    /// Realizations per SIMD batch, 1..=8 (default [`airship_sim::preferred_lanes`]). Results
+    /// do not depend on it; 1 flies every realization on its own (the scalar path).
+    pub lanes: Option<usize>,
     /// Test hook: these realization indices get a NaN initial velocity, so they diverge
     /// (to check that a failed realization is isolated). Not for production use.
     pub inject_faults: Vec<usize>,
@@ -195,6 +198,7 @@ pub struct Study {
     mode: QuantileMode,
     chunk: usize,
     threads: usize,
+    lanes: usize,
     faults: Vec<usize>,
 }
 
@@ -256,6 +260,9 @@ impl Study {
         let cfg = scenario.sim_config().expect("validated");
         let cells = cfg.n_samples() * STAT_VARS.len();
         let mode = QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib << 20);
+        if let Some(l) = opts.lanes.filter(|l| !(1..=MAX_LANES).contains(l)) {
+            return Err(ScenarioError::invalid(file, "--lanes", l, "an integer in 1..=8"));
+        }
         let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
         Ok(Study {
             scenario: scenario.clone(),
@@ -266,6 +273,7 @@ impl Study {
             mode,
             chunk: uq.chunk,
             threads,
+            lanes: opts.lanes.unwrap_or_else(airship_sim::preferred_lanes),
             faults: opts.inject_faults.clone(),
         })
     }
@@ -317,10 +325,11 @@ impl Study {
             .collect();
         let total = range.len();
         let first = range.start;
-        // work items are batches of up to LANES consecutive realizations (flown in SIMD lanes)
-        let batch = |b: usize| first + b * LANES..(first + (b + 1) * LANES).min(range.end);
-        let n_batches = total.div_ceil(LANES);
-        let chunk = self.chunk.div_ceil(LANES).max(1);
+        // work items are batches of up to `lanes` consecutive realizations (flown in SIMD lanes)
+        let lanes = self.lanes;
+        let batch = |b: usize| first + b * lanes..(first + (b + 1) * lanes).min(range.end);
+        let n_batches = total.div_ceil(lanes);
+        let chunk = self.chunk.div_ceil(lanes).max(1);
         let batch_inputs = |b: usize| &self.inputs[batch(b)];
         let push = |stats: &mut TimeSeriesStats, summary: &mut RealizationSummary, record: &[f64]| {
             if summary.ok() && !stats.push(record) {
@@ -405,11 +414,11 @@ impl Study {
         self.realize_batch(std::slice::from_ref(input)).pop().expect("one realization")
     }
 
-    /// [`Study::realize`] for up to [`LANES`] realizations at once: the Santos–Cunha law flies
+    /// [`Study::realize`] for up to [`MAX_LANES`] realizations at once: the Santos–Cunha law flies
     /// them in SIMD lanes (bit-identical to one at a time, see `airship_math::lanes`); other
     /// drivers, and realizations whose plant cannot be built, fly one by one.
     pub fn realize_batch(&self, inputs: &[RealizationInput]) -> Vec<Vec<(RealizationSummary, Vec<f64>)>> {
-        assert!((1..=LANES).contains(&inputs.len()), "1..={LANES} realizations per batch");
+        assert!((1..=MAX_LANES).contains(&inputs.len()), "1..={MAX_LANES} realizations per batch");
         let cfg = self.scenario.sim_config().expect("validated");
         let reference = self.scenario.build_reference();
         let plants: Vec<Result<AirshipModel, String>> = inputs
@@ -421,7 +430,12 @@ impl Study {
         let mut out: Vec<Vec<(RealizationSummary, Vec<f64>)>> = inputs.iter().map(|_| Vec::with_capacity(self.drivers.len())).collect();
         let ok: Vec<usize> = (0..inputs.len()).filter(|&i| plants[i].is_ok()).collect();
         let models: Vec<&AirshipModel> = ok.iter().map(|&i| plants[i].as_ref().expect("ok")).collect();
-        let kernel = if ok.len() > 1 { PlantKernel::<F64x4>::gather(&models) } else { None };
+        // eight lanes for five or more realizations, four for two to four, none for one
+        let (k8, k4) = match ok.len() {
+            5.. => (PlantKernel::<F64x8>::gather(&models), None),
+            2..=4 => (None, PlantKernel::<F64x4>::gather(&models)),
+            _ => (None, None),
+        };
         for (_, spec) in &self.drivers {
             let mut tallies: Vec<Option<Tally>> = inputs.iter().map(|_| None).collect();
             let mut reports: Vec<Option<RunReport>> = inputs.iter().map(|_| None).collect();
@@ -433,32 +447,28 @@ impl Study {
                 x0
             };
             let mut winds: Vec<WindField> = ok.iter().filter_map(|&i| self.wind_field(&inputs[i], &cfg)).collect();
-            match (spec, &kernel) {
-                (DriverSpec::SantosCunha { gains }, Some(kernel)) => {
+            let lanes_law = match spec {
+                DriverSpec::SantosCunha { gains } if k8.is_some() || k4.is_some() => Some(
+                    SantosCunha::try_new(airship_sim::nominal_model(&self.scenario.plant, self.scenario.nominal_atmosphere), gains.clone())
+                        .expect("validated"),
+                ),
+                _ => None,
+            };
+            match lanes_law {
+                Some(law) => {
                     let driver = self.scenario.build_driver(spec);
-                    let law = SantosCunha::try_new(
-                        airship_sim::nominal_model(&self.scenario.plant, self.scenario.nominal_atmosphere),
-                        gains.clone(),
-                    )
-                    .expect("validated");
                     let x0s: Vec<AirshipState> = ok.iter().map(|&i| x0(i, &driver)).collect();
-                    let mut t: Vec<Tally> = ok.iter().map(|_| Tally::new(&cfg)).collect();
-                    let mut lanes = SantosCunhaLanes::<F64x4>::new(law);
-                    let mut wind = (!winds.is_empty()).then_some(LaneWinds(&mut winds));
-                    let reps =
-                        run_lanes_dispatch(kernel, &mut lanes, &reference, &cfg, AirshipState::gather(&x0s), wind.as_mut(), |s, alive| {
-                            for (l, tally) in t.iter_mut().enumerate() {
-                                if alive & (1 << l) != 0 {
-                                    tally.observe(&s.lane(l));
-                                }
-                            }
-                        });
-                    for ((&i, tally), rep) in ok.iter().zip(t).zip(reps) {
+                    let flown = match (&k8, &k4) {
+                        (Some(k), _) => fly_in_lanes(k, law, &reference, &cfg, &x0s, &mut winds),
+                        (_, Some(k)) => fly_in_lanes(k, law, &reference, &cfg, &x0s, &mut winds),
+                        _ => unreachable!("a lane kernel was built"),
+                    };
+                    for (&i, (tally, rep)) in ok.iter().zip(flown) {
                         tallies[i] = Some(tally);
                         reports[i] = Some(rep);
                     }
                 }
-                _ => {
+                None => {
                     for (j, &i) in ok.iter().enumerate() {
                         let mut driver = self.scenario.build_driver(spec);
                         let x = x0(i, &driver);
@@ -482,12 +492,40 @@ impl Study {
         out
     }
 
+    /// Realizations per SIMD batch (`--lanes`; default [`airship_sim::preferred_lanes`]).
+    pub fn lanes(&self) -> usize {
+        self.lanes
+    }
+
     fn wind_field(&self, input: &RealizationInput, cfg: &airship_sim::SimConfig) -> Option<WindField> {
         self.scenario.wind.as_ref().map(|w| {
             let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
             WindField::new(&spec, input.index as u64, cfg.control_period_s())
         })
     }
+}
+
+/// Flies the realizations `x0s` (with their plants in `kernel`'s lanes and their winds, if any)
+/// under the Santos–Cunha law in SIMD lanes: one tally and report per realization.
+fn fly_in_lanes<T: Real>(
+    kernel: &PlantKernel<T>,
+    law: SantosCunha,
+    reference: &airship_sim::Reference,
+    cfg: &airship_sim::SimConfig,
+    x0s: &[AirshipState],
+    winds: &mut [WindField],
+) -> Vec<(Tally, RunReport)> {
+    let mut t: Vec<Tally> = x0s.iter().map(|_| Tally::new(cfg)).collect();
+    let mut driver = SantosCunhaLanes::<T>::new(law);
+    let mut wind = (!winds.is_empty()).then_some(LaneWinds(winds));
+    let reps = run_lanes_dispatch(kernel, &mut driver, reference, cfg, AirshipState::gather(x0s), wind.as_mut(), |s, alive| {
+        for (l, tally) in t.iter_mut().enumerate() {
+            if alive & (1 << l) != 0 {
+                tally.observe(&s.lane(l));
+            }
+        }
+    });
+    t.into_iter().zip(reps).collect()
 }
 
 impl RealizationSummary {

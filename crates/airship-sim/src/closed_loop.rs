@@ -8,7 +8,7 @@
 
 use crate::{Reference, RotorSchedule};
 use airship_control::{ControlOutput, Controller, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
-use airship_math::{EulerAngles123, LANES, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn};
+use airship_math::{EulerAngles123, MAX_LANES as LANES, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn};
 use airship_plant::{AirshipModel, AirshipState, PlantKernel, clamp_rotor_commands, rk4_step};
 use nalgebra::{SimdBool, Vector3, Vector6};
 
@@ -482,8 +482,8 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     reports
 }
 
-/// [`run_lanes`] compiled for AVX2 when the CPU has it (checked at run time), else for the
-/// build's baseline. Only the speed differs: Rust never contracts `a * b + c` into an FMA, so
+/// [`run_lanes`] compiled for AVX-512 (eight lanes) or AVX2 when the CPU has it (checked at
+/// run time), else for the build's baseline. Only the speed differs: Rust never contracts `a * b + c` into an FMA, so
 /// both builds carry out the same IEEE operations and give the same bits.
 pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     plant: &PlantKernel<T>,
@@ -494,6 +494,12 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     wind: Option<&mut W>,
     observe: impl FnMut(&Sample<T>, u64),
 ) -> [RunReport; LANES] {
+    #[cfg(target_arch = "x86_64")]
+    if T::LANES == 8 && std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F, the only feature the callee is compiled for.
+        #[allow(unsafe_code)]
+        return unsafe { run_lanes_avx512(plant, driver, reference, cfg, x0, wind, observe) };
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2, the only feature the callee is compiled for.
@@ -515,4 +521,24 @@ fn run_lanes_avx2<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     observe: impl FnMut(&Sample<T>, u64),
 ) -> [RunReport; LANES] {
     run_lanes(plant, driver, reference, cfg, x0, wind, observe)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn run_lanes_avx512<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: impl FnMut(&Sample<T>, u64),
+) -> [RunReport; LANES] {
+    run_lanes(plant, driver, reference, cfg, x0, wind, observe)
+}
+
+/// Realizations per SIMD batch by default: 4 ([`airship_math::F64x4`], AVX2 when present).
+/// Eight lanes compiled for AVX-512 measured slower on the project's Xeon (docs/performance.md).
+pub fn preferred_lanes() -> usize {
+    4
 }

@@ -21,8 +21,8 @@ pub mod vtol;
 pub mod wind;
 
 pub use closed_loop::{
-    Driver, LaneWinds, LoopDriver, RunOutcome, RunReport, Sample, SantosCunhaLanes, SimConfig, SimError, WindSource, initial_state, run,
-    run_in_wind, run_lanes, run_lanes_dispatch,
+    Driver, LaneWinds, LoopDriver, RunOutcome, RunReport, Sample, SantosCunhaLanes, SimConfig, SimError, WindSource, initial_state,
+    preferred_lanes, run, run_in_wind, run_lanes, run_lanes_dispatch,
 };
 pub use metrics::{FlightSummary, summarize};
 pub use nominal::{hover_trim, nominal_model};
