@@ -39,9 +39,15 @@ impl MinNormAllocator {
 
     /// Eq. (44): rotor thrusts (N, may be negative) for thrust `f_n` along z_B and body torque `t_b_nm`.
     #[inline(always)]
-    pub fn allocate<T: Real>(&self, thrust_n: T, torque_b_nm: &Vector3<T>) -> Vector6<T> {
-        airship_math::mat_mul_vec(&self.pinv.map(T::splat), &nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z))
+    pub fn allocate(&self, thrust_n: f64, torque_b_nm: &Vector3<f64>) -> Vector6<f64> {
+        allocate_min_norm(&self.pinv, thrust_n, torque_b_nm)
     }
+}
+
+/// Eq. (44) with a given pseudo-inverse (for lanes: [`MinNormAllocator::pseudo_inverse`] splatted).
+#[inline(always)]
+pub fn allocate_min_norm<T: Real>(pinv: &nalgebra::Matrix6x4<T>, thrust_n: T, torque_b_nm: &Vector3<T>) -> Vector6<T> {
+    airship_math::mat_mul_vec(pinv, &nalgebra::Vector4::new(thrust_n, torque_b_nm.x, torque_b_nm.y, torque_b_nm.z))
 }
 
 /// Rotor speed commands from thrusts: `fbar_i` clamped at `>= 0`, then

@@ -5,7 +5,7 @@
 //! behind the [`Controller`] interface, keeping the previous rotor commands for the
 //! gyroscopic feed-forward of eq. (38).
 
-use crate::allocation::{MinNormAllocator, rotor_commands};
+use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
 use airship_math::{
     Real, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_vector_from_attitude, mat3_mul, mat3_mul_vec, skew,
@@ -120,6 +120,7 @@ pub fn attitude_command<T: Real>(force_g: &Vector3<T>, (sp, cp): (f64, f64)) -> 
 #[inline(always)]
 pub fn attitude_law_gamma_b<T: Real>(
     model: &NominalAirship,
+    j: &Matrix3<T>,
     k3: &Vector3<T>,
     k4: &Vector3<T>,
     attitude: &Matrix3<T>,
@@ -128,12 +129,11 @@ pub fn attitude_law_gamma_b<T: Real>(
     rotor_momentum_sum_rad_s: T,
 ) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned();
-    let j = model.inertia_kg_m2.map(T::splat);
     mat3_mul_vec(&-skew(&Vector3::z()), &up_b) * T::splat(model.cb_offset_m * model.buoyancy_n)
-        + omega_b.cross(&mat3_mul_vec(&j, omega_b))
+        + omega_b.cross(&mat3_mul_vec(j, omega_b))
         + omega_b.cross(&Vector3::z()) * (T::splat(model.rotor_inertia_kg_m2) * rotor_momentum_sum_rad_s)
-        - mat3_mul_vec(&j, &k3.component_mul(eps))
-        - mat3_mul_vec(&j, &k4.component_mul(omega_b))
+        - mat3_mul_vec(j, &k3.component_mul(eps))
+        - mat3_mul_vec(j, &k4.component_mul(omega_b))
 }
 
 /// Sum `sum_i (-1)^i omega_i` (i = 1..6) of eq. (16).
@@ -142,19 +142,28 @@ pub fn signed_rotor_sum<T: Real>(w: &Vector6<T>) -> T {
     -w[0] + w[1] - w[2] + w[3] - w[4] + w[5]
 }
 
+/// The gains, bounds, nominal inertia and allocation pseudo-inverse of a [`SantosCunha`]
+/// controller as `T` (splatted once per run for lanes).
+#[derive(Clone, Copy, Debug)]
+pub struct LawConstants<T: Real> {
+    k1: Vector3<T>,
+    k2: Vector3<T>,
+    k3: Vector3<T>,
+    k4: Vector3<T>,
+    f_min: Vector3<T>,
+    f_max: Vector3<T>,
+    t_min: Vector3<T>,
+    t_max: Vector3<T>,
+    inertia: Matrix3<T>,
+    pinv: nalgebra::Matrix6x4<T>,
+}
+
 /// The Santos–Cunha controller: the whole hierarchy of sec. 3 behind [`Controller`].
 #[derive(Clone, Debug)]
 pub struct SantosCunha {
     model: NominalAirship,
     gains: SantosCunhaGains,
-    k1: Vec3,
-    k2: Vec3,
-    k3: Vec3,
-    k4: Vec3,
-    t_max: Vec3,
-    f_min: Vec3,
-    f_max: Vec3,
-    allocator: MinNormAllocator,
+    consts: LawConstants<f64>,
     trim: Vec6,
     previous_commands: Vec6,
     heading_cache: (f64, (f64, f64)),
@@ -171,21 +180,19 @@ impl SantosCunha {
             model.thrust_coeff_n_per_rad2_s2,
             model.rotor_speed_max_rad_s,
         );
-        Ok(SantosCunha {
+        let consts = LawConstants {
             k1: Vec3::from(gains.k1_per_s2),
             k2: Vec3::from(gains.k2_per_s),
             k3: Vec3::from(gains.k3_per_s2),
             k4: Vec3::from(gains.k4_per_s),
-            t_max: Vec3::from(gains.torque_max_nm),
             f_min: Vec3::from(gains.force_min_n),
             f_max: Vec3::from(gains.force_max_n),
-            model,
-            gains,
-            allocator,
-            trim,
-            previous_commands: trim,
-            heading_cache: (0.0, (0.0, 1.0)),
-        })
+            t_min: -Vec3::from(gains.torque_max_nm),
+            t_max: Vec3::from(gains.torque_max_nm),
+            inertia: model.inertia_kg_m2,
+            pinv: *allocator.pseudo_inverse(),
+        };
+        Ok(SantosCunha { consts, model, gains, trim, previous_commands: trim, heading_cache: (0.0, (0.0, 1.0)) })
     }
 
     /// The nominal model.
@@ -201,6 +208,24 @@ impl SantosCunha {
         self.trim
     }
 
+    /// The constants of [`SantosCunha::law`] as `T`.
+    pub fn constants<T: Real>(&self) -> LawConstants<T> {
+        let s = |v: &Vec3| v.map(T::splat);
+        let c = &self.consts;
+        LawConstants {
+            k1: s(&c.k1),
+            k2: s(&c.k2),
+            k3: s(&c.k3),
+            k4: s(&c.k4),
+            f_min: s(&c.f_min),
+            f_max: s(&c.f_max),
+            t_min: s(&c.t_min),
+            t_max: s(&c.t_max),
+            inertia: c.inertia.map(T::splat),
+            pinv: c.pinv.map(T::splat),
+        }
+    }
+
     /// The whole hierarchy at one sample, for one realization or one per lane (every lane
     /// shares the reference and the nominal model): position law (eqs. 32-35), attitude
     /// command (eqs. 39-42, heading given as `(sin, cos)`), attitude law (eqs. 37-38, with the
@@ -208,15 +233,16 @@ impl SantosCunha {
     #[inline(always)]
     pub fn law<T: Real>(
         &self,
+        c: &LawConstants<T>,
         heading_sin_cos: (f64, f64),
         previous: &Vector6<T>,
         m: &Measurement<T>,
         r: &ReferenceSample,
     ) -> ControlOutput<T> {
-        let s = |v: &Vec3| v.map(T::splat);
+        let r_ref_g = Vector3::new(T::splat(r.position_g.x), T::splat(r.position_g.y), T::splat(r.position_g.z));
         // position law, eqs. (32)-(35)
-        let gamma_p = position_law_gamma_g(&self.model, &s(&self.k1), &s(&self.k2), &s(&r.position_g), &m.position_g, &m.velocity_g);
-        let (force_g, force_sat) = clamp_box_flags(&gamma_p, &s(&self.f_min), &s(&self.f_max));
+        let gamma_p = position_law_gamma_g(&self.model, &c.k1, &c.k2, &r_ref_g, &m.position_g, &m.velocity_g);
+        let (force_g, force_sat) = clamp_box_flags(&gamma_p, &c.f_min, &c.f_max);
         let thrust = force_g.norm();
         // attitude command, eqs. (39)-(42)
         let d_cmd = attitude_command(&force_g, heading_sin_cos);
@@ -224,16 +250,17 @@ impl SantosCunha {
         let eps = euler123_vector_from_attitude(&mat3_mul(&m.attitude, &d_cmd.transpose()));
         let gamma_a = attitude_law_gamma_b(
             &self.model,
-            &s(&self.k3),
-            &s(&self.k4),
+            &c.inertia,
+            &c.k3,
+            &c.k4,
             &m.attitude,
             &m.angular_velocity_b,
             &eps,
             signed_rotor_sum(previous),
         );
-        let (torque, torque_sat) = clamp_box_flags(&gamma_a, &s(&(-self.t_max)), &s(&self.t_max));
+        let (torque, torque_sat) = clamp_box_flags(&gamma_a, &c.t_min, &c.t_max);
         // allocation, eq. (44), and rotor speeds
-        let f = self.allocator.allocate(thrust, &torque);
+        let f = allocate_min_norm(&c.pinv, thrust, &torque);
         let (w, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
         ControlOutput {
             rotor_commands_rad_s: w,
@@ -255,7 +282,7 @@ impl Controller for SantosCunha {
         if r.heading_rad != self.heading_cache.0 {
             self.heading_cache = (r.heading_rad, r.heading_rad.sin_cos());
         }
-        let out = self.law(self.heading_cache.1, &self.previous_commands, m, r);
+        let out = self.law(&self.consts, self.heading_cache.1, &self.previous_commands, m, r);
         self.previous_commands = out.rotor_commands_rad_s;
         out
     }

@@ -261,6 +261,7 @@ fn measure<T: Real>(x: &AirshipState<T>) -> Measurement<T> {
 /// [`SantosCunha::law`] with each lane's held rotor commands.
 pub struct SantosCunhaLanes<T: Real> {
     law: SantosCunha,
+    consts: airship_control::santos_cunha::LawConstants<T>,
     previous: Vector6<T>,
     heading: (f64, (f64, f64)),
 }
@@ -269,7 +270,7 @@ impl<T: Real> SantosCunhaLanes<T> {
     /// The controller `law` in every lane.
     pub fn new(law: SantosCunha) -> Self {
         let previous = law.hover_trim().map(T::splat);
-        SantosCunhaLanes { law, previous, heading: (0.0, (0.0, 1.0)) }
+        SantosCunhaLanes { consts: law.constants(), law, previous, heading: (0.0, (0.0, 1.0)) }
     }
 }
 
@@ -288,7 +289,7 @@ impl<T: Real> LoopDriver<T> for SantosCunhaLanes<T> {
         if r.heading_rad != self.heading.0 {
             self.heading = (r.heading_rad, r.heading_rad.sin_cos());
         }
-        let out = self.law.law(self.heading.1, &self.previous, &measure(x), r);
+        let out = self.law.law(&self.consts, self.heading.1, &self.previous, &measure(x), r);
         self.previous = out.rotor_commands_rad_s;
         (out.rotor_commands_rad_s, Some(out))
     }
