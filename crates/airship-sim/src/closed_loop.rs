@@ -228,8 +228,9 @@ pub trait LoopDriver<T: Real> {
     fn reset(&mut self);
     /// Commands held before the first sample.
     fn initial_commands(&self) -> Vector6<T>;
-    /// Rotor commands at a control instant, with the controller's outputs if it has any.
-    fn sample(&mut self, t_s: f64, x: &AirshipState<T>, reference: &ReferenceSample) -> (Vector6<T>, Option<ControlOutput<T>>);
+    /// Rotor commands at a control instant; a controller also writes its outputs to `out`
+    /// (in place: they are large for lanes), an open-loop schedule leaves it `None`.
+    fn sample(&mut self, t_s: f64, x: &AirshipState<T>, reference: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T>;
 }
 
 impl LoopDriver<f64> for Driver {
@@ -241,13 +242,10 @@ impl LoopDriver<f64> for Driver {
     fn initial_commands(&self) -> Vec6 {
         Driver::initial_commands(self)
     }
-    fn sample(&mut self, t_s: f64, x: &AirshipState, r: &ReferenceSample) -> (Vec6, Option<ControlOutput>) {
+    fn sample(&mut self, t_s: f64, x: &AirshipState, r: &ReferenceSample, out: &mut Option<ControlOutput>) -> Vec6 {
         match self {
-            Driver::Controller(c) => {
-                let out = c.update(t_s, &measure(x), r);
-                (out.rotor_commands_rad_s, Some(out))
-            }
-            Driver::OpenLoop(s) => (s.commands_at(t_s), None),
+            Driver::Controller(c) => out.insert(c.update(t_s, &measure(x), r)).rotor_commands_rad_s,
+            Driver::OpenLoop(s) => s.commands_at(t_s),
         }
     }
 }
@@ -284,14 +282,14 @@ impl<T: Real> LoopDriver<T> for SantosCunhaLanes<T> {
         self.law.hover_trim().map(T::splat)
     }
     #[inline(always)]
-    fn sample(&mut self, _t_s: f64, x: &AirshipState<T>, r: &ReferenceSample) -> (Vector6<T>, Option<ControlOutput<T>>) {
+    fn sample(&mut self, _t_s: f64, x: &AirshipState<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
         // the same heading cache as `SantosCunha::update`
         if r.heading_rad != self.heading.0 {
             self.heading = (r.heading_rad, r.heading_rad.sin_cos());
         }
-        let out = self.law.law(&self.consts, self.heading.1, &self.previous, &measure(x), r);
-        self.previous = out.rotor_commands_rad_s;
-        (out.rotor_commands_rad_s, Some(out))
+        let o = out.insert(self.law.law(&self.consts, self.heading.1, &self.previous, &measure(x), r));
+        self.previous = o.rotor_commands_rad_s;
+        o.rotor_commands_rad_s
     }
 }
 
@@ -386,9 +384,8 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
                 wind_g = w.sample(t, cfg.control_period_s);
             }
             let r = reference.sample(t);
-            let (cmd, out) = driver.sample(t, &x, &r);
-            hold = cmd;
-            if let (Some(o), false) = (&out, last) {
+            hold = driver.sample(t, &x, &r, &mut control);
+            if let (Some(o), false) = (&control, last) {
                 control_samples += 1;
                 let s = &o.saturation;
                 for (i, f) in s.force.iter().chain(s.torque.iter()).chain(std::iter::once(&s.rotor)).enumerate() {
@@ -398,7 +395,6 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
                     }
                 }
             }
-            control = out;
         }
         if k % cfg.output_stride == 0 {
             let reference_g = control.is_some().then(|| reference.sample(t).position_g);
