@@ -7,9 +7,7 @@
 
 use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{
-    Real, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_vector_from_attitude, mat3_mul, mat3_mul_vec, skew,
-};
+use airship_math::{Real, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_vector_of_error, mat3_mul_vec, skew};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
@@ -247,7 +245,7 @@ impl SantosCunha {
         // attitude command, eqs. (39)-(42)
         let d_cmd = attitude_command(&force_g, heading_sin_cos);
         // attitude law, eqs. (37)-(38)
-        let eps = euler123_vector_from_attitude(&mat3_mul(&m.attitude, &d_cmd.transpose()));
+        let eps = euler123_vector_of_error(&m.attitude, &d_cmd);
         let gamma_a = attitude_law_gamma_b(
             &self.model,
             &c.inertia,

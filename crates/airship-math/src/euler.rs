@@ -69,6 +69,16 @@ pub fn euler123_vector_from_attitude<T: Real>(d: &Matrix3<T>) -> Vector3<T> {
     Vector3::new((-d[(2, 1)]).simd_atan2(d[(2, 2)]), d[(2, 0)].simd_clamp(-one, one).simd_asin(), (-d[(1, 0)]).simd_atan2(d[(0, 0)]))
 }
 
+/// [`euler123_vector_from_attitude`] of the attitude error `a b^T` (e.g. `D Dbar^T`), from
+/// the five entries of the product that the angles read, each summed as in
+/// [`crate::mat3_mul`] (so the angles have the bits of the full product's).
+#[inline(always)]
+pub fn euler123_vector_of_error<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Vector3<T> {
+    let e = |i: usize, j: usize| a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)];
+    let one = T::one();
+    Vector3::new((-e(2, 1)).simd_atan2(e(2, 2)), e(2, 0).simd_clamp(-one, one).simd_asin(), (-e(1, 0)).simd_atan2(e(0, 0)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,6 +123,17 @@ mod tests {
                     assert_relative_eq!(e.yaw_rad, p, epsilon = 1e-9);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn error_angles_from_five_entries_equal_the_full_product() {
+        for i in 0..200 {
+            let f = i as f64 * 0.37;
+            let a = attitude_from_euler123(f.sin(), 0.5 * f.cos(), 3.0 * (0.3 * f).sin());
+            let b = attitude_from_euler123(0.2 * f.cos(), -0.4 * f.sin(), f);
+            let full = euler123_vector_from_attitude(&crate::mat3_mul(&a, &b.transpose()));
+            assert_eq!(euler123_vector_of_error(&a, &b).map(f64::to_bits), full.map(f64::to_bits));
         }
     }
 

@@ -36,6 +36,7 @@ pub mod so3;
 pub use bounded::{BoundedH, MuTau, SigmaKind, SmoothSigma};
 pub use euler::{
     EulerAngles123, attitude_from_euler123, attitude_from_euler123_sin_cos, euler123_from_attitude, euler123_vector_from_attitude,
+    euler123_vector_of_error,
 };
 pub use lanes::{F64x4, F64x8, MAX_LANES, Real, lane, lanes_from_fn};
 pub use saturation::{ball_saturate, clamp_box, clamp_box_flags};
