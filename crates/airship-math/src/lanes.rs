@@ -1,5 +1,6 @@
-//! Scalars of the hot path: one realization (`f64`) or [`LANES`] realizations in SIMD lanes
-//! ([`F64x4`], simba's array-backed vector, which the compiler maps onto SSE2/AVX registers).
+//! Scalars of the hot path: one realization (`f64`) or several realizations in SIMD lanes
+//! ([`F64x4`], [`F64x8`]: simba's array-backed vectors, which the compiler maps onto
+//! SSE2/AVX/AVX-512 registers).
 //!
 //! Code written for `T: Real` uses only lane-wise operations: `+ - * /`, `sqrt`, `min`/`max`
 //! and the `libm` functions `atan2`, `asin`, `sin`, `cos` applied lane by lane. A lane therefore
