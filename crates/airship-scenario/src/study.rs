@@ -36,6 +36,9 @@ pub const STAT_VARS: [&str; 14] = [
     "lift",
 ];
 
+/// Status of a realization whose outputs cannot enter the statistics.
+const REJECTED: &str = "rejected: non-finite or out-of-range output";
+
 /// One realization's inputs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct RealizationInput {
@@ -333,7 +336,7 @@ impl Study {
         let batch_inputs = |b: usize| &self.inputs[batch(b)];
         let push = |stats: &mut TimeSeriesStats, summary: &mut RealizationSummary, record: &[f64]| {
             if summary.ok() && !stats.push(record) {
-                summary.status = "rejected: non-finite or out-of-range output".into();
+                summary.status = REJECTED.into();
             }
         };
         let end = if self.mode == QuantileMode::Exact {
@@ -346,13 +349,20 @@ impl Study {
                 chunk,
                 fresh,
                 |acc: &mut Acc, b| {
-                    for (i, per_ctl) in batch(b).zip(self.realize_batch(batch_inputs(b))) {
-                        let mut sums = Vec::with_capacity(self.drivers.len());
-                        for (st, (mut summary, record)) in acc.0.iter_mut().zip(per_ctl) {
-                            push(st, &mut summary, &record);
-                            sums.push(summary);
+                    // the batch's records folded together, controller by controller (one pass over the cells)
+                    let mut flown = self.realize_batch(batch_inputs(b));
+                    for (d, st) in acc.0.iter_mut().enumerate() {
+                        let ok: Vec<usize> = (0..flown.len()).filter(|&j| flown[j][d].0.ok()).collect();
+                        let records: Vec<&[f64]> = ok.iter().map(|&j| flown[j][d].1.as_slice()).collect();
+                        let folded = st.push_batch(&records);
+                        for (&j, f) in ok.iter().zip(folded) {
+                            if !f {
+                                flown[j][d].0.status = REJECTED.into();
+                            }
                         }
-                        acc.1.push((i, sums));
+                    }
+                    for (i, per_ctl) in batch(b).zip(flown) {
+                        acc.1.push((i, per_ctl.into_iter().map(|(s, _)| s).collect()));
                     }
                 },
                 |a: &mut Acc, b: Acc| {

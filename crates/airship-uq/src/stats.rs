@@ -346,6 +346,32 @@ impl TimeSeriesStats {
         true
     }
 
+    /// Folds several realizations at once, as [`TimeSeriesStats::push`] one after another would
+    /// (the same bits: the sums are exact, the values are stored in the given order), but
+    /// walking the cells once for all of them. Returns which records were folded.
+    pub fn push_batch(&mut self, records: &[&[f64]]) -> Vec<bool> {
+        let folded: Vec<bool> = records
+            .iter()
+            .map(|r| {
+                assert_eq!(r.len(), self.moments.len(), "record shape");
+                r.iter().all(|&x| admissible(x))
+            })
+            .collect();
+        let good: Vec<&[f64]> = records.iter().zip(&folded).filter(|(_, ok)| **ok).map(|(r, _)| *r).collect();
+        for (c, m) in self.moments.iter_mut().enumerate() {
+            for r in &good {
+                m.push(r[c]);
+            }
+        }
+        for r in &good {
+            match self.mode {
+                QuantileMode::Exact => self.exact.extend_from_slice(r),
+                QuantileMode::Sketch { .. } => self.sketches.iter_mut().zip(r.iter()).for_each(|(s, &x)| s.insert(x)),
+            }
+        }
+        folded
+    }
+
     /// Merges statistics of the same shape and mode.
     pub fn merge(&mut self, other: &TimeSeriesStats) -> Result<(), UqError> {
         if self.shape() != other.shape() || self.mode != other.mode {
@@ -560,6 +586,26 @@ mod tests {
             }
             let cut = &w.buf[..w.buf.len() - 3];
             assert!(TimeSeriesStats::decode(&mut crate::codec::Reader::new(cut)).is_err());
+        }
+    }
+
+    /// A batch push equals pushing the records one by one, bit for bit, and skips the bad one.
+    #[test]
+    fn batch_push_equals_one_by_one() {
+        for mode in [QuantileMode::Exact, QuantileMode::Sketch { k: 8 }] {
+            let recs: Vec<Vec<f64>> = (0..5).map(|r| (0..12).map(|c| ((r * 13 + c) as f64).sin() * 1e3).collect()).collect();
+            let mut bad = recs[2].clone();
+            bad[7] = f64::NAN;
+            let all: Vec<&[f64]> = vec![&recs[0], &recs[1], &bad, &recs[3], &recs[4]];
+            let mut one = TimeSeriesStats::new(4, 3, mode);
+            let flags: Vec<bool> = all.iter().map(|r| one.push(r)).collect();
+            let mut batch = TimeSeriesStats::new(4, 3, mode);
+            assert_eq!(batch.push_batch(&all), flags);
+            assert_eq!(flags, [true, true, false, true, true]);
+            let (mut w1, mut w2) = (crate::codec::Writer::default(), crate::codec::Writer::default());
+            one.encode(&mut w1);
+            batch.encode(&mut w2);
+            assert_eq!(w1.buf, w2.buf);
         }
     }
 
