@@ -506,33 +506,26 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     run_lanes(plant, driver, reference, cfg, x0, wind, observe)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn run_lanes_avx2<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
-    plant: &PlantKernel<T>,
-    driver: &mut D,
-    reference: &Reference,
-    cfg: &SimConfig,
-    x0: AirshipState<T>,
-    wind: Option<&mut W>,
-    observe: impl FnMut(&Sample<T>, u64),
-) -> [RunReport; LANES] {
-    run_lanes(plant, driver, reference, cfg, x0, wind, observe)
+/// `run_lanes` compiled with extra target features (inlined into it, so every equation is).
+macro_rules! run_lanes_with_features {
+    ($name:ident, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        fn $name<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+            plant: &PlantKernel<T>,
+            driver: &mut D,
+            reference: &Reference,
+            cfg: &SimConfig,
+            x0: AirshipState<T>,
+            wind: Option<&mut W>,
+            observe: impl FnMut(&Sample<T>, u64),
+        ) -> [RunReport; LANES] {
+            run_lanes(plant, driver, reference, cfg, x0, wind, observe)
+        }
+    };
 }
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn run_lanes_avx512<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
-    plant: &PlantKernel<T>,
-    driver: &mut D,
-    reference: &Reference,
-    cfg: &SimConfig,
-    x0: AirshipState<T>,
-    wind: Option<&mut W>,
-    observe: impl FnMut(&Sample<T>, u64),
-) -> [RunReport; LANES] {
-    run_lanes(plant, driver, reference, cfg, x0, wind, observe)
-}
+run_lanes_with_features!(run_lanes_avx2, "avx2");
+run_lanes_with_features!(run_lanes_avx512, "avx512f");
 
 /// Realizations per SIMD batch by default: 4 ([`airship_math::F64x4`], AVX2 when present).
 /// Eight lanes compiled for AVX-512 measured slower on the project's Xeon (docs/performance.md).
