@@ -332,18 +332,7 @@ impl TimeSeriesStats {
     /// Folds one realization, `values[t * n_vars + v]`. Returns false (and changes nothing)
     /// if any value is not [`admissible`].
     pub fn push(&mut self, values: &[f64]) -> bool {
-        assert_eq!(values.len(), self.moments.len(), "record shape");
-        if !values.iter().all(|&x| admissible(x)) {
-            return false;
-        }
-        for (m, &x) in self.moments.iter_mut().zip(values) {
-            m.push(x);
-        }
-        match self.mode {
-            QuantileMode::Exact => self.exact.extend_from_slice(values),
-            QuantileMode::Sketch { .. } => self.sketches.iter_mut().zip(values).for_each(|(s, &x)| s.insert(x)),
-        }
-        true
+        self.push_batch(&[values])[0]
     }
 
     /// Folds several realizations at once, as [`TimeSeriesStats::push`] one after another would
