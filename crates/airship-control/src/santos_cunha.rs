@@ -7,7 +7,9 @@
 
 use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{Real, Vec3, attitude_from_euler123_sin_cos, clamp_box_flags, euler123_vector_of_error, mat3_mul_vec, skew};
+use airship_math::{
+    Real, Vec3, add_e3_scaled, attitude_from_euler123_sin_cos, clamp_box_flags, cross_e3_scaled, euler123_vector_of_error, mat3_mul_vec,
+};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
@@ -92,7 +94,10 @@ pub fn position_law_gamma_g<T: Real>(
     r_g: &Vector3<T>,
     v_g: &Vector3<T>,
 ) -> Vector3<T> {
-    Vector3::z() * T::splat(model.hover_thrust_n()) + (k1.component_mul(&(r_ref_g - r_g)) - k2.component_mul(v_g)) * T::splat(model.mass_kg)
+    add_e3_scaled(
+        &((k1.component_mul(&(r_ref_g - r_g)) - k2.component_mul(v_g)) * T::splat(model.mass_kg)),
+        T::splat(model.hover_thrust_n()),
+    )
 }
 
 /// Attitude command from the force command, eqs. (39)-(42): `nbar = Fbar_G / |Fbar_G|`,
@@ -127,9 +132,10 @@ pub fn attitude_law_gamma_b<T: Real>(
     rotor_momentum_sum_rad_s: T,
 ) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned();
-    mat3_mul_vec(&-skew(&Vector3::z()), &up_b) * T::splat(model.cb_offset_m * model.buoyancy_n)
+    // -[e3 x] D e3 = (D e3) x e3; the products with e3's zeros are skipped (same bits)
+    cross_e3_scaled(&up_b, T::splat(model.cb_offset_m * model.buoyancy_n))
         + omega_b.cross(&mat3_mul_vec(j, omega_b))
-        + omega_b.cross(&Vector3::z()) * (T::splat(model.rotor_inertia_kg_m2) * rotor_momentum_sum_rad_s)
+        + cross_e3_scaled(omega_b, T::splat(model.rotor_inertia_kg_m2) * rotor_momentum_sum_rad_s)
         - mat3_mul_vec(j, &k3.component_mul(eps))
         - mat3_mul_vec(j, &k4.component_mul(omega_b))
 }

@@ -18,6 +18,40 @@ pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
     Matrix3::new(z, -a.z, a.y, a.z, z, -a.x, -a.y, a.x, z)
 }
 
+/// `-[a x] b`, e.g. `Ddot = -[Omega x] D` (Santos–Cunha eq. 14), written column by column as
+/// `b_j x a` without the products with the zero diagonal of `[a x]`. Entry for entry it has the
+/// bits of `mat3_mul(&-skew(a), b)`, except that an entry that is exactly zero may differ in
+/// the sign of the zero (the skipped terms are signed zeros).
+#[inline(always)]
+pub fn neg_skew_mul<T: Real>(a: &Vector3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    let x = |j: usize| b[(1, j)] * a.z - b[(2, j)] * a.y;
+    let y = |j: usize| b[(2, j)] * a.x - b[(0, j)] * a.z;
+    let z = |j: usize| b[(0, j)] * a.y - b[(1, j)] * a.x;
+    Matrix3::new(x(0), x(1), x(2), y(0), y(1), y(2), z(0), z(1), z(2))
+}
+
+/// `s (e3 x u) = s (-u_y, u_x, 0)` without the products with the zero components of `e3`.
+/// The third component is `-0.0`, the additive identity (`x + -0.0 == x` for every `x`), so
+/// adding the result to a vector costs nothing there. Up to the sign of zero entries, the bits
+/// of `e3.cross(u) * s`.
+#[inline(always)]
+pub fn e3_cross_scaled<T: Real>(u: &Vector3<T>, s: T) -> Vector3<T> {
+    Vector3::new(-u.y * s, u.x * s, T::splat(-0.0))
+}
+
+/// `s (u x e3) = s (u_y, -u_x, 0)`, like [`e3_cross_scaled`] (third component `-0.0`).
+#[inline(always)]
+pub fn cross_e3_scaled<T: Real>(u: &Vector3<T>, s: T) -> Vector3<T> {
+    Vector3::new(u.y * s, -u.x * s, T::splat(-0.0))
+}
+
+/// `v + s e3`, without the products with the zero components of `e3` (the bits of
+/// `v + e3 * s` up to the sign of zero entries).
+#[inline(always)]
+pub fn add_e3_scaled<T: Real>(v: &Vector3<T>, s: T) -> Vector3<T> {
+    Vector3::new(v.x, v.y, v.z + s)
+}
+
 /// Projects a nearly orthogonal matrix back onto SO(3).
 ///
 /// Uses one step of the symmetric (polar) correction `D <- D (3 I - D^T D) / 2`,
@@ -26,8 +60,23 @@ pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
 /// rounding. For large drift, call it repeatedly.
 #[inline(always)]
 pub fn orthonormalize<T: Real>(d: &Matrix3<T>) -> Matrix3<T> {
-    let dtd = mat3_mul(&d.transpose(), d);
-    mat3_mul(d, &(Matrix3::identity() * T::splat(3.0) - dtd)) * T::splat(0.5)
+    // D^T D is symmetric to the bit (each entry sums the same products in the same order),
+    // so the six entries on and above the diagonal are computed and mirrored
+    let s = |i: usize, j: usize| d[(0, i)] * d[(0, j)] + d[(1, i)] * d[(1, j)] + d[(2, i)] * d[(2, j)];
+    let (s01, s02, s12) = (s(0, 1), s(0, 2), s(1, 2));
+    let (three, zero) = (T::splat(3.0), T::zero());
+    let c = Matrix3::new(
+        three - s(0, 0),
+        zero - s01,
+        zero - s02,
+        zero - s01,
+        three - s(1, 1),
+        zero - s12,
+        zero - s02,
+        zero - s12,
+        three - s(2, 2),
+    );
+    mat3_mul(d, &c) * T::splat(0.5)
 }
 
 /// Euler 1-2-3 angle-rate matrix `A(eps)` of Santos–Cunha eq. (53):
@@ -150,6 +199,64 @@ mod product_tests {
             assert_eq!(mat_mul_vec(&g, &f).map(f64::to_bits), (g * f).map(f64::to_bits));
             let q = nalgebra::Vector4::from_fn(|_, _| next());
             assert_eq!(mat_mul_vec(&g.transpose(), &q).map(f64::to_bits), (g.transpose() * q).map(f64::to_bits));
+        }
+    }
+
+    /// Bits equal, or both zero (the skipped terms are signed zeros).
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0)
+    }
+
+    /// The zero-skipping products give the full products' bits (up to the sign of zeros), on
+    /// scrambled inputs and on inputs with exact zeros (an identity attitude, a zero rate).
+    #[test]
+    fn zero_skipping_products_equal_full_products() {
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            if s % 5 == 0 { 0.0 } else { ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 7) as i32 - 3) }
+        };
+        let e3 = Vec3::z();
+        for i in 0..2000 {
+            let b = if i == 0 { Mat3::identity() } else { Mat3::from_fn(|_, _| next()) };
+            let a = Vec3::from_fn(|_, _| next());
+            let (k, t) = (next(), next());
+            let full = mat3_mul(&-skew(&a), &b);
+            assert!(neg_skew_mul(&a, &b).iter().zip(full.iter()).all(|(x, y)| same(*x, *y)), "{a} {b}");
+            let (u, v) = (b.column(2).into_owned(), Vec3::from_fn(|_, _| next()));
+            // as used: added to a vector, the -0.0 component leaves it unchanged
+            let pairs = [
+                (v + e3_cross_scaled(&u, k), v + e3.cross(&u) * k),
+                (v + cross_e3_scaled(&u, k), v + u.cross(&e3) * k),
+                (v + cross_e3_scaled(&u, k), v + mat3_mul_vec(&-skew(&e3), &u) * k),
+                (add_e3_scaled(&v, t), v + e3 * t),
+                (add_e3_scaled(&v, t) + u, e3 * t + v + u),
+            ];
+            for (fast, full) in pairs {
+                assert!(fast.iter().zip(full.iter()).all(|(x, y)| same(*x, *y)), "{fast} {full}");
+            }
+        }
+        // the third component is the additive identity
+        assert_eq!((1.5 + e3_cross_scaled(&e3, 2.0).z).to_bits(), 1.5f64.to_bits());
+        assert_eq!((-0.0 + cross_e3_scaled(&e3, 2.0).z).to_bits(), (-0.0f64).to_bits());
+    }
+
+    /// The symmetric evaluation of `D^T D` changes no bit of the projection.
+    #[test]
+    fn orthonormalize_has_the_bits_of_the_full_products() {
+        let mut s = 0x0123_4567_89AB_CDEFu64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..2000 {
+            let d = crate::attitude_from_euler123(3.0 * next(), next(), 6.0 * next()) + Mat3::from_fn(|_, _| 1e-9 * next());
+            let full = mat3_mul(&d, &(Mat3::identity() * 3.0 - mat3_mul(&d.transpose(), &d))) * 0.5;
+            assert_eq!(orthonormalize(&d).map(f64::to_bits), full.map(f64::to_bits));
         }
     }
 }

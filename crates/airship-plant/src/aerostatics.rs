@@ -1,6 +1,6 @@
 //! Aerostatic lift, restoring torque and gravity (Santos–Cunha eqs. 7, 9, 11).
 
-use airship_math::{Real, Vec3};
+use airship_math::{Real, Vec3, e3_cross_scaled};
 use nalgebra::{Matrix3, Vector3};
 
 /// Buoyancy magnitude `F^b = V g rho_air`, N (eq. 7); the force is `F^b e3` in G (z up).
@@ -14,7 +14,7 @@ pub fn buoyancy_n(volume_m3: f64, gravity_m_s2: f64, rho_air_kg_m3: f64) -> f64 
 #[inline(always)]
 pub fn restoring_torque_b<T: Real>(cb_offset_m: T, buoyancy_n: T, attitude: &Matrix3<T>) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned(); // D e3: ground "up" in body components
-    Vector3::z().cross(&up_b) * (cb_offset_m * buoyancy_n)
+    e3_cross_scaled(&up_b, cb_offset_m * buoyancy_n)
 }
 
 /// Gravity force in G, eq. (11): `F^g_g = -m g e3`, N.

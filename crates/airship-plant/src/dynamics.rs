@@ -19,7 +19,9 @@ use crate::added_mass::SpheroidAddedMass;
 use crate::aerostatics::{buoyancy_n, restoring_torque_b};
 use crate::rotor::{rotor_speed_derivative, spin_sign};
 use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6, allocation_matrix};
-use airship_math::{Mat3, Real, Vec3, lane, lanes_from_fn, mat3_mul, mat3_mul_vec, orthonormalize};
+use airship_math::{
+    Mat3, Real, Vec3, add_e3_scaled, cross_e3_scaled, e3_cross_scaled, lane, lanes_from_fn, mat3_mul_vec, neg_skew_mul, orthonormalize,
+};
 use nalgebra::{Matrix3, Matrix4x6, Matrix6, Vector3, Vector6};
 use std::ops::{Add, Mul};
 
@@ -268,7 +270,7 @@ pub fn hull_drag_force_b<T: Real>(
     v_r_b: &Vector3<T>,
     omega_b: &Vector3<T>,
 ) -> Vector3<T> {
-    let v = v_r_b + omega_b.cross(&Vector3::z()) * cb_offset_m;
+    let v = v_r_b + cross_e3_scaled(omega_b, cb_offset_m);
     Vector3::new(k_lat * v.x, k_lat * v.y, k_ax * v.z) * (T::splat(-0.5) * rho_air_kg_m3 * v.norm())
 }
 
@@ -565,7 +567,8 @@ impl<T: Real> PlantKernel<T> {
                 Vector3::new(a.m[0] * v_b.x + a.c04 * omega.y, a.m[1] * v_b.y + a.c13 * omega.x, a.m[2] * v_b.z),
                 Vector3::new(a.c13 * v_b.y + a.j[0] * omega.x, a.c04 * v_b.x + a.j[1] * omega.y, a.j[2] * omega.z),
                 Vector3::new(a.m[0] * omega_x_v.x, a.m[1] * omega_x_v.y, a.m[2] * omega_x_v.z),
-                Vector3::new(a.c13 * omega_x_v.y, a.c04 * omega_x_v.x, T::zero()),
+                // -0.0: the additive identity, so adding this zero is skipped
+                Vector3::new(a.c13 * omega_x_v.y, a.c04 * omega_x_v.x, T::splat(-0.0)),
             ),
             None => {
                 let m11 = self.added_mass.fixed_view::<3, 3>(0, 0);
@@ -580,14 +583,16 @@ impl<T: Real> PlantKernel<T> {
         let hdot_r = self.rotor_inertia * self.spin_signs.dot(&rotor_acc);
         let torque_b_b = restoring_torque_b(self.cb_offset_m, self.buoyancy_n, d);
 
-        let rhs_lin = up_b * (self.buoyancy_n - self.mass_kg * self.gravity_m_s2) + Vector3::z() * thrust_n + m11_oxv - omega.cross(&pm);
-        let h_total = mat3_mul_vec(&self.inertia_kg_m2, &omega) + Vector3::z() * h_r;
-        let rhs_ang = torque_c_b + torque_b_b - Vector3::z() * hdot_r - omega.cross(&h_total) + m21_oxv - v_b.cross(&pm) - omega.cross(&qm);
+        // the e3 terms are added to the third components only (add_e3_scaled: same bits)
+        let rhs_lin = add_e3_scaled(&(up_b * (self.buoyancy_n - self.mass_kg * self.gravity_m_s2)), thrust_n) + m11_oxv - omega.cross(&pm);
+        let h_total = add_e3_scaled(&mat3_mul_vec(&self.inertia_kg_m2, &omega), h_r);
+        let rhs_ang =
+            add_e3_scaled(&(torque_c_b + torque_b_b), -hdot_r) - omega.cross(&h_total) + m21_oxv - v_b.cross(&pm) - omega.cross(&qm);
         let (rhs_lin, rhs_ang) = match self.hull_drag {
             None => (rhs_lin, rhs_ang),
             Some(k) => {
                 let f = hull_drag_force_b(k, self.rho_air_kg_m3, self.cb_offset_m, &v_b, &omega);
-                (rhs_lin + f, rhs_ang + Vector3::z().cross(&f) * self.cb_offset_m)
+                (rhs_lin + f, rhs_ang + e3_cross_scaled(&f, self.cb_offset_m))
             }
         };
         let rhs = Vector6::new(rhs_lin.x, rhs_lin.y, rhs_lin.z, rhs_ang.x, rhs_ang.y, rhs_ang.z);
@@ -601,7 +606,7 @@ impl<T: Real> PlantKernel<T> {
         AirshipStateDot {
             velocity_g: x.velocity_g,
             acceleration_g: mat3_mul_vec(&d.transpose(), &a_b),
-            attitude_rate: mat3_mul(&-airship_math::skew(&omega), d),
+            attitude_rate: neg_skew_mul(&omega, d),
             angular_acceleration_b: omega_dot,
             rotor_accelerations: rotor_acc,
         }
