@@ -216,7 +216,7 @@ mod product_tests {
             s ^= s << 13;
             s ^= s >> 7;
             s ^= s << 17;
-            if s % 5 == 0 { 0.0 } else { ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 7) as i32 - 3) }
+            if s.is_multiple_of(5) { 0.0 } else { ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 7) as i32 - 3) }
         };
         let e3 = Vec3::z();
         for i in 0..2000 {
