@@ -1,5 +1,6 @@
 //! Euler 1-2-3 angles and the attitude matrix `D = D^{B/G}` (Santos–Cunha eq. 42).
 
+use crate::trig::{asin, atan2};
 use crate::{Mat3, Real};
 use nalgebra::{Matrix3, Vector3};
 
@@ -56,7 +57,8 @@ pub fn attitude_from_euler123_sin_cos<T: Real>((sf, cf): (T, T), (st, ct): (T, T
 
 /// Euler 1-2-3 angles of an attitude matrix (inverse of eq. 42, Markley & Crassidis):
 /// `theta = asin(D31)`, `phi = atan2(-D32, D33)`, `psi = atan2(-D21, D11)` (1-based).
-/// `D31` is clamped to [-1, 1] so rounding never produces NaN.
+/// `D31` is clamped to [-1, 1] so rounding never produces NaN. [`atan2`] and [`asin`] are this
+/// crate's lane-wise ones (within 2 and 3 ulp of `libm`'s).
 pub fn euler123_from_attitude<T: Real>(d: &Matrix3<T>) -> EulerAngles123<T> {
     let e = euler123_vector_from_attitude(d);
     EulerAngles123 { roll_rad: e.x, pitch_rad: e.y, yaw_rad: e.z }
@@ -66,7 +68,7 @@ pub fn euler123_from_attitude<T: Real>(d: &Matrix3<T>) -> EulerAngles123<T> {
 #[inline(always)]
 pub fn euler123_vector_from_attitude<T: Real>(d: &Matrix3<T>) -> Vector3<T> {
     let one = T::one();
-    Vector3::new((-d[(2, 1)]).simd_atan2(d[(2, 2)]), d[(2, 0)].simd_clamp(-one, one).simd_asin(), (-d[(1, 0)]).simd_atan2(d[(0, 0)]))
+    Vector3::new(atan2(-d[(2, 1)], d[(2, 2)]), asin(d[(2, 0)].simd_clamp(-one, one)), atan2(-d[(1, 0)], d[(0, 0)]))
 }
 
 /// [`euler123_vector_from_attitude`] of the attitude error `a b^T` (e.g. `D Dbar^T`), from
@@ -76,7 +78,7 @@ pub fn euler123_vector_from_attitude<T: Real>(d: &Matrix3<T>) -> Vector3<T> {
 pub fn euler123_vector_of_error<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Vector3<T> {
     let e = |i: usize, j: usize| a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)];
     let one = T::one();
-    Vector3::new((-e(2, 1)).simd_atan2(e(2, 2)), e(2, 0).simd_clamp(-one, one).simd_asin(), (-e(1, 0)).simd_atan2(e(0, 0)))
+    Vector3::new(atan2(-e(2, 1), e(2, 2)), asin(e(2, 0).simd_clamp(-one, one)), atan2(-e(1, 0), e(0, 0)))
 }
 
 #[cfg(test)]

@@ -32,6 +32,7 @@ pub mod euler;
 pub mod lanes;
 pub mod saturation;
 pub mod so3;
+pub mod trig;
 
 pub use bounded::{BoundedH, MuTau, SigmaKind, SmoothSigma};
 pub use euler::{
@@ -40,6 +41,7 @@ pub use euler::{
 };
 pub use lanes::{F64x4, F64x8, MAX_LANES, Real, lane, lanes_from_fn};
 pub use saturation::{ball_saturate, clamp_box, clamp_box_flags};
+pub use trig::{asin, atan2};
 pub use so3::{
     add_e3_scaled, cross_e3_scaled, e3_cross_scaled, euler123_rate_matrix, mat_mul_vec, mat3_mul, mat3_mul_vec, neg_skew_mul,
     orthonormalize, skew,
