@@ -55,10 +55,11 @@ pub fn allocate_min_norm<T: Real>(pinv: &nalgebra::Matrix6x4<T>, thrust_n: T, to
 /// Returns the commands and whether any clamp was active.
 #[inline(always)]
 pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_max_rad_s: f64) -> (Vector6<T>, T::SimdBool) {
-    let (zero, k, max) = (T::zero(), T::splat(thrust_coeff), T::splat(speed_max_rad_s));
+    // times 1 / k_f rather than divided by k_f: one rounding apart, shorter on the critical path
+    let (zero, inv_k, max) = (T::zero(), T::splat(1.0 / thrust_coeff), T::splat(speed_max_rad_s));
     let mut clamped = zero.simd_ne(zero);
     let w = thrusts_n.map(|f| {
-        let w = (f.simd_max(zero) / k).simd_sqrt();
+        let w = (f.simd_max(zero) * inv_k).simd_sqrt();
         clamped = clamped | f.simd_lt(zero) | w.simd_gt(max);
         w.simd_min(max)
     });

@@ -104,15 +104,17 @@ pub fn position_law_gamma_g<T: Real>(
 /// `phibar = -atan(n2 / n3)`, `thetabar = asin(n1)`, then `Dbar` from eq. (42) with `psibar`.
 /// Requires `n3 > 0` (guaranteed by `F^min_3 > 0`).
 ///
-/// Evaluated without inverse trigonometry: with `rho = sqrt(n2^2 + n3^2)`, eqs. (40)-(41) give
-/// `s theta = n1`, `c theta = rho`, `c phi = n3 / rho`, `s phi = -n2 / rho`, which are substituted
-/// into eq. (42); `(sin psibar, cos psibar)` is passed in (constant for a constant heading).
+/// Evaluated without inverse trigonometry: with `rho = sqrt(F2^2 + F3^2)`, eqs. (40)-(41) give
+/// `s theta = F1 / |F|`, `c theta = rho / |F|`, `c phi = F3 / rho`, `s phi = -F2 / rho`, which
+/// are substituted into eq. (42) (the two square roots are independent, so the four quotients
+/// follow one square root deep); `(sin psibar, cos psibar)` is passed in (constant for a
+/// constant heading).
 #[inline(always)]
 pub fn attitude_command<T: Real>(force_g: &Vector3<T>, (sp, cp): (f64, f64)) -> Matrix3<T> {
-    let n = force_g / force_g.norm();
-    let rho = (n.y * n.y + n.z * n.z).simd_sqrt();
-    let (st, ct) = (n.x, rho);
-    let (sf, cf) = (-n.y / rho, n.z / rho);
+    let f = force_g;
+    let (norm, rho) = (f.norm(), (f.y * f.y + f.z * f.z).simd_sqrt());
+    let (st, ct) = (f.x / norm, rho / norm);
+    let (sf, cf) = (-f.y / rho, f.z / rho);
     attitude_from_euler123_sin_cos((sf, cf), (st, ct), (T::splat(sp), T::splat(cp)))
 }
 

@@ -39,8 +39,10 @@ const THREE_PIO4_ERR: f64 = {
 fn atan_reduced<T: Real>(t: T) -> T {
     let c = |v: f64| T::splat(v);
     let z = t * t;
+    // Horner for P, Estrin for the longer Q (its chain then ends with P's)
     let p = (((c(ATAN_P[0]) * z + c(ATAN_P[1])) * z + c(ATAN_P[2])) * z + c(ATAN_P[3])) * z + c(ATAN_P[4]);
-    let q = ((((z + c(ATAN_Q[0])) * z + c(ATAN_Q[1])) * z + c(ATAN_Q[2])) * z + c(ATAN_Q[3])) * z + c(ATAN_Q[4]);
+    let z2 = z * z;
+    let q = ((z + c(ATAN_Q[0])) * z2 + (c(ATAN_Q[1]) * z + c(ATAN_Q[2]))) * z2 + (c(ATAN_Q[3]) * z + c(ATAN_Q[4]));
     t + t * (z * p / q)
 }
 
@@ -61,7 +63,8 @@ pub fn atan2<T: Real>(y: T, x: T) -> T {
     let (num, den) = (b.select(swap, a), a.select(swap, b));
     // beyond tan(pi/8): atan(num/den) = pi/4 + atan((num - den) / (num + den)); not for 0/0
     let big = num.simd_ge(T::splat(TAN_PI_8) * den) & den.simd_ne(zero);
-    let quotient = (num - den).select(big, num) / (num + den).select(big, den);
+    // both quotients, then the choice: the division does not wait for the comparison
+    let quotient = ((num - den) / (num + den)).select(big, num / den);
     // num == den: 0 (also for 0/0 and inf/inf, whose quotient is NaN)
     let t = zero.select(num.simd_eq(den), quotient);
     // result = k pi/4 + s atan(t): k in 0..=4 from the octant, s = +-1
@@ -74,7 +77,8 @@ pub fn atan2<T: Real>(y: T, x: T) -> T {
     s = (-s).select(x_negative, s);
     let hi = k * T::splat(PIO4_HI);
     let lo = k * T::splat(PIO4_LO) + T::splat(THREE_PIO4_ERR).select(k.simd_eq(T::splat(3.0)), zero);
-    (hi + (lo + s * atan_reduced(t))).simd_copysign(y)
+    let base = atan_reduced(t);
+    (hi + (lo + (-base).select(s.simd_lt(zero), base))).simd_copysign(y)
 }
 
 /// The arc sine of `x` in `[-pi/2, pi/2]`, lane by lane, as `atan2(x, sqrt((1 - x)(1 + x)))`

@@ -178,7 +178,8 @@ pub struct AirshipModel {
 pub struct PlantKernel<T: Real> {
     thrust_coeff: T,
     rotor_gain: T,
-    rotor_time_constant_s: T,
+    /// `1 / tau_omega`, 1/s.
+    rotor_rate_per_s: T,
     rotor_inertia: T,
     cb_offset_m: T,
     gravity_m_s2: T,
@@ -305,7 +306,7 @@ impl AirshipModel {
         let kernel = PlantKernel {
             thrust_coeff: params.thrust_coeff_n_per_rad2_s2,
             rotor_gain: params.rotor_speed_gain,
-            rotor_time_constant_s: params.rotor_time_constant_s,
+            rotor_rate_per_s: 1.0 / params.rotor_time_constant_s,
             rotor_inertia: params.rotor_inertia_kg_m2,
             cb_offset_m: params.cb_offset_m,
             gravity_m_s2: params.gravity_m_s2,
@@ -478,7 +479,7 @@ impl<T: Real> PlantKernel<T> {
         Some(PlantKernel {
             thrust_coeff: s(&|x| x.thrust_coeff),
             rotor_gain: s(&|x| x.rotor_gain),
-            rotor_time_constant_s: s(&|x| x.rotor_time_constant_s),
+            rotor_rate_per_s: s(&|x| x.rotor_rate_per_s),
             rotor_inertia: s(&|x| x.rotor_inertia),
             cb_offset_m: s(&|x| x.cb_offset_m),
             gravity_m_s2: s(&|x| x.gravity_m_s2),
@@ -548,7 +549,7 @@ impl<T: Real> PlantKernel<T> {
 
     #[inline(always)]
     fn derivative_impl<const WIND: bool>(&self, x: &AirshipState<T>, cmd: &Vector6<T>, wind_g: &Vector3<T>) -> AirshipStateDot<T> {
-        let rd = |i: usize| rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], self.rotor_gain, self.rotor_time_constant_s);
+        let rd = |i: usize| rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], self.rotor_gain, self.rotor_rate_per_s);
         let rotor_acc = Vector6::new(rd(0), rd(1), rd(2), rd(3), rd(4), rd(5));
         let w = self.control_wrench(&x.rotor_speeds_rad_s);
         let thrust_n = w[0];

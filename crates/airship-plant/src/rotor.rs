@@ -1,9 +1,11 @@
 //! Rotor first-order dynamics and aerodynamic efforts (Santos–Cunha eqs. 2-4).
 
-/// Rotor speed derivative, eq. (4): `omega_dot = (k_omega omegabar - omega) / tau_omega`, rad/s^2.
+/// Rotor speed derivative, eq. (4): `omega_dot = (k_omega omegabar - omega) / tau_omega`, rad/s^2,
+/// with the rate `1 / tau_omega` (1/s) passed in: a product, not a division, on the
+/// integration's critical path (the two differ by at most one rounding).
 #[inline(always)]
-pub fn rotor_speed_derivative<T: airship_math::Real>(omega_rad_s: T, command_rad_s: T, gain: T, time_constant_s: T) -> T {
-    (gain * command_rad_s - omega_rad_s) / time_constant_s
+pub fn rotor_speed_derivative<T: airship_math::Real>(omega_rad_s: T, command_rad_s: T, gain: T, rate_per_s: T) -> T {
+    (gain * command_rad_s - omega_rad_s) * rate_per_s
 }
 
 /// Rotor thrust `f = k_f omega^2`, N (eq. 2).
