@@ -73,4 +73,9 @@ pub trait Controller: Send {
     fn reset(&mut self);
     /// The rotor commands the controller would hold before its first sample (its t = 0 trim).
     fn initial_rotor_commands(&self) -> Vec6;
+    /// `Some` if this is the [`crate::SantosCunha`] law, which a closed loop may then inline
+    /// (the same operations, so the same bits, without the dynamic call). Default `None`.
+    fn as_santos_cunha(&self) -> Option<&crate::SantosCunha> {
+        None
+    }
 }

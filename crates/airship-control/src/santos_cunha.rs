@@ -300,6 +300,10 @@ impl Controller for SantosCunha {
     fn initial_rotor_commands(&self) -> Vec6 {
         self.trim
     }
+
+    fn as_santos_cunha(&self) -> Option<&SantosCunha> {
+        Some(self)
+    }
 }
 
 #[cfg(test)]

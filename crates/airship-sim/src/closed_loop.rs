@@ -342,6 +342,15 @@ pub fn run_in_wind(
     wind: Option<&mut crate::wind::WindField>,
     mut observe: impl FnMut(&Sample),
 ) -> RunReport {
+    // The Santos–Cunha law is inlined into the loop (the operations of its `update`, so the same
+    // bits, without a dynamic call per sample); the boxed controller is left as it was.
+    if let Driver::Controller(c) = driver
+        && let Some(sc) = c.as_santos_cunha()
+    {
+        let mut inlined = SantosCunhaLanes::<f64>::new(sc.clone());
+        let [rep, ..] = run_lanes_dispatch(plant.kernel(), &mut inlined, reference, cfg, x0, wind, |s, _| observe(s));
+        return rep;
+    }
     let [rep, ..] = run_lanes(plant.kernel(), driver, reference, cfg, x0, wind, |s, _| observe(s));
     rep
 }
@@ -479,9 +488,11 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     reports
 }
 
-/// [`run_lanes`] compiled for AVX-512 (eight lanes) or AVX2 when the CPU has it (checked at
-/// run time), else for the build's baseline. Only the speed differs: Rust never contracts `a * b + c` into an FMA, so
-/// both builds carry out the same IEEE operations and give the same bits.
+/// [`run_lanes`] compiled for the CPU's extensions (checked at run time): AVX-512 for eight
+/// lanes, AVX2 for four, SSE4.1 for one realization (its blends shorten the selects and clamps
+/// on the scalar loop's critical path; AVX2 measured slower there), else the build's baseline.
+/// Only the speed differs: Rust never contracts `a * b + c` into an FMA, so every build carries
+/// out the same IEEE operations and gives the same bits.
 pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
@@ -498,7 +509,13 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
         return unsafe { run_lanes_avx512(plant, driver, reference, cfg, x0, wind, observe) };
     }
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if T::LANES == 1 && std::arch::is_x86_feature_detected!("sse4.1") {
+        // SAFETY: the CPU supports SSE4.1, the only feature the callee is compiled for.
+        #[allow(unsafe_code)]
+        return unsafe { run_lanes_sse41(plant, driver, reference, cfg, x0, wind, observe) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if T::LANES > 1 && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2, the only feature the callee is compiled for.
         #[allow(unsafe_code)]
         return unsafe { run_lanes_avx2(plant, driver, reference, cfg, x0, wind, observe) };
@@ -524,6 +541,7 @@ macro_rules! run_lanes_with_features {
         }
     };
 }
+run_lanes_with_features!(run_lanes_sse41, "sse4.1");
 run_lanes_with_features!(run_lanes_avx2, "avx2");
 run_lanes_with_features!(run_lanes_avx512, "avx512f");
 

@@ -6,7 +6,8 @@ use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipParams, Atmosphere};
 use airship_sim::{Reference, Sample, SimConfig, Waypoint, WaypointPath, initial_state, nominal_model, run, summarize};
 
-use airship_sim::fixtures::{paper_driver as driver, paper_reference};
+use airship_sim::Driver;
+use airship_sim::fixtures::{paper_driver as driver, paper_nominal, paper_reference};
 
 fn fly(reference: &Reference, cfg: &SimConfig) -> (Vec<Sample>, airship_sim::RunReport) {
     let plant = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
@@ -87,4 +88,46 @@ fn substeps_converge_at_fourth_order() {
     let (e1, e2, e4) = ((p1 - p16).norm(), (p2 - p16).norm(), (p4 - p16).norm());
     let (r1, r2) = (e1 / e2, e2 / e4);
     assert!((12.0..20.0).contains(&r1) && (12.0..20.0).contains(&r2), "ratios {r1} {r2}: {e1:e} {e2:e} {e4:e}");
+}
+
+/// A controller that hides its type: the loop cannot inline it and calls `update` each sample.
+struct Opaque(airship_control::SantosCunha);
+
+impl airship_control::Controller for Opaque {
+    fn name(&self) -> &str {
+        "opaque"
+    }
+    fn update(
+        &mut self,
+        t_s: f64,
+        m: &airship_control::Measurement,
+        r: &airship_control::ReferenceSample,
+    ) -> airship_control::ControlOutput {
+        self.0.update(t_s, m, r)
+    }
+    fn reset(&mut self) {
+        self.0.reset()
+    }
+    fn initial_rotor_commands(&self) -> nalgebra::Vector6<f64> {
+        self.0.initial_rotor_commands()
+    }
+}
+
+/// The Santos–Cunha law inlined into the loop gives the bits of the same law called through
+/// `Controller::update` (the dynamic path every other controller takes), sample for sample.
+#[test]
+fn inlined_santos_cunha_equals_the_dynamic_call() {
+    let (plant, mut driver, reference, _) = paper_nominal();
+    let cfg = SimConfig::try_new(12.0, 0.001, 1, 0.01).unwrap();
+    let Driver::Controller(c) = &driver else { panic!("the paper driver is a controller") };
+    let sc = c.as_santos_cunha().expect("the paper driver is the Santos–Cunha law").clone();
+    let mut opaque = Driver::Controller(Box::new(Opaque(sc)));
+    let x0 = initial_state(&driver, nalgebra::Vector3::zeros());
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let ra = run(&plant, &mut driver, &reference, &cfg, x0, |s| a.push(*s));
+    let rb = run(&plant, &mut opaque, &reference, &cfg, x0, |s| b.push(*s));
+    assert_eq!(a.len(), 1201);
+    assert_eq!(a, b);
+    assert_eq!(ra.final_state, rb.final_state);
+    assert_eq!(ra.saturation_counts, rb.saturation_counts);
 }
