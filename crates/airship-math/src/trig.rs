@@ -15,7 +15,9 @@
 
 use crate::Real;
 
-/// Numerator coefficients of Cephes `atan`, highest power first.
+/// Numerator coefficients of Cephes `atan`, highest power first (as published; the digits
+/// beyond `f64`'s are kept so the source can be checked against the book).
+#[allow(clippy::excessive_precision)]
 const ATAN_P: [f64; 5] = [
     -8.750608600031904122785e-1,
     -1.615753718733365076637e1,
@@ -24,6 +26,7 @@ const ATAN_P: [f64; 5] = [
     -6.485021904942025371773e1,
 ];
 /// Denominator coefficients of Cephes `atan` (leading coefficient 1), highest power first.
+#[allow(clippy::excessive_precision)]
 const ATAN_Q: [f64; 5] =
     [2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2, 4.853903996359136964868e2, 1.945506571482613964425e2];
 /// `tan(pi/8) = sqrt(2) - 1`, the reduction threshold.
