@@ -216,6 +216,81 @@ fn median_of(text: &str) -> Option<f64> {
     num.parse().ok()
 }
 
+/// `cargo xtask compare OLD.csv NEW.csv [--rel R] [--abs A]`: column by column, the largest
+/// difference against the column's scale (its largest |value| in OLD). A column passes if
+/// `max |new - old| <= R scale + A` (defaults R = 1e-12, A = 0); text columns must be equal.
+/// Made to check that an optimisation leaves `timeseries.csv` or `stats.csv` unchanged.
+fn compare(args: &[String]) -> Result<(), String> {
+    let mut files = Vec::new();
+    let (mut rel, mut abs) = (1e-12, 0.0);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| -> Result<f64, String> {
+            let v = it.next().ok_or(format!("{name} needs a number"))?;
+            v.parse::<f64>().ok().filter(|x| x.is_finite() && *x >= 0.0).ok_or(format!("{name} {v}: expected a finite number >= 0"))
+        };
+        match a.as_str() {
+            "--rel" => rel = value("--rel")?,
+            "--abs" => abs = value("--abs")?,
+            f => files.push(f.to_string()),
+        }
+    }
+    let [old, new] = files.as_slice() else { return Err("usage: cargo xtask compare OLD.csv NEW.csv [--rel R] [--abs A]".into()) };
+    let read = |f: &str| -> Result<Vec<Vec<String>>, String> {
+        let text = std::fs::read_to_string(f).map_err(|e| format!("{f}: {e}"))?;
+        Ok(text.lines().map(|l| l.split(',').map(str::to_string).collect()).collect())
+    };
+    let (a, b) = (read(old)?, read(new)?);
+    if a.first() != b.first() || a.len() != b.len() {
+        return Err(format!("{old} and {new} differ in their header or row count ({} vs {} rows)", a.len(), b.len()));
+    }
+    let header = a.first().ok_or(format!("{old}: empty"))?;
+    let mut worst: Vec<(String, f64, f64, f64)> = Vec::new();
+    let mut failed = Vec::new();
+    for (j, name) in header.iter().enumerate() {
+        let (mut scale, mut diff) = (0.0f64, 0.0f64);
+        for (r, (ra, rb)) in a.iter().zip(&b).enumerate().skip(1) {
+            let (x, y) = (ra.get(j).map_or("", String::as_str), rb.get(j).map_or("", String::as_str));
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(x), Ok(y)) if x.is_nan() && y.is_nan() => {}
+                (Ok(x), Ok(y)) => {
+                    if x.is_finite() {
+                        scale = scale.max(x.abs());
+                    }
+                    diff = diff.max(if x == y { 0.0 } else { (x - y).abs() });
+                    if diff.is_nan() {
+                        diff = f64::INFINITY;
+                    }
+                }
+                _ if x == y => {}
+                _ => return Err(format!("{name}, row {r}: {x:?} vs {y:?}")),
+            }
+        }
+        if diff > rel * scale + abs {
+            failed.push(name.clone());
+        }
+        worst.push((name.clone(), scale, diff, if scale > 0.0 { diff / scale } else { diff }));
+    }
+    worst.sort_by(|x, y| y.3.total_cmp(&x.3));
+    println!("{:<28} {:>12} {:>12} {:>12}", "column", "scale", "max |diff|", "diff/scale");
+    for (name, scale, diff, r) in worst.iter().take(12) {
+        println!("{name:<28} {scale:>12.4e} {diff:>12.3e} {r:>12.3e}");
+    }
+    let identical = worst.iter().all(|w| w.2 == 0.0);
+    if failed.is_empty() {
+        println!(
+            "{}: within {rel:e} x scale + {abs:e} in every column ({} columns, {} rows){}",
+            new,
+            header.len(),
+            a.len() - 1,
+            if identical { ", identical values" } else { "" }
+        );
+        Ok(())
+    } else {
+        Err(format!("beyond {rel:e} x scale + {abs:e} in {}", failed.join(", ")))
+    }
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (task, rest) = args.split_first().map_or(("help", &[][..]), |(t, r)| (t.as_str(), r));
@@ -223,8 +298,11 @@ fn main() -> ExitCode {
         "uq" => uq(rest),
         "converge" => converge(rest),
         "bench" => bench(rest),
+        "compare" => compare(rest),
         _ => {
-            eprintln!("usage: cargo xtask <uq [--scenario S] [airship uq args...] | converge [--max N] [--scenario S] | bench [--quick]>");
+            eprintln!(
+                "usage: cargo xtask <uq [--scenario S] [airship uq args...] | converge [--max N] [--scenario S] | bench [--quick] | compare OLD.csv NEW.csv [--rel R] [--abs A]>"
+            );
             return ExitCode::from(if task == "help" || task == "--help" { 0 } else { 2 });
         }
     };
