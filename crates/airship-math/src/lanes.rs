@@ -2,8 +2,9 @@
 //! ([`F64x4`], [`F64x8`]: simba's array-backed vectors, which the compiler maps onto
 //! SSE2/AVX/AVX-512 registers).
 //!
-//! Code written for `T: Real` uses only lane-wise operations: `+ - * /`, `sqrt`, `min`/`max`
-//! and the `libm` functions `atan2`, `asin`, `sin`, `cos` applied lane by lane. A lane therefore
+//! Code written for `T: Real` uses only lane-wise operations: `+ - * /`, `sqrt`, `min`/`max`,
+//! selects, this crate's [`crate::atan2`] and [`crate::asin`] (lane-wise arithmetic), and
+//! `libm`'s functions applied lane by lane where the hot path has none of its own. A lane therefore
 //! carries out exactly the floating-point operations of the same code instantiated with `f64`:
 //! batching realizations changes no bit of any of them.
 

@@ -22,7 +22,7 @@
 //!   elementary rotations, as Santos–Cunha eq. (42) (Markley & Crassidis p. 52).
 //! - **Scalars.** The hot-path equations are generic over [`Real`]: `f64` for one
 //!   realization, or [`F64x4`] for four realizations in SIMD lanes. Every lane computes
-//!   exactly the operations of the `f64` code (same order, same `libm` calls), so a
+//!   exactly the operations of the `f64` code (same order, same functions), so a
 //!   realization gives the same bits whichever way it is flown.
 
 #![deny(missing_docs)]
