@@ -333,6 +333,11 @@ pub fn run(
 
 /// Runs the loop in a wind field: the wind is sampled at each control instant (advancing its
 /// turbulence by one control period) and held with the commands over the period's RK4 steps.
+///
+/// The loop is [`run_lanes_dispatch`]'s (compiled for the CPU). A boxed [`SantosCunha`] law
+/// (found by `Controller::as_santos_cunha`) is not called through the box: a copy of it is
+/// inlined into the loop, which gives the same bits and leaves the boxed controller untouched
+/// (its held commands are those of its last `update` or `reset`).
 pub fn run_in_wind(
     plant: &AirshipModel,
     driver: &mut Driver,
@@ -351,7 +356,7 @@ pub fn run_in_wind(
         let [rep, ..] = run_lanes_dispatch(plant.kernel(), &mut inlined, reference, cfg, x0, wind, |s, _| observe(s));
         return rep;
     }
-    let [rep, ..] = run_lanes(plant.kernel(), driver, reference, cfg, x0, wind, |s, _| observe(s));
+    let [rep, ..] = run_lanes_dispatch(plant.kernel(), driver, reference, cfg, x0, wind, |s, _| observe(s));
     rep
 }
 
