@@ -4,7 +4,11 @@
 //! added to a 256-bit integer ([`ExactSum`]), so count, mean, variance, min and max do
 //! not depend on the order in which realizations arrive, on the thread count, or on how
 //! a study is split into shards and merged: the bits are the same. The only rounding is
-//! the per-value quantisation (below 1.3e-29 absolute) and the final conversion.
+//! the per-value quantisation (below 1.3e-29 absolute) and the final conversion, plus, for
+//! the variance, the rounding of each square `x*x` to `f64` before it is summed: when the
+//! realizations agree to a fraction `r` of their mean, that leaves the standard deviation
+//! about `1e-16 / r^2` relative accurate (e.g. 1e-4 at `r = 1e-6`; summing the squares' rounding
+//! errors exactly too was measured at 12% of the study's time and left out).
 //! Values must satisfy `|x| < 2^50` (about 1.1e15) so that their squares fit; larger or
 //! non-finite values are refused (the caller marks that realization as failed).
 //!
