@@ -58,11 +58,15 @@ pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_
     // times 1 / k_f rather than divided by k_f: one rounding apart, shorter on the critical path
     let (zero, inv_k, max) = (T::zero(), T::splat(1.0 / thrust_coeff), T::splat(speed_max_rad_s));
     let mut clamped = zero.simd_ne(zero);
-    let w = thrusts_n.map(|f| {
-        let w = (f.simd_max(zero) * inv_k).simd_sqrt();
-        clamped = clamped | f.simd_lt(zero) | w.simd_gt(max);
-        w.simd_min(max)
-    });
+    // a loop, not `map`: nalgebra's `map` is not always inlined, and then it runs without the
+    // caller's target features (the AVX2 lane loop)
+    let mut w = Vector6::zeros();
+    for i in 0..6 {
+        let f = thrusts_n[i];
+        let wi = (f.simd_max(zero) * inv_k).simd_sqrt();
+        clamped = clamped | f.simd_lt(zero) | wi.simd_gt(max);
+        w[i] = wi.simd_min(max);
+    }
     (w, clamped)
 }
 

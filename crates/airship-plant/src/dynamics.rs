@@ -455,7 +455,8 @@ impl AirshipModel {
 #[inline]
 pub fn clamp_rotor_commands<T: Real>(commands_rad_s: &Vector6<T>, speed_max_rad_s: f64) -> Vector6<T> {
     let (lo, hi) = (T::zero(), T::splat(speed_max_rad_s));
-    commands_rad_s.map(|w| w.simd_max(lo).simd_min(hi))
+    let c = |i: usize| commands_rad_s[i].simd_max(lo).simd_min(hi);
+    Vector6::new(c(0), c(1), c(2), c(3), c(4), c(5))
 }
 
 impl<T: Real> PlantKernel<T> {

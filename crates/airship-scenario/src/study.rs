@@ -342,7 +342,17 @@ impl Study {
         let end = if self.mode == QuantileMode::Exact {
             // order-independent accumulation (exact sums, sorted value stores): fold in the workers
             type Acc = (Vec<TimeSeriesStats>, Vec<(usize, Vec<RealizationSummary>)>);
-            let fresh = || -> Acc { (self.drivers.iter().map(|_| TimeSeriesStats::new(times.len(), nv, self.mode)).collect(), Vec::new()) };
+            // room for a worker's share of a chunk, so folding never reallocates the exact store
+            // (merges move its blocks)
+            let per_worker = (chunk.div_ceil(self.threads.max(1)) * lanes).min(total);
+            let fresh = || -> Acc {
+                let new = || {
+                    let mut st = TimeSeriesStats::new(times.len(), nv, self.mode);
+                    st.reserve_records(per_worker);
+                    st
+                };
+                (self.drivers.iter().map(|_| new()).collect(), Vec::new())
+            };
             run_folded(
                 0..n_batches,
                 self.threads,
@@ -366,14 +376,14 @@ impl Study {
                     }
                 },
                 |a: &mut Acc, b: Acc| {
-                    for (x, y) in a.0.iter_mut().zip(&b.0) {
-                        x.merge(y).expect("same shape");
+                    for (x, y) in a.0.iter_mut().zip(b.0) {
+                        x.merge_owned(y).expect("same shape");
                     }
                     a.1.extend(b.1);
                 },
                 |(stats, mut sums): Acc, r| {
-                    for (c, s) in controllers.iter_mut().zip(&stats) {
-                        c.stats.merge(s).expect("same shape");
+                    for (c, s) in controllers.iter_mut().zip(stats) {
+                        c.stats.merge_owned(s).expect("same shape");
                     }
                     sums.sort_by_key(|(i, _)| *i);
                     for (_, per_ctl) in sums {

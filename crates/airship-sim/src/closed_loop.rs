@@ -147,7 +147,9 @@ pub struct Sample<T: Real = f64> {
 }
 
 impl<T: Real> Sample<T> {
-    /// The sample of the realization in lane `i`.
+    /// The sample of the realization in lane `i` (inlined, so a caller that reads a few
+    /// fields extracts only those).
+    #[inline(always)]
     pub fn lane(&self, i: usize) -> Sample {
         let v = |x: &Vector3<T>| x.map(|a| lane(a, i));
         Sample {

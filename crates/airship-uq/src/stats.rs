@@ -297,9 +297,10 @@ pub struct TimeSeriesStats {
     n_vars: usize,
     moments: Vec<Moments>,
     mode: QuantileMode,
-    /// Exact mode: the folded records one after another (`exact[r * cells + c]`), so folding
-    /// and merging are appends; a cell's values are gathered when its quantiles are asked for.
-    exact: Vec<f64>,
+    /// Exact mode: the folded records one after another (`block[r * cells + c]`), in blocks, so
+    /// folding is an append and merging moves the other side's blocks; a cell's values are
+    /// gathered, block after block, when its quantiles are asked for.
+    exact: Vec<Vec<f64>>,
     sketches: Vec<Kll>,
 }
 
@@ -358,11 +359,34 @@ impl TimeSeriesStats {
         }
         for r in &good {
             match self.mode {
-                QuantileMode::Exact => self.exact.extend_from_slice(r),
+                QuantileMode::Exact => match self.exact.last_mut() {
+                    Some(b) => b.extend_from_slice(r),
+                    None => self.exact.push(r.to_vec()),
+                },
                 QuantileMode::Sketch { .. } => self.sketches.iter_mut().zip(r.iter()).for_each(|(s, &x)| s.insert(x)),
             }
         }
         folded
+    }
+
+    /// Room for `records` more folded records without reallocating (exact mode; no-op otherwise).
+    pub fn reserve_records(&mut self, records: usize) {
+        if self.mode == QuantileMode::Exact {
+            let extra = records * self.n_times * self.n_vars;
+            match self.exact.last_mut() {
+                Some(b) => b.reserve(extra),
+                None => self.exact.push(Vec::with_capacity(extra)),
+            }
+        }
+    }
+
+    /// [`TimeSeriesStats::merge`] taking `other` by value: the same result, but `other`'s
+    /// exact records are moved (their blocks appended), not copied.
+    pub fn merge_owned(&mut self, mut other: TimeSeriesStats) -> Result<(), UqError> {
+        let blocks = std::mem::take(&mut other.exact);
+        self.merge(&other)?;
+        self.exact.extend(blocks);
+        Ok(())
     }
 
     /// Merges statistics of the same shape and mode.
@@ -373,7 +397,7 @@ impl TimeSeriesStats {
         for (a, b) in self.moments.iter_mut().zip(&other.moments) {
             a.merge(b);
         }
-        self.exact.extend_from_slice(&other.exact);
+        self.exact.extend(other.exact.iter().cloned());
         for (a, b) in self.sketches.iter_mut().zip(&other.sketches) {
             a.merge(b);
         }
@@ -451,7 +475,7 @@ impl TimeSeriesStats {
                 if columns.iter().any(|c| c.len() != n) {
                     return Err(UqError::Corrupt("cells hold different numbers of values".into()));
                 }
-                st.exact = (0..n).flat_map(|r| columns.iter().map(move |c| c[r])).collect();
+                st.exact = vec![(0..n).flat_map(|r| columns.iter().map(move |c| c[r])).collect()];
             }
             QuantileMode::Sketch { .. } => {
                 for _ in 0..cells {
@@ -477,7 +501,7 @@ impl TimeSeriesStats {
         if cells == 0 {
             return Vec::new();
         }
-        self.exact.iter().skip(c).step_by(cells).copied().collect()
+        self.exact.iter().flat_map(|b| b.iter().skip(c).step_by(cells)).copied().collect()
     }
 
     /// Quantiles `ps` of cell `(t, v)`: exact (numpy linear) or from the sketch.
