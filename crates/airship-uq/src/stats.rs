@@ -606,6 +606,38 @@ mod tests {
         }
     }
 
+    /// Moving the other side's blocks (`merge_owned`) gives the bytes of copying them (`merge`)
+    /// and of pushing every record into one accumulator, reserved or not.
+    #[test]
+    fn merge_owned_equals_merge_and_one_accumulator() {
+        let rec = |r: usize| -> Vec<f64> { (0..6).map(|c| ((r * 11 + c) as f64).cos() * 2.0).collect() };
+        let bytes = |st: &TimeSeriesStats| {
+            let mut w = crate::codec::Writer::default();
+            st.encode(&mut w);
+            w.buf
+        };
+        let mut whole = TimeSeriesStats::new(3, 2, QuantileMode::Exact);
+        (0..30).for_each(|r| assert!(whole.push(&rec(r))));
+        let part = |rs: std::ops::Range<usize>, reserve: usize| {
+            let mut st = TimeSeriesStats::new(3, 2, QuantileMode::Exact);
+            st.reserve_records(reserve);
+            rs.for_each(|r| assert!(st.push(&rec(r))));
+            st
+        };
+        let mut copied = part(0..10, 0);
+        copied.merge(&part(10..30, 0)).unwrap();
+        let mut moved = TimeSeriesStats::new(3, 2, QuantileMode::Exact);
+        moved.merge_owned(part(0..10, 4)).unwrap();
+        moved.merge_owned(part(10..25, 15)).unwrap();
+        let mut tail = part(25..28, 1);
+        tail.merge_owned(part(28..30, 0)).unwrap();
+        moved.merge_owned(tail).unwrap();
+        assert_eq!(bytes(&copied), bytes(&whole));
+        assert_eq!(bytes(&moved), bytes(&whole));
+        assert_eq!(moved.values(2, 1), whole.values(2, 1));
+        assert!(moved.merge_owned(TimeSeriesStats::new(2, 2, QuantileMode::Exact)).is_err());
+    }
+
     /// A batch push equals pushing the records one by one, bit for bit, and skips the bad one.
     #[test]
     fn batch_push_equals_one_by_one() {
