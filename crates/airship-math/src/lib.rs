@@ -51,3 +51,14 @@ pub use trig::{asin, atan2};
 pub type Vec3 = nalgebra::Vector3<f64>;
 /// 3x3 matrix of `f64`.
 pub type Mat3 = nalgebra::Matrix3<f64>;
+
+/// Test inputs: Marsaglia's xorshift64 stream from a nonzero `seed` (deterministic, no crate).
+#[cfg(test)]
+pub(crate) fn xorshift(mut s: u64) -> impl FnMut() -> u64 {
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    }
+}

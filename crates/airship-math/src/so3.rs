@@ -179,11 +179,9 @@ mod product_tests {
     /// The written-out products give nalgebra's bits on scrambled inputs.
     #[test]
     fn written_out_products_equal_nalgebra_bit_for_bit() {
-        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut bits = crate::xorshift(0x9E37_79B9_7F4A_7C15u64);
         let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
+            let s = bits();
             ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 7) as i32 - 3)
         };
         for _ in 0..2000 {
@@ -211,11 +209,9 @@ mod product_tests {
     /// scrambled inputs and on inputs with exact zeros (an identity attitude, a zero rate).
     #[test]
     fn zero_skipping_products_equal_full_products() {
-        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut bits = crate::xorshift(0x2545_F491_4F6C_DD1Du64);
         let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
+            let s = bits();
             if s.is_multiple_of(5) { 0.0 } else { ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((s % 7) as i32 - 3) }
         };
         let e3 = Vec3::z();
@@ -246,11 +242,9 @@ mod product_tests {
     /// The symmetric evaluation of `D^T D` changes no bit of the projection.
     #[test]
     fn orthonormalize_has_the_bits_of_the_full_products() {
-        let mut s = 0x0123_4567_89AB_CDEFu64;
+        let mut bits = crate::xorshift(0x0123_4567_89AB_CDEFu64);
         let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
+            let s = bits();
             (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         for _ in 0..2000 {

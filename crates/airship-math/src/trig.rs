@@ -115,13 +115,7 @@ mod tests {
     }
 
     fn scrambled(n: usize) -> Vec<(f64, f64)> {
-        let mut s = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let mut next = crate::xorshift(0x9E37_79B9_7F4A_7C15u64);
         (0..n)
             .map(|i| {
                 let (u, v) = (next(), next());
