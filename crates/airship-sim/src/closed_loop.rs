@@ -349,8 +349,6 @@ pub fn run_in_wind(
     wind: Option<&mut crate::wind::WindField>,
     mut observe: impl FnMut(&Sample),
 ) -> RunReport {
-    // The Santos–Cunha law is inlined into the loop (the operations of its `update`, so the same
-    // bits, without a dynamic call per sample); the boxed controller is left as it was.
     if let Driver::Controller(c) = driver
         && let Some(sc) = c.as_santos_cunha()
     {
