@@ -2,9 +2,11 @@
 //!
 //! Exit status: 0 success, 1 run failure, 2 bad input (scenario, CSV, arguments), 130 interrupted.
 
+mod atomic;
 mod figures;
 mod output;
 mod plot;
+mod progress;
 mod report;
 mod shard;
 mod study_cmd;
@@ -63,7 +65,8 @@ enum Command {
         /// Seed (overrides uq.seed).
         #[arg(long)]
         seed: Option<u64>,
-        /// Worker threads (default: all cores). Results do not depend on it.
+        /// Worker threads (0: all cores; at most 1024; never more than the batches of work).
+        /// Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Realizations flown together in SIMD lanes, 1-8 (default 4; 1 flies each on its own).
@@ -83,6 +86,14 @@ enum Command {
         /// Continue an interrupted run from DIR/checkpoint*.shard (same arguments as the first run).
         #[arg(long)]
         resume: bool,
+        /// Write a checkpoint every this many seconds of wall time (0: only on SIGINT/SIGTERM/SIGHUP),
+        /// so a killed run (SIGKILL, a node crash) loses at most that much; `--resume` continues it.
+        #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+        checkpoint_every: f64,
+        /// Per-time quantiles: exact (every value kept, sorted) or sketch (KLL, bounded memory,
+        /// rank error about 1.3% of n). Default: exact within uq.quantile_budget_mib, else sketch.
+        #[arg(long, value_parser = ["exact", "sketch"])]
+        quantiles: Option<String>,
         /// Test hook: behave as if interrupted once this many realizations are done.
         #[arg(long, hide = true)]
         stop_after: Option<usize>,
@@ -136,6 +147,11 @@ impl From<ScenarioError> for Failure {
         Failure::Input(e.to_string())
     }
 }
+impl From<atomic::WriteError> for Failure {
+    fn from(e: atomic::WriteError) -> Self {
+        Failure::Run(e.to_string())
+    }
+}
 impl From<anyhow::Error> for Failure {
     fn from(e: anyhow::Error) -> Self {
         Failure::Run(format!("{e:#}"))
@@ -166,7 +182,22 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Simulate { scenario, out } => simulate(&cli, scenario, out),
-        Command::Uq { scenario, out, samples, seed, threads, lanes, sampler, samples_from, shard, resume, stop_after, inject_fault } => {
+        Command::Uq {
+            scenario,
+            out,
+            samples,
+            seed,
+            threads,
+            lanes,
+            sampler,
+            samples_from,
+            shard,
+            resume,
+            checkpoint_every,
+            quantiles,
+            stop_after,
+            inject_fault,
+        } => {
             study_cmd::uq(
                 &cli,
                 scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
@@ -182,6 +213,11 @@ fn main() -> ExitCode {
                     resume: *resume,
                     stop_after: *stop_after,
                     inject_faults: inject_fault.clone(),
+                    checkpoint_every_s: *checkpoint_every,
+                    quantiles: quantiles.as_deref().map(|q| match q {
+                        "exact" => airship_scenario::study::QuantileChoice::Exact,
+                        _ => airship_scenario::study::QuantileChoice::Sketch,
+                    }),
                 },
             )
         }
@@ -252,8 +288,8 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     let wall = start.elapsed().as_secs_f64();
     let mut summary = summarize(&samples, &reference, &report);
     summary.wall_time_s = wall;
-    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
-    output::write_file(&out.join("timeseries.csv"), &output::timeseries_csv(&samples))?;
+    let mut set = atomic::OutputSet::new(out)?;
+    set.add("timeseries.csv", output::timeseries_csv(&samples).as_bytes())?;
     let tmax = match &scenario.driver {
         airship_scenario::DriverSpec::SantosCunha { gains } => Some(gains.torque_max_nm),
         airship_scenario::DriverSpec::Hua { config } => Some(config.torque_max_nm),
@@ -264,10 +300,11 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     doc["scenario_sha256"] = scenario.hash().into();
     doc["version"] = LONG_VERSION.into();
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
-    output::write_file(&out.join("summary.json"), &text)?;
+    set.add("summary.json", text.as_bytes())?;
     for (name, svg) in figures::flight_figures(&samples, tmax)? {
-        output::write_file(&out.join(name), &svg)?;
+        set.add(&name, svg.as_bytes())?;
     }
+    set.commit()?;
     if cli.json {
         print!("{text}");
     } else if !cli.quiet {

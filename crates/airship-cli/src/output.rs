@@ -3,7 +3,6 @@
 
 use airship_scenario::study::{ControllerResult, STAT_VARS};
 use airship_sim::Sample;
-use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -14,11 +13,6 @@ pub fn num(x: f64) -> String {
 
 fn opt(x: Option<f64>) -> String {
     x.map(num).unwrap_or_default()
-}
-
-/// Writes `text` to `path`, naming the file in the error.
-pub fn write_file(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Header of `timeseries.csv` (spec "Output files").
@@ -148,6 +142,11 @@ pub fn read_samples_from(path: &Path) -> Result<Vec<SampleRow>, String> {
     let file = path.display().to_string();
     let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
     let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
+    for (i, h) in headers.iter().enumerate() {
+        if let Some(j) = headers.iter().take(i).position(|g| g.trim() == h.trim()) {
+            return Err(format!("{file}: column '{}' appears twice (columns {} and {}): each column must be named once", h.trim(), j + 1, i + 1));
+        }
+    }
     let find = |name: &str| headers.iter().position(|h| h.trim() == name);
     let col =
         |name: &str| find(name).ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"));

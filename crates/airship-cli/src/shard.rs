@@ -1,9 +1,13 @@
 //! Shard files: a part of a study (a contiguous range of realizations) that can be
 //! merged with the others into exactly the outputs of a single run.
 //!
-//! Layout: the magic line `AIRSHIP-SHARD-1\n`, a little-endian u64 header length, the
-//! header (JSON: the manifest, including the whole scenario), then per controller the
-//! per-realization summaries and the mergeable statistics (binary, bit-exact).
+//! Layout: the magic line `AIRSHIP-SHARD-2\n`, a little-endian u64 header length, the
+//! header (JSON: the manifest, including the whole scenario, and the realization range
+//! `start..end` it holds), then per controller the per-realization summaries and the
+//! mergeable statistics (binary, bit-exact), then a 32-byte trailer: the SHA-256 of every
+//! byte before it. A file whose checksum does not match, whose summaries do not carry exactly
+//! the indices `start..end` (in order, once per controller), or which has bytes after the
+//! trailer is refused: a damaged or edited shard never becomes a result.
 
 use airship_scenario::Scenario;
 use airship_scenario::study::{ControllerResult, RealizationSummary, StudyResult};
@@ -12,7 +16,16 @@ use airship_uq::codec::{Reader, Writer};
 use serde_json::{Value, json};
 use std::path::Path;
 
-const MAGIC: &[u8] = b"AIRSHIP-SHARD-1\n";
+const MAGIC: &[u8] = b"AIRSHIP-SHARD-2\n";
+/// The magic of the format before checksums (refused with a message saying so).
+const MAGIC_V1: &[u8] = b"AIRSHIP-SHARD-1\n";
+/// Bytes of the SHA-256 trailer.
+const DIGEST_BYTES: usize = 32;
+
+fn sha256(bytes: &[u8]) -> [u8; DIGEST_BYTES] {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).into()
+}
 
 /// What identifies a study: two shards merge only if their manifests agree.
 #[derive(Clone, Debug, PartialEq)]
@@ -42,7 +55,7 @@ pub struct Manifest {
 impl Manifest {
     fn to_json(&self) -> Value {
         json!({
-            "format": "airship-shard/1", "version": self.version, "scenario": self.scenario, "scenario_sha256": self.scenario_sha256,
+            "format": "airship-shard/2", "version": self.version, "scenario": self.scenario, "scenario_sha256": self.scenario_sha256,
             "seed": self.seed, "sampler": self.sampler, "rng": self.rng, "samples_from_sha256": self.samples_from_sha256,
             "n_total": self.n_total, "quantile_mode": self.quantile_mode, "controllers": self.controllers,
         })
@@ -151,9 +164,9 @@ pub fn write(path: &Path, manifest: &Manifest, res: &StudyResult, wall_time_s: f
         c.summaries.iter().for_each(|s| encode_summary(&mut w, s));
         c.stats.encode(&mut w);
     }
-    let tmp = path.with_extension("shard.partial");
-    std::fs::write(&tmp, &w.buf).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+    let digest = sha256(&w.buf);
+    w.bytes(&digest);
+    crate::atomic::write_file(path, &w.buf).map_err(|e| e.to_string())
 }
 
 /// A shard read back: its manifest, its results, its wall time.
@@ -170,8 +183,26 @@ pub struct Shard {
 pub fn read(path: &Path) -> Result<Shard, String> {
     let file = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-    let bad = |m: String| format!("{file}: not a valid shard file: {m}");
-    let mut r = Reader::new(&bytes);
+    decode(&bytes).map_err(|m| format!("{file}: not a valid shard file: {m}"))
+}
+
+/// Decodes the bytes of a shard file, checking the magic, the checksum and the indices.
+pub fn decode(bytes: &[u8]) -> Result<Shard, String> {
+    let bad = |m: String| m;
+    if bytes.starts_with(MAGIC_V1) {
+        return Err("format airship-shard/1 (written before shards carried checksums): rerun the shard".into());
+    }
+    if !bytes.starts_with(MAGIC) {
+        return Err(format!("bad magic, expected {:?}", String::from_utf8_lossy(MAGIC)));
+    }
+    if bytes.len() < MAGIC.len() + DIGEST_BYTES {
+        return Err(format!("truncated: {} bytes", bytes.len()));
+    }
+    let (body, trailer) = bytes.split_at(bytes.len() - DIGEST_BYTES);
+    if sha256(body)[..] != trailer[..] {
+        return Err("checksum mismatch: the file is damaged or was edited (SHA-256 of its contents differs from its trailer)".into());
+    }
+    let mut r = Reader::new(body);
     r.expect(MAGIC).map_err(|e| bad(e.to_string()))?;
     let hl = r.len(1).map_err(|e| bad(e.to_string()))?;
     let hb = r.bytes(hl).map_err(|e| bad(e.to_string()))?;
@@ -181,13 +212,29 @@ pub fn read(path: &Path) -> Result<Shard, String> {
         header["start"].as_u64().ok_or_else(|| bad("no start".into()))? as usize,
         header["end"].as_u64().ok_or_else(|| bad("no end".into()))? as usize,
     );
-    let times: Vec<f64> =
-        header["times"].as_array().ok_or_else(|| bad("no times".into()))?.iter().map(|t| t.as_f64().unwrap_or(f64::NAN)).collect();
+    if start > end || end > manifest.n_total {
+        return Err(format!("realization range {start}..{end} is not within 0..{} (n_total)", manifest.n_total));
+    }
+    let times: Vec<f64> = header["times"]
+        .as_array()
+        .ok_or_else(|| bad("no times".into()))?
+        .iter()
+        .map(|t| t.as_f64().ok_or_else(|| "a time is not a number".to_string()))
+        .collect::<Result<_, _>>()?;
     let mut controllers = Vec::new();
     for name in &manifest.controllers {
         let n = r.len(8).map_err(|e| bad(e.to_string()))?;
         let summaries = (0..n).map(|_| decode_summary(&mut r)).collect::<Result<Vec<_>, _>>().map_err(bad)?;
+        if summaries.len() != end - start {
+            return Err(format!("controller {name}: {} realization summaries for the range {start}..{end}", summaries.len()));
+        }
+        if let Some((k, s)) = summaries.iter().enumerate().find(|(k, s)| s.index != start + k) {
+            return Err(format!("controller {name}: realization {} where the range {start}..{end} has {}", s.index, start + k));
+        }
         let stats = TimeSeriesStats::decode(&mut r).map_err(|e| bad(e.to_string()))?;
+        if stats.shape().0 != times.len() {
+            return Err(format!("controller {name}: statistics over {} times, header has {}", stats.shape().0, times.len()));
+        }
         controllers.push(ControllerResult { name: name.clone(), stats, summaries });
     }
     if !r.at_end() {

@@ -1,9 +1,11 @@
 //! `airship uq`: the Monte Carlo study, its files, figures and report.
 
+use crate::atomic::OutputSet;
 use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report, shard};
 use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult, block_range};
 use airship_uq::ci::{Interval, mean_interval};
 use airship_uq::convergence::{running_rms, settled_at};
+use airship_scenario::study::QuantileChoice;
 use airship_uq::{Prior, QuantileMode, RNG_ALGORITHM, SamplerKind};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -21,6 +23,8 @@ pub struct Overrides {
     pub resume: bool,
     pub stop_after: Option<usize>,
     pub inject_faults: Vec<usize>,
+    pub checkpoint_every_s: f64,
+    pub quantiles: Option<QuantileChoice>,
 }
 
 fn var(name: &str) -> usize {
@@ -145,15 +149,15 @@ pub fn paired(res: &StudyResult) -> Vec<Value> {
         .collect()
 }
 
-fn write_controller(dir: &Path, res: &StudyResult, c: &ControllerResult) -> Result<Vec<(String, String)>, Failure> {
-    std::fs::create_dir_all(dir).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", dir.display())))?;
-    output::write_file(&dir.join("stats.csv"), &output::stats_csv(&res.times, c))?;
+/// Stages one controller's files under `prefix` (empty for the primary, `name/` for the others).
+fn write_controller(set: &mut OutputSet, prefix: &str, res: &StudyResult, c: &ControllerResult) -> Result<Vec<(String, String)>, Failure> {
+    set.add(&format!("{prefix}stats.csv"), output::stats_csv(&res.times, c).as_bytes())?;
     let (dp, da) = convergence(c);
-    output::write_file(&dir.join("convergence.csv"), &output::convergence_csv(&dp, &da))?;
-    output::write_file(&dir.join("samples.csv"), &output::samples_csv(c))?;
+    set.add(&format!("{prefix}convergence.csv"), output::convergence_csv(&dp, &da).as_bytes())?;
+    set.add(&format!("{prefix}samples.csv"), output::samples_csv(c).as_bytes())?;
     let figs = figures::study_figures(&res.times, c, &dp, &da)?;
     for (name, svg) in &figs {
-        output::write_file(&dir.join(name), svg)?;
+        set.add(&format!("{prefix}{name}"), svg.as_bytes())?;
     }
     Ok(figs)
 }
@@ -202,12 +206,66 @@ fn quantile_label(m: QuantileMode) -> String {
     }
 }
 
+/// Largest `--threads` accepted: far more than any machine's cores, small enough to be started.
+pub const MAX_THREADS: usize = 1024;
+
+/// Draws of a `--samples-from` file outside the support of the scenario's priors: one message each.
+fn outside_support(rows: &[airship_scenario::study::SampleRow], priors: &[(&str, Prior)]) -> Vec<String> {
+    let mut found = Vec::new();
+    for (i, &(t, p, w)) in rows.iter().enumerate() {
+        for (name, prior) in priors {
+            let x = match *name {
+                "temperature_k" => t,
+                "pressure_pa" => p,
+                "wind_speed_m_s" => match w {
+                    Some((s, _)) => s,
+                    None => continue,
+                },
+                _ => match w {
+                    Some((_, d)) => d,
+                    None => continue,
+                },
+            };
+            let (lo, hi) = prior.support();
+            if !(lo..=hi).contains(&x) {
+                found.push(format!("row {} (realization {i}): {name} = {x} is outside the prior's support [{lo}, {hi}]", i + 2));
+            }
+        }
+    }
+    found
+}
+
 pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure> {
     let (scenario, file) = load_scenario(arg)?;
+    if o.samples_from.is_some() {
+        for (flag, given) in [("--samples", o.samples.is_some()), ("--sampler", o.sampler.is_some())] {
+            if given {
+                return Err(Failure::Input(format!(
+                    "{flag} cannot be used with --samples-from: the file's rows are the realizations (their number and design)"
+                )));
+            }
+        }
+    }
+    if o.threads > MAX_THREADS {
+        return Err(Failure::Input(format!("--threads {}: out of range: 0 (all cores) or 1..={MAX_THREADS}", o.threads)));
+    }
+    if !(o.checkpoint_every_s.is_finite() && o.checkpoint_every_s >= 0.0) {
+        return Err(Failure::Input(format!(
+            "--checkpoint-every {}: out of range: a number of seconds >= 0 (0: only on a signal)",
+            o.checkpoint_every_s
+        )));
+    }
     let samples_from = match &o.samples_from {
         Some(p) => Some(output::read_samples_from(p).map_err(Failure::Input)?),
         None => None,
     };
+    let mut warnings = Vec::new();
+    if let (Some(rows), Some(p)) = (&samples_from, &o.samples_from) {
+        let priors = scenario.priors(&file)?;
+        for w in outside_support(rows, &priors) {
+            warnings.push(format!("{}: {w}", p.display()));
+        }
+    }
     let samples_from_sha = samples_from.as_ref().map(|l| sha256_hex(format!("{l:?}").as_bytes()));
     let sampler = o.sampler.as_deref().map(|s| match s {
         "lhs" => SamplerKind::Lhs,
@@ -222,11 +280,28 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         lanes: o.lanes,
         samples_from,
         inject_faults: o.inject_faults.clone(),
+        quantiles: o.quantiles,
     };
     let study = Study::new(&scenario, &file, &opts)?;
-    let n = study.inputs().len();
+    let n = study.len();
+    if study.sampler() == "sobol" && !n.is_power_of_two() {
+        warnings.push(format!(
+            "--sampler sobol with {n} realizations: Sobol' points are balanced only in powers of two (use {} or {})",
+            n.next_power_of_two() / 2,
+            n.next_power_of_two()
+        ));
+    }
     let shard = o.shard.as_deref().map(|s| parse_shard(s, |k| std::env::var(k).ok())).transpose().map_err(Failure::Input)?;
     let range = shard.map_or(0..n, |(i, k)| block_range(i, k, n));
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    if study.threads() > cores {
+        warnings.push(format!("--threads {}: more threads than this machine's {cores} cores; the extra ones only wait", study.threads()));
+    }
+    if !cli.quiet {
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     let manifest = shard::Manifest {
         version: LONG_VERSION.to_string(),
         scenario: serde_json::to_value(&scenario).map_err(|e| Failure::Run(e.to_string()))?,
@@ -251,12 +326,14 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         if !diff.is_empty() {
             return Err(Failure::Input(format!("{}: the checkpoint is of a different study: {}", ckpt.display(), diff.join("; "))));
         }
-        if c.result.start != range.start {
+        if c.result.start != range.start || c.result.start + c.result.completed > range.end {
             return Err(Failure::Input(format!(
-                "{}: the checkpoint starts at realization {}, this run at {}",
+                "{}: the checkpoint holds realizations {}..{}, this run covers {}..{}",
                 ckpt.display(),
                 c.result.start,
-                range.start
+                c.result.start + c.result.completed,
+                range.start,
+                range.end
             )));
         }
         prior = Some(c);
@@ -265,26 +342,51 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     let todo = range.start + done_before..range.end;
     let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     {
+        // SIGINT, SIGTERM (Slurm, Kubernetes, systemd) and SIGHUP
         let flag = interrupted.clone();
         let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
     }
     let done = std::sync::atomic::AtomicUsize::new(done_before);
-    let bar = if cli.quiet || cli.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(range.len() as u64) };
-    bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} realizations  {per_sec}  ETA {eta}").expect("template"));
-    bar.set_position(done_before as u64);
+    let bar = crate::progress::Progress::new(range.len() as u64, done_before as u64, cli.quiet || cli.json);
     let start = Instant::now();
-    let res = study.run(
+    // periodic checkpoints: the result so far (with the checkpoint's realizations before it) is
+    // written every `checkpoint_every_s` of wall time, so a killed run loses at most that much
+    let every = (o.checkpoint_every_s > 0.0).then(|| std::time::Duration::from_secs_f64(o.checkpoint_every_s));
+    let mut last_ckpt = Instant::now();
+    let mut ckpt_error: Option<String> = None;
+    let res = study.run_with_checkpoints(
         Some(todo),
         |k, _| {
             done.store(done_before + k, std::sync::atomic::Ordering::SeqCst);
-            bar.set_position((done_before + k) as u64);
+            bar.set((done_before + k) as u64);
         },
         || {
             interrupted.load(std::sync::atomic::Ordering::SeqCst)
                 || o.stop_after.is_some_and(|k| done.load(std::sync::atomic::Ordering::SeqCst) >= k)
         },
+        |partial| {
+            let Some(every) = every else { return };
+            if last_ckpt.elapsed() < every || partial.completed == partial.requested || ckpt_error.is_some() {
+                return;
+            }
+            let wall = wall_before + start.elapsed().as_secs_f64();
+            let written = match &prior {
+                Some(p) => {
+                    let mut whole = p.result.clone();
+                    whole.append(partial.clone()).and_then(|()| shard::write(&ckpt, &manifest, &whole, wall))
+                }
+                None => shard::write(&ckpt, &manifest, partial, wall),
+            };
+            if let Err(e) = written {
+                ckpt_error = Some(e);
+            }
+            last_ckpt = Instant::now();
+        },
     );
-    bar.finish_and_clear();
+    bar.finish();
+    if let Some(e) = ckpt_error {
+        eprintln!("warning: periodic checkpoint failed: {e}");
+    }
     let wall = wall_before + start.elapsed().as_secs_f64();
     let res = match prior {
         Some(mut p) => {
@@ -302,19 +404,51 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             ckpt.display()
         )));
     }
-    if ckpt.exists() {
-        let _ = std::fs::remove_file(&ckpt);
-    }
+    report_failures(cli, &res)?;
+    let meta = RunMeta {
+        file,
+        wall_time_s: wall,
+        threads: study.threads().to_string(),
+        quantiles: quantile_label(study.quantile_mode()),
+        warnings,
+    };
     if let Some((i, k)) = shard {
         let path = out.join(format!("shard-{i}-of-{k}.shard"));
         shard::write(&path, &manifest, &res, wall).map_err(Failure::Run)?;
+        if ckpt.exists() {
+            let _ = std::fs::remove_file(&ckpt);
+        }
         if !cli.quiet {
             println!("shard {i}/{k}: realizations {}..{} of {n} in {wall:.2} s -> {}", range.start, range.end, path.display());
         }
         return Ok(());
     }
-    let meta = RunMeta { file, wall_time_s: wall, threads: study.threads().to_string(), quantiles: quantile_label(study.quantile_mode()) };
-    write_outputs(cli, out, &scenario, &res, &meta)
+    write_outputs(cli, out, &scenario, &res, &meta)?;
+    if ckpt.exists() {
+        let _ = std::fs::remove_file(&ckpt);
+    }
+    Ok(())
+}
+
+/// Says on stderr how many realizations failed (and why, for the first few); an error when none
+/// of a controller's realizations completed (its statistics would be empty).
+fn report_failures(cli: &Cli, res: &StudyResult) -> Result<(), Failure> {
+    for c in &res.controllers {
+        let failed: Vec<_> = c.summaries.iter().filter(|s| !s.ok()).collect();
+        if failed.is_empty() {
+            continue;
+        }
+        let examples: Vec<String> = failed.iter().take(3).map(|s| format!("realization {}: {}", s.index, s.status)).collect();
+        let more = if failed.len() > 3 { format!("; and {} more (see samples.csv)", failed.len() - 3) } else { String::new() };
+        let msg = format!("{}: {} of {} realizations failed ({}{more})", c.name, failed.len(), c.summaries.len(), examples.join("; "));
+        if failed.len() == c.summaries.len() {
+            return Err(Failure::Run(format!("no realization completed: {msg}; nothing written")));
+        }
+        if !cli.quiet {
+            eprintln!("warning: {msg}");
+        }
+    }
+    Ok(())
 }
 
 /// How a result was obtained, for summary.json and the report.
@@ -323,6 +457,8 @@ pub struct RunMeta {
     pub wall_time_s: f64,
     pub threads: String,
     pub quantiles: String,
+    /// Warnings given on stderr, kept in summary.json.
+    pub warnings: Vec<String>,
 }
 
 /// Writes every output of a study (a single run or merged shards) and prints the headline.
@@ -333,10 +469,10 @@ pub fn write_outputs(
     res: &StudyResult,
     meta: &RunMeta,
 ) -> Result<(), Failure> {
-    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
-    let mut figs = write_controller(out, res, &res.controllers[0])?;
+    let mut set = OutputSet::new(out)?;
+    let mut figs = write_controller(&mut set, "", res, &res.controllers[0])?;
     for c in &res.controllers[1..] {
-        write_controller(&out.join(&c.name), res, c)?;
+        write_controller(&mut set, &format!("{}/", c.name), res, c)?;
     }
     let priors = scenario.priors(&meta.file)?;
     let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, &priors).filter(|_| res.sampler != "file");
@@ -364,15 +500,17 @@ pub fn write_outputs(
         "failures": failures,
         "threads": meta.threads,
         "quantiles": meta.quantiles,
+        "warnings": meta.warnings,
         "wall_time_s": meta.wall_time_s,
         "lift_t0_mean_closed_form_n": closed,
         "controllers": headlines,
         "paired_differences": paired(res),
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
-    output::write_file(&out.join("summary.json"), &text)?;
+    set.add("summary.json", text.as_bytes())?;
     figs.sort();
-    output::write_file(&out.join("report.html"), &report::study_report(scenario, &doc, &figs))?;
+    set.add("report.html", report::study_report(scenario, &doc, &figs).as_bytes())?;
+    set.commit()?;
     if cli.json {
         print!("{text}");
     } else if !cli.quiet {
@@ -424,6 +562,7 @@ pub fn merge(cli: &Cli, paths: &[PathBuf], out: &Path) -> Result<(), Failure> {
         wall_time_s: wall,
         threads: "sharded".into(),
         quantiles: first.quantile_mode.clone(),
+        warnings: Vec::new(),
     };
     write_outputs(cli, out, &scenario, &res, &meta)
 }

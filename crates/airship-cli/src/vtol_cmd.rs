@@ -1,6 +1,6 @@
 //! `airship simulate` for a VTOL scenario (Hua et al. 2009, sec. 5).
 
-use crate::output::{TIMESERIES_HEADER, num, write_file};
+use crate::output::{TIMESERIES_HEADER, num};
 use crate::plot::{GREY, PALETTE, Panel, Series, figure};
 use crate::{Cli, Failure, LONG_VERSION};
 use airship_scenario::VtolScenario;
@@ -129,9 +129,9 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
     let start = Instant::now();
     let rep = run_vtol(&plant, &s.controller, &s.reference, &s.wind, &cfg, s.initial_state(), |x| samples.push(*x));
     let wall = start.elapsed().as_secs_f64();
-    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
-    write_file(&out.join("timeseries.csv"), &timeseries(&samples))?;
-    write_file(&out.join("hua.csv"), &extras(&samples))?;
+    let mut set = crate::atomic::OutputSet::new(out)?;
+    set.add("timeseries.csv", timeseries(&samples).as_bytes())?;
+    set.add("hua.csv", extras(&samples).as_bytes())?;
     let t: Vec<f64> = samples.iter().map(|x| x.t_s).collect();
     let col = |f: &dyn Fn(&VtolSample) -> f64| t.iter().copied().zip(samples.iter().map(f)).collect::<Vec<_>>();
     let axes = ["x", "y", "z"];
@@ -172,7 +172,7 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
     figs.push(("fig_hua_gamma_e.svg", figure("Real and estimated apparent acceleration (Hua et al. Fig. 6)", "t [s]", &ge)?));
     figs.push(("fig_hua_trajectory3d.svg", spiral_svg(&samples)?));
     for (n, svg) in &figs {
-        write_file(&out.join(n), svg)?;
+        set.add(n, svg.as_bytes())?;
     }
     let err: Vec<f64> = samples.iter().map(|x| (x.position_i - x.reference_i).norm()).collect();
     let half = err.len() / 2;
@@ -187,7 +187,8 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
         "steps": rep.steps, "wall_time_s": wall,
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
-    write_file(&out.join("summary.json"), &text)?;
+    set.add("summary.json", text.as_bytes())?;
+    set.commit()?;
     if cli.json {
         print!("{text}");
     } else if !cli.quiet {

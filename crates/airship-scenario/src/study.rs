@@ -169,6 +169,15 @@ pub fn block_range(i: usize, k: usize, n: usize) -> std::ops::Range<usize> {
 /// One realization given by hand: `(temperature_k, pressure_pa, Some((wind speed m/s, wind direction deg)))`.
 pub type SampleRow = (f64, f64, Option<(f64, f64)>);
 
+/// The user's choice of quantile method (`--quantiles`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QuantileChoice {
+    /// Keep every value: exact order statistics, whatever the memory.
+    Exact,
+    /// A KLL sketch per cell (bounded memory, rank error about 1.3% of n).
+    Sketch,
+}
+
 /// How to run a study (command-line overrides of the scenario's `uq` block).
 #[derive(Clone, Debug, Default)]
 pub struct StudyOptions {
@@ -186,15 +195,64 @@ pub struct StudyOptions {
     /// Realizations per SIMD batch, 1..=8 (default [`airship_sim::preferred_lanes`]). Results
     /// do not depend on it; 1 flies every realization on its own (the scalar path).
     pub lanes: Option<usize>,
+    /// How per-time quantiles are kept (default: exact within `uq.quantile_budget_mib`, else a sketch).
+    pub quantiles: Option<QuantileChoice>,
     /// Test hook: these realization indices get a NaN initial velocity, so they diverge
     /// (to check that a failed realization is isolated). Not for production use.
     pub inject_faults: Vec<usize>,
 }
 
+/// Largest number of realizations of a study (2^48): far beyond what can be flown, small enough
+/// that every count and index derived from it fits.
+pub const MAX_SAMPLES: usize = 1 << 48;
+
+/// Where the realizations' inputs come from.
+enum InputSource {
+    /// Drawn from the design and the priors; the rest from `base` (temperature K, pressure Pa,
+    /// (wind speed m/s, wind direction deg)).
+    Design { design: Design, priors: crate::spec::Priors, base: (f64, f64, (f64, f64)) },
+    /// Given rows; the wind, when a row has none, from `wind_nominal`.
+    List { rows: Vec<SampleRow>, wind_nominal: (f64, f64) },
+}
+
+impl InputSource {
+    fn len(&self) -> usize {
+        match self {
+            InputSource::Design { design, .. } => design.len(),
+            InputSource::List { rows, .. } => rows.len(),
+        }
+    }
+    fn input(&self, index: usize) -> RealizationInput {
+        match self {
+            InputSource::List { rows, wind_nominal } => {
+                let (t, p, w) = rows[index];
+                let (wind_speed_m_s, wind_direction_deg) = w.unwrap_or(*wind_nominal);
+                RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s, wind_direction_deg }
+            }
+            InputSource::Design { design, priors, base } => {
+                let mut u = [0.0; 4];
+                let u = &mut u[..priors.len()];
+                design.point(index, u);
+                let (mut t, mut p, (mut ws, mut wd)) = *base;
+                for ((name, prior), &ui) in priors.iter().zip(u.iter()) {
+                    let x = prior.inverse_cdf(ui);
+                    match *name {
+                        "temperature_k" => t = x,
+                        "pressure_pa" => p = x,
+                        "wind_speed_m_s" => ws = x,
+                        _ => wd = x,
+                    }
+                }
+                RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s: ws, wind_direction_deg: wd }
+            }
+        }
+    }
+}
+
 /// A study ready to run: the scenario, its realization inputs, its drivers.
 pub struct Study {
     scenario: Scenario,
-    inputs: Vec<RealizationInput>,
+    inputs: InputSource,
     drivers: Vec<(String, DriverSpec)>,
     sampler: String,
     seed: u64,
@@ -211,45 +269,22 @@ impl Study {
         let uq = scenario.uq.as_ref().ok_or_else(|| ScenarioError::invalid(file, "uq", "null", "a uq block is needed for a study"))?;
         let priors = scenario.priors(file)?;
         let seed = opts.seed.unwrap_or(uq.seed);
-        let (inputs, sampler): (Vec<RealizationInput>, String) = if let Some(list) = &opts.samples_from {
-            let (ws, wd) = scenario.wind.as_ref().map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
-            let inputs = list
-                .iter()
-                .enumerate()
-                .map(|(index, &(t, p, w))| {
-                    let (wind_speed_m_s, wind_direction_deg) = w.unwrap_or((ws, wd));
-                    RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s, wind_direction_deg }
-                })
-                .collect();
-            (inputs, "file".to_string())
+        let wind_nominal = scenario.wind.as_ref().map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
+        let (inputs, sampler) = if let Some(list) = &opts.samples_from {
+            if list.is_empty() {
+                return Err(ScenarioError::invalid(file, "--samples-from", 0, "at least one realization"));
+            }
+            (InputSource::List { rows: list.clone(), wind_nominal }, "file".to_string())
         } else {
             let n = opts.samples.unwrap_or(uq.samples);
-            if n == 0 {
-                return Err(ScenarioError::invalid(file, "--samples", 0, "an integer >= 1"));
+            if !(1..=MAX_SAMPLES).contains(&n) {
+                return Err(ScenarioError::invalid(file, "--samples", n, format!("an integer in 1..={MAX_SAMPLES} (2^48)")));
             }
             let kind = opts.sampler.unwrap_or(uq.sampler);
             let design = Design::try_new(kind, seed, n, priors.len())
                 .map_err(|e| ScenarioError::invalid(file, "uq.sampler", kind.name(), e.to_string()))?;
-            let mut u = vec![0.0; priors.len()];
-            let inputs = (0..n)
-                .map(|index| {
-                    design.point(index, &mut u);
-                    let mut t = scenario.atmosphere.temperature_k;
-                    let mut p = scenario.atmosphere.pressure_pa;
-                    let (mut ws, mut wd) = scenario.wind.as_ref().map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
-                    for ((name, prior), &ui) in priors.iter().zip(&u) {
-                        let x = prior.inverse_cdf(ui);
-                        match *name {
-                            "temperature_k" => t = x,
-                            "pressure_pa" => p = x,
-                            "wind_speed_m_s" => ws = x,
-                            _ => wd = x,
-                        }
-                    }
-                    RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s: ws, wind_direction_deg: wd }
-                })
-                .collect();
-            (inputs, kind.name().to_string())
+            let base = (scenario.atmosphere.temperature_k, scenario.atmosphere.pressure_pa, wind_nominal);
+            (InputSource::Design { design, priors: priors.clone(), base }, kind.name().to_string())
         };
         let mut drivers = vec![(driver_name(&scenario.driver), scenario.driver.clone())];
         for d in &uq.compare {
@@ -262,11 +297,18 @@ impl Study {
         }
         let cfg = scenario.sim_config().expect("validated");
         let cells = cfg.n_samples() * STAT_VARS.len();
-        let mode = QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib << 20);
+        let mode = match opts.quantiles {
+            Some(QuantileChoice::Exact) => QuantileMode::Exact,
+            Some(QuantileChoice::Sketch) => QuantileMode::Sketch { k: airship_uq::stats::DEFAULT_SKETCH_K },
+            None => QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib.saturating_mul(1 << 20)),
+        };
         if let Some(l) = opts.lanes.filter(|l| !(1..=MAX_LANES).contains(l)) {
             return Err(ScenarioError::invalid(file, "--lanes", l, "an integer in 1..=8"));
         }
         let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
+        // never more workers than batches of work
+        let lanes = opts.lanes.unwrap_or_else(airship_sim::preferred_lanes);
+        let threads = threads.clamp(1, inputs.len().div_ceil(lanes).max(1));
         Ok(Study {
             scenario: scenario.clone(),
             inputs,
@@ -276,14 +318,28 @@ impl Study {
             mode,
             chunk: uq.chunk,
             threads,
-            lanes: opts.lanes.unwrap_or_else(airship_sim::preferred_lanes),
+            lanes,
             faults: opts.inject_faults.clone(),
         })
     }
 
-    /// The realization inputs, in index order.
-    pub fn inputs(&self) -> &[RealizationInput] {
-        &self.inputs
+    /// Every realization's inputs, in index order (computed: O(n) memory; a run never holds
+    /// them all, see [`Study::input`]).
+    pub fn inputs(&self) -> Vec<RealizationInput> {
+        (0..self.len()).map(|i| self.input(i)).collect()
+    }
+    /// Realization `i`'s inputs: a function of `(seed, i)` (or row `i` of the given list),
+    /// drawn when it is flown, so a shard's memory does not grow with the study's size.
+    pub fn input(&self, index: usize) -> RealizationInput {
+        self.inputs.input(index)
+    }
+    /// Number of realizations in the whole study.
+    pub fn len(&self) -> usize {
+        self.inputs.len()
+    }
+    /// True if the study has no realizations (never: construction refuses it).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
     /// The scenario.
     pub fn scenario(&self) -> &Scenario {
@@ -313,7 +369,20 @@ impl Study {
     /// Runs realizations `range` (all if `None`); `progress(done, total)` is called in
     /// index order; `stop()` is polled between batches.
     pub fn run(&self, range: Option<std::ops::Range<usize>>, progress: impl Fn(usize, usize), stop: impl Fn() -> bool) -> StudyResult {
-        let range = range.unwrap_or(0..self.inputs.len());
+        self.run_with_checkpoints(range, progress, stop, |_| {})
+    }
+
+    /// [`Study::run`], handing the result so far to `checkpoint` after every chunk (in index
+    /// order: the realizations `start..start + completed` it holds are exactly those a run
+    /// stopped there would hold), so the caller can save progress that survives a crash.
+    pub fn run_with_checkpoints(
+        &self,
+        range: Option<std::ops::Range<usize>>,
+        progress: impl Fn(usize, usize),
+        stop: impl Fn() -> bool,
+        mut checkpoint: impl FnMut(&StudyResult),
+    ) -> StudyResult {
+        let range = range.unwrap_or(0..self.len());
         let cfg = self.scenario.sim_config().expect("validated");
         let times: Vec<f64> = (0..cfg.n_samples()).map(|i| cfg.sample_time_s(i)).collect();
         let nv = STAT_VARS.len();
@@ -328,12 +397,27 @@ impl Study {
             .collect();
         let total = range.len();
         let first = range.start;
+        // lends the statistics so far to `checkpoint` as a result of `done` realizations
+        let hand_over = |controllers: &mut Vec<ControllerResult>, done: usize, checkpoint: &mut dyn FnMut(&StudyResult)| {
+            let partial = StudyResult {
+                times: times.clone(),
+                controllers: std::mem::take(controllers),
+                sampler: self.sampler.clone(),
+                seed: self.seed,
+                start: first,
+                completed: done,
+                requested: total,
+                n_total: self.len(),
+            };
+            checkpoint(&partial);
+            *controllers = partial.controllers;
+        };
         // work items are batches of up to `lanes` consecutive realizations (flown in SIMD lanes)
         let lanes = self.lanes;
         let batch = |b: usize| first + b * lanes..(first + (b + 1) * lanes).min(range.end);
         let n_batches = total.div_ceil(lanes);
         let chunk = self.chunk.div_ceil(lanes).max(1);
-        let batch_inputs = |b: usize| &self.inputs[batch(b)];
+        let batch_inputs = |b: usize| batch(b).map(|i| self.input(i)).collect::<Vec<_>>();
         let push = |stats: &mut TimeSeriesStats, summary: &mut RealizationSummary, record: &[f64]| {
             if summary.ok() && !stats.push(record) {
                 summary.status = REJECTED.into();
@@ -360,7 +444,7 @@ impl Study {
                 fresh,
                 |acc: &mut Acc, b| {
                     // the batch's records folded together, controller by controller (one pass over the cells)
-                    let mut flown = self.realize_batch(batch_inputs(b));
+                    let mut flown = self.realize_batch(&batch_inputs(b));
                     for (d, st) in acc.0.iter_mut().enumerate() {
                         let ok: Vec<usize> = (0..flown.len()).filter(|&j| flown[j][d].0.ok()).collect();
                         let records: Vec<&[f64]> = ok.iter().map(|&j| flown[j][d].1.as_slice()).collect();
@@ -391,7 +475,9 @@ impl Study {
                             c.summaries.push(s);
                         }
                     }
-                    progress(batch(r.end - 1).end - first, total);
+                    let done = batch(r.end - 1).end - first;
+                    progress(done, total);
+                    hand_over(&mut controllers, done, &mut checkpoint);
                 },
                 stop,
             )
@@ -401,7 +487,7 @@ impl Study {
                 0..n_batches,
                 self.threads,
                 chunk,
-                |b| self.realize_batch(batch_inputs(b)),
+                |b| self.realize_batch(&batch_inputs(b)),
                 |b, per_batch| {
                     for per_ctl in per_batch {
                         for (c, (mut summary, record)) in controllers.iter_mut().zip(per_ctl) {
@@ -409,7 +495,11 @@ impl Study {
                             c.summaries.push(summary);
                         }
                     }
-                    progress(batch(b).end - first, total);
+                    let done = batch(b).end - first;
+                    progress(done, total);
+                    if (b + 1) % chunk == 0 || b + 1 == n_batches {
+                        hand_over(&mut controllers, done, &mut checkpoint);
+                    }
                 },
                 stop,
             )
@@ -424,7 +514,7 @@ impl Study {
             start: first,
             completed: end - first,
             requested: total,
-            n_total: self.inputs.len(),
+            n_total: self.len(),
         }
     }
 

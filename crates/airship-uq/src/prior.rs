@@ -117,6 +117,14 @@ impl Prior {
         }
     }
 
+    /// The support `[lo, hi]` (the whole real line for a normal prior).
+    pub fn support(&self) -> (f64, f64) {
+        match *self {
+            Prior::Uniform { lo, hi } | Prior::TruncatedExponential { lo, hi, .. } => (lo, hi),
+            Prior::Normal { .. } => (f64::NEG_INFINITY, f64::INFINITY),
+        }
+    }
+
     /// The distribution's mean.
     pub fn mean(&self) -> f64 {
         match *self {

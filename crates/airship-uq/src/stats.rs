@@ -254,6 +254,9 @@ impl Moments {
     }
 }
 
+/// The KLL sketch's size parameter when a sketch is used (rank error about 1.65 / k * 200% of n, 1.3% at 256).
+pub const DEFAULT_SKETCH_K: usize = 256;
+
 /// How per-time quantiles are kept.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum QuantileMode {
@@ -272,7 +275,7 @@ impl QuantileMode {
         if n_cells.saturating_mul(n_realizations).saturating_mul(8) <= budget_bytes {
             QuantileMode::Exact
         } else {
-            QuantileMode::Sketch { k: 256 }
+            QuantileMode::Sketch { k: DEFAULT_SKETCH_K }
         }
     }
 }

@@ -1,0 +1,128 @@
+//! Outputs that appear complete or not at all.
+//!
+//! A single file is written to a temporary sibling, flushed to disk (`fsync`) and renamed over
+//! its final name ([`write_file`]). A run's set of outputs ([`OutputSet`]) is first written in
+//! full into a staging directory inside `--out`; only when every file is on disk are they
+//! renamed into place, followed by `outputs.sha256` (the `sha256sum -c` listing of the set).
+//! A run that fails while writing (a full disk, a signal) removes its staging directory and
+//! leaves whatever `--out` held before untouched. Renames within one file system do not need
+//! free space, so once staging has succeeded the commit does not fail for lack of disk.
+
+use sha2::Digest;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A write that failed, naming the file.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: cannot write: {source}", path.display())]
+pub struct WriteError {
+    /// The file (or directory) that could not be written.
+    pub path: PathBuf,
+    /// Why.
+    pub source: std::io::Error,
+}
+
+fn err(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
+    move |source| WriteError { path: path.to_path_buf(), source }
+}
+
+/// Writes `bytes` to `path` and flushes them to disk (no rename).
+fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let mut f = std::fs::File::create(path).map_err(err(path))?;
+    f.write_all(bytes).map_err(err(path))?;
+    f.sync_all().map_err(err(path))
+}
+
+/// Flushes a directory's entries (renames into it) to disk; best effort where unsupported.
+fn sync_dir(dir: &Path) {
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary sibling, fsync, rename.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    if let Err(e) = write_synced(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(WriteError { path: path.to_path_buf(), source: e.source });
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        WriteError { path: path.to_path_buf(), source: e }
+    })?;
+    if let Some(dir) = path.parent() {
+        sync_dir(dir);
+    }
+    Ok(())
+}
+
+/// The name of the checksum listing a committed [`OutputSet`] leaves in its directory.
+pub const LISTING: &str = "outputs.sha256";
+
+/// A set of output files staged together and committed all at once.
+pub struct OutputSet {
+    out: PathBuf,
+    staging: PathBuf,
+    files: Vec<(PathBuf, String)>,
+    committed: bool,
+}
+
+impl OutputSet {
+    /// Starts a set of outputs for directory `out` (created if needed).
+    pub fn new(out: &Path) -> Result<OutputSet, WriteError> {
+        std::fs::create_dir_all(out).map_err(err(out))?;
+        let staging = out.join(format!(".airship-staging-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&staging);
+        std::fs::create_dir_all(&staging).map_err(err(&staging))?;
+        Ok(OutputSet { out: out.to_path_buf(), staging, files: Vec::new(), committed: false })
+    }
+
+
+    /// Stages `rel` (a path relative to `out`, e.g. `stats.csv` or `hua/stats.csv`).
+    pub fn add(&mut self, rel: &str, bytes: &[u8]) -> Result<(), WriteError> {
+        let staged = self.staging.join(rel);
+        if let Some(dir) = staged.parent() {
+            std::fs::create_dir_all(dir).map_err(err(dir))?;
+        }
+        write_synced(&staged, bytes).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
+        let digest: String = sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect();
+        self.files.push((PathBuf::from(rel), digest));
+        Ok(())
+    }
+
+    /// Moves every staged file into place, then writes the checksum listing.
+    pub fn commit(mut self) -> Result<(), WriteError> {
+        let mut listing = String::new();
+        for (rel, digest) in &self.files {
+            listing.push_str(&format!("{digest}  {}\n", rel.display()));
+        }
+        let staged_listing = self.staging.join(LISTING);
+        write_synced(&staged_listing, listing.as_bytes())?;
+        // the old listing goes first: a crash during the renames leaves no listing that vouches
+        // for a mixture
+        let _ = std::fs::remove_file(self.out.join(LISTING));
+        for (rel, _) in &self.files {
+            let to = self.out.join(rel);
+            if let Some(dir) = to.parent() {
+                std::fs::create_dir_all(dir).map_err(err(dir))?;
+            }
+            std::fs::rename(self.staging.join(rel), &to).map_err(err(&to))?;
+        }
+        let to = self.out.join(LISTING);
+        std::fs::rename(&staged_listing, &to).map_err(err(&to))?;
+        sync_dir(&self.out);
+        self.committed = true;
+        let _ = std::fs::remove_dir_all(&self.staging);
+        Ok(())
+    }
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}
