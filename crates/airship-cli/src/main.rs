@@ -2,6 +2,15 @@
 //!
 //! Exit status: 0 success, 1 run failure, 2 bad input (scenario, CSV, arguments), 130 interrupted.
 
+/// Appends a line to what the command prints on stdout (written once, at the end, by [`flush_stdout`]).
+macro_rules! outln {
+    ($($t:tt)*) => { $crate::stdout_push(format!($($t)*) + "\n") };
+}
+/// Appends text to what the command prints on stdout.
+macro_rules! out {
+    ($($t:tt)*) => { $crate::stdout_push(format!($($t)*)) };
+}
+
 mod atomic;
 mod figures;
 mod output;
@@ -132,6 +141,30 @@ enum Command {
     Schema,
 }
 
+static STDOUT: std::sync::Mutex<String> = std::sync::Mutex::new(String::new());
+
+/// Queues `text` for stdout.
+pub fn stdout_push(text: String) {
+    STDOUT.lock().unwrap_or_else(|e| e.into_inner()).push_str(&text);
+}
+
+/// Writes what was queued for stdout. A reader that went away (`| head`) ends the command
+/// quietly with the status of a SIGPIPE (141), as `ls | head` does; any other failure (a full
+/// device) is an error (exit 1).
+fn flush_stdout() -> Result<(), ExitCode> {
+    use std::io::Write as _;
+    let text = std::mem::take(&mut *STDOUT.lock().unwrap_or_else(|e| e.into_inner()));
+    let mut stdout = std::io::stdout().lock();
+    match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ExitCode::from(141)),
+        Err(e) => {
+            eprintln!("error: cannot write to stdout: {e}");
+            Err(ExitCode::from(1))
+        }
+    }
+}
+
 /// A failure with its exit status.
 pub enum Failure {
     /// Bad input: exit 2.
@@ -179,7 +212,18 @@ pub fn load_scenario(arg: &str) -> Result<(Scenario, String), Failure> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            let _ = e.print();
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            // --help, --version: to stdout, with the same care as any output
+            stdout_push(e.render().to_string());
+            return flush_stdout().err().unwrap_or(ExitCode::SUCCESS);
+        }
+    };
     let result = match &cli.command {
         Command::Simulate { scenario, out } => simulate(&cli, scenario, out),
         Command::Uq {
@@ -233,16 +277,16 @@ fn main() -> ExitCode {
                 let first = desc.split([':', ';']).next().unwrap_or("").trim_end_matches('.');
                 let short: String =
                     if first.chars().count() > 90 { first.chars().take(89).chain(['…']).collect() } else { first.to_string() };
-                println!("{name:<22} {short}");
+                outln!("{name:<22} {short}");
             }
             Ok(())
         }
-        Command::Show { name } => builtin::text(name).map(|t| print!("{t}")).map_err(Failure::from),
+        Command::Show { name } => builtin::text(name).map(|t| out!("{t}")).map_err(Failure::from),
         Command::Validate { files } => {
             let mut bad = Vec::new();
             for f in files {
                 match load_any(f) {
-                    Ok(_) if !cli.quiet => println!("{f}: ok"),
+                    Ok(_) if !cli.quiet => outln!("{f}: ok"),
                     Ok(_) => {}
                     Err(Failure::Input(m) | Failure::Run(m) | Failure::Interrupted(m)) => bad.push(m),
                 }
@@ -250,12 +294,13 @@ fn main() -> ExitCode {
             if bad.is_empty() { Ok(()) } else { Err(Failure::Input(bad.join("\n"))) }
         }
         Command::Schema => {
-            print!("{}", airship_scenario::spec::schema_json());
+            out!("{}", airship_scenario::spec::schema_json());
             Ok(())
         }
     };
+    let flushed = flush_stdout();
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => flushed.err().unwrap_or(ExitCode::SUCCESS),
         Err(Failure::Input(m)) => {
             eprintln!("error: {m}");
             ExitCode::from(2)
@@ -306,20 +351,20 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     }
     set.commit()?;
     if cli.json {
-        print!("{text}");
+        out!("{text}");
     } else if !cli.quiet {
-        println!("{}: {} ({} steps in {:.3} s)", scenario.name, summary.outcome, summary.steps, wall);
+        outln!("{}: {} ({} steps in {:.3} s)", scenario.name, summary.outcome, summary.steps, wall);
         for r in &summary.ramps {
             let settle = r.settling_time_5cm_s.map_or("not settled".to_string(), |t| format!("{t:.2} s"));
-            println!(
+            outln!(
                 "  ramp {}: {:>5.1}-{:>5.1} s  error at ramp end {:.3} m  overshoot {:.3} m  5 cm settling {settle}",
                 r.axis, r.t_start_s, r.t_end_s, r.ramp_error_m, r.overshoot_m
             );
         }
         if let (Some(lo), Some(hi)) = (summary.thrust_cmd_min_n, summary.thrust_cmd_max_n) {
-            println!("  thrust command {lo:.3}..{hi:.3} N, max inclination {:.3} deg", summary.max_inclination_deg);
+            outln!("  thrust command {lo:.3}..{hi:.3} N, max inclination {:.3} deg", summary.max_inclination_deg);
         }
-        println!("  outputs in {}", out.display());
+        outln!("  outputs in {}", out.display());
     }
     match report.outcome {
         airship_sim::RunOutcome::Completed => Ok(()),

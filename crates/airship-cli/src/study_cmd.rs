@@ -419,7 +419,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             let _ = std::fs::remove_file(&ckpt);
         }
         if !cli.quiet {
-            println!("shard {i}/{k}: realizations {}..{} of {n} in {wall:.2} s -> {}", range.start, range.end, path.display());
+            outln!("shard {i}/{k}: realizations {}..{} of {n} in {wall:.2} s -> {}", range.start, range.end, path.display());
         }
         return Ok(());
     }
@@ -512,7 +512,7 @@ pub fn write_outputs(
     set.add("report.html", report::study_report(scenario, &doc, &figs).as_bytes())?;
     set.commit()?;
     if cli.json {
-        print!("{text}");
+        out!("{text}");
     } else if !cli.quiet {
         print_headline(&doc, out);
     }
@@ -570,7 +570,7 @@ pub fn merge(cli: &Cli, paths: &[PathBuf], out: &Path) -> Result<(), Failure> {
 fn print_headline(doc: &Value, out: &Path) {
     let c = &doc["controllers"][0];
     let f = |v: &Value| v.as_f64().map_or("-".into(), |x| format!("{x:.4}"));
-    println!(
+    outln!(
         "{} — {} realizations ({} failed), sampler {}, seed {}, {:.2} s on {} threads",
         doc["scenario"].as_str().unwrap_or(""),
         doc["completed"],
@@ -580,19 +580,19 @@ fn print_headline(doc: &Value, out: &Path) {
         doc["wall_time_s"].as_f64().unwrap_or(0.0),
         doc["threads"].as_str().unwrap_or("")
     );
-    println!(
+    outln!(
         "  position spread (max over t of max-min):  x {} m   y {} m   z {} m",
         f(&c["position_envelope_max_m"][0]),
         f(&c["position_envelope_max_m"][1]),
         f(&c["position_envelope_max_m"][2])
     );
-    println!(
+    outln!(
         "  attitude error spread (max-min):          roll {} deg   pitch {} deg   yaw {} deg",
         f(&c["attitude_error_envelope_max_deg"][0]),
         f(&c["attitude_error_envelope_max_deg"][1]),
         f(&c["attitude_error_envelope_max_deg"][2])
     );
-    println!(
+    outln!(
         "  thrust command range {}..{} N, spread {} N; lift spread {} N",
         f(&c["thrust_cmd_range_n"][0]),
         f(&c["thrust_cmd_range_n"][1]),
@@ -600,7 +600,7 @@ fn print_headline(doc: &Value, out: &Path) {
         f(&c["lift_envelope_n"])
     );
     if let Some(l) = c["lift_t0_mean_n"].as_object() {
-        println!(
+        outln!(
             "  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N",
             f(&l["estimate"]),
             f(&l["ci_lo"]),
@@ -608,12 +608,12 @@ fn print_headline(doc: &Value, out: &Path) {
             f(&doc["lift_t0_mean_closed_form_n"])
         );
     }
-    println!(
+    outln!(
         "  convergence: delta_p {} , delta_a {}; within 1% of final from n = {} / {}",
         f(&c["delta_p_final"]),
         f(&c["delta_a_final"]),
         c["converged_within_1pct_at_n"]["delta_p"],
         c["converged_within_1pct_at_n"]["delta_a"]
     );
-    println!("  outputs in {} (report.html, stats.csv, convergence.csv, samples.csv, summary.json, fig*.svg)", out.display());
+    outln!("  outputs in {} (report.html, stats.csv, convergence.csv, samples.csv, summary.json, fig*.svg)", out.display());
 }

@@ -190,9 +190,9 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
     set.add("summary.json", text.as_bytes())?;
     set.commit()?;
     if cli.json {
-        print!("{text}");
+        out!("{text}");
     } else if !cli.quiet {
-        println!(
+        outln!(
             "{}: {} ({} steps in {wall:.3} s); position error {:.3} m -> {:.4} m; max over the second half {:.4} m; thrust saturated {:.2}% of the time",
             s.name,
             doc["outcome"].as_str().unwrap_or(""),
@@ -202,7 +202,7 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
             doc["max_position_error_second_half_m"].as_f64().unwrap_or(0.0),
             100.0 * doc["thrust_saturation_fraction"].as_f64().unwrap_or(0.0)
         );
-        println!("  outputs in {}", out.display());
+        outln!("  outputs in {}", out.display());
     }
     match rep.outcome {
         RunOutcome::Completed => Ok(()),

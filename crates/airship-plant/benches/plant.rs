@@ -29,8 +29,8 @@ fn benches(c: &mut Criterion) {
         .collect();
     let refs: Vec<&AirshipModel> = models.iter().collect();
     let k4 = PlantKernel::<F64x4>::gather(&refs).unwrap();
-    let x4 = AirshipState::<F64x4>::gather(&[x; 4]);
-    let cmd4 = AirshipState::<F64x4>::gather(&[AirshipState { rotor_speeds_rad_s: cmd, ..x }; 4]).rotor_speeds_rad_s;
+    let x4 = AirshipState::<F64x4>::try_gather(&[x; 4]).unwrap();
+    let cmd4 = AirshipState::<F64x4>::try_gather(&[AirshipState { rotor_speeds_rad_s: cmd, ..x }; 4]).unwrap().rotor_speeds_rad_s;
     c.bench_function("plant/derivative_lanes4", |b| b.iter(|| k4.derivative_clamped(black_box(&x4), black_box(&cmd4))));
     c.bench_function("plant/rk4_step_lanes4_steps4", |b| {
         b.iter(|| rk4_step(black_box(&x4), 0.0, 1e-3, |_, s| k4.derivative_clamped(s, &cmd4)))

@@ -81,16 +81,20 @@ impl AirshipState {
 }
 
 impl<T: Real> AirshipState<T> {
-    /// Lanes `0..n` packed from `states` (lane `i` from `states[i.min(len - 1)]`).
-    pub fn gather(states: &[AirshipState]) -> Self {
+    /// Lanes `0..n` packed from `states` (lane `i` from `states[i.min(len - 1)]`), or `None`
+    /// unless `1 <= states.len() <= T::LANES`.
+    pub fn try_gather(states: &[AirshipState]) -> Option<Self> {
+        if states.is_empty() || states.len() > T::LANES {
+            return None;
+        }
         let at = |i: usize| &states[i.min(states.len() - 1)];
-        AirshipState {
+        Some(AirshipState {
             position_g: Vector3::from_fn(|r, _| lanes_from_fn(|i| at(i).position_g[r])),
             velocity_g: Vector3::from_fn(|r, _| lanes_from_fn(|i| at(i).velocity_g[r])),
             attitude: Matrix3::from_fn(|r, c| lanes_from_fn(|i| at(i).attitude[(r, c)])),
             angular_velocity_b: Vector3::from_fn(|r, _| lanes_from_fn(|i| at(i).angular_velocity_b[r])),
             rotor_speeds_rad_s: Vector6::from_fn(|r, _| lanes_from_fn(|i| at(i).rotor_speeds_rad_s[r])),
-        }
+        })
     }
 
     /// The realization in lane `i`.
@@ -461,8 +465,12 @@ pub fn clamp_rotor_commands<T: Real>(commands_rad_s: &Vector6<T>, speed_max_rad_
 
 impl<T: Real> PlantKernel<T> {
     /// The kernels of `models` in lanes (lane `i` from `models[i.min(len - 1)]`), or `None`
-    /// if they do not share the sparse added-mass and block-inverse forms or the hull drag.
+    /// if they do not share the sparse added-mass and block-inverse forms or the hull drag, or
+    /// unless `1 <= models.len() <= T::LANES`.
     pub fn gather(models: &[&AirshipModel]) -> Option<Self> {
+        if models.is_empty() || models.len() > T::LANES {
+            return None;
+        }
         let k = |i: usize| &models[i.min(models.len() - 1)].kernel;
         let all = |f: &dyn Fn(&PlantKernel<f64>) -> bool| models.iter().all(|m| f(&m.kernel));
         let same = |f: &dyn Fn(&PlantKernel<f64>) -> bool| all(f) || all(&|x| !f(x));

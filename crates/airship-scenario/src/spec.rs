@@ -256,6 +256,24 @@ impl Scenario {
     }
 
     fn validate_driver(&self, file: &str, prefix: &str, d: &DriverSpec) -> Result<(), ScenarioError> {
+        // a singular allocation comes from the plant, not the controller: name the plant field
+        let control_err = |file: &str, prefix: &str, e: ControlError| match e {
+            ControlError::RankDeficientAllocation => {
+                let (field, value) = ("plant.torque_coeff_nm_per_rad2_s2", self.plant.torque_coeff_nm_per_rad2_s2);
+                let why = "the allocation matrix Gamma (eq. 6) has rank < 4, so the rotors cannot make every force and torque the controller commands";
+                if value == 0.0 {
+                    ScenarioError::invalid(
+                        file,
+                        field,
+                        value,
+                        format!("a number > 0 with a controller: without rotor drag torque there is no yaw torque and {why}"),
+                    )
+                } else {
+                    ScenarioError::invalid(file, "plant", "rotor geometry", why)
+                }
+            }
+            other => control_err(file, prefix, other),
+        };
         match d {
             DriverSpec::SantosCunha { gains } => {
                 gains.validate().map_err(|e| control_err(file, &format!("{prefix}gains."), e))?;

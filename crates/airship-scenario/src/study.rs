@@ -266,6 +266,8 @@ pub struct Study {
 impl Study {
     /// Prepares the study of `scenario` (which must have a `uq` block).
     pub fn new(scenario: &Scenario, file: &str, opts: &StudyOptions) -> Result<Study, ScenarioError> {
+        // a scenario built in Rust may not have been through `from_json`: everything below relies on it
+        scenario.validate(file)?;
         let uq = scenario.uq.as_ref().ok_or_else(|| ScenarioError::invalid(file, "uq", "null", "a uq block is needed for a study"))?;
         let priors = scenario.priors(file)?;
         let seed = opts.seed.unwrap_or(uq.seed);
@@ -524,11 +526,16 @@ impl Study {
         self.realize_batch(std::slice::from_ref(input)).pop().expect("one realization")
     }
 
-    /// [`Study::realize`] for up to [`MAX_LANES`] realizations at once: the Santos–Cunha law flies
-    /// them in SIMD lanes (bit-identical to one at a time, see `airship_math::lanes`); other
+    /// [`Study::realize`] for several realizations: the Santos–Cunha law flies them in SIMD lanes,
+    /// [`MAX_LANES`] at a time (bit-identical to one at a time, see `airship_math::lanes`); other
     /// drivers, and realizations whose plant cannot be built, fly one by one.
     pub fn realize_batch(&self, inputs: &[RealizationInput]) -> Vec<Vec<(RealizationSummary, Vec<f64>)>> {
-        assert!((1..=MAX_LANES).contains(&inputs.len()), "1..={MAX_LANES} realizations per batch");
+        if inputs.len() > MAX_LANES {
+            return inputs.chunks(MAX_LANES).flat_map(|c| self.realize_batch(c)).collect();
+        }
+        if inputs.is_empty() {
+            return Vec::new();
+        }
         let cfg = self.scenario.sim_config().expect("validated");
         let reference = self.scenario.build_reference();
         let plants: Vec<Result<AirshipModel, String>> = inputs
@@ -627,8 +634,9 @@ fn fly_in_lanes<T: Real>(
 ) -> Vec<(Tally, RunReport)> {
     let mut t: Vec<Tally> = x0s.iter().map(|_| Tally::new(cfg)).collect();
     let mut driver = SantosCunhaLanes::<T>::new(law);
-    let mut wind = (!winds.is_empty()).then_some(LaneWinds(winds));
-    let reps = run_lanes_dispatch(kernel, &mut driver, reference, cfg, AirshipState::gather(x0s), wind.as_mut(), |s, alive| {
+    let mut wind = LaneWinds::try_new(winds);
+    let x0 = AirshipState::try_gather(x0s).expect("a lane batch holds 1..=MAX_LANES realizations");
+    let reps = run_lanes_dispatch(kernel, &mut driver, reference, cfg, x0, wind.as_mut(), |s, alive| {
         for (l, tally) in t.iter_mut().enumerate() {
             if alive & (1 << l) != 0 {
                 tally.observe(&s.lane(l));

@@ -308,7 +308,14 @@ impl WindSource<f64> for crate::wind::WindField {
 }
 
 /// One wind field per lane (lane `i` from `fields[i.min(len - 1)]`; padding lanes repeat the last).
-pub struct LaneWinds<'a>(pub &'a mut [crate::wind::WindField]);
+pub struct LaneWinds<'a>(&'a mut [crate::wind::WindField]);
+
+impl<'a> LaneWinds<'a> {
+    /// The fields of `1..=MAX_LANES` lanes, or `None` for none or more than there are lanes.
+    pub fn try_new(fields: &'a mut [crate::wind::WindField]) -> Option<Self> {
+        (1..=LANES).contains(&fields.len()).then_some(LaneWinds(fields))
+    }
+}
 
 impl<T: Real> WindSource<T> for LaneWinds<'_> {
     fn sample(&mut self, t: f64, dt: f64) -> Vector3<T> {

@@ -205,9 +205,20 @@ pub fn admissible(x: f64) -> bool {
 }
 
 impl Moments {
-    /// Adds a value; the caller guarantees [`admissible`]`(x)`.
+    /// Adds a value if it is [`admissible`] (finite, magnitude below the exact sums' range);
+    /// returns false and changes nothing otherwise.
     #[inline]
-    pub fn push(&mut self, x: f64) {
+    pub fn push(&mut self, x: f64) -> bool {
+        let ok = admissible(x);
+        if ok {
+            self.push_admissible(x);
+        }
+        ok
+    }
+
+    /// Adds a value the caller has checked with [`admissible`].
+    #[inline]
+    fn push_admissible(&mut self, x: f64) {
         debug_assert!(admissible(x));
         self.count += 1;
         self.sum.add(x);
@@ -338,7 +349,7 @@ impl TimeSeriesStats {
     }
 
     /// Folds one realization, `values[t * n_vars + v]`. Returns false (and changes nothing)
-    /// if any value is not [`admissible`].
+    /// if any value is not [`admissible`] or the record is not `n_times * n_vars` long.
     pub fn push(&mut self, values: &[f64]) -> bool {
         self.push_batch(&[values])[0]
     }
@@ -349,15 +360,12 @@ impl TimeSeriesStats {
     pub fn push_batch(&mut self, records: &[&[f64]]) -> Vec<bool> {
         let folded: Vec<bool> = records
             .iter()
-            .map(|r| {
-                assert_eq!(r.len(), self.moments.len(), "record shape");
-                r.iter().all(|&x| admissible(x))
-            })
+            .map(|r| r.len() == self.moments.len() && r.iter().all(|&x| admissible(x)))
             .collect();
         let good: Vec<&[f64]> = records.iter().zip(&folded).filter(|(_, ok)| **ok).map(|(r, _)| *r).collect();
         for (c, m) in self.moments.iter_mut().enumerate() {
             for r in &good {
-                m.push(r[c]);
+                m.push_admissible(r[c]);
             }
         }
         for r in &good {
@@ -577,7 +585,7 @@ mod tests {
     fn moments_match_two_pass_formulas() {
         let xs: Vec<f64> = (0..257).map(|i| 5.0 + 0.01 * ((i * 37 % 101) as f64)).collect();
         let mut m = Moments::default();
-        xs.iter().for_each(|&x| m.push(x));
+        xs.iter().for_each(|&x| assert!(m.push(x)));
         let n = xs.len() as f64;
         let mean = xs.iter().sum::<f64>() / n;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
