@@ -137,7 +137,7 @@ enum Command {
         files: Vec<String>,
     },
     /// Print the JSON Schema of the scenario format.
-    #[command(after_help = "Example:\n  airship schema > scenarios/schema.json")]
+    #[command(after_help = "Example:\n  airship schema > schemas/scenario.schema.json")]
     Schema,
 }
 

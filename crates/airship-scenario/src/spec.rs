@@ -31,6 +31,10 @@ fn default_chunk() -> usize {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The JSON Schema an editor checks the file against (e.g. `../schemas/scenario.schema.json`);
+    /// accepted and ignored: not part of the scenario (nor of its hash).
+    #[serde(rename = "$schema", default, skip_serializing)]
+    pub schema: Option<String>,
     /// Short identifier, used in reports.
     pub name: String,
     /// One or two sentences for humans.

@@ -21,6 +21,10 @@ pub enum VtolTag {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VtolScenario {
+    /// The JSON Schema an editor checks the file against (e.g. `../schemas/scenario.schema.json`);
+    /// accepted and ignored: not part of the scenario (nor of its hash).
+    #[serde(rename = "$schema", default, skip_serializing)]
+    pub schema: Option<String>,
     /// Short identifier.
     pub name: String,
     /// For humans.

@@ -1,10 +1,10 @@
-//! `scenarios/schema.json` is the schema generated from the scenario types (a stale copy
+//! `schemas/scenario.schema.json` is the schema generated from the scenario types (a stale copy
 //! fails this test), and every scenario shipped in `scenarios/` validates against it
 //! (with a small JSON Schema validator written here for the keywords schemars emits).
 
 use serde_json::Value;
 
-const STALE: &str = "scenarios/schema.json is stale: run `cargo run -p airship-cli -- schema > scenarios/schema.json`";
+const STALE: &str = "schemas/scenario.schema.json is stale: run `cargo run -p airship-cli -- schema > schemas/scenario.schema.json`";
 
 fn root() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -12,7 +12,7 @@ fn root() -> std::path::PathBuf {
 
 #[test]
 fn shipped_schema_is_current() {
-    let shipped = std::fs::read_to_string(root().join("scenarios/schema.json")).expect(STALE);
+    let shipped = std::fs::read_to_string(root().join("schemas/scenario.schema.json")).expect(STALE);
     assert!(shipped == airship_scenario::spec::schema_json(), "{STALE}");
 }
 
@@ -122,8 +122,11 @@ fn every_shipped_scenario_validates_against_the_schema() {
     let mut n = 0;
     for e in std::fs::read_dir(root().join("scenarios")).unwrap() {
         let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "json") && p.file_name().is_some_and(|f| f != "schema.json") {
+        if p.extension().is_some_and(|x| x == "json") {
             let v: Value = serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+            // editors find the schema through this key (and the file's relative path resolves)
+            assert_eq!(v["$schema"], "../schemas/scenario.schema.json", "{}", p.display());
+            assert!(p.parent().unwrap().join(v["$schema"].as_str().unwrap()).exists());
             let errs = validate(&schema, &schema, &v, "$");
             assert!(errs.is_empty(), "{}: {errs:#?}", p.display());
             n += 1;
