@@ -111,9 +111,10 @@ enum Command {
         inject_fault: Vec<usize>,
     },
     /// Merge shard files into the outputs of a single run (checks they tile the study exactly once).
-    #[command(after_help = "Example:\n  airship merge out/shards/shard-*-of-8.shard --out out/merged")]
+    #[command(after_help = "Examples:\n  airship merge out/shards/shard-*-of-8.shard --out out/merged\n  airship merge out/shards --out out/merged")]
     Merge {
-        /// Shard files written by `airship uq --shard`.
+        /// Shard files written by `airship uq --shard`, or directories holding them (their
+        /// `shard-*.shard` files are taken; checkpoints are not).
         #[arg(required = true)]
         shards: Vec<PathBuf>,
         /// Output directory.
@@ -267,29 +268,46 @@ fn main() -> ExitCode {
         }
         Command::Merge { shards, out } => study_cmd::merge(&cli, shards, out),
         Command::List => {
+            let mut rows = Vec::new();
             for (name, text) in builtin::BUILTINS {
-                let desc = match AnyScenario::from_json(name, text) {
-                    Ok(AnyScenario::Airship(s)) => s.description,
-                    Ok(AnyScenario::Vtol(s)) => s.description,
-                    Err(e) => e.to_string(),
+                let (kind, desc) = match AnyScenario::from_json(name, text) {
+                    Ok(AnyScenario::Airship(s)) => (if s.uq.is_some() { "study" } else { "flight" }, s.description),
+                    Ok(AnyScenario::Vtol(s)) => ("vtol flight", s.description),
+                    Err(e) => ("invalid", e.to_string()),
                 };
-                // the first clause, at most 90 characters
-                let first = desc.split([':', ';']).next().unwrap_or("").trim_end_matches('.');
-                let short: String =
-                    if first.chars().count() > 90 { first.chars().take(89).chain(['…']).collect() } else { first.to_string() };
-                outln!("{name:<22} {short}");
+                rows.push((name, kind, desc));
+            }
+            if cli.json {
+                let v: Vec<serde_json::Value> =
+                    rows.iter().map(|(n, k, d)| serde_json::json!({"name": n, "kind": k, "description": d})).collect();
+                outln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+            } else {
+                for (name, kind, desc) in rows {
+                    outln!("{name:<22} {kind:<12} {desc}");
+                }
             }
             Ok(())
         }
         Command::Show { name } => builtin::text(name).map(|t| out!("{t}")).map_err(Failure::from),
         Command::Validate { files } => {
             let mut bad = Vec::new();
+            let mut report = Vec::new();
             for f in files {
                 match load_any(f) {
-                    Ok(_) if !cli.quiet => outln!("{f}: ok"),
-                    Ok(_) => {}
-                    Err(Failure::Input(m) | Failure::Run(m) | Failure::Interrupted(m)) => bad.push(m),
+                    Ok(_) => {
+                        if !cli.quiet && !cli.json {
+                            outln!("{f}: ok");
+                        }
+                        report.push(serde_json::json!({"file": f, "ok": true}));
+                    }
+                    Err(Failure::Input(m) | Failure::Run(m) | Failure::Interrupted(m)) => {
+                        report.push(serde_json::json!({"file": f, "ok": false, "error": m}));
+                        bad.push(m);
+                    }
                 }
+            }
+            if cli.json {
+                outln!("{}", serde_json::to_string_pretty(&report).unwrap_or_default());
             }
             if bad.is_empty() { Ok(()) } else { Err(Failure::Input(bad.join("\n"))) }
         }

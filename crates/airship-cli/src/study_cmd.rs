@@ -521,7 +521,34 @@ pub fn write_outputs(
 
 /// `airship merge`: checks that the shards come from one study and tile `[0, n)` exactly
 /// once, then writes the outputs of a single run.
-pub fn merge(cli: &Cli, paths: &[PathBuf], out: &Path) -> Result<(), Failure> {
+/// The shard files named by `args`: files as given, directories by their `shard-*.shard` files.
+fn shard_files(args: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
+    let mut files = Vec::new();
+    for a in args {
+        if a.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(a)
+                .map_err(|e| Failure::Input(format!("{}: cannot read: {e}", a.display())))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.is_file()
+                        && p.extension().is_some_and(|x| x == "shard")
+                        && p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("shard-"))
+                })
+                .collect();
+            if found.is_empty() {
+                return Err(Failure::Input(format!("{}: a directory with no shard-*.shard file", a.display())));
+            }
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(a.clone());
+        }
+    }
+    Ok(files)
+}
+
+pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path) -> Result<(), Failure> {
+    let paths = &shard_files(args)?;
     let mut shards = Vec::new();
     for p in paths {
         shards.push((p.display().to_string(), shard::read(p).map_err(Failure::Input)?));
