@@ -1,4 +1,5 @@
-//! `cargo xtask` — the project's tasks, as a plain binary with no dependencies.
+//! `cargo xtask` — the project's tasks, as a plain binary (clap its one dependency; no
+//! workspace crate).
 //!
 //! - `cargo xtask uq [ARGS...]`: builds the CLI in release and runs the paper's study
 //!   (built-in `paper_uq`, or `--scenario NAME|FILE`), outputs under `target/uq/<name>/`.
@@ -6,6 +7,10 @@
 //!   (default 400) and reports the n from which delta_p and delta_a stay within 1% of
 //!   their final value; fails if either only settles in the last quarter.
 //! - `cargo xtask bench [--quick]`: runs the criterion benchmarks and writes `target/bench.json`.
+//! - `cargo xtask compare OLD.csv NEW.csv [--rel R] [--abs A]`: column-scaled comparison.
+//!
+//! Paths under `target/` are under cargo's target directory (`CARGO_TARGET_DIR`, or what
+//! `cargo metadata` reports), wherever that is.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -18,6 +23,36 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
 }
 
+/// Cargo's target directory: `CARGO_TARGET_DIR` if set, else the one `cargo metadata` reports
+/// (a `build.target-dir` in a config file), else `<workspace>/target`.
+fn target_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("CARGO_TARGET_DIR").filter(|d| !d.is_empty()) {
+        let d = PathBuf::from(d);
+        return if d.is_absolute() { d } else { root().join(d) };
+    }
+    let meta = Command::new(cargo()).current_dir(root()).args(["metadata", "--format-version", "1", "--no-deps"]).output();
+    meta.ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| json_string_field(&String::from_utf8_lossy(&o.stdout), "target_directory"))
+        .map_or_else(|| root().join("target"), PathBuf::from)
+}
+
+/// The string value of `"key": "..."` in a JSON text (with the escapes cargo emits in paths).
+fn json_string_field(text: &str, key: &str) -> Option<String> {
+    let pat = format!("\"{key}\":\"");
+    let start = text.find(&pat)? + pat.len();
+    let mut out = String::new();
+    let mut chars = text[start..].chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' => return Some(out),
+            '\\' => out.push(chars.next()?),
+            c => out.push(c),
+        }
+    }
+    None
+}
+
 fn run(cmd: &mut Command) -> Result<(), String> {
     let status = cmd.status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed with {status}")) }
@@ -25,37 +60,27 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 
 fn build_cli() -> Result<PathBuf, String> {
     run(Command::new(cargo()).current_dir(root()).args(["build", "--quiet", "--release", "-p", "airship-cli"]))?;
-    Ok(root().join("target/release/airship"))
-}
-
-/// Splits `--scenario X` out of `args`; returns (scenario, rest).
-fn take_scenario(args: &[String], default: &str) -> (String, Vec<String>) {
-    let mut scenario = default.to_string();
-    let mut rest = Vec::new();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        if a == "--scenario" {
-            if let Some(s) = it.next() {
-                scenario = s.clone();
-            }
-        } else {
-            rest.push(a.clone());
-        }
-    }
-    (scenario, rest)
+    let bin = target_dir().join("release/airship");
+    if bin.exists() { Ok(bin) } else { Err(format!("cargo built the CLI but {} does not exist", bin.display())) }
 }
 
 fn out_dir(scenario: &str) -> PathBuf {
     let stem = Path::new(scenario).file_stem().map_or("study".into(), |s| s.to_string_lossy().to_string());
-    root().join("target/uq").join(stem)
+    target_dir().join("uq").join(stem)
 }
 
-fn uq(args: &[String]) -> Result<(), String> {
-    let (scenario, rest) = take_scenario(args, "paper_uq");
+fn uq(a: &UqArgs) -> Result<(), String> {
     let bin = build_cli()?;
-    let out = out_dir(&scenario);
-    run(Command::new(bin).arg("uq").arg(&scenario).arg("--out").arg(&out).args(rest))?;
-    println!("report: {}", out.join("report.html").display());
+    let out = a.out.clone().unwrap_or_else(|| out_dir(&a.scenario));
+    let mut cmd = Command::new(bin);
+    cmd.arg("uq").arg(&a.scenario).arg("--out").arg(&out);
+    if a.quiet {
+        cmd.arg("--quiet");
+    }
+    run(cmd.args(&a.rest))?;
+    if !a.quiet {
+        println!("report: {}", out.join("report.html").display());
+    }
     Ok(())
 }
 
@@ -71,21 +96,11 @@ fn settled_at(d: &[f64], tol: f64) -> usize {
     n
 }
 
-fn converge(args: &[String]) -> Result<(), String> {
-    let (scenario, rest) = take_scenario(args, "paper_uq");
-    let mut max = 400usize;
-    let mut extra = Vec::new();
-    let mut it = rest.iter();
-    while let Some(a) = it.next() {
-        if a == "--max" {
-            max = it.next().and_then(|s| s.parse().ok()).ok_or("--max needs a positive integer")?;
-        } else {
-            extra.push(a.clone());
-        }
-    }
+fn converge(a: &ConvergeArgs) -> Result<(), String> {
+    let max = a.max;
     let bin = build_cli()?;
-    let out = out_dir(&scenario).join("converge");
-    run(Command::new(bin).args(["uq", &scenario, "--quiet", "--samples", &max.to_string(), "--out"]).arg(&out).args(extra))?;
+    let out = a.out.clone().unwrap_or_else(|| out_dir(&a.scenario).join("converge"));
+    run(Command::new(bin).args(["uq", &a.scenario, "--quiet", "--samples", &max.to_string(), "--out"]).arg(&out).args(&a.rest))?;
     let text = std::fs::read_to_string(out.join("convergence.csv")).map_err(|e| format!("convergence.csv: {e}"))?;
     let (mut dp, mut da) = (Vec::new(), Vec::new());
     for line in text.lines().skip(1) {
@@ -115,8 +130,7 @@ fn converge(args: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-fn bench(args: &[String]) -> Result<(), String> {
-    let quick = args.iter().any(|a| a == "--quick");
+fn bench(quick: bool) -> Result<(), String> {
     let mut cmd = Command::new(cargo());
     cmd.current_dir(root()).args([
         "bench",
@@ -136,7 +150,7 @@ fn bench(args: &[String]) -> Result<(), String> {
         cmd.args(["--warm-up-time", "0.1", "--measurement-time", "0.3", "--sample-size", "10"]);
     }
     run(&mut cmd)?;
-    let crit = root().join("target/criterion");
+    let crit = target_dir().join("criterion");
     let mut rows = Vec::new();
     collect_estimates(&crit, &crit, &mut rows);
     rows.sort_by(|a, b| a.0.cmp(&b.0));
@@ -161,7 +175,7 @@ fn bench(args: &[String]) -> Result<(), String> {
         ));
     }
     json.push_str("  ]\n}\n");
-    let path = root().join("target/bench.json");
+    let path = target_dir().join("bench.json");
     std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());
     Ok(())
@@ -220,22 +234,13 @@ fn median_of(text: &str) -> Option<f64> {
 /// difference against the column's scale (its largest |value| in OLD). A column passes if
 /// `max |new - old| <= R scale + A` (defaults R = 1e-12, A = 0); text columns must be equal.
 /// Made to check that an optimisation leaves `timeseries.csv` or `stats.csv` unchanged.
-fn compare(args: &[String]) -> Result<(), String> {
-    let mut files = Vec::new();
-    let (mut rel, mut abs) = (1e-12, 0.0);
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |name: &str| -> Result<f64, String> {
-            let v = it.next().ok_or(format!("{name} needs a number"))?;
-            v.parse::<f64>().ok().filter(|x| x.is_finite() && *x >= 0.0).ok_or(format!("{name} {v}: expected a finite number >= 0"))
-        };
-        match a.as_str() {
-            "--rel" => rel = value("--rel")?,
-            "--abs" => abs = value("--abs")?,
-            f => files.push(f.to_string()),
+fn compare(c: &CompareArgs) -> Result<(), String> {
+    let (old, new, rel, abs) = (&c.old, &c.new, c.rel, c.abs);
+    for (name, v) in [("--rel", rel), ("--abs", abs)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!("{name} {v}: expected a finite number >= 0"));
         }
     }
-    let [old, new] = files.as_slice() else { return Err("usage: cargo xtask compare OLD.csv NEW.csv [--rel R] [--abs A]".into()) };
     let read = |f: &str| -> Result<Vec<Vec<String>>, String> {
         let text = std::fs::read_to_string(f).map_err(|e| format!("{f}: {e}"))?;
         Ok(text.lines().map(|l| l.split(',').map(str::to_string).collect()).collect())
@@ -291,25 +296,95 @@ fn compare(args: &[String]) -> Result<(), String> {
     }
 }
 
+/// The project's tasks.
+#[derive(clap::Parser)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask", about = "The airship project's tasks: the paper study, convergence, benchmarks, comparisons")]
+struct Xtask {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(clap::Subcommand)]
+enum Task {
+    /// Build the CLI in release and run a study (default: the paper's, built-in paper_uq);
+    /// outputs in <target>/uq/<scenario>/ unless --out is given.
+    #[command(after_help = "Examples:\n  cargo xtask uq\n  cargo xtask uq --scenario paper_uq_compare\n  cargo xtask uq --out /tmp/study -- --samples 400 --threads 2")]
+    Uq(UqArgs),
+    /// Run a study with --max realizations and report the n from which delta_p and delta_a
+    /// (eqs. 61-62) stay within 1% of their final value; fails if one settles only in the last quarter.
+    #[command(after_help = "Example:\n  cargo xtask converge --max 400")]
+    Converge(ConvergeArgs),
+    /// Run the criterion benchmarks and write <target>/bench.json with the medians.
+    #[command(after_help = "Example:\n  cargo xtask bench --quick")]
+    Bench {
+        /// A short run that catches breakage (does not judge speed).
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Compare two CSV outputs column by column against each column's scale (its largest |value|
+    /// in OLD): a column passes if max |new - old| <= REL x scale + ABS; text columns must be equal.
+    #[command(after_help = "Example:\n  cargo xtask compare old/stats.csv new/stats.csv --rel 1e-12")]
+    Compare(CompareArgs),
+}
+
+#[derive(clap::Args)]
+struct UqArgs {
+    /// Scenario file or built-in name.
+    #[arg(long, default_value = "paper_uq")]
+    scenario: String,
+    /// Output directory (default <target>/uq/<scenario>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print nothing on success.
+    #[arg(long)]
+    quiet: bool,
+    /// Further arguments for `airship uq` (after `--`), e.g. -- --samples 400 --threads 2.
+    #[arg(last = true)]
+    rest: Vec<String>,
+}
+
+#[derive(clap::Args)]
+struct ConvergeArgs {
+    /// Scenario file or built-in name.
+    #[arg(long, default_value = "paper_uq")]
+    scenario: String,
+    /// Realizations of the study.
+    #[arg(long, default_value_t = 400, value_parser = clap::value_parser!(u64).range(2..))]
+    max: u64,
+    /// Output directory (default <target>/uq/<scenario>/converge).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Further arguments for `airship uq` (after `--`).
+    #[arg(last = true)]
+    rest: Vec<String>,
+}
+
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// The reference CSV.
+    old: String,
+    /// The CSV to check.
+    new: String,
+    /// Allowed difference relative to the column's scale.
+    #[arg(long, default_value_t = 1e-12)]
+    rel: f64,
+    /// Allowed absolute difference.
+    #[arg(long, default_value_t = 0.0)]
+    abs: f64,
+}
+
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let (task, rest) = args.split_first().map_or(("help", &[][..]), |(t, r)| (t.as_str(), r));
-    let result = match task {
-        "uq" => uq(rest),
-        "converge" => converge(rest),
-        "bench" => bench(rest),
-        "compare" => compare(rest),
-        _ => {
-            eprintln!(
-                "usage: cargo xtask <uq [--scenario S] [airship uq args...] | converge [--max N] [--scenario S] | bench [--quick] | compare OLD.csv NEW.csv [--rel R] [--abs A]>"
-            );
-            return ExitCode::from(if task == "help" || task == "--help" { 0 } else { 2 });
-        }
+    let cli = <Xtask as clap::Parser>::parse();
+    let (name, result) = match &cli.task {
+        Task::Uq(a) => ("uq", uq(a)),
+        Task::Converge(a) => ("converge", converge(a)),
+        Task::Bench { quick } => ("bench", bench(*quick)),
+        Task::Compare(c) => ("compare", compare(c)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("xtask {task}: {e}");
+            eprintln!("xtask {name}: {e}");
             ExitCode::FAILURE
         }
     }
