@@ -150,3 +150,17 @@ fn realizations_in_lanes_equal_realizations_flown_alone() {
         }
     }
 }
+
+/// A scenario built or edited in Rust without `validate` is checked by `Study::new` (it reached
+/// `expect("validated")` before): an error naming the field, not a panic.
+#[test]
+fn an_unvalidated_scenario_is_refused_by_the_study() {
+    let mut s = scenario("paper_uq");
+    s.simulation.t_final_s = -1.0;
+    let e = Study::new(&s, "edited", &StudyOptions::default()).err().expect("refused");
+    assert!(e.to_string().contains("simulation.t_final_s"), "{e}");
+    let mut s = scenario("paper_uq");
+    s.plant.torque_coeff_nm_per_rad2_s2 = 0.0;
+    let e = Study::new(&s, "edited", &StudyOptions::default()).err().expect("refused");
+    assert!(e.to_string().contains("plant.torque_coeff_nm_per_rad2_s2"), "{e}");
+}

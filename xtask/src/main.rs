@@ -298,7 +298,11 @@ fn compare(c: &CompareArgs) -> Result<(), String> {
 
 /// The project's tasks.
 #[derive(clap::Parser)]
-#[command(name = "cargo xtask", bin_name = "cargo xtask", about = "The airship project's tasks: the paper study, convergence, benchmarks, comparisons")]
+#[command(
+    name = "cargo xtask",
+    bin_name = "cargo xtask",
+    about = "The airship project's tasks: the paper study, convergence, benchmarks, comparisons"
+)]
 struct Xtask {
     #[command(subcommand)]
     task: Task,
@@ -308,7 +312,9 @@ struct Xtask {
 enum Task {
     /// Build the CLI in release and run a study (default: the paper's, built-in paper_uq);
     /// outputs in <target>/uq/<scenario>/ unless --out is given.
-    #[command(after_help = "Examples:\n  cargo xtask uq\n  cargo xtask uq --scenario paper_uq_compare\n  cargo xtask uq --out /tmp/study -- --samples 400 --threads 2")]
+    #[command(
+        after_help = "Examples:\n  cargo xtask uq\n  cargo xtask uq --scenario paper_uq_compare\n  cargo xtask uq --out /tmp/study -- --samples 400 --threads 2"
+    )]
     Uq(UqArgs),
     /// Run a study with --max realizations and report the n from which delta_p and delta_a
     /// (eqs. 61-62) stay within 1% of their final value; fails if one settles only in the last quarter.

@@ -79,7 +79,6 @@ impl OutputSet {
         Ok(OutputSet { out: out.to_path_buf(), staging, files: Vec::new(), committed: false })
     }
 
-
     /// Stages `rel` (a path relative to `out`, e.g. `stats.csv` or `hua/stats.csv`).
     pub fn add(&mut self, rel: &str, bytes: &[u8]) -> Result<(), WriteError> {
         let staged = self.staging.join(rel);

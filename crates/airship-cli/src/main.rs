@@ -111,7 +111,9 @@ enum Command {
         inject_fault: Vec<usize>,
     },
     /// Merge shard files into the outputs of a single run (checks they tile the study exactly once).
-    #[command(after_help = "Examples:\n  airship merge out/shards/shard-*-of-8.shard --out out/merged\n  airship merge out/shards --out out/merged")]
+    #[command(
+        after_help = "Examples:\n  airship merge out/shards/shard-*-of-8.shard --out out/merged\n  airship merge out/shards --out out/merged"
+    )]
     Merge {
         /// Shard files written by `airship uq --shard`, or directories holding them (their
         /// `shard-*.shard` files are taken; checkpoints are not).
@@ -242,30 +244,28 @@ fn main() -> ExitCode {
             quantiles,
             stop_after,
             inject_fault,
-        } => {
-            study_cmd::uq(
-                &cli,
-                scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
-                out,
-                study_cmd::Overrides {
-                    samples: *samples,
-                    seed: *seed,
-                    threads: *threads,
-                    lanes: lanes.map(usize::from),
-                    sampler: sampler.clone(),
-                    samples_from: samples_from.clone(),
-                    shard: shard.clone(),
-                    resume: *resume,
-                    stop_after: *stop_after,
-                    inject_faults: inject_fault.clone(),
-                    checkpoint_every_s: *checkpoint_every,
-                    quantiles: quantiles.as_deref().map(|q| match q {
-                        "exact" => airship_scenario::study::QuantileChoice::Exact,
-                        _ => airship_scenario::study::QuantileChoice::Sketch,
-                    }),
-                },
-            )
-        }
+        } => study_cmd::uq(
+            &cli,
+            scenario.as_deref().unwrap_or(builtin::DEFAULT_UQ),
+            out,
+            study_cmd::Overrides {
+                samples: *samples,
+                seed: *seed,
+                threads: *threads,
+                lanes: lanes.map(usize::from),
+                sampler: sampler.clone(),
+                samples_from: samples_from.clone(),
+                shard: shard.clone(),
+                resume: *resume,
+                stop_after: *stop_after,
+                inject_faults: inject_fault.clone(),
+                checkpoint_every_s: *checkpoint_every,
+                quantiles: quantiles.as_deref().map(|q| match q {
+                    "exact" => airship_scenario::study::QuantileChoice::Exact,
+                    _ => airship_scenario::study::QuantileChoice::Sketch,
+                }),
+            },
+        ),
         Command::Merge { shards, out } => study_cmd::merge(&cli, shards, out),
         Command::List => {
             let mut rows = Vec::new();
@@ -376,7 +376,11 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
             let settle = r.settling_time_5cm_s.map_or("not settled".to_string(), |t| format!("{t:.2} s"));
             outln!(
                 "  ramp {}: {:>5.1}-{:>5.1} s  error at ramp end {:.3} m  overshoot {:.3} m  5 cm settling {settle}",
-                r.axis, r.t_start_s, r.t_end_s, r.ramp_error_m, r.overshoot_m
+                r.axis,
+                r.t_start_s,
+                r.t_end_s,
+                r.ramp_error_m,
+                r.overshoot_m
             );
         }
         if let (Some(lo), Some(hi)) = (summary.thrust_cmd_min_n, summary.thrust_cmd_max_n) {

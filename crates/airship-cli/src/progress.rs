@@ -6,13 +6,22 @@ use std::io::IsTerminal as _;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-/// How often a plain progress line is printed when stderr is not a terminal.
+/// How often a plain progress line is printed when stderr is not a terminal (the environment
+/// variable `AIRSHIP_PROGRESS_EVERY_S` overrides it).
 pub const LINE_EVERY: Duration = Duration::from_secs(5);
+
+fn line_every() -> Duration {
+    std::env::var("AIRSHIP_PROGRESS_EVERY_S")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s >= 0.0)
+        .map_or(LINE_EVERY, Duration::from_secs_f64)
+}
 
 enum Kind {
     Hidden,
     Bar(indicatif::ProgressBar),
-    Lines { last: Mutex<Instant> },
+    Lines { last: Mutex<Instant>, every: Duration },
 }
 
 /// Progress over `total` items (realizations).
@@ -50,7 +59,7 @@ impl Progress {
             bar.set_position(done);
             Kind::Bar(bar)
         } else {
-            Kind::Lines { last: Mutex::new(Instant::now()) }
+            Kind::Lines { last: Mutex::new(Instant::now()), every: line_every() }
         };
         Progress { kind, total, first: done, start: Instant::now() }
     }
@@ -65,9 +74,9 @@ impl Progress {
                 bar.set_position(done);
                 bar.set_message(format!("{rate:.0}/s"));
             }
-            Kind::Lines { last } => {
+            Kind::Lines { last, every } => {
                 let mut last = last.lock().unwrap_or_else(|e| e.into_inner());
-                if last.elapsed() >= LINE_EVERY && done < self.total {
+                if last.elapsed() >= *every && done < self.total {
                     *last = Instant::now();
                     let eta = if rate > 0.0 { human_duration((self.total - done) as f64 / rate) } else { "unknown".into() };
                     eprintln!(

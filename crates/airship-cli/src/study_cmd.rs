@@ -2,10 +2,10 @@
 
 use crate::atomic::OutputSet;
 use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report, shard};
+use airship_scenario::study::QuantileChoice;
 use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult, block_range};
 use airship_uq::ci::{Interval, mean_interval};
 use airship_uq::convergence::{running_rms, settled_at};
-use airship_scenario::study::QuantileChoice;
 use airship_uq::{Prior, QuantileMode, RNG_ALGORITHM, SamplerKind};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};

@@ -5,24 +5,7 @@
 mod common;
 
 use common::*;
-use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// The paper study cut to `t_f` seconds and `n` realizations, as a file.
-fn study_file(dir: &Path, n: usize, t_f: f64) -> PathBuf {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_uq.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["simulation"]["t_final_s"] = t_f.into();
-    v["uq"]["samples"] = n.into();
-    v["uq"]["chunk"] = 16.into();
-    let p = dir.join("study.json");
-    std::fs::write(&p, v.to_string()).unwrap();
-    p
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
 
 #[test]
 fn merged_shards_equal_the_single_run() {

@@ -630,6 +630,28 @@ mod tests {
     use super::*;
     use airship_math::attitude_from_euler123;
 
+    /// Library input the CLI never gives: no realization, or more than there are lanes, is
+    /// refused (`None`) instead of indexing out of range.
+    #[test]
+    fn gathering_no_or_too_many_lanes_is_refused() {
+        use airship_math::F64x4;
+        let m = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
+        assert!(PlantKernel::<F64x4>::gather(&[]).is_none());
+        assert!(PlantKernel::<F64x4>::gather(&[&m; 5]).is_none());
+        assert!(PlantKernel::<F64x4>::gather(&[&m; 4]).is_some());
+        let x = AirshipState {
+            position_g: Vec3::new(1.0, 2.0, 3.0),
+            velocity_g: Vec3::zeros(),
+            attitude: attitude_from_euler123(0.0, 0.0, 0.0),
+            angular_velocity_b: Vec3::zeros(),
+            rotor_speeds_rad_s: RotorVector::repeat(600.0),
+        };
+        assert!(AirshipState::<F64x4>::try_gather(&[]).is_none());
+        assert!(AirshipState::<F64x4>::try_gather(&[x; 5]).is_none());
+        let g = AirshipState::<F64x4>::try_gather(&[x; 3]).unwrap();
+        assert_eq!(g.lane(3).position_g, x.position_g);
+    }
+
     /// The sparse added-mass path is taken for the paper's spheroid and gives the dense products' bits.
     #[test]
     fn sparse_added_mass_equals_dense() {

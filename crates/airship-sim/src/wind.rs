@@ -233,6 +233,16 @@ impl WindField {
 mod tests {
     use super::*;
 
+    /// Library input the CLI never gives: no field, or more fields than lanes, is refused.
+    #[test]
+    fn lane_winds_hold_one_to_max_lanes_fields() {
+        let spec = WindSpec { mean_speed_m_s: 1.0, direction_deg: 0.0, steps: vec![], ramps: vec![], sinusoids: vec![], dryden: None };
+        let mut fields: Vec<WindField> = (0..9).map(|i| WindField::new(&spec, i, 0.01)).collect();
+        assert!(crate::LaneWinds::try_new(&mut fields[..0]).is_none());
+        assert!(crate::LaneWinds::try_new(&mut fields[..]).is_none());
+        assert!(crate::LaneWinds::try_new(&mut fields[..8]).is_some());
+    }
+
     #[test]
     fn deterministic_components_add_up() {
         let spec = WindSpec {

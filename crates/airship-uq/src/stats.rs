@@ -358,10 +358,7 @@ impl TimeSeriesStats {
     /// (the same bits: the sums are exact, the values are stored in the given order), but
     /// walking the cells once for all of them. Returns which records were folded.
     pub fn push_batch(&mut self, records: &[&[f64]]) -> Vec<bool> {
-        let folded: Vec<bool> = records
-            .iter()
-            .map(|r| r.len() == self.moments.len() && r.iter().all(|&x| admissible(x)))
-            .collect();
+        let folded: Vec<bool> = records.iter().map(|r| r.len() == self.moments.len() && r.iter().all(|&x| admissible(x))).collect();
         let good: Vec<&[f64]> = records.iter().zip(&folded).filter(|(_, ok)| **ok).map(|(r, _)| *r).collect();
         for (c, m) in self.moments.iter_mut().enumerate() {
             for r in &good {
@@ -532,6 +529,22 @@ impl TimeSeriesStats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Library input the CLI never gives: a NaN, an infinity or a huge value pushed into the
+    /// moments, a record of the wrong length, are refused (false) and change nothing.
+    #[test]
+    fn inadmissible_values_are_refused_not_a_panic() {
+        let mut m = Moments::default();
+        assert!(m.push(1.5));
+        for x in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300] {
+            assert!(!m.push(x), "{x}");
+        }
+        assert_eq!((m.count, m.mean(), m.min, m.max), (1, 1.5, 1.5, 1.5));
+        let mut t = TimeSeriesStats::new(2, 3, QuantileMode::Exact);
+        assert_eq!(t.push_batch(&[&[1.0; 5], &[1.0; 6], &[1.0; 7]]), vec![false, true, false]);
+        assert!(!t.push(&[f64::NAN; 6]));
+        assert_eq!(t.count(), 1);
+    }
 
     #[test]
     fn exact_sum_is_order_independent() {

@@ -1,0 +1,351 @@
+//! Nothing lost, nothing silent (part 2): a damaged file never becomes a result, outputs appear
+//! complete or not at all, signals and crashes lose at most one checkpoint interval, and no
+//! input makes the command panic. Each test names the defect it guards against.
+
+mod common;
+
+use common::*;
+use sha2::Digest;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// Magic line of the shard format, and the SHA-256 trailer's length.
+const MAGIC_LEN: usize = 16;
+const DIGEST: usize = 32;
+
+/// Shards 0/2 and 1/2 of an 8-realization, 4 s study, in `dir/parts`.
+fn two_shards(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
+    let scen = study_file(dir, 8, 4.0);
+    let parts = dir.join("parts");
+    for i in 0..2 {
+        ok(bin().arg("uq").arg(&scen).args(["--quiet", "--shard", &format!("{i}/2"), "--out"]).arg(&parts).output().unwrap());
+    }
+    (scen, parts.join("shard-0-of-2.shard"), parts.join("shard-1-of-2.shard"))
+}
+
+fn merge(a: &Path, b: &Path, out: &Path) -> std::process::Output {
+    bin().arg("merge").arg(a).arg(b).args(["--quiet", "--out"]).arg(out).output().unwrap()
+}
+
+/// The header JSON of a shard and where its body starts.
+fn header_of(bytes: &[u8]) -> (serde_json::Value, usize) {
+    let n = u64::from_le_bytes(bytes[MAGIC_LEN..MAGIC_LEN + 8].try_into().unwrap()) as usize;
+    let h = &bytes[MAGIC_LEN + 8..MAGIC_LEN + 8 + n];
+    (serde_json::from_slice(h).unwrap(), MAGIC_LEN + 8 + n)
+}
+
+/// The shard with its header replaced and the checksum recomputed: what an editor who knows
+/// the format would produce.
+fn with_header(bytes: &[u8], header: &serde_json::Value) -> Vec<u8> {
+    let (_, body_at) = header_of(bytes);
+    let h = serde_json::to_vec(header).unwrap();
+    let mut out = bytes[..MAGIC_LEN].to_vec();
+    out.extend_from_slice(&(h.len() as u64).to_le_bytes());
+    out.extend_from_slice(&h);
+    out.extend_from_slice(&bytes[body_at..bytes.len() - DIGEST]);
+    let d = sha2::Sha256::digest(&out);
+    out.extend_from_slice(&d);
+    out
+}
+
+/// Issue: one byte flipped in a shard merged into a 1.9e25 mean; a shard with an edited range
+/// merged twice. Every byte class (magic, header, body, trailer), a truncation, an appended byte
+/// and a re-checksummed range edit are refused with exit 2, naming the file.
+#[test]
+fn a_damaged_or_edited_shard_is_refused() {
+    let dir = tmp("damaged_shard");
+    let (_, s0, s1) = two_shards(&dir);
+    ok(merge(&s0, &s1, &dir.join("good")));
+    let good = read(&s0);
+    let (header, body_at) = header_of(&good);
+    let n = good.len();
+    let mut cases: Vec<(&str, Vec<u8>)> = Vec::new();
+    for (name, at) in [
+        ("magic", 3),
+        ("header length", MAGIC_LEN + 1),
+        ("header", MAGIC_LEN + 8 + 40),
+        ("body", (body_at + n - DIGEST) / 2),
+        ("trailer", n - 1),
+    ] {
+        let mut b = good.clone();
+        b[at] ^= 0x10;
+        cases.push((name, b));
+    }
+    cases.push(("truncated", good[..n - 100].to_vec()));
+    let mut longer = good.clone();
+    longer.push(0);
+    cases.push(("appended byte", longer));
+    // realizations 0..4 relabelled 4..8, checksum recomputed: the summaries' indices give it away
+    let mut edited = header.clone();
+    edited["start"] = 4.into();
+    edited["end"] = 8.into();
+    cases.push(("range edited, checksum recomputed", with_header(&good, &edited)));
+    for (name, bytes) in cases {
+        let bad = dir.join("bad.shard");
+        std::fs::write(&bad, bytes).unwrap();
+        let err = fails(merge(&bad, &s1, &dir.join("merged")), 2);
+        assert!(err.contains("bad.shard"), "{name}: {err}");
+        assert!(!dir.join("merged/stats.csv").exists(), "{name}: a result was written");
+    }
+    // the re-checksummed range edit with the real shard 1 would otherwise tile 0..8 twice over
+    let unedited = with_header(&good, &header);
+    assert_eq!(unedited, good, "the test's re-encoding is the writer's");
+}
+
+/// Issue: two bytes flipped in a checkpoint, then `--resume`, gave a cell of 2.1e19.
+#[test]
+fn a_damaged_checkpoint_is_refused_on_resume() {
+    let dir = tmp("damaged_checkpoint");
+    let scen = study_file(&dir, 64, 3.0);
+    let part = dir.join("part");
+    fails(bin().arg("uq").arg(&scen).args(["--quiet", "--stop-after", "32", "--out"]).arg(&part).output().unwrap(), 130);
+    let ck = part.join("checkpoint.shard");
+    let mut b = read(&ck);
+    let k = b.len() / 2;
+    b[k] ^= 0x01;
+    b[k + 1] ^= 0x80;
+    std::fs::write(&ck, b).unwrap();
+    let err = fails(bin().arg("uq").arg(&scen).args(["--quiet", "--resume", "--out"]).arg(&part).output().unwrap(), 2);
+    assert!(err.contains("checkpoint.shard") && err.contains("checksum"), "{err}");
+    assert!(!part.join("stats.csv").exists());
+}
+
+/// Issue: a full disk left a stats.csv cut mid-row beside the previous run's summary.json. On a
+/// tmpfs with room for one result but not two, the second run (another seed) fails with exit 1
+/// and the first run's outputs are untouched and still match their checksum listing; in a fresh
+/// directory a run that cannot fit leaves no output at all.
+#[test]
+fn a_full_disk_leaves_the_previous_result_or_nothing() {
+    let probe = Command::new("unshare").args(["-m", "true"]).status();
+    if !probe.is_ok_and(|s| s.success()) {
+        eprintln!("skipped: needs root and unshare -m (a private mount namespace for a tiny tmpfs)");
+        return;
+    }
+    let dir = tmp("full_disk");
+    let scen = study_file(&dir, 8, 8.0);
+    let fs = dir.join("fs");
+    std::fs::create_dir_all(&fs).unwrap();
+    let b = env!("CARGO_BIN_EXE_airship");
+    // one result of this study is about 2.3 MB; the tmpfs holds one and a half
+    let script = format!(
+        r#"set -u
+mount -t tmpfs -o size=3500k tmpfs {fs}
+{b} uq {scen} --quiet --out {fs}/o || {{ echo "first run failed"; exit 9; }}
+before=$(sha256sum {fs}/o/stats.csv {fs}/o/summary.json {fs}/o/samples.csv {fs}/o/report.html)
+{b} uq {scen} --quiet --seed 2 --samples 16 --out {fs}/o 2> {fs}/err; echo "second=$?"
+grep -q 'No space left' {fs}/err && echo "named=yes"
+after=$(sha256sum {fs}/o/stats.csv {fs}/o/summary.json {fs}/o/samples.csv {fs}/o/report.html)
+[ "$before" = "$after" ] && echo "untouched=yes"
+(cd {fs}/o && sha256sum -c --quiet outputs.sha256) && echo "listing=yes"
+ls -A {fs}/o | grep -q staging || echo "staging=gone"
+head -c 2500000 /dev/zero > {fs}/filler
+{b} uq {scen} --quiet --out {fs}/fresh 2>/dev/null; echo "fresh=$?"
+echo "fresh_files=$(ls -A {fs}/fresh | wc -l)"
+"#,
+        fs = fs.display(),
+        scen = scen.display()
+    );
+    let o = Command::new("unshare").args(["-m", "bash", "-c", &script]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    let err = String::from_utf8_lossy(&o.stderr);
+    for want in ["second=1", "named=yes", "untouched=yes", "listing=yes", "staging=gone", "fresh=1", "fresh_files=0"] {
+        assert!(text.lines().any(|l| l == want), "{want} missing in:\n{text}\nstderr: {err}");
+    }
+}
+
+/// Issue: every realization failed (pressure 1e308 Pa) and the study exited 0 with an all-NaN
+/// stats.csv. Now exit 1, nothing written; a partial failure is counted on stderr.
+#[test]
+fn a_study_with_no_completed_realization_fails() {
+    let dir = tmp("all_failed");
+    let scen = study_file(&dir, 8, 2.0);
+    let csv = dir.join("draws.csv");
+    std::fs::write(&csv, "temperature_K,pressure_Pa\n293.15,1e308\n293.15,1e308\n1e-300,101325\n").unwrap();
+    let out = dir.join("out");
+    let err = fails(bin().arg("uq").arg(&scen).arg("--samples-from").arg(&csv).arg("--out").arg(&out).output().unwrap(), 1);
+    assert!(err.contains("no realization completed") && err.contains("3 of 3"), "{err}");
+    assert!(!out.join("stats.csv").exists());
+    let o = ok(bin().arg("uq").arg(&scen).args(["--inject-fault", "3", "--out"]).arg(dir.join("one")).output().unwrap());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 of 8 realizations failed"));
+}
+
+/// Sends `signal` to a study of 96 x 60 s flights on one thread (about 1.5 s) after `ms`, then
+/// resumes it; returns false if the study ended before the signal.
+fn interrupt_and_resume(dir: &Path, signal: &str, ms: u64, extra: &[&str]) -> bool {
+    let scen = study_file(dir, 96, 60.0);
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--out"]).arg(dir.join("whole")).output().unwrap());
+    let part = dir.join("part");
+    let mut child = bin().arg("uq").arg(&scen).args(["--quiet", "--threads", "1"]).args(extra).arg("--out").arg(&part).spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(ms));
+    assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
+    let status = child.wait().unwrap();
+    if status.code() == Some(0) {
+        eprintln!("the study finished before {signal}; nothing to resume");
+        return false;
+    }
+    assert!(part.join("checkpoint.shard").exists(), "{signal}: no checkpoint ({status})");
+    assert!(!part.join("stats.csv").exists());
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--resume", "--out"]).arg(&part).output().unwrap());
+    assert!(read(&dir.join("whole/stats.csv")) == read(&part.join("stats.csv")), "{signal}: stats differ");
+    assert!(read(&dir.join("whole/samples.csv")) == read(&part.join("samples.csv")), "{signal}: samples differ");
+    assert!(!part.join("checkpoint.shard").exists());
+    true
+}
+
+/// Issue: SIGTERM (what Slurm and Kubernetes send) lost all progress with exit 143.
+#[test]
+fn sigterm_saves_a_checkpoint_and_resume_gives_the_same_bits() {
+    let dir = tmp("sigterm");
+    interrupt_and_resume(&dir, "-TERM", 400, &[]);
+}
+
+/// Issue: checkpoints were written only on a signal, so SIGKILL lost the whole run. With
+/// periodic checkpoints, a real SIGKILL loses at most one interval, and resume is exact.
+#[test]
+fn sigkill_loses_at_most_one_checkpoint_interval() {
+    let dir = tmp("sigkill");
+    interrupt_and_resume(&dir, "-KILL", 700, &["--checkpoint-every", "0.1"]);
+}
+
+/// Issue: `airship list > /dev/full` and a closed pipe panicked ("failed printing to stdout").
+#[test]
+fn stdout_that_cannot_be_written_is_a_clean_error() {
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let err = fails(bin().arg("list").stdout(full).output().unwrap(), 1);
+    assert!(err.contains("cannot write to stdout"), "{err}");
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    fails(bin().arg("--help").stdout(full).output().unwrap(), 1);
+    // a reader that has gone away: quiet, with SIGPIPE's status
+    let dir = tmp("closed_pipe");
+    let mut child = bin()
+        .args(["simulate", "paper_nominal", "--json", "--out"])
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = fails(o, 141);
+    assert!(err.is_empty(), "{err}");
+}
+
+/// Issue: `--samples 18446744073709551615` panicked with "capacity overflow", `--threads 100000`
+/// started 100 000 threads; `--samples-from` took duplicated columns and silently ignored
+/// `--samples`; draws outside the priors flew without a word.
+#[test]
+fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
+    let dir = tmp("absurd");
+    let scen = study_file(&dir, 8, 2.0);
+    let uq = |args: &[&str]| bin().arg("uq").arg(&scen).args(args).arg("--out").arg(dir.join("o")).output().unwrap();
+    assert!(fails(uq(&["--samples", "18446744073709551615"]), 2).contains("--samples"));
+    assert!(fails(uq(&["--threads", "100000"]), 2).contains("--threads"));
+    assert!(fails(uq(&["--checkpoint-every=-1"]), 2).contains("--checkpoint-every"));
+    // more threads than batches of work: clamped (8 realizations in lanes of 4 are 2 batches)
+    ok(uq(&["--quiet", "--threads", "64"]));
+    let s: serde_json::Value = serde_json::from_slice(&read(&dir.join("o/summary.json"))).unwrap();
+    assert_eq!(s["threads"], "2");
+    let csv = dir.join("dup.csv");
+    std::fs::write(&csv, "temperature_K,pressure_Pa,temperature_K\n293.15,101325,300\n").unwrap();
+    let err = fails(uq(&["--samples-from", csv.to_str().unwrap()]), 2);
+    assert!(err.contains("dup.csv") && err.contains("twice"), "{err}");
+    let csv = dir.join("draws.csv");
+    std::fs::write(&csv, "temperature_K,pressure_Pa\n293.15,101325\n350,60000\n").unwrap();
+    for flag in [["--samples", "4"], ["--sampler", "lhs"]] {
+        let err = fails(uq(&[flag[0], flag[1], "--samples-from", csv.to_str().unwrap()]), 2);
+        assert!(err.contains(flag[0]) && err.contains("--samples-from"), "{err}");
+    }
+    let o = ok(uq(&["--samples-from", csv.to_str().unwrap()]));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("row 3") && err.contains("temperature_k = 350") && err.contains("outside"), "{err}");
+    let s: serde_json::Value = serde_json::from_slice(&read(&dir.join("o/summary.json"))).unwrap();
+    assert_eq!(s["warnings"].as_array().unwrap().len(), 2, "{}", s["warnings"]);
+    let o = ok(uq(&["--sampler", "sobol", "--samples", "6"]));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("powers of two"));
+}
+
+/// Issue: the design of the whole study was allocated up front (4 GB for 10^8 realizations),
+/// so a shard of 100 aborted under a 2 GiB limit.
+#[test]
+fn a_shards_memory_does_not_follow_the_study_size() {
+    let dir = tmp("big_study");
+    let scen = study_file(&dir, 8, 2.0);
+    let script = format!(
+        "ulimit -v 2097152; {} uq {} --quiet --samples 100000000 --shard 0/1000000 --out {}",
+        env!("CARGO_BIN_EXE_airship"),
+        scen.display(),
+        dir.join("o").display()
+    );
+    ok(Command::new("bash").args(["-c", &script]).output().unwrap());
+    assert!(dir.join("o/shard-0-of-1000000.shard").exists());
+}
+
+/// Issue: `airship merge DIR...` failed with "Is a directory".
+#[test]
+fn merge_takes_the_shard_directories() {
+    let dir = tmp("merge_dirs");
+    let (scen, _, _) = two_shards(&dir);
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--out"]).arg(dir.join("single")).output().unwrap());
+    ok(bin().arg("merge").arg(dir.join("parts")).args(["--quiet", "--out"]).arg(dir.join("merged")).output().unwrap());
+    assert!(read(&dir.join("single/stats.csv")) == read(&dir.join("merged/stats.csv")));
+    let err = fails(bin().arg("merge").arg(dir.join("single")).arg("--out").arg(dir.join("m2")).output().unwrap(), 2);
+    assert!(err.contains("no shard-"), "{err}");
+}
+
+/// Issue: no progress at all when stderr is not a terminal (Slurm logs).
+#[test]
+fn progress_lines_when_stderr_is_not_a_terminal() {
+    let dir = tmp("progress");
+    let scen = study_file(&dir, 96, 20.0);
+    let o = ok(bin()
+        .arg("uq")
+        .arg(&scen)
+        .args(["--threads", "1", "--out"])
+        .arg(dir.join("o"))
+        .env("AIRSHIP_PROGRESS_EVERY_S", "0.05")
+        .output()
+        .unwrap());
+    let err = String::from_utf8_lossy(&o.stderr);
+    let line = err.lines().find(|l| l.starts_with("progress: ")).unwrap_or_else(|| panic!("no progress line in {err}"));
+    assert!(line.contains("/96 realizations (") && line.contains("/s, elapsed ") && line.contains("ETA"), "{line}");
+}
+
+/// Issue: `list --json` and `validate --json` printed text; `validate scenarios/*.json` failed
+/// on the schema sitting among the scenarios; a `"$schema"` key was refused.
+#[test]
+fn list_and_validate_speak_json_and_accept_the_schema_key() {
+    let o = ok(bin().args(["list", "--json"]).output().unwrap());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.as_array().unwrap().iter().any(|x| x["name"] == "paper_uq" && x["kind"] == "study"));
+    let files: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    let o = ok(bin().args(["validate", "--json"]).args(&files).output().unwrap());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), files.len());
+    assert!(v.as_array().unwrap().iter().all(|x| x["ok"] == true), "{v:#}");
+    let dir = tmp("zero_torque");
+    let mut s: serde_json::Value = serde_json::from_slice(&read(&root().join("scenarios/paper_nominal.json"))).unwrap();
+    s["plant"]["torque_coeff_nm_per_rad2_s2"] = 0.into();
+    std::fs::write(dir.join("s.json"), s.to_string()).unwrap();
+    let err = fails(bin().arg("validate").arg(dir.join("s.json")).output().unwrap(), 2);
+    assert!(err.contains("plant.torque_coeff_nm_per_rad2_s2 = 0"), "{err}");
+}
+
+/// Issue: quantiles switched silently to a sketch; now chosen with `--quantiles` and named,
+/// with their error, in summary.json and the report.
+#[test]
+fn the_quantile_method_is_chosen_and_stated() {
+    let dir = tmp("quantiles");
+    let scen = study_file(&dir, 8, 2.0);
+    for (mode, says) in [("exact", "exact"), ("sketch", "KLL sketch")] {
+        let out = dir.join(mode);
+        ok(bin().arg("uq").arg(&scen).args(["--quiet", "--quantiles", mode, "--out"]).arg(&out).output().unwrap());
+        let s: serde_json::Value = serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
+        assert!(s["quantiles"].as_str().unwrap().starts_with(says), "{}", s["quantiles"]);
+        let html = String::from_utf8(read(&out.join("report.html"))).unwrap();
+        assert!(html.contains(says));
+    }
+}
