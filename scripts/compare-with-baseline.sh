@@ -7,6 +7,8 @@
 #
 # REL, ABS: a column passes if max |new - old| <= REL x (its largest |old|) + ABS
 # (defaults 1e-12 and 1e-14; see docs/performance.md for why the absolute floor).
+# Columns are matched by position: builds before the unit-suffixed column names (x -> x_m, ...)
+# write the same columns in the same order under the old names.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 base=${1:-9fee041}; rel=${2:-1e-12}; abs=${3:-1e-14}
@@ -19,9 +21,10 @@ cargo build --release --quiet -p airship-cli
 old="$work/target/release/airship"; new=target/release/airship
 status=0
 for s in paper_nominal paper_nominal_hua paper_nominal_wind; do
-  "$old" simulate "scenarios/$s.json" --out "$work/old/$s" >/dev/null
-  "$new" simulate "scenarios/$s.json" --out "$work/new/$s" >/dev/null
+  # built-in names: an older build refuses the "$schema" key the files now carry
+  "$old" simulate "$s" --out "$work/old/$s" >/dev/null
+  "$new" simulate "$s" --out "$work/new/$s" >/dev/null
   echo "== $s/timeseries.csv"
-  cargo xtask compare "$work/old/$s/timeseries.csv" "$work/new/$s/timeseries.csv" --rel "$rel" --abs "$abs" | tail -1 || status=1
+  cargo xtask compare "$work/old/$s/timeseries.csv" "$work/new/$s/timeseries.csv" --rel "$rel" --abs "$abs" --positional | tail -1 || status=1
 done
 exit $status

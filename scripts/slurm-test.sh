@@ -2,7 +2,7 @@
 # A sharded study on a real single-node Slurm (docs/scaling.md recipe): a 4-task job array
 # runs the shards (`--shard env/env`), an `afterok` job merges them, and the merged stats.csv
 # must equal the single-process run byte for byte. Installs and starts Slurm and munge from
-# Debian's packages (as root), following shared/spec/slurm-single-node.md, and stops the daemons
+# Debian's packages (as root), with a minimal one-node slurm.conf written below, and stops the daemons
 # it started. Usage: scripts/slurm-test.sh [path/to/airship]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -61,7 +61,7 @@ fn lift_mean_closed_form() -> f64 {
 }
 
 fn lift_t0(r: &StudyResult) -> Vec<f64> {
-    let v = STAT_VARS.iter().position(|n| *n == "lift").unwrap();
+    let v = STAT_VARS.iter().position(|n| *n == "lift_n").unwrap();
     r.controllers[0].stats.values(0, v).unwrap()
 }
 

@@ -246,10 +246,11 @@ fn compare(c: &CompareArgs) -> Result<(), String> {
         Ok(text.lines().map(|l| l.split(',').map(str::to_string).collect()).collect())
     };
     let (a, b) = (read(old)?, read(new)?);
-    if a.first() != b.first() || a.len() != b.len() {
+    let same_header = a.first() == b.first() || (c.positional && a.first().map(Vec::len) == b.first().map(Vec::len));
+    if !same_header || a.len() != b.len() {
         return Err(format!("{old} and {new} differ in their header or row count ({} vs {} rows)", a.len(), b.len()));
     }
-    let header = a.first().ok_or(format!("{old}: empty"))?;
+    let header = b.first().ok_or(format!("{new}: empty"))?;
     let mut worst: Vec<(String, f64, f64, f64)> = Vec::new();
     let mut failed = Vec::new();
     for (j, name) in header.iter().enumerate() {
@@ -377,6 +378,10 @@ struct CompareArgs {
     /// Allowed absolute difference.
     #[arg(long, default_value_t = 0.0)]
     abs: f64,
+    /// Match columns by position even where the header names differ (the same number of columns
+    /// is still required), e.g. against a build from before a column rename; NEW's names are shown.
+    #[arg(long)]
+    positional: bool,
 }
 
 fn main() -> ExitCode {

@@ -1,6 +1,6 @@
 //! The figures of a run and of a study, like the papers' Figs. 6-9 and 10-15.
 
-use crate::plot::{Band, GREY, PALETTE, Panel, Series, figure};
+use crate::plot::{Band, Figure, GREY, PALETTE, Panel, Series, figure};
 use airship_math::euler123_from_attitude;
 use airship_scenario::study::{ControllerResult, STAT_VARS};
 use airship_sim::Sample;
@@ -11,7 +11,7 @@ fn line(label: &str, xy: Vec<(f64, f64)>, color: usize, dashed: bool) -> Series 
 }
 
 /// `(file name, SVG)` of the figures of one flight.
-pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Result<Vec<(String, String)>> {
+pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Result<Vec<Figure>> {
     let t: Vec<f64> = samples.iter().map(|s| s.t_s).collect();
     let col = |f: &dyn Fn(&Sample) -> f64| t.iter().copied().zip(samples.iter().map(f)).collect::<Vec<_>>();
     let closed = samples.first().is_some_and(|s| s.control.is_some());
@@ -23,10 +23,14 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Re
             if closed {
                 series.push(line("command", col(&|s| s.reference_g.map_or(f64::NAN, |r| r[i])), 0, true));
             }
-            Panel { y_label: format!("{} [m]", axes[i]), series, ..Default::default() }
+            Panel { y_label: format!("position {} [m]", axes[i]), series, ..Default::default() }
         })
         .collect();
-    out.push(("fig06_position.svg".into(), figure("Position (Santos–Cunha Fig. 6)", "t [s]", &pos)?));
+    out.push(fig(
+        "fig06_position.svg",
+        "Position of the centre of buoyancy in the ground frame (z up), with the reference it is commanded to follow.",
+        figure("Position (Santos–Cunha Fig. 6)", "time [s]", &pos)?,
+    ));
     let names = ["roll φ", "pitch θ", "yaw ψ"];
     let att: Vec<Panel> = (0..3)
         .map(|i| {
@@ -39,17 +43,25 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Re
                     true,
                 ));
             }
-            Panel { y_label: format!("{} [deg]", names[i]), series, ..Default::default() }
+            Panel { y_label: format!("{} angle [deg]", names[i]), series, ..Default::default() }
         })
         .collect();
-    out.push(("fig07_attitude.svg".into(), figure("Attitude, Euler 1-2-3 (Santos–Cunha Fig. 7)", "t [s]", &att)?));
+    out.push(fig(
+        "fig07_attitude.svg",
+        "Euler 1-2-3 attitude angles and the attitude the position controller commands.",
+        figure("Attitude, Euler 1-2-3 (Santos–Cunha Fig. 7)", "time [s]", &att)?,
+    ));
     if closed {
         let thrust = Panel {
             y_label: "thrust command [N]".into(),
             series: vec![line("F̄ᶜ", col(&|s| s.control.map_or(f64::NAN, |c| c.thrust_n)), 0, false)],
             ..Default::default()
         };
-        out.push(("fig08_thrust.svg".into(), figure("Force magnitude command (Santos–Cunha Fig. 8)", "t [s]", &[thrust])?));
+        out.push(fig(
+            "fig08_thrust.svg",
+            "Magnitude of the force the controller commands from the rotors.",
+            figure("Force magnitude command (Santos–Cunha Fig. 8)", "time [s]", &[thrust])?,
+        ));
         let torque: Vec<Panel> = (0..3)
             .map(|i| {
                 let mut series = vec![line(&format!("T̄ᶜ{}", i + 1), col(&|s| s.control.map_or(f64::NAN, |c| c.torque_b_nm[i])), i, false)];
@@ -57,7 +69,7 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Re
                     series.push(line("±Tmax", t.iter().map(|&x| (x, tm[i])).collect(), 0, true));
                     series.push(line("", t.iter().map(|&x| (x, -tm[i])).collect(), 0, true));
                 }
-                let mut p = Panel { y_label: format!("torque {} [N m]", axes[i]), series, ..Default::default() };
+                let mut p = Panel { y_label: format!("torque about body {} [N m]", axes[i]), series, ..Default::default() };
                 // bounds far outside the signal flatten it: show the signal, note the bound in the legend
                 if let Some(tm) = torque_max_nm {
                     let peak = samples.iter().filter_map(|s| s.control).map(|c| c.torque_b_nm[i].abs()).fold(0.0, f64::max);
@@ -69,82 +81,189 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Re
                 p
             })
             .collect();
-        out.push(("fig09_torque.svg".into(), figure("Torque command (Santos–Cunha Fig. 9)", "t [s]", &torque)?));
+        out.push(fig(
+            "fig09_torque.svg",
+            "Body-frame torque the controller commands, with its saturation bounds where they are near the signal.",
+            figure("Torque command (Santos–Cunha Fig. 9)", "time [s]", &torque)?,
+        ));
     } else {
         let rot = Panel {
             y_label: "rotor speed [rad/s]".into(),
             series: (0..6).map(|i| line(&format!("ω{}", i + 1), col(&|s| s.rotor_speeds_rad_s[i]), i, false)).collect(),
             ..Default::default()
         };
-        out.push(("fig_rotors.svg".into(), figure("Rotor speeds", "t [s]", &[rot])?));
+        out.push(fig("fig_rotors.svg", "Speeds of the six rotors (open loop).", figure("Rotor speeds", "time [s]", &[rot])?));
     }
     Ok(out)
+}
+
+fn fig(file: &str, caption: &str, svg: String) -> Figure {
+    Figure { file: file.into(), caption: caption.into(), svg }
 }
 
 fn var(name: &str) -> usize {
     STAT_VARS.iter().position(|v| *v == name).expect("known variable")
 }
 
-/// A panel of mean, 95% band and min/max envelope of one variable (scaled by `k`).
-fn stat_panel(times: &[f64], c: &ControllerResult, name: &str, label: &str, k: f64, color: usize) -> Panel {
+/// Per output time of variable `name` (scaled by `k`): mean, 2.5% and 97.5% quantiles, min, max.
+struct Envelope {
+    mean: Vec<(f64, f64)>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    min: Vec<(f64, f64)>,
+    max: Vec<(f64, f64)>,
+}
+
+fn envelope(times: &[f64], c: &ControllerResult, name: &str, k: f64) -> Envelope {
     let v = var(name);
-    let n = times.len();
-    let (mut mean, mut lo, mut hi, mut mn, mut mx) =
-        (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-    for ti in 0..n {
+    let mut e = Envelope { mean: Vec::new(), lo: Vec::new(), hi: Vec::new(), min: Vec::new(), max: Vec::new() };
+    for (ti, &t) in times.iter().enumerate() {
         let m = c.stats.moments(ti, v);
         let q = c.stats.quantiles(ti, v, &[0.025, 0.975]);
-        mean.push((times[ti], m.mean() * k));
-        lo.push(q[0] * k);
-        hi.push(q[1] * k);
-        mn.push(m.min * k);
-        mx.push(m.max * k);
+        e.mean.push((t, m.mean() * k));
+        e.lo.push(q[0] * k);
+        e.hi.push(q[1] * k);
+        e.min.push((t, m.min * k));
+        e.max.push((t, m.max * k));
     }
+    e
+}
+
+/// A panel of mean, 95% band and min/max envelope of one variable (scaled by `k`).
+fn stat_panel(times: &[f64], c: &ControllerResult, name: &str, label: &str, k: f64, color: usize) -> Panel {
+    let e = envelope(times, c, name, k);
     Panel {
         y_label: label.into(),
-        bands: vec![Band { label: "95% band (q2.5–q97.5)".into(), x: times.to_vec(), lo, hi, color: PALETTE[color], alpha: 0.3 }],
-        series: vec![
-            line("mean", mean, color, false),
-            line("min / max", times.iter().copied().zip(mn).collect(), 0, true),
-            line("", times.iter().copied().zip(mx).collect(), 0, true),
-        ],
+        bands: vec![Band {
+            label: "95% band (q2.5–q97.5)".into(),
+            x: times.to_vec(),
+            lo: e.lo,
+            hi: e.hi,
+            color: PALETTE[color],
+            alpha: 0.3,
+        }],
+        series: vec![line("mean", e.mean, color, false), line("min / max", e.min, 0, true), line("", e.max, 0, true)],
+        ..Default::default()
     }
 }
 
-/// `(file name, SVG)` of the study figures (Santos–Cunha Figs. 10-15).
-pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]) -> Result<Vec<(String, String)>> {
+/// A panel overlaying every controller's mean and 95% band of one variable.
+fn overlay_panel(times: &[f64], cs: &[ControllerResult], name: &str, label: &str, k: f64) -> Panel {
+    let mut p = Panel { y_label: label.into(), ..Default::default() };
+    for (i, c) in cs.iter().enumerate() {
+        let e = envelope(times, c, name, k);
+        let color = i % PALETTE.len();
+        p.bands.push(Band {
+            label: format!("{}: 95% band", c.name),
+            x: times.to_vec(),
+            lo: e.lo,
+            hi: e.hi,
+            color: PALETTE[color],
+            alpha: 0.25,
+        });
+        p.series.push(line(&format!("{}: mean", c.name), e.mean, color, false));
+    }
+    p
+}
+
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+/// The study figures (Santos–Cunha Figs. 10-15).
+pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]) -> Result<Vec<Figure>> {
     let mut out = Vec::new();
     let n = |d: &[f64]| d.iter().enumerate().map(|(i, &v)| ((i + 1) as f64, v)).collect::<Vec<_>>();
     let conv = [
-        Panel { y_label: "δp [m √s]".into(), series: vec![line("position metric (eq. 61)", n(dp), 0, false)], ..Default::default() },
-        Panel { y_label: "δa [rad √s]".into(), series: vec![line("attitude metric (eq. 62)", n(da), 1, false)], ..Default::default() },
+        Panel {
+            y_label: "position metric δp [m √s]".into(),
+            series: vec![line("δp (eq. 61)", n(dp), 0, false)],
+            x_integer: true,
+            ..Default::default()
+        },
+        Panel {
+            y_label: "attitude metric δa [rad √s]".into(),
+            series: vec![line("δa (eq. 62)", n(da), 1, false)],
+            x_integer: true,
+            ..Default::default()
+        },
     ];
-    out.push(("fig10_convergence.svg".into(), figure("Convergence metrics (Santos–Cunha Fig. 10)", "number of realizations n", &conv)?));
-    let pos: Vec<Panel> = ["x", "y", "z"].iter().enumerate().map(|(i, a)| stat_panel(times, c, a, &format!("{a} [m]"), 1.0, i)).collect();
-    out.push(("fig11_position.svg".into(), figure("Position statistics (Santos–Cunha Fig. 11)", "t [s]", &pos)?));
-    let att: Vec<Panel> = ["roll_err", "pitch_err", "yaw_err"]
+    out.push(fig(
+        "fig10_convergence.svg",
+        &format!("{}: the convergence metrics δp and δa (RMS over the first n realizations of the integrated squared position and attitude) against n.", c.name),
+        figure("Convergence metrics (Santos–Cunha Fig. 10)", "number of realizations n", &conv)?,
+    ));
+    let pos: Vec<Panel> = ["x", "y", "z"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, a, &format!("{a} [deg]"), 180.0 / std::f64::consts::PI, i))
+        .map(|(i, a)| stat_panel(times, c, &format!("{a}_m"), &format!("position {a} [m]"), 1.0, i))
         .collect();
-    out.push(("fig12_attitude_error.svg".into(), figure("Attitude control error statistics (Santos–Cunha Fig. 12)", "t [s]", &att)?));
-    let tq: Vec<Panel> = ["torque_cmd_x", "torque_cmd_y", "torque_cmd_z"]
+    out.push(fig(
+        "fig11_position.svg",
+        &format!("{}: position over the realizations at each output time: mean, 95% band and min / max.", c.name),
+        figure("Position statistics (Santos–Cunha Fig. 11)", "time [s]", &pos)?,
+    ));
+    let att: Vec<Panel> = ["roll", "pitch", "yaw"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, a, &format!("{a} [N m]"), 1.0, i))
+        .map(|(i, a)| stat_panel(times, c, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG, i))
         .collect();
-    out.push(("fig13_torque.svg".into(), figure("Torque command statistics (Santos–Cunha Fig. 13)", "t [s]", &tq)?));
-    out.push((
-        "fig14_thrust.svg".into(),
+    out.push(fig(
+        "fig12_attitude_error.svg",
+        &format!("{}: attitude control error (Euler 1-2-3 angles of the error rotation), mean, 95% band and min / max.", c.name),
+        figure("Attitude control error statistics (Santos–Cunha Fig. 12)", "time [s]", &att)?,
+    ));
+    let tq: Vec<Panel> = ["x", "y", "z"]
+        .iter()
+        .enumerate()
+        .map(|(i, a)| stat_panel(times, c, &format!("torque_cmd_{a}_nm"), &format!("torque about body {a} [N m]"), 1.0, i))
+        .collect();
+    out.push(fig(
+        "fig13_torque.svg",
+        &format!("{}: body-frame torque command, mean, 95% band and min / max.", c.name),
+        figure("Torque command statistics (Santos–Cunha Fig. 13)", "time [s]", &tq)?,
+    ));
+    out.push(fig(
+        "fig14_thrust.svg",
+        &format!("{}: magnitude of the commanded force, mean, 95% band and min / max; its spread follows the lift's.", c.name),
         figure(
             "Force magnitude command statistics (Santos–Cunha Fig. 14)",
-            "t [s]",
-            &[stat_panel(times, c, "thrust_cmd", "thrust command [N]", 1.0, 0)],
+            "time [s]",
+            &[stat_panel(times, c, "thrust_cmd_n", "thrust command [N]", 1.0, 0)],
         )?,
     ));
-    out.push((
-        "fig15_lift.svg".into(),
-        figure("Aerostatic lift statistics (Santos–Cunha Fig. 15)", "t [s]", &[stat_panel(times, c, "lift", "lift Fᵇ [N]", 1.0, 2)])?,
+    out.push(fig(
+        "fig15_lift.svg",
+        &format!("{}: aerostatic lift (buoyancy minus helium weight) over the realizations.", c.name),
+        figure("Aerostatic lift statistics (Santos–Cunha Fig. 15)", "time [s]", &[stat_panel(times, c, "lift_n", "lift [N]", 1.0, 2)])?,
     ));
     Ok(out)
+}
+
+/// Figures overlaying every controller of a comparison study (mean and 95% band of each on the
+/// same axes, on the same realizations).
+pub fn compare_figures(times: &[f64], cs: &[ControllerResult]) -> Result<Vec<Figure>> {
+    let names = cs.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(" and ");
+    let pos: Vec<Panel> =
+        ["x", "y", "z"].iter().map(|a| overlay_panel(times, cs, &format!("{a}_m"), &format!("position {a} [m]"), 1.0)).collect();
+    let att: Vec<Panel> = ["roll", "pitch", "yaw"]
+        .iter()
+        .map(|a| overlay_panel(times, cs, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG))
+        .collect();
+    let thrust = [overlay_panel(times, cs, "thrust_cmd_n", "thrust command [N]", 1.0)];
+    Ok(vec![
+        fig(
+            "figc_position.svg",
+            &format!("Position of {names} on the same realizations: mean and 95% band of each."),
+            figure("Position: controllers compared", "time [s]", &pos)?,
+        ),
+        fig(
+            "figc_attitude_error.svg",
+            &format!("Attitude control error of {names} on the same realizations: mean and 95% band of each."),
+            figure("Attitude control error: controllers compared", "time [s]", &att)?,
+        ),
+        fig(
+            "figc_thrust.svg",
+            &format!("Thrust command of {names} on the same realizations: mean and 95% band of each."),
+            figure("Thrust command: controllers compared", "time [s]", &thrust)?,
+        ),
+    ])
 }

@@ -364,8 +364,8 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     doc["version"] = LONG_VERSION.into();
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     set.add("summary.json", text.as_bytes())?;
-    for (name, svg) in figures::flight_figures(&samples, tmax)? {
-        set.add(&name, svg.as_bytes())?;
+    for f in figures::flight_figures(&samples, tmax)? {
+        set.add(&f.file, f.svg.as_bytes())?;
     }
     set.commit()?;
     if cli.json {

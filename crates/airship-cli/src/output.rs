@@ -15,8 +15,9 @@ fn opt(x: Option<f64>) -> String {
     x.map(num).unwrap_or_default()
 }
 
-/// Header of `timeseries.csv` (spec "Output files").
-pub const TIMESERIES_HEADER: &str = "t,x,y,z,x_ref,y_ref,z_ref,roll,pitch,yaw,roll_err,pitch_err,yaw_err,thrust_cmd,torque_cmd_x,torque_cmd_y,torque_cmd_z,lift,rotor_1,rotor_2,rotor_3,rotor_4,rotor_5,rotor_6";
+/// Header of `timeseries.csv` (the spec's "Output files" columns, each name ending in its unit;
+/// angles in radians throughout the file).
+pub const TIMESERIES_HEADER: &str = "t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,roll_rad,pitch_rad,yaw_rad,roll_err_rad,pitch_err_rad,yaw_err_rad,thrust_cmd_n,torque_cmd_x_nm,torque_cmd_y_nm,torque_cmd_z_nm,lift_n,rotor_1_rad_s,rotor_2_rad_s,rotor_3_rad_s,rotor_4_rad_s,rotor_5_rad_s,rotor_6_rad_s";
 
 /// `timeseries.csv` text of a run.
 pub fn timeseries_csv(samples: &[Sample]) -> String {
@@ -62,7 +63,7 @@ pub const QUANTILES: [f64; 2] = [0.025, 0.975];
 
 /// `stats.csv` text: per time, mean, std (n-1), q025, q975, min, max of each variable.
 pub fn stats_csv(times: &[f64], c: &ControllerResult) -> String {
-    let mut s = String::from("t");
+    let mut s = String::from("t_s");
     for v in STAT_VARS {
         for k in ["mean", "std", "q025", "q975", "min", "max"] {
             let _ = write!(s, ",{v}_{k}");
@@ -86,7 +87,7 @@ pub fn stats_csv(times: &[f64], c: &ControllerResult) -> String {
 
 /// `convergence.csv` text: n, delta_p, delta_a (eqs. 61-62) over the successful realizations in index order.
 pub fn convergence_csv(dp: &[f64], da: &[f64]) -> String {
-    let mut s = String::from("n,delta_p,delta_a\n");
+    let mut s = String::from("n,delta_p_m_sqrt_s,delta_a_rad_sqrt_s\n");
     for (i, (p, a)) in dp.iter().zip(da).enumerate() {
         let _ = writeln!(s, "{},{},{}", i + 1, num(*p), num(*a));
     }
@@ -96,7 +97,7 @@ pub fn convergence_csv(dp: &[f64], da: &[f64]) -> String {
 /// `samples.csv` text: the spec's columns, then this tool's per-realization inputs and metrics.
 pub fn samples_csv(c: &ControllerResult) -> String {
     let mut s = String::from(
-        "index,temperature_K,pressure_Pa,rho_air,rho_he,status,x,y,z,wind_speed_m_s,wind_direction_deg,int_position_sq,int_attitude_sq,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction\n",
+        "realization,temperature_K,pressure_Pa,rho_air_kg_m3,rho_he_kg_m3,status,final_x_m,final_y_m,final_z_m,wind_speed_m_s,wind_direction_deg,int_position_sq_m2_s,int_attitude_sq_rad2_s,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction\n",
     );
     for r in &c.summaries {
         let status = if r.status.contains(',') { format!("\"{}\"", r.status.replace('"', "'")) } else { r.status.clone() };

@@ -56,12 +56,70 @@ pub struct Band {
 /// One stacked panel.
 #[derive(Default)]
 pub struct Panel {
-    /// y-axis label (with unit).
+    /// y-axis label: the quantity in words, then its unit in brackets.
     pub y_label: String,
+    /// The x axis counts something (realizations): ticks only at integers.
+    pub x_integer: bool,
     /// Bands, drawn first.
     pub bands: Vec<Band>,
     /// Lines.
     pub series: Vec<Series>,
+}
+
+/// A figure: the file it is written to, the sentence under it in the report, its SVG text.
+pub struct Figure {
+    /// File name, e.g. `fig11_position.svg`.
+    pub file: String,
+    /// One sentence saying what the figure shows.
+    pub caption: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+/// Tick text for a y axis spanning `[y0, y1]`: scientific notation where plain decimals would
+/// show nothing (magnitudes below 1e-2 or from 1e5), enough decimals to tell ticks apart on a
+/// narrow range around a large value.
+fn y_tick_format(y0: f64, y1: f64) -> impl Fn(&f64) -> String {
+    let mag = y0.abs().max(y1.abs());
+    let span = (y1 - y0).abs();
+    let sci = mag > 0.0 && !(1e-2..1e5).contains(&mag);
+    let decimals = if span > 0.0 { ((-span.log10()).ceil() as i64 + 1).clamp(0, 12) as usize } else { 2 };
+    move |y: &f64| {
+        // a tick a rounding error away from zero is zero
+        if y.abs() <= 1e-9 * span {
+            "0".to_string()
+        } else if sci {
+            format!("{y:.2e}")
+        } else {
+            format!("{y:.decimals$}")
+        }
+    }
+}
+
+/// The corner of the panel whose legend box (about a third of the width, `rows` lines high)
+/// covers the fewest data points.
+fn legend_corner(xs: (f64, f64), ys: (f64, f64), panel: &Panel, rows: usize) -> SeriesLabelPosition {
+    let (w, h) = ((xs.1 - xs.0) * 0.34, (ys.1 - ys.0) * (0.06 + 0.075 * rows as f64).min(0.9));
+    let corners = [
+        (SeriesLabelPosition::UpperRight, xs.1 - w, xs.1, ys.1 - h, ys.1),
+        (SeriesLabelPosition::UpperLeft, xs.0, xs.0 + w, ys.1 - h, ys.1),
+        (SeriesLabelPosition::LowerRight, xs.1 - w, xs.1, ys.0, ys.0 + h),
+        (SeriesLabelPosition::LowerLeft, xs.0, xs.0 + w, ys.0, ys.0 + h),
+    ];
+    let points =
+        || {
+            panel.series.iter().flat_map(|s| s.xy.iter().copied()).chain(
+                panel.bands.iter().flat_map(|b| b.x.iter().zip(b.lo.iter().zip(&b.hi)).flat_map(|(&x, (&lo, &hi))| [(x, lo), (x, hi)])),
+            )
+        };
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, x0, x1, y0, y1) in corners {
+        let covered = points().filter(|&(x, y)| x >= x0 && x <= x1 && y >= y0 && y <= y1).count();
+        if covered < best.0 {
+            best = (covered, pos);
+        }
+    }
+    best.1
 }
 
 /// Renders panels stacked vertically under a title and returns the SVG text.
@@ -92,17 +150,33 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
             }
             let pad = ((y1 - y0) * 0.08).max(1e-9 * y1.abs().max(1.0)).max(1e-12);
             let (y0, y1) = (y0 - pad, y1 + pad);
+            let x1 = x1.max(x0 + 1e-9);
             let mut chart = ChartBuilder::on(area)
                 .margin(8)
                 .margin_right(28)
                 .x_label_area_size(36)
-                .y_label_area_size(78)
-                .build_cartesian_2d(x0..x1.max(x0 + 1e-9), y0..y1)
+                .y_label_area_size(90)
+                .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(|e| anyhow!("{e:?}"))?;
+            let y_fmt = y_tick_format(y0, y1);
+            let integer = panel.x_integer;
+            let x_fmt = move |x: &f64| {
+                if !integer {
+                    format!("{x}")
+                } else if (x - x.round()).abs() < 1e-9 {
+                    format!("{:.0}", x.round())
+                } else {
+                    String::new()
+                }
+            };
+            let x_ticks = if integer { ((x1 - x0).round() as usize + 1).clamp(2, 11) } else { 10 };
             chart
                 .configure_mesh()
                 .x_desc(x_label)
                 .y_desc(panel.y_label.as_str())
+                .x_labels(x_ticks)
+                .x_label_formatter(&x_fmt)
+                .y_label_formatter(&y_fmt)
                 .label_style(("sans-serif", 13))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
@@ -126,16 +200,24 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                     chart.draw_series(LineSeries::new(s.xy.iter().copied(), style)).map_err(|e| anyhow!("{e:?}"))?
                 };
                 if !s.label.is_empty() {
-                    anno.label(s.label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(if s.dashed { 1 } else { 2 })));
+                    let dashed = s.dashed;
+                    anno.label(s.label.as_str()).legend(move |(x, y)| {
+                        // the swatch is drawn as the line is: two dashes for a dashed line, one
+                        // stroke (drawn twice) for a solid one
+                        let (a, b, st) = if dashed { ((0, 6), (10, 16), c.stroke_width(1)) } else { ((0, 16), (0, 16), c.stroke_width(2)) };
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(a.0, 0), (a.1, 0)], st)
+                            + PathElement::new(vec![(b.0, 0), (b.1, 0)], st)
+                    });
                 }
             }
+            let rows = panel.bands.len() + panel.series.iter().filter(|s| !s.label.is_empty()).count();
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(200, 200, 200))
                 .label_font(("sans-serif", 12))
-                .position(SeriesLabelPosition::UpperRight)
+                .position(legend_corner((x0, x1), (y0, y1), panel, rows))
                 .draw()
                 .map_err(|e| anyhow!("{e:?}"))?;
         }

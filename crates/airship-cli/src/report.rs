@@ -1,5 +1,6 @@
 //! `report.html`: one self-contained page a reviewer reads without the code.
 
+use crate::plot::Figure;
 use airship_scenario::Scenario;
 use serde_json::Value;
 
@@ -12,7 +13,7 @@ fn fmt(v: &Value, digits: usize) -> String {
 }
 
 /// The study report: scenario, priors, headline table against the paper, convergence, figures, provenance.
-pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> String {
+pub fn study_report(s: &Scenario, doc: &Value, figs: &[Figure]) -> String {
     let c = &doc["controllers"][0];
     let mut h = String::new();
     h.push_str("<!doctype html><html><head><meta charset=\"utf-8\"><title>");
@@ -75,7 +76,7 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
             fmt(&c["saturation_fraction_rotor"]["estimate"], 4)
         ));
     }
-    h.push_str("</table><p>Intervals on means are CLT 95% intervals over the realizations.</p>");
+    h.push_str(&format!("</table><p>Intervals: {}.</p>", esc(doc["intervals"].as_str().unwrap_or(""))));
     if let Some(p) = doc["paired_differences"].as_array().filter(|a| !a.is_empty()) {
         h.push_str("<h2>Controller comparison (same realizations, paired)</h2><table><tr><th>difference</th><th>RMS tracking error [m]</th><th>max tracking error [m]</th><th>max inclination [deg]</th><th>max thrust [N]</th><th>last-quarter error [m]</th></tr>");
         for d in p {
@@ -94,14 +95,14 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[(String, String)]) -> Str
         h.push_str("</table>");
     }
     h.push_str("<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, shaded) and min / max (dashed) at each output time.</p>");
-    for (name, svg) in figs {
-        let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
-        h.push_str(&format!("<figure>{body}<figcaption>{}</figcaption></figure>", esc(name)));
+    for f in figs {
+        let body = f.svg.find("<svg").map_or(f.svg.as_str(), |i| &f.svg[i..]);
+        h.push_str(&format!("<figure>{body}<figcaption>{} (<code>{}</code>)</figcaption></figure>", esc(&f.caption), esc(&f.file)));
     }
     h.push_str(&format!(
         "<h2>Provenance</h2><table><tr><td>tool</td><td>airship {}</td></tr><tr><td>scenario</td><td>{} (<code>{}</code>)</td></tr><tr><td>scenario SHA-256</td><td><code>{}</code></td></tr><tr><td>sampler, seed</td><td>{}, {}</td></tr><tr><td>random streams</td><td>{}</td></tr><tr><td>quantiles</td><td>{}</td></tr><tr><td>threads, wall time</td><td>{}, {:.2} s (results do not depend on the thread count)</td></tr></table>",
         esc(doc["version"].as_str().unwrap_or("")), esc(&s.name), esc(doc["scenario_file"].as_str().unwrap_or("")), esc(doc["scenario_sha256"].as_str().unwrap_or("")),
-        esc(doc["sampler"].as_str().unwrap_or("")), doc["seed"], esc(doc["rng"].as_str().unwrap_or("")), esc(doc["quantiles"].as_str().unwrap_or("")), doc["threads"], doc["wall_time_s"].as_f64().unwrap_or(0.0)
+        esc(doc["sampler"].as_str().unwrap_or("")), doc["seed"], esc(doc["rng"].as_str().unwrap_or("")), esc(doc["quantiles"].as_str().unwrap_or("")), esc(doc["threads"].as_str().unwrap_or("")), doc["wall_time_s"].as_f64().unwrap_or(0.0)
     ));
     h.push_str("</body></html>\n");
     h

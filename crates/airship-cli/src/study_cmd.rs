@@ -1,6 +1,7 @@
 //! `airship uq`: the Monte Carlo study, its files, figures and report.
 
 use crate::atomic::OutputSet;
+use crate::plot::Figure;
 use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report, shard};
 use airship_scenario::study::QuantileChoice;
 use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult, block_range};
@@ -62,22 +63,22 @@ fn interval_json(i: &Interval) -> Value {
 pub fn headline(res: &StudyResult, c: &ControllerResult) -> Value {
     let (dp, da) = convergence(c);
     let deg = 180.0 / std::f64::consts::PI;
-    let lm = c.stats.moments(0, var("lift"));
+    let lm = c.stats.moments(0, var("lift_n"));
     let lift_ci = (lm.count >= 2).then(|| {
         let h = 1.959963984540054 * lm.std() / (lm.count as f64).sqrt();
         Interval { estimate: lm.mean(), lo: lm.mean() - h, hi: lm.mean() + h, level: 0.95 }
     });
     let over =
         |names: [&str; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| names.map(|a| k * max_over_time(res, c, a, f));
-    let pos_band = over(["x", "y", "z"], 1.0, &band);
-    let pos_env = over(["x", "y", "z"], 1.0, &envelope);
-    let att_env = over(["roll_err", "pitch_err", "yaw_err"], deg, &envelope);
-    let att_std = over(["roll_err", "pitch_err", "yaw_err"], deg, &|c, t, v| c.stats.moments(t, v).std());
-    let torque = over(["torque_cmd_x", "torque_cmd_y", "torque_cmd_z"], 1.0, &|c, t, v| {
+    let pos_band = over(["x_m", "y_m", "z_m"], 1.0, &band);
+    let pos_env = over(["x_m", "y_m", "z_m"], 1.0, &envelope);
+    let att_env = over(["roll_err_rad", "pitch_err_rad", "yaw_err_rad"], deg, &envelope);
+    let att_std = over(["roll_err_rad", "pitch_err_rad", "yaw_err_rad"], deg, &|c, t, v| c.stats.moments(t, v).std());
+    let torque = over(["torque_cmd_x_nm", "torque_cmd_y_nm", "torque_cmd_z_nm"], 1.0, &|c, t, v| {
         let m = c.stats.moments(t, v);
         m.max.abs().max(m.min.abs())
     });
-    let tv = var("thrust_cmd");
+    let tv = var("thrust_cmd_n");
     let thrust_lo = (0..res.times.len()).map(|t| c.stats.moments(t, tv).min).fold(f64::INFINITY, f64::min);
     let thrust_hi = (0..res.times.len()).map(|t| c.stats.moments(t, tv).max).fold(f64::NEG_INFINITY, f64::max);
     let ok: Vec<_> = c.summaries.iter().filter(|s| s.ok()).collect();
@@ -100,10 +101,10 @@ pub fn headline(res: &StudyResult, c: &ControllerResult) -> Value {
         "position_envelope_max_m": pos_env,
         "attitude_error_envelope_max_deg": att_env,
         "attitude_error_std_max_deg": att_std,
-        "thrust_cmd_envelope_max_n": max_over_time(res, c, "thrust_cmd", envelope),
+        "thrust_cmd_envelope_max_n": max_over_time(res, c, "thrust_cmd_n", envelope),
         "thrust_cmd_range_n": [thrust_lo, thrust_hi],
         "torque_cmd_max_abs_nm": torque,
-        "lift_envelope_n": max_over_time(res, c, "lift", envelope),
+        "lift_envelope_n": max_over_time(res, c, "lift_n", envelope),
         "lift_t0_mean_n": lift_ci.as_ref().map(interval_json),
         "delta_p_final": dp.last(),
         "delta_a_final": da.last(),
@@ -150,14 +151,14 @@ pub fn paired(res: &StudyResult) -> Vec<Value> {
 }
 
 /// Stages one controller's files under `prefix` (empty for the primary, `name/` for the others).
-fn write_controller(set: &mut OutputSet, prefix: &str, res: &StudyResult, c: &ControllerResult) -> Result<Vec<(String, String)>, Failure> {
+fn write_controller(set: &mut OutputSet, prefix: &str, res: &StudyResult, c: &ControllerResult) -> Result<Vec<Figure>, Failure> {
     set.add(&format!("{prefix}stats.csv"), output::stats_csv(&res.times, c).as_bytes())?;
     let (dp, da) = convergence(c);
     set.add(&format!("{prefix}convergence.csv"), output::convergence_csv(&dp, &da).as_bytes())?;
     set.add(&format!("{prefix}samples.csv"), output::samples_csv(c).as_bytes())?;
     let figs = figures::study_figures(&res.times, c, &dp, &da)?;
-    for (name, svg) in &figs {
-        set.add(&format!("{prefix}{name}"), svg.as_bytes())?;
+    for f in &figs {
+        set.add(&format!("{prefix}{}", f.file), f.svg.as_bytes())?;
     }
     Ok(figs)
 }
@@ -461,6 +462,16 @@ pub struct RunMeta {
     pub warnings: Vec<String>,
 }
 
+/// What the reported 95% intervals mean for this design.
+pub fn interval_note(sampler: &str) -> &'static str {
+    match sampler {
+        "lhs" | "sobol" => {
+            "CLT intervals computed as if the realizations were independent draws: for an lhs or sobol design they are not valid error estimates (usually too wide for lhs; for one scrambled Sobol' sequence a proper estimate needs independent replicates)"
+        }
+        _ => "CLT 95% intervals over independent realizations (Clopper-Pearson for probabilities)",
+    }
+}
+
 /// Writes every output of a study (a single run or merged shards) and prints the headline.
 pub fn write_outputs(
     cli: &Cli,
@@ -474,13 +485,20 @@ pub fn write_outputs(
     for c in &res.controllers[1..] {
         write_controller(&mut set, &format!("{}/", c.name), res, c)?;
     }
+    if res.controllers.len() > 1 {
+        let overlays = figures::compare_figures(&res.times, &res.controllers)?;
+        for f in &overlays {
+            set.add(&f.file, f.svg.as_bytes())?;
+        }
+        figs.extend(overlays);
+    }
     let priors = scenario.priors(&meta.file)?;
     let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, &priors).filter(|_| res.sampler != "file");
     let failures: Vec<Value> = res
         .controllers
         .iter()
         .flat_map(|c| {
-            c.summaries.iter().filter(|s| !s.ok()).map(move |s| json!({"controller": c.name, "index": s.index, "status": s.status}))
+            c.summaries.iter().filter(|s| !s.ok()).map(move |s| json!({"controller": c.name, "realization": s.index, "status": s.status}))
         })
         .collect();
     let priors_json: Vec<Value> = priors.iter().map(|(n, p)| json!({"input": n, "prior": p.describe()})).collect();
@@ -500,6 +518,7 @@ pub fn write_outputs(
         "failures": failures,
         "threads": meta.threads,
         "quantiles": meta.quantiles,
+        "intervals": interval_note(&res.sampler),
         "warnings": meta.warnings,
         "wall_time_s": meta.wall_time_s,
         "lift_t0_mean_closed_form_n": closed,
@@ -508,7 +527,6 @@ pub fn write_outputs(
     });
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     set.add("summary.json", text.as_bytes())?;
-    figs.sort();
     set.add("report.html", report::study_report(scenario, &doc, &figs).as_bytes())?;
     set.commit()?;
     if cli.json {
@@ -595,7 +613,6 @@ pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path) -> Result<(), Failure> {
 }
 
 fn print_headline(doc: &Value, out: &Path) {
-    let c = &doc["controllers"][0];
     let f = |v: &Value| v.as_f64().map_or("-".into(), |x| format!("{x:.4}"));
     outln!(
         "{} — {} realizations ({} failed), sampler {}, seed {}, {:.2} s on {} threads",
@@ -607,40 +624,64 @@ fn print_headline(doc: &Value, out: &Path) {
         doc["wall_time_s"].as_f64().unwrap_or(0.0),
         doc["threads"].as_str().unwrap_or("")
     );
-    outln!(
-        "  position spread (max over t of max-min):  x {} m   y {} m   z {} m",
-        f(&c["position_envelope_max_m"][0]),
-        f(&c["position_envelope_max_m"][1]),
-        f(&c["position_envelope_max_m"][2])
-    );
-    outln!(
-        "  attitude error spread (max-min):          roll {} deg   pitch {} deg   yaw {} deg",
-        f(&c["attitude_error_envelope_max_deg"][0]),
-        f(&c["attitude_error_envelope_max_deg"][1]),
-        f(&c["attitude_error_envelope_max_deg"][2])
-    );
-    outln!(
-        "  thrust command range {}..{} N, spread {} N; lift spread {} N",
-        f(&c["thrust_cmd_range_n"][0]),
-        f(&c["thrust_cmd_range_n"][1]),
-        f(&c["thrust_cmd_envelope_max_n"]),
-        f(&c["lift_envelope_n"])
-    );
-    if let Some(l) = c["lift_t0_mean_n"].as_object() {
+    let controllers = doc["controllers"].as_array().cloned().unwrap_or_default();
+    for c in &controllers {
+        if controllers.len() > 1 {
+            outln!("controller {} ({} realizations ok):", c["name"].as_str().unwrap_or(""), c["realizations_ok"]);
+        }
         outln!(
-            "  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N",
-            f(&l["estimate"]),
-            f(&l["ci_lo"]),
-            f(&l["ci_hi"]),
-            f(&doc["lift_t0_mean_closed_form_n"])
+            "  position spread (max over t of max-min):  x {} m   y {} m   z {} m",
+            f(&c["position_envelope_max_m"][0]),
+            f(&c["position_envelope_max_m"][1]),
+            f(&c["position_envelope_max_m"][2])
+        );
+        outln!(
+            "  attitude error spread (max-min):          roll {} deg   pitch {} deg   yaw {} deg",
+            f(&c["attitude_error_envelope_max_deg"][0]),
+            f(&c["attitude_error_envelope_max_deg"][1]),
+            f(&c["attitude_error_envelope_max_deg"][2])
+        );
+        outln!(
+            "  thrust command range {}..{} N, spread {} N; lift spread {} N",
+            f(&c["thrust_cmd_range_n"][0]),
+            f(&c["thrust_cmd_range_n"][1]),
+            f(&c["thrust_cmd_envelope_max_n"]),
+            f(&c["lift_envelope_n"])
+        );
+        outln!(
+            "  RMS tracking error {} m; P(last-quarter error < 0.5 m) {} [{}, {}]",
+            f(&c["rms_tracking_error_m"]["estimate"]),
+            f(&c["p_error_last_quarter_below_0_5m"]["estimate"]),
+            f(&c["p_error_last_quarter_below_0_5m"]["ci_lo"]),
+            f(&c["p_error_last_quarter_below_0_5m"]["ci_hi"])
+        );
+        if let Some(l) = c["lift_t0_mean_n"].as_object() {
+            outln!(
+                "  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N",
+                f(&l["estimate"]),
+                f(&l["ci_lo"]),
+                f(&l["ci_hi"]),
+                f(&doc["lift_t0_mean_closed_form_n"])
+            );
+        }
+        outln!(
+            "  convergence: delta_p {} , delta_a {}; within 1% of final from n = {} / {}",
+            f(&c["delta_p_final"]),
+            f(&c["delta_a_final"]),
+            c["converged_within_1pct_at_n"]["delta_p"],
+            c["converged_within_1pct_at_n"]["delta_a"]
         );
     }
-    outln!(
-        "  convergence: delta_p {} , delta_a {}; within 1% of final from n = {} / {}",
-        f(&c["delta_p_final"]),
-        f(&c["delta_a_final"]),
-        c["converged_within_1pct_at_n"]["delta_p"],
-        c["converged_within_1pct_at_n"]["delta_a"]
-    );
+    for d in doc["paired_differences"].as_array().into_iter().flatten() {
+        let k = &d["rms_tracking_error_m"];
+        outln!(
+            "  paired: RMS tracking error of {} minus {}: {} m [{}, {}]",
+            d["controller"].as_str().unwrap_or(""),
+            d["minus"].as_str().unwrap_or(""),
+            f(&k["estimate"]),
+            f(&k["ci_lo"]),
+            f(&k["ci_hi"])
+        );
+    }
     outln!("  outputs in {} (report.html, stats.csv, convergence.csv, samples.csv, summary.json, fig*.svg)", out.display());
 }

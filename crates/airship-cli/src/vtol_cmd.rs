@@ -137,14 +137,14 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
     let axes = ["x", "y", "z"];
     let mut panels: Vec<Panel> = (0..3)
         .map(|i| Panel {
-            y_label: format!("{} [m] (NED)", axes[i]),
+            y_label: format!("position {} (NED) [m]", axes[i]),
             series: vec![line(axes[i], col(&|x| x.position_i[i]), i, false), line("reference", col(&|x| x.reference_i[i]), 0, true)],
             ..Default::default()
         })
         .collect();
     let names = ["roll", "pitch", "yaw"];
     panels.push(Panel {
-        y_label: "attitude [deg]".into(),
+        y_label: "attitude angle [deg]".into(),
         series: (0..3).map(|i| line(names[i], col(&|x| x.attitude.as_vector()[i].to_degrees()), i, false)).collect(),
         ..Default::default()
     });
@@ -153,7 +153,7 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
         figure(&format!("{} — position and attitude (Hua et al. Figs. 2-4)", s.name), "t [s]", &panels)?,
     )];
     let wind = Panel {
-        y_label: "wind [m/s]".into(),
+        y_label: "wind velocity [m/s]".into(),
         series: (0..3).map(|i| line(&format!("ẋ_f,{}", axes[i]), col(&|x| x.wind_i[i]), i, false)).collect(),
         ..Default::default()
     };
@@ -161,7 +161,7 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
     figs.push(("fig_hua_wind_thrust.svg", figure("Wind and thrust (Hua et al. Figs. 5, 7e)", "t [s]", &[wind, thrust])?));
     let ge: Vec<Panel> = (0..3)
         .map(|i| Panel {
-            y_label: format!("γe,{} [m/s²]", axes[i]),
+            y_label: format!("apparent acceleration γe,{} [m/s²]", axes[i]),
             series: vec![
                 line("real (eq. 36)", col(&|x| x.gamma_e_true[i]), i, false),
                 line("estimate used", col(&|x| x.gamma_e_hat[i]), 0, true),

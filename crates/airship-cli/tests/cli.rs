@@ -18,7 +18,7 @@ fn open_loop_writes_the_spec_timeseries() {
     let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 2002, "2001 rows plus header");
-    assert!(lines[0].starts_with("t,x,y,z,x_ref,y_ref,z_ref,roll,pitch,yaw,roll_err"));
+    assert!(lines[0].starts_with("t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,roll_rad,pitch_rad,yaw_rad,roll_err_rad"));
     let last: Vec<&str> = lines[2001].split(',').collect();
     assert_eq!(last.len(), 24);
     assert_eq!(last[0], "20.0");

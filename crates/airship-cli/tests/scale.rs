@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use std::path::PathBuf;
 use std::process::Command;
 
 #[test]
@@ -98,7 +99,7 @@ fn a_diverging_realization_is_isolated() {
     ok(bin().arg("uq").arg(&scen).args(["--quiet", "--inject-fault", "3", "--out"]).arg(&faulty).output().unwrap());
     let summary: serde_json::Value = serde_json::from_slice(&read(&faulty.join("summary.json"))).unwrap();
     assert_eq!(summary["failed"], 1);
-    assert_eq!(summary["failures"][0]["index"], 3);
+    assert_eq!(summary["failures"][0]["realization"], 3);
     let samples = String::from_utf8(read(&faulty.join("samples.csv"))).unwrap();
     assert!(samples.lines().nth(4).unwrap().contains("diverged"));
     let others: String = samples.lines().enumerate().filter(|(i, _)| *i != 4).map(|(_, l)| format!("{l}\n")).collect();

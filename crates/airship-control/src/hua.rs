@@ -1,6 +1,6 @@
 //! The Hua–Hamel–Morin–Samson (2009) controller family for thrust-propelled vehicles
 //! ("Control of thrust-propelled underactuated vehicles", INRIA RR-6453), with the
-//! choices of `shared/spec/hua-reproduction.md`.
+//! choices of docs/reproduction.md.
 //!
 //! **Frames** (the paper's): inertial `I` is NED (z down), body `B` has the thrust along
 //! `-k_B`; `R` is the *active* rotation body -> inertial (`R = D^T` in the convention of

@@ -1,7 +1,7 @@
 //! # airship-plant — the true vehicle
 //!
 //! The six-DOF Newton–Euler model of the hexa-rotor airship of Santos & Cunha (2019),
-//! section 2, with the errata fixed as `shared/spec/paper-nominal-scenario.md` lists:
+//! section 2, with the errata fixed as docs/model.md lists:
 //! rotor first-order lag, the allocation matrix, aerostatic lift and restoring torque,
 //! gravity, gyroscopic rotor momentum and the full 6x6 added mass of the oblate
 //! spheroid, densities from the ideal-gas law; and a fixed-step RK4 integrator that

@@ -1,6 +1,6 @@
 //! The ducted-fan VTOL of Hua, Hamel, Morin & Samson (2009), eq. (35) with the aerodynamic
 //! model of appendix A.11 and the spec's reading of its lever arm
-//! (`shared/spec/hua-reproduction.md`).
+//! (docs/reproduction.md).
 //!
 //! Frames: inertial NED (z down), body with the thrust along `-k_B`; `R` active (body -> I).
 //! State: position and velocity in I, R, omega in B. Inputs held over a step: thrust T (N),

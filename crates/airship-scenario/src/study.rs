@@ -18,22 +18,24 @@ use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_folded, run_ordered};
 use serde::Serialize;
 
-/// The per-time variables of `stats.csv`, in order (spec "Output files").
+/// The per-time variables of `stats.csv`, in order (the spec's "Output files" variables, each
+/// name ending in its unit: ground-frame position m, Euler 1-2-3 angles and errors rad, thrust N,
+/// body-frame torque N m, lift N).
 pub const STAT_VARS: [&str; 14] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "roll_err",
-    "pitch_err",
-    "yaw_err",
-    "thrust_cmd",
-    "torque_cmd_x",
-    "torque_cmd_y",
-    "torque_cmd_z",
-    "lift",
+    "x_m",
+    "y_m",
+    "z_m",
+    "roll_rad",
+    "pitch_rad",
+    "yaw_rad",
+    "roll_err_rad",
+    "pitch_err_rad",
+    "yaw_err_rad",
+    "thrust_cmd_n",
+    "torque_cmd_x_nm",
+    "torque_cmd_y_nm",
+    "torque_cmd_z_nm",
+    "lift_n",
 ];
 
 /// Status of a realization whose outputs cannot enter the statistics.

@@ -1,4 +1,4 @@
-//! The spec's paper-nominal flight built in code (`shared/spec/paper-nominal-scenario.md`),
+//! The spec's paper-nominal flight built in code (docs/model.md),
 //! shared by the tests and the benchmarks of this crate. The JSON twin is
 //! `scenarios/paper_nominal.json` (checked equal in `airship-system-tests`).
 

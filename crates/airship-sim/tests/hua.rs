@@ -1,5 +1,5 @@
 //! The Hua–Hamel–Morin–Samson controller on the paper's ducted-fan VTOL (sec. 5), with the
-//! spec's plant and wind (`shared/spec/hua-reproduction.md`); issue 5 acceptance.
+//! spec's plant and wind (docs/reproduction.md); issue 5 acceptance.
 
 use airship_control::hua::{GammaEstimate, HuaGains, HuaMode, gamma_estimate, gamma_terms};
 use airship_math::{Mat3, Vec3};
