@@ -96,6 +96,19 @@ fn y_tick_format(y0: f64, y1: f64) -> impl Fn(&f64) -> String {
     }
 }
 
+/// Tick text for an x axis; on a counting axis only integers are labelled.
+fn x_tick_format(integer: bool) -> impl Fn(&f64) -> String {
+    move |x: &f64| {
+        if !integer {
+            format!("{x}")
+        } else if (x - x.round()).abs() < 1e-9 {
+            format!("{:.0}", x.round())
+        } else {
+            String::new()
+        }
+    }
+}
+
 /// The corner of the panel whose legend box (about a third of the width, `rows` lines high)
 /// covers the fewest data points.
 fn legend_corner(xs: (f64, f64), ys: (f64, f64), panel: &Panel, rows: usize) -> SeriesLabelPosition {
@@ -159,17 +172,8 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(|e| anyhow!("{e:?}"))?;
             let y_fmt = y_tick_format(y0, y1);
-            let integer = panel.x_integer;
-            let x_fmt = move |x: &f64| {
-                if !integer {
-                    format!("{x}")
-                } else if (x - x.round()).abs() < 1e-9 {
-                    format!("{:.0}", x.round())
-                } else {
-                    String::new()
-                }
-            };
-            let x_ticks = if integer { ((x1 - x0).round() as usize + 1).clamp(2, 11) } else { 10 };
+            let x_fmt = x_tick_format(panel.x_integer);
+            let x_ticks = if panel.x_integer { ((x1 - x0).round() as usize + 1).clamp(2, 11) } else { 10 };
             chart
                 .configure_mesh()
                 .x_desc(x_label)
@@ -224,4 +228,71 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
         root.present().map_err(|e| anyhow!("{e:?}"))?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_read_as_numbers_a_person_expects() {
+        // a counting axis: integers only, no "2.5 realizations"
+        let x = x_tick_format(true);
+        assert_eq!((x(&3.0), x(&2.5), x(&10.0)), ("3".into(), String::new(), "10".into()));
+        // a yaw torque of 1e-4 N m: scientific, not "0.000"
+        let y = y_tick_format(-3e-4, 3e-4);
+        assert_eq!(y(&2e-4), "2.00e-4");
+        // a rounding error away from zero reads as zero
+        assert_eq!(y(&-4.7e-19), "0");
+        // 5 m +- 3 micrometres: enough decimals to tell the ticks apart
+        let y = y_tick_format(5.0 - 3e-6, 5.0 + 3e-6);
+        assert_ne!(y(&(5.0 + 2e-6)), y(&(5.0 - 2e-6)));
+        // ordinary ranges: plain decimals
+        assert_eq!(y_tick_format(0.0, 60.0)(&40.0), "40");
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_data_is_not() {
+        // a line rising from lower left to upper right leaves the upper-left corner empty
+        let rising: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64, i as f64)).collect();
+        let p = Panel { series: vec![Series { label: "a".into(), xy: rising, color: GREY, dashed: false }], ..Default::default() };
+        assert!(matches!(legend_corner((0.0, 100.0), (0.0, 100.0), &p, 1), SeriesLabelPosition::UpperLeft));
+        // a line along the top: a lower corner
+        let top: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64, 95.0)).collect();
+        let p = Panel { series: vec![Series { label: "a".into(), xy: top, color: GREY, dashed: false }], ..Default::default() };
+        assert!(matches!(legend_corner((0.0, 100.0), (0.0, 100.0), &p, 1), SeriesLabelPosition::LowerRight));
+    }
+
+    /// The points of every `<polyline>` of an SVG, as (x, y) pairs.
+    fn polylines(svg: &str) -> Vec<Vec<(i64, i64)>> {
+        svg.split("<polyline")
+            .skip(1)
+            .filter_map(|p| {
+                let pts = p.split("points=\"").nth(1)?.split('"').next()?;
+                Some(
+                    pts.split_whitespace()
+                        .filter_map(|xy| {
+                            let (x, y) = xy.split_once(',')?;
+                            Some((x.parse::<f64>().ok()? as i64, y.parse::<f64>().ok()? as i64))
+                        })
+                        .collect(),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_dashed_line_has_a_dashed_legend_swatch() {
+        // a steep line: none of its own dashes is horizontal
+        let xy: Vec<(f64, f64)> = (0..50).map(|i| (i as f64, 10.0 * i as f64)).collect();
+        let panel = |dashed| Panel {
+            y_label: "signal [m]".into(),
+            series: vec![Series { label: "command".into(), xy: xy.clone(), color: GREY, dashed }],
+            ..Default::default()
+        };
+        let short = |svg: &str| polylines(svg).iter().filter(|p| p.len() == 2 && p[0].1 == p[1].1 && (p[1].0 - p[0].0) == 6).count();
+        // the legend swatch of a dashed line: two 6-px dashes on one row; of a solid line: none
+        assert_eq!(short(&figure("t", "time [s]", &[panel(true)]).unwrap()), 2);
+        assert_eq!(short(&figure("t", "time [s]", &[panel(false)]).unwrap()), 0);
+    }
 }

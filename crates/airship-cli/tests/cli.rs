@@ -139,3 +139,44 @@ fn vtol_scenarios_run_and_write_the_spec_columns() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("VTOL"));
 }
+
+/// Issue (what a new user tripped over): unit-less column names, file names as captions, quoted
+/// provenance, a comparison study whose summary and figures showed one controller.
+#[test]
+fn study_outputs_are_labelled_for_people() {
+    let dir = tmp("labelled");
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(root().join("scenarios/paper_uq_compare.json")).unwrap()).unwrap();
+    v["simulation"]["t_final_s"] = 6.0.into();
+    v["uq"]["samples"] = 8.into();
+    let scen = dir.join("compare.json");
+    std::fs::write(&scen, v.to_string()).unwrap();
+    let out = dir.join("out");
+    let o = ok(bin().arg("uq").arg(&scen).args(["--threads", "2", "--out"]).arg(&out).output().unwrap());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("controller santos_cunha") && stdout.contains("controller hua") && stdout.contains("paired:"), "{stdout}");
+    let first_line = |f: &str| std::fs::read_to_string(out.join(f)).unwrap().lines().next().unwrap().to_string();
+    assert!(first_line("stats.csv").starts_with("t_s,x_m_mean,x_m_std,x_m_q025"));
+    assert!(first_line("stats.csv").contains("thrust_cmd_n_mean") && first_line("stats.csv").ends_with("lift_n_max"));
+    assert_eq!(first_line("convergence.csv"), "n,delta_p_m_sqrt_s,delta_a_rad_sqrt_s");
+    let samples = first_line("samples.csv");
+    assert!(samples.starts_with("realization,temperature_K,pressure_Pa,rho_air_kg_m3,rho_he_kg_m3,status,final_x_m,final_y_m,final_z_m"));
+    for f in ["figc_position.svg", "figc_attitude_error.svg", "figc_thrust.svg", "hua/stats.csv"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let overlay = std::fs::read_to_string(out.join("figc_position.svg")).unwrap();
+    assert!(overlay.contains("santos_cunha: mean") && overlay.contains("hua: mean"));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    // every figure has a sentence under it, not just its file name
+    let captions: Vec<&str> = html.split("<figcaption>").skip(1).map(|c| c.split("</figcaption>").next().unwrap()).collect();
+    assert_eq!(captions.len(), 9, "six study figures and three overlays");
+    assert!(captions.iter().all(|c| c.split(" (<code>").next().unwrap().split_whitespace().count() >= 6), "{captions:?}");
+    assert!(html.contains("<td>threads, wall time</td><td>2,"), "threads unquoted");
+    let fig11 = std::fs::read_to_string(out.join("fig11_position.svg")).unwrap();
+    assert!(fig11.contains("position z [m]") && fig11.contains("time [s]"));
+    // Sobol' and LHS designs: the intervals are said not to be valid error estimates
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert!(s["intervals"].as_str().unwrap().starts_with("CLT"));
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--sampler", "lhs", "--out"]).arg(dir.join("lhs")).output().unwrap());
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("lhs/summary.json")).unwrap()).unwrap();
+    assert!(s["intervals"].as_str().unwrap().contains("not valid error estimates"));
+}
