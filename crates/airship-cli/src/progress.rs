@@ -14,8 +14,8 @@ fn line_every() -> Duration {
     std::env::var("AIRSHIP_PROGRESS_EVERY_S")
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
-        .filter(|s| s.is_finite() && *s >= 0.0)
-        .map_or(LINE_EVERY, Duration::from_secs_f64)
+        .and_then(|s| Duration::try_from_secs_f64(s).ok())
+        .unwrap_or(LINE_EVERY)
 }
 
 enum Kind {

@@ -352,7 +352,8 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     let start = Instant::now();
     // periodic checkpoints: the result so far (with the checkpoint's realizations before it) is
     // written every `checkpoint_every_s` of wall time, so a killed run loses at most that much
-    let every = (o.checkpoint_every_s > 0.0).then(|| std::time::Duration::from_secs_f64(o.checkpoint_every_s));
+    // (an interval too long to represent is never reached: no periodic checkpoint)
+    let every = std::time::Duration::try_from_secs_f64(o.checkpoint_every_s).ok().filter(|d| !d.is_zero());
     let mut last_ckpt = Instant::now();
     let mut ckpt_error: Option<String> = None;
     let res = study.run_with_checkpoints(

@@ -177,6 +177,14 @@ fn interrupt_and_resume(dir: &Path, signal: &str, ms: u64, extra: &[&str]) -> bo
     let part = dir.join("part");
     let mut child = bin().arg("uq").arg(&scen).args(["--quiet", "--threads", "1"]).args(extra).arg("--out").arg(&part).spawn().unwrap();
     std::thread::sleep(std::time::Duration::from_millis(ms));
+    if signal == "-KILL" {
+        // SIGKILL cannot be caught: wait (on a loaded machine) for the first periodic checkpoint
+        let ck = part.join("checkpoint.shard");
+        let t0 = std::time::Instant::now();
+        while !ck.exists() && t0.elapsed().as_secs() < 30 && child.try_wait().unwrap().is_none() {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    }
     assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
     let status = child.wait().unwrap();
     if status.code() == Some(0) {
@@ -199,12 +207,19 @@ fn sigterm_saves_a_checkpoint_and_resume_gives_the_same_bits() {
     interrupt_and_resume(&dir, "-TERM", 400, &[]);
 }
 
+/// SIGHUP (a closed terminal or ssh session) is treated the same way.
+#[test]
+fn sighup_saves_a_checkpoint_too() {
+    let dir = tmp("sighup");
+    interrupt_and_resume(&dir, "-HUP", 400, &[]);
+}
+
 /// Issue: checkpoints were written only on a signal, so SIGKILL lost the whole run. With
 /// periodic checkpoints, a real SIGKILL loses at most one interval, and resume is exact.
 #[test]
 fn sigkill_loses_at_most_one_checkpoint_interval() {
     let dir = tmp("sigkill");
-    interrupt_and_resume(&dir, "-KILL", 700, &["--checkpoint-every", "0.1"]);
+    interrupt_and_resume(&dir, "-KILL", 300, &["--checkpoint-every", "0.1"]);
 }
 
 /// Issue: `airship list > /dev/full` and a closed pipe panicked ("failed printing to stdout").
@@ -241,6 +256,7 @@ fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
     assert!(fails(uq(&["--samples", "18446744073709551615"]), 2).contains("--samples"));
     assert!(fails(uq(&["--threads", "100000"]), 2).contains("--threads"));
     assert!(fails(uq(&["--checkpoint-every=-1"]), 2).contains("--checkpoint-every"));
+    ok(uq(&["--quiet", "--checkpoint-every", "1e300"]));
     // more threads than batches of work: clamped (8 realizations in lanes of 4 are 2 batches)
     ok(uq(&["--quiet", "--threads", "64"]));
     let s: serde_json::Value = serde_json::from_slice(&read(&dir.join("o/summary.json"))).unwrap();
