@@ -103,6 +103,11 @@ enum Command {
         /// rank error about 1.3% of n). Default: exact within uq.quantile_budget_mib, else sketch.
         #[arg(long, value_parser = ["exact", "sketch"])]
         quantiles: Option<String>,
+        /// Replace the outputs of a different study (another scenario, seed, sampler or sample
+        /// count) found in --out; without it such a directory is refused. A rerun of the same
+        /// study replaces its own outputs either way.
+        #[arg(long)]
+        force: bool,
         /// Test hook: behave as if interrupted once this many realizations are done.
         #[arg(long, hide = true)]
         stop_after: Option<usize>,
@@ -122,6 +127,9 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/merged")]
         out: PathBuf,
+        /// Replace the outputs of a different study found in --out.
+        #[arg(long)]
+        force: bool,
     },
     /// List the built-in scenarios.
     #[command(after_help = "Example:\n  airship list")]
@@ -242,6 +250,7 @@ fn main() -> ExitCode {
             resume,
             checkpoint_every,
             quantiles,
+            force,
             stop_after,
             inject_fault,
         } => study_cmd::uq(
@@ -260,13 +269,14 @@ fn main() -> ExitCode {
                 stop_after: *stop_after,
                 inject_faults: inject_fault.clone(),
                 checkpoint_every_s: *checkpoint_every,
+                force: *force,
                 quantiles: quantiles.as_deref().map(|q| match q {
                     "exact" => airship_scenario::study::QuantileChoice::Exact,
                     _ => airship_scenario::study::QuantileChoice::Sketch,
                 }),
             },
         ),
-        Command::Merge { shards, out } => study_cmd::merge(&cli, shards, out),
+        Command::Merge { shards, out, force } => study_cmd::merge(&cli, shards, out, *force),
         Command::List => {
             let mut rows = Vec::new();
             for (name, text) in builtin::BUILTINS {

@@ -26,6 +26,55 @@ pub struct Overrides {
     pub inject_faults: Vec<usize>,
     pub checkpoint_every_s: f64,
     pub quantiles: Option<QuantileChoice>,
+    pub force: bool,
+}
+
+/// What makes two studies the same study, as their `summary.json` records it.
+#[derive(Debug, PartialEq)]
+struct StudyIdentity {
+    scenario_sha256: String,
+    seed: u64,
+    sampler: String,
+    n: u64,
+}
+
+impl StudyIdentity {
+    fn describe(&self) -> String {
+        format!(
+            "scenario {}..., seed {}, sampler {}, {} realizations",
+            &self.scenario_sha256[..self.scenario_sha256.len().min(12)],
+            self.seed,
+            self.sampler,
+            self.n
+        )
+    }
+}
+
+/// Refuses to write over the outputs of a different study in `out` (unless `force`); the same
+/// study's outputs (a rerun) may be replaced. A directory with no `summary.json` is free.
+fn check_not_another_study(out: &Path, this: &StudyIdentity, force: bool) -> Result<(), Failure> {
+    let path = out.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
+    let v: Value = serde_json::from_str(&text).unwrap_or(Value::Null);
+    let there = StudyIdentity {
+        scenario_sha256: v["scenario_sha256"].as_str().unwrap_or("").to_string(),
+        seed: v["seed"].as_u64().unwrap_or(u64::MAX),
+        sampler: v["sampler"].as_str().unwrap_or("").to_string(),
+        n: v["requested"].as_u64().unwrap_or(u64::MAX),
+    };
+    if force || there == *this {
+        return Ok(());
+    }
+    let what = if v["seed"].is_null() {
+        "the outputs of something else (not a study of this tool)".to_string()
+    } else {
+        format!("another study's outputs ({})", there.describe())
+    };
+    Err(Failure::Input(format!(
+        "{}: holds {what}; this run is {}. Choose another --out, or pass --force to replace them",
+        out.display(),
+        this.describe()
+    )))
 }
 
 fn var(name: &str) -> usize {
@@ -315,6 +364,11 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         quantile_mode: quantile_label(study.quantile_mode()),
         controllers: study.controller_names(),
     };
+    if shard.is_none() {
+        let this =
+            StudyIdentity { scenario_sha256: scenario.hash(), seed: study.seed(), sampler: study.sampler().to_string(), n: n as u64 };
+        check_not_another_study(out, &this, o.force)?;
+    }
     std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
     let ckpt = out.join(match shard {
         Some((i, k)) => format!("checkpoint-{i}-of-{k}.shard"),
@@ -566,7 +620,7 @@ fn shard_files(args: &[PathBuf]) -> Result<Vec<PathBuf>, Failure> {
     Ok(files)
 }
 
-pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path) -> Result<(), Failure> {
+pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path, force: bool) -> Result<(), Failure> {
     let paths = &shard_files(args)?;
     let mut shards = Vec::new();
     for p in paths {
@@ -602,7 +656,10 @@ pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path) -> Result<(), Failure> {
     for (_, s) in it {
         res.append(s.result).map_err(Failure::Run)?;
     }
+    report_failures(cli, &res)?;
     let scenario = first.scenario().map_err(Failure::Input)?;
+    let this = StudyIdentity { scenario_sha256: scenario.hash(), seed: res.seed, sampler: res.sampler.clone(), n: res.n_total as u64 };
+    check_not_another_study(out, &this, force)?;
     let meta = RunMeta {
         file: format!("merged from {} shards", paths.len()),
         wall_time_s: wall,

@@ -132,7 +132,7 @@ fn a_full_disk_leaves_the_previous_result_or_nothing() {
 mount -t tmpfs -o size=3500k tmpfs {fs}
 {b} uq {scen} --quiet --out {fs}/o || {{ echo "first run failed"; exit 9; }}
 before=$(sha256sum {fs}/o/stats.csv {fs}/o/summary.json {fs}/o/samples.csv {fs}/o/report.html)
-{b} uq {scen} --quiet --seed 2 --samples 16 --out {fs}/o 2> {fs}/err; echo "second=$?"
+{b} uq {scen} --quiet --seed 2 --samples 16 --force --out {fs}/o 2> {fs}/err; echo "second=$?"
 grep -q 'No space left' {fs}/err && echo "named=yes"
 after=$(sha256sum {fs}/o/stats.csv {fs}/o/summary.json {fs}/o/samples.csv {fs}/o/report.html)
 [ "$before" = "$after" ] && echo "untouched=yes"
@@ -252,7 +252,8 @@ fn stdout_that_cannot_be_written_is_a_clean_error() {
 fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
     let dir = tmp("absurd");
     let scen = study_file(&dir, 8, 2.0);
-    let uq = |args: &[&str]| bin().arg("uq").arg(&scen).args(args).arg("--out").arg(dir.join("o")).output().unwrap();
+    // every run replaces the last one's outputs (another study each time: --force)
+    let uq = |args: &[&str]| bin().arg("uq").arg(&scen).args(args).args(["--force", "--out"]).arg(dir.join("o")).output().unwrap();
     assert!(fails(uq(&["--samples", "18446744073709551615"]), 2).contains("--samples"));
     assert!(fails(uq(&["--threads", "100000"]), 2).contains("--threads"));
     assert!(fails(uq(&["--checkpoint-every=-1"]), 2).contains("--checkpoint-every"));
@@ -364,4 +365,30 @@ fn the_quantile_method_is_chosen_and_stated() {
         let html = String::from_utf8(read(&out.join("report.html"))).unwrap();
         assert!(html.contains(says));
     }
+}
+
+/// Issue 22 (promises kept): `airship uq --out DIR` over another study's outputs replaced them
+/// without a word. Now refused (exit 2, nothing changed) unless `--force`; a rerun of the same
+/// study may replace its own outputs.
+#[test]
+fn another_studys_outputs_are_not_replaced_without_force() {
+    let dir = tmp("overwrite");
+    let scen = study_file(&dir, 8, 2.0);
+    let out = dir.join("o");
+    let run = |args: &[&str]| bin().arg("uq").arg(&scen).args(["--quiet"]).args(args).arg("--out").arg(&out).output().unwrap();
+    ok(run(&[]));
+    let before = read(&out.join("stats.csv"));
+    ok(run(&[]));
+    for other in [&["--seed", "2"][..], &["--samples", "4"], &["--sampler", "lhs"]] {
+        let err = fails(run(other), 2);
+        assert!(err.contains("another study") && err.contains("--force"), "{err}");
+        assert!(read(&out.join("stats.csv")) == before);
+    }
+    ok(run(&["--seed", "2", "--force"]));
+    assert!(read(&out.join("stats.csv")) != before);
+    // a flight's outputs are not a study's either
+    let flight = dir.join("flight");
+    ok(bin().args(["simulate", "open_loop_rotor_step", "--quiet", "--out"]).arg(&flight).output().unwrap());
+    let err = fails(bin().arg("uq").arg(&scen).arg("--out").arg(&flight).output().unwrap(), 2);
+    assert!(err.contains("not a study"), "{err}");
 }
