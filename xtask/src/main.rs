@@ -312,7 +312,7 @@ struct Xtask {
 #[derive(clap::Subcommand)]
 enum Task {
     /// Build the CLI in release and run a study (default: the paper's, built-in paper_uq);
-    /// outputs in <target>/uq/<scenario>/ unless --out is given.
+    /// outputs in TARGET_DIR/uq/SCENARIO/ unless --out is given.
     #[command(
         after_help = "Examples:\n  cargo xtask uq\n  cargo xtask uq --scenario paper_uq_compare\n  cargo xtask uq --out /tmp/study -- --samples 400 --threads 2"
     )]
@@ -321,7 +321,7 @@ enum Task {
     /// (eqs. 61-62) stay within 1% of their final value; fails if one settles only in the last quarter.
     #[command(after_help = "Example:\n  cargo xtask converge --max 400")]
     Converge(ConvergeArgs),
-    /// Run the criterion benchmarks and write <target>/bench.json with the medians.
+    /// Run the criterion benchmarks and write TARGET_DIR/bench.json with the medians.
     #[command(after_help = "Example:\n  cargo xtask bench --quick")]
     Bench {
         /// A short run that catches breakage (does not judge speed).
@@ -339,7 +339,7 @@ struct UqArgs {
     /// Scenario file or built-in name.
     #[arg(long, default_value = "paper_uq")]
     scenario: String,
-    /// Output directory (default <target>/uq/<scenario>).
+    /// Output directory (default TARGET_DIR/uq/SCENARIO).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print nothing on success.
@@ -358,7 +358,7 @@ struct ConvergeArgs {
     /// Realizations of the study.
     #[arg(long, default_value_t = 400, value_parser = clap::value_parser!(u64).range(2..))]
     max: u64,
-    /// Output directory (default <target>/uq/<scenario>/converge).
+    /// Output directory (default TARGET_DIR/uq/SCENARIO/converge).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Further arguments for `airship uq` (after `--`).
