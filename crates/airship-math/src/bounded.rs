@@ -63,7 +63,8 @@ pub enum SigmaKind {
 }
 
 /// The strictly increasing bounded `sigma` of Hua et al. Prop. 5 (eq. 23), with
-/// `sigma(0) = 0`, `sigma'(0) = 1` and `|sigma| < alpha / k1` (`alpha < 1` keeps `u > 0`).
+/// `sigma(0) = 0`, `sigma'(0) = 1` and `|sigma| < alpha / k1` (`alpha < 1` keeps `u > 0`);
+/// in floating point the tanh form reaches the bound (to an ulp) once `tanh` rounds to 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmoothSigma {
     /// Shape.

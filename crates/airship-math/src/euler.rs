@@ -59,6 +59,12 @@ pub fn attitude_from_euler123_sin_cos<T: Real>((sf, cf): (T, T), (st, ct): (T, T
 /// `theta = asin(D31)`, `phi = atan2(-D32, D33)`, `psi = atan2(-D21, D11)` (1-based).
 /// `D31` is clamped to [-1, 1] so rounding never produces NaN. [`atan2`] and [`asin`] are this
 /// crate's lane-wise ones (within 2 and 3 ulp of `libm`'s).
+///
+/// **Gimbal lock.** At `cos(theta) = 0` exactly (`D32 = D33 = 0`, pitch `±pi/2`) roll and yaw
+/// are not separable: only `psi ± phi` is defined. The branch taken there is `phi = 0`,
+/// `psi = atan2(D12, D22)` (which is `psi + phi` at `theta = pi/2` and `psi - phi` at
+/// `-pi/2`), so eq. (42) of the returned angles gives back `D`. Everywhere else `phi` and `psi`
+/// are the formulas above, whose accuracy degrades like `eps / cos(theta)` near the lock.
 pub fn euler123_from_attitude<T: Real>(d: &Matrix3<T>) -> EulerAngles123<T> {
     let e = euler123_vector_from_attitude(d);
     EulerAngles123 { roll_rad: e.x, pitch_rad: e.y, yaw_rad: e.z }
@@ -67,8 +73,11 @@ pub fn euler123_from_attitude<T: Real>(d: &Matrix3<T>) -> EulerAngles123<T> {
 /// [`euler123_from_attitude`] as the vector `[phi, theta, psi]`, for any [`Real`] (lanes too).
 #[inline(always)]
 pub fn euler123_vector_from_attitude<T: Real>(d: &Matrix3<T>) -> Vector3<T> {
-    let one = T::one();
-    Vector3::new(atan2(-d[(2, 1)], d[(2, 2)]), asin(d[(2, 0)].simd_clamp(-one, one)), atan2(-d[(1, 0)], d[(0, 0)]))
+    let (zero, one) = (T::zero(), T::one());
+    // gimbal lock (see `euler123_from_attitude`): the yaw from the rows that keep it, roll 0
+    let lock = d[(2, 1)].simd_eq(zero) & d[(2, 2)].simd_eq(zero);
+    let (yaw_y, yaw_x) = (d[(0, 1)].select(lock, -d[(1, 0)]), d[(1, 1)].select(lock, d[(0, 0)]));
+    Vector3::new(zero.select(lock, atan2(-d[(2, 1)], d[(2, 2)])), asin(d[(2, 0)].simd_clamp(-one, one)), atan2(yaw_y, yaw_x))
 }
 
 /// [`euler123_vector_from_attitude`] of the attitude error `a b^T` (e.g. `D Dbar^T`), from
