@@ -489,6 +489,49 @@ impl FrameAdapter {
 mod tests {
     use super::*;
 
+    /// The laws' singular points (Hua et al. sec. 3.2, eq. 25): as `|gamma| -> 0` (no thrust
+    /// direction defined) and where `gamma` points against the thrust axis (`|gamma| + gammabar_3
+    /// = 0`, the singularity of eq. 11), the robustified law stays finite: the factors
+    /// `mu_tau(s)/s^2 -> pi/(2 tau^2)` are bounded, so `u` and the angular velocities go to zero
+    /// with `|gamma|` instead of blowing up; `gamma = 0` itself gives exactly zero.
+    #[test]
+    fn outer_law_is_finite_at_its_singular_points() {
+        let g = HuaGains::paper();
+        let r = airship_math::attitude_from_euler123(0.2, -0.1, 0.4).transpose();
+        let dir = Vec3::new(0.3, -0.5, 0.8).normalize();
+        for unidirectional in [true, false] {
+            let at = |gamma: Vec3| {
+                outer_law(
+                    &g,
+                    unidirectional,
+                    &GammaTerms { gamma, gamma_dot: Vec3::new(0.4, 0.1, -0.2), nu: Vec3::new(0.3, -0.2, 0.1) },
+                    &r,
+                )
+            };
+            assert_eq!(at(Vec3::zeros()), (0.0, 0.0, 0.0));
+            let mut last = f64::INFINITY;
+            for k in 1..=12 {
+                let eps = 10f64.powi(-k);
+                let (u, w1, w2) = at(dir * eps);
+                assert!(u.is_finite() && w1.is_finite() && w2.is_finite());
+                let size = u.abs().max(w1.abs()).max(w2.abs());
+                // bounded by a multiple of |gamma|: no 1/|gamma| growth
+                assert!(size <= 100.0 * eps * (1.0 + g.k1 + g.k2 + g.k3 + 1.0 / (g.tau * g.tau)), "{eps}: {size}");
+                assert!(size <= last * 1.01 + 1e-300);
+                last = size;
+            }
+            // gamma along minus the thrust axis z_B (in I: R e3): |gamma| + gammabar_3 = 0
+            let against = -(r * Vec3::z()) * 3.0;
+            let (u, w1, w2) = at(against);
+            assert!(u.is_finite() && w1.is_finite() && w2.is_finite(), "{u} {w1} {w2}");
+            let (u2, ..) = at(against + Vec3::new(1e-9, 0.0, 0.0));
+            assert!((u2 - u).abs() < 1e-6, "continuous through the singular direction: {u} vs {u2}");
+        }
+        // Prop. 1 (thrust direction only) at the anti-aligned direction: finite too
+        let (w1, w2) = thrust_direction_law(g.k3, g.tau, &-(r * Vec3::z()), &Vec3::new(0.1, 0.2, 0.3), &r);
+        assert!(w1.is_finite() && w2.is_finite());
+    }
+
     fn roots(coeffs: &[f64]) -> Vec<nalgebra::Complex<f64>> {
         // companion matrix eigenvalues
         let n = coeffs.len() - 1;

@@ -102,7 +102,10 @@ pub fn position_law_gamma_g<T: Real>(
 
 /// Attitude command from the force command, eqs. (39)-(42): `nbar = Fbar_G / |Fbar_G|`,
 /// `phibar = -atan(n2 / n3)`, `thetabar = asin(n1)`, then `Dbar` from eq. (42) with `psibar`.
-/// Requires `n3 > 0` (guaranteed by `F^min_3 > 0`).
+/// The law guarantees `n3 > 0` (`F^min_3 > 0`); for any other force the command stays defined:
+/// a zero force has no direction and gives the level attitude (`phibar = thetabar = 0`), and a
+/// horizontal one (`F2 = F3 = 0`) has no roll and gives `phibar = 0`, `thetabar = ±pi/2`, so
+/// `z_B` still points along it. Neither case produces a NaN.
 ///
 /// Evaluated without inverse trigonometry: with `rho = sqrt(F2^2 + F3^2)`, eqs. (40)-(41) give
 /// `s theta = F1 / |F|`, `c theta = rho / |F|`, `c phi = F3 / rho`, `s phi = -F2 / rho`, which
@@ -112,9 +115,11 @@ pub fn position_law_gamma_g<T: Real>(
 #[inline(always)]
 pub fn attitude_command<T: Real>(force_g: &Vector3<T>, (sp, cp): (f64, f64)) -> Matrix3<T> {
     let f = force_g;
+    let (zero, one) = (T::zero(), T::one());
     let (norm, rho) = (f.norm(), (f.y * f.y + f.z * f.z).simd_sqrt());
-    let (st, ct) = (f.x / norm, rho / norm);
-    let (sf, cf) = (-f.y / rho, f.z / rho);
+    let (no_force, no_roll) = (norm.simd_eq(zero), rho.simd_eq(zero));
+    let (st, ct) = (zero.select(no_force, f.x / norm), one.select(no_force, rho / norm));
+    let (sf, cf) = (zero.select(no_roll, -f.y / rho), one.select(no_roll, f.z / rho));
     attitude_from_euler123_sin_cos((sf, cf), (st, ct), (T::splat(sp), T::splat(cp)))
 }
 
@@ -309,7 +314,7 @@ impl Controller for SantosCunha {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use airship_math::{attitude_from_euler123, euler123_from_attitude};
+    use airship_math::{Mat3, attitude_from_euler123, euler123_from_attitude};
     use approx::assert_relative_eq;
 
     #[test]
@@ -326,6 +331,60 @@ mod tests {
             // D^T e3 = z_B in G points along the force: F^c_G = F^c D^T e3 (eq. 12)
             assert_relative_eq!(d.transpose() * Vec3::z(), n, epsilon = 1e-14);
             assert_relative_eq!(euler123_from_attitude(&d).yaw_rad, psi, epsilon = 1e-14);
+        }
+    }
+
+    /// Singular points of eqs. (39)-(42): a vertical force gives the level attitude at the
+    /// heading; a zero force (no direction) the level attitude; a horizontal force (no roll) a
+    /// pitch of ±90 deg with z_B along it. No NaN in any case.
+    #[test]
+    fn attitude_command_at_its_singular_points() {
+        for &psi in &[0.0, 1.2, -2.9] {
+            let level = attitude_from_euler123(0.0, 0.0, psi);
+            assert_relative_eq!(attitude_command(&Vec3::new(0.0, 0.0, 38.0), f64::sin_cos(psi)), level, epsilon = 1e-15);
+            assert_eq!(attitude_command(&Vec3::zeros(), f64::sin_cos(psi)), attitude_command(&Vec3::new(0.0, 0.0, 1.0), f64::sin_cos(psi)));
+            for f in [Vec3::new(5.0, 0.0, 0.0), Vec3::new(-5.0, 0.0, 0.0)] {
+                let d = attitude_command(&f, f64::sin_cos(psi));
+                assert!(d.iter().all(|x| x.is_finite()));
+                assert_relative_eq!(d.row(2).transpose(), f.normalize(), epsilon = 1e-15);
+                assert_relative_eq!(d.transpose() * d, Mat3::identity(), epsilon = 1e-15);
+            }
+        }
+    }
+
+    /// An attitude error of 180 deg (about each body axis): the Euler 1-2-3 error angles of eq.
+    /// (38) stay finite, rebuild the error rotation, and the attitude law's torque is finite.
+    #[test]
+    fn attitude_law_at_a_half_turn_error() {
+        use airship_math::{euler123_vector_of_error, skew};
+        // a nominal model of the paper's magnitudes (the allocation does not enter eq. 38)
+        let model = crate::NominalAirship {
+            gravity_m_s2: 9.81,
+            mass_kg: 9.9,
+            buoyancy_n: 58.9,
+            cb_offset_m: 0.85,
+            inertia_kg_m2: Mat3::from_diagonal(&Vec3::new(5.1, 5.1, 2.7)),
+            rotor_inertia_kg_m2: 1e-4,
+            thrust_coeff_n_per_rad2_s2: 1e-5,
+            rotor_speed_max_rad_s: 900.0,
+            allocation: crate::Mat4x6::zeros(),
+        };
+        let g = SantosCunhaGains::paper();
+        let dbar = attitude_from_euler123(0.1, -0.2, 0.3);
+        for axis in 0..3 {
+            let mut a = Vec3::zeros();
+            a[axis] = std::f64::consts::PI;
+            // the half-turn about `axis`: exp(-[a x]) (passive), Rodrigues at pi: I + 2 [n x]^2
+            let n = a.normalize();
+            let half_turn = Mat3::identity() + 2.0 * skew(&n) * skew(&n);
+            let d = half_turn * dbar;
+            let eps = euler123_vector_of_error(&d, &dbar);
+            assert!(eps.iter().all(|x| x.is_finite() && x.abs() <= std::f64::consts::PI + 1e-12), "{eps}");
+            assert_relative_eq!(attitude_from_euler123(eps.x, eps.y, eps.z), d * dbar.transpose(), epsilon = 1e-12);
+            let j = model.inertia_kg_m2;
+            let (k3, k4) = (Vec3::from(g.k3_per_s2), Vec3::from(g.k4_per_s));
+            let torque = attitude_law_gamma_b(&model, &j, &k3, &k4, &d, &Vec3::new(0.1, 0.0, -0.1), &eps, 0.0);
+            assert!(torque.iter().all(|x| x.is_finite()), "{torque}");
         }
     }
 

@@ -8,7 +8,7 @@
 
 use crate::{Reference, RotorSchedule};
 use airship_control::{ControlOutput, Controller, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
-use airship_math::{EulerAngles123, MAX_LANES as LANES, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn};
+use airship_math::{EulerAngles123, MAX_LANES as LANES, Mat3, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn};
 use airship_plant::{AirshipModel, AirshipState, PlantKernel, clamp_rotor_commands, rk4_step};
 use nalgebra::{SimdBool, Vector3, Vector6};
 
@@ -190,13 +190,59 @@ fn lane_flag<B: SimdBool>(b: B, i: usize) -> bool {
 pub enum RunOutcome {
     /// Reached t_f.
     Completed,
-    /// The state became non-finite or left the plausible envelope.
+    /// The state became non-finite, its attitude left SO(3), or it left the plausible envelope.
     Diverged {
         /// Time of detection, s.
         t_s: f64,
         /// What was detected.
-        reason: &'static str,
+        reason: DivergenceReason,
     },
+}
+
+/// Why a run was declared diverged (checked at every output sample, in this order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DivergenceReason {
+    /// A component of the state is NaN or infinite.
+    NonFiniteState,
+    /// The attitude matrix is no longer a rotation: `max |(D^T D - I)_ij|` exceeds
+    /// [`SO3_TOLERANCE`] although it is re-orthonormalised after every step (the integration
+    /// step is too coarse for the rotation rate).
+    AttitudeLeftSo3 {
+        /// `max |(D^T D - I)_ij|` when detected.
+        deviation: f64,
+    },
+    /// Position beyond [`DIVERGED_POSITION_M`] or angular rate beyond [`DIVERGED_RATE_RAD_S`].
+    LeftEnvelope,
+}
+
+impl std::fmt::Display for DivergenceReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DivergenceReason::NonFiniteState => write!(f, "non-finite state"),
+            DivergenceReason::AttitudeLeftSo3 { deviation } => {
+                write!(f, "attitude matrix left SO(3): max |D^T D - I| = {deviation:.3e} > {SO3_TOLERANCE:e}")
+            }
+            DivergenceReason::LeftEnvelope => write!(f, "state left the plausible envelope"),
+        }
+    }
+}
+
+/// Largest `max |(D^T D - I)_ij|` of a healthy run (re-orthonormalised every step, it stays
+/// near 1e-15).
+pub const SO3_TOLERANCE: f64 = 1e-6;
+
+/// The divergence test of both loops (airship and VTOL): the state's finiteness, its attitude
+/// matrix (`D`, or the VTOL's `R`: either way `M^T M = I`), its position in m and its angular
+/// rate in rad/s against the envelope.
+pub fn divergence_of(finite: bool, attitude: &Mat3, position_m: &Vec3, rate_rad_s: &Vec3) -> Option<DivergenceReason> {
+    if !finite {
+        return Some(DivergenceReason::NonFiniteState);
+    }
+    let deviation = (attitude.transpose() * attitude - Mat3::identity()).amax();
+    if !(deviation <= SO3_TOLERANCE) {
+        return Some(DivergenceReason::AttitudeLeftSo3 { deviation });
+    }
+    (position_m.amax() > DIVERGED_POSITION_M || rate_rad_s.amax() > DIVERGED_RATE_RAD_S).then_some(DivergenceReason::LeftEnvelope)
 }
 
 /// What a run did, beyond its samples.
@@ -219,9 +265,10 @@ pub fn initial_state(driver: &Driver, position_g: Vec3) -> AirshipState {
     AirshipState::at_rest(position_g, driver.initial_commands())
 }
 
-/// Position or angular rate beyond which a run is declared diverged.
-const DIVERGED_POSITION_M: f64 = 1.0e5;
-const DIVERGED_RATE_RAD_S: f64 = 1.0e3;
+/// Position (any ground component, m) beyond which a run is declared diverged.
+pub const DIVERGED_POSITION_M: f64 = 1.0e5;
+/// Angular rate (any body component, rad/s) beyond which a run is declared diverged.
+pub const DIVERGED_RATE_RAD_S: f64 = 1.0e3;
 
 /// What the loop asks of whatever drives the rotors, for one realization (`T = f64`) or one
 /// per lane. [`Driver`] is the `f64` one; [`SantosCunhaLanes`] flies the Santos–Cunha law in lanes.
@@ -465,13 +512,7 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
                     continue;
                 }
                 let xl = x.lane(l);
-                let reason = if !xl.is_finite() {
-                    Some("non-finite state")
-                } else if xl.position_g.amax() > DIVERGED_POSITION_M || xl.angular_velocity_b.amax() > DIVERGED_RATE_RAD_S {
-                    Some("state left the plausible envelope")
-                } else {
-                    None
-                };
+                let reason = divergence_of(xl.is_finite(), &xl.attitude, &xl.position_g, &xl.angular_velocity_b);
                 if let Some(reason) = reason {
                     alive &= !(1 << l);
                     reports[l] = RunReport {

@@ -21,8 +21,9 @@ pub mod vtol;
 pub mod wind;
 
 pub use closed_loop::{
-    Driver, LaneWinds, LoopDriver, RunOutcome, RunReport, Sample, SantosCunhaLanes, SimConfig, SimError, WindSource, initial_state,
-    preferred_lanes, run, run_in_wind, run_lanes, run_lanes_dispatch,
+    DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneWinds, LoopDriver, RunOutcome, RunReport, SO3_TOLERANCE,
+    Sample, SantosCunhaLanes, SimConfig, SimError, WindSource, divergence_of, initial_state, preferred_lanes, run, run_in_wind, run_lanes,
+    run_lanes_dispatch,
 };
 pub use metrics::{FlightSummary, summarize};
 pub use nominal::{hover_trim, nominal_model};

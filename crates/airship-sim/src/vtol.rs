@@ -270,12 +270,10 @@ pub fn run_vtol(
             c: internal_derivative(&ctl.gains, &ctl.mode, &ctl.estimate, &hua_state(&y.x), &reference.at(tau), &y.c, u_held),
         });
         k += 1;
-        let finite = s.x.position_i.iter().chain(s.x.velocity_i.iter()).chain(s.x.omega_b.iter()).all(|v| v.is_finite());
-        if !finite || s.x.position_i.amax() > 1e5 {
-            rep.outcome = RunOutcome::Diverged {
-                t_s: k as f64 * dt,
-                reason: if finite { "state left the plausible envelope" } else { "non-finite state" },
-            };
+        let finite =
+            s.x.position_i.iter().chain(s.x.velocity_i.iter()).chain(s.x.omega_b.iter()).chain(s.x.rotation.iter()).all(|v| v.is_finite());
+        if let Some(reason) = crate::closed_loop::divergence_of(finite, &s.x.rotation, &s.x.position_i, &s.x.omega_b) {
+            rep.outcome = RunOutcome::Diverged { t_s: k as f64 * dt, reason };
             break;
         }
     }

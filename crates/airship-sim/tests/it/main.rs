@@ -131,3 +131,36 @@ fn inlined_santos_cunha_equals_the_dynamic_call() {
     assert_eq!(ra.final_state, rb.final_state);
     assert_eq!(ra.saturation_counts, rb.saturation_counts);
 }
+
+/// A rotation rate the integration step cannot follow drives the attitude matrix off SO(3):
+/// at 900 rad/s (inside the rate envelope of 1000 rad/s) one 10 ms step turns the body by 9 rad,
+/// the RK4 update of `Ddot = -[Omega x] D` is then far from a rotation, and one polar correction
+/// per step cannot bring it back. The loop reports that as its own reason, not as a non-finite
+/// state or an envelope exit (already at 1 ms steps, 0.9 rad per step, the deviation is 3e-5); at
+/// 0.1 ms steps (0.09 rad per step) the same spin stays on SO(3) to rounding.
+#[test]
+fn an_attitude_off_so3_is_its_own_divergence_reason() {
+    use airship_sim::{DivergenceReason, RunOutcome};
+    let plant = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
+    let spin = |dt: f64| {
+        let mut d = driver();
+        let mut x0 = initial_state(&d, Vec3::zeros());
+        x0.angular_velocity_b = Vec3::new(900.0, 0.0, 0.0);
+        let cfg = SimConfig::try_new(0.2, dt, 1, dt.max(0.01)).unwrap();
+        run(&plant, &mut d, &paper_reference(), &cfg, x0, |_| {})
+    };
+    let rep = spin(0.01);
+    match rep.outcome {
+        RunOutcome::Diverged { reason: DivergenceReason::AttitudeLeftSo3 { deviation }, .. } => {
+            assert!(deviation > airship_sim::SO3_TOLERANCE && deviation.is_finite(), "{deviation}");
+        }
+        other => panic!("expected the SO(3) reason, got {other:?}"),
+    }
+    assert!(matches!(spin(0.001).outcome, RunOutcome::Diverged { reason: DivergenceReason::AttitudeLeftSo3 { .. }, .. }));
+    let fine = spin(0.0001);
+    let d = fine.final_state.attitude;
+    assert!((d.transpose() * d - airship_math::Mat3::identity()).amax() < 1e-12, "{:?}", fine.outcome);
+    // and the reason's text names what happened
+    let text = DivergenceReason::AttitudeLeftSo3 { deviation: 0.25 }.to_string();
+    assert!(text.contains("SO(3)") && text.contains("2.500e-1"), "{text}");
+}
