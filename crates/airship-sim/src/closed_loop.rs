@@ -239,7 +239,8 @@ pub fn divergence_of(finite: bool, attitude: &Mat3, position_m: &Vec3, rate_rad_
         return Some(DivergenceReason::NonFiniteState);
     }
     let deviation = (attitude.transpose() * attitude - Mat3::identity()).amax();
-    if !(deviation <= SO3_TOLERANCE) {
+    // a NaN deviation (a non-finite matrix slipped through) counts as off SO(3)
+    if deviation.is_nan() || deviation > SO3_TOLERANCE {
         return Some(DivergenceReason::AttitudeLeftSo3 { deviation });
     }
     (position_m.amax() > DIVERGED_POSITION_M || rate_rad_s.amax() > DIVERGED_RATE_RAD_S).then_some(DivergenceReason::LeftEnvelope)
