@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Same answers after an optimisation: builds a baseline commit (default 9fee041, the last one
-# before the performance work of issue 6) in a worktree, runs the paper scenarios with it and
-# with this checkout, and compares the outputs column by column (`cargo xtask compare`).
+# Same answers after a change: builds a pinned baseline commit (default ee9022f, whose outputs
+# the current code reproduces to the bit) in a worktree, runs the paper flights and studies with
+# it and with this checkout, and compares the outputs column by column (`cargo xtask compare`).
+# Run by .ci/run, so a change of results cannot land unnoticed; pass an older commit (e.g.
+# 9fee041, before the performance work) with a tolerance to check a deliberate change.
 #
 #   bash scripts/compare-with-baseline.sh [COMMIT] [REL] [ABS]
 #
@@ -11,7 +13,14 @@
 # write the same columns in the same order under the old names.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-base=${1:-9fee041}; rel=${2:-1e-12}; abs=${3:-1e-14}
+base=${1:-ee9022f}; rel=${2:-1e-12}; abs=${3:-1e-14}
+if ! git cat-file -e "$base^{commit}" 2>/dev/null; then
+  git fetch --quiet --unshallow 2>/dev/null || git fetch --quiet origin "$base" 2>/dev/null || true
+fi
+if ! git cat-file -e "$base^{commit}" 2>/dev/null; then
+  echo "compare-with-baseline: SKIPPED: commit $base is not in this clone (shallow, and it cannot be fetched)" >&2
+  exit 0
+fi
 work=$(mktemp -d /tmp/airship-baseline.XXXXXX)
 trap 'git worktree remove --force "$work/src" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
 git worktree add --detach "$work/src" "$base" >/dev/null
@@ -26,5 +35,13 @@ for s in paper_nominal paper_nominal_hua paper_nominal_wind; do
   "$new" simulate "$s" --out "$work/new/$s" >/dev/null
   echo "== $s/timeseries.csv"
   cargo xtask compare "$work/old/$s/timeseries.csv" "$work/new/$s/timeseries.csv" --rel "$rel" --abs "$abs" --positional | tail -1 || status=1
+done
+for s in paper_uq paper_uq_compare; do
+  "$old" uq "$s" --quiet --threads 2 --out "$work/old/$s"
+  "$new" uq "$s" --quiet --threads 2 --out "$work/new/$s"
+  for f in stats.csv samples.csv convergence.csv; do
+    echo "== $s/$f"
+    cargo xtask compare "$work/old/$s/$f" "$work/new/$s/$f" --rel "$rel" --abs "$abs" --positional | tail -1 || status=1
+  done
 done
 exit $status

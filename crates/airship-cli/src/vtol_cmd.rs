@@ -150,7 +150,7 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
     });
     let mut figs = vec![(
         "fig_hua_position_attitude.svg",
-        figure(&format!("{} — position and attitude (Hua et al. Figs. 2-4)", s.name), "t [s]", &panels)?,
+        figure(&format!("{} — position and attitude (Hua et al. Figs. 2-4)", s.name), "time [s]", &panels)?,
     )];
     let wind = Panel {
         y_label: "wind velocity [m/s]".into(),
@@ -158,7 +158,7 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
         ..Default::default()
     };
     let thrust = Panel { y_label: "thrust T [N]".into(), series: vec![line("T", col(&|x| x.thrust_n), 0, false)], ..Default::default() };
-    figs.push(("fig_hua_wind_thrust.svg", figure("Wind and thrust (Hua et al. Figs. 5, 7e)", "t [s]", &[wind, thrust])?));
+    figs.push(("fig_hua_wind_thrust.svg", figure("Wind and thrust (Hua et al. Figs. 5, 7e)", "time [s]", &[wind, thrust])?));
     let ge: Vec<Panel> = (0..3)
         .map(|i| Panel {
             y_label: format!("apparent acceleration γe,{} [m/s²]", axes[i]),
@@ -169,7 +169,7 @@ pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> 
             ..Default::default()
         })
         .collect();
-    figs.push(("fig_hua_gamma_e.svg", figure("Real and estimated apparent acceleration (Hua et al. Fig. 6)", "t [s]", &ge)?));
+    figs.push(("fig_hua_gamma_e.svg", figure("Real and estimated apparent acceleration (Hua et al. Fig. 6)", "time [s]", &ge)?));
     figs.push(("fig_hua_trajectory3d.svg", spiral_svg(&samples)?));
     for (n, svg) in &figs {
         set.add(n, svg.as_bytes())?;
