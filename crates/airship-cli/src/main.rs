@@ -17,7 +17,7 @@ mod output;
 mod plot;
 mod progress;
 mod report;
-mod shard;
+mod shard_io;
 mod study_cmd;
 mod vtol_cmd;
 

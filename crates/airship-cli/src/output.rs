@@ -135,49 +135,9 @@ pub fn samples_csv(c: &ControllerResult) -> String {
     s
 }
 
-pub use airship_scenario::study::SampleRow;
-
-/// Reads realizations from a CSV with columns `temperature_K` and `pressure_Pa` (and, if
-/// present, `wind_speed_m_s` and `wind_direction_deg`); any other column is ignored.
-pub fn read_samples_from(path: &Path) -> Result<Vec<SampleRow>, String> {
+/// Reads realizations from a CSV file (see [`airship_scenario::study::parse_samples_csv`]).
+pub fn read_samples_from(path: &Path) -> Result<Vec<airship_scenario::study::SampleRow>, String> {
     let file = path.display().to_string();
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-    let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
-    for (i, h) in headers.iter().enumerate() {
-        if let Some(j) = headers.iter().take(i).position(|g| g.trim() == h.trim()) {
-            return Err(format!(
-                "{file}: column '{}' appears twice (columns {} and {}): each column must be named once",
-                h.trim(),
-                j + 1,
-                i + 1
-            ));
-        }
-    }
-    let find = |name: &str| headers.iter().position(|h| h.trim() == name);
-    let col =
-        |name: &str| find(name).ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"));
-    let (ti, pi) = (col("temperature_K")?, col("pressure_Pa")?);
-    let wind = find("wind_speed_m_s").zip(find("wind_direction_deg"));
-    let mut out = Vec::new();
-    for (row, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| format!("{file}: {e}"))?;
-        let line = row + 2;
-        let get = |i: usize, name: &str, positive: bool| -> Result<f64, String> {
-            let txt = rec.get(i).unwrap_or("").trim();
-            let v: f64 = txt.parse().map_err(|_| format!("{file}:{line}: {name} = '{txt}' is not a number"))?;
-            if !(v.is_finite() && (!positive || v > 0.0)) {
-                return Err(format!("{file}:{line}: {name} = {v}: out of range: a finite number{}", if positive { " > 0" } else { "" }));
-            }
-            Ok(v)
-        };
-        let w = match wind {
-            Some((si, di)) => Some((get(si, "wind_speed_m_s", false)?, get(di, "wind_direction_deg", false)?)),
-            None => None,
-        };
-        out.push((get(ti, "temperature_K", true)?, get(pi, "pressure_Pa", true)?, w));
-    }
-    if out.is_empty() {
-        return Err(format!("{file}: no rows: at least one realization is needed"));
-    }
-    Ok(out)
+    let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    airship_scenario::study::parse_samples_csv(&file, &bytes)
 }

@@ -2,7 +2,9 @@
 
 use crate::atomic::OutputSet;
 use crate::plot::Figure;
-use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report, shard};
+use crate::shard_io as shard;
+use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report};
+use airship_scenario::shard::Manifest;
 use airship_scenario::study::QuantileChoice;
 use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult, block_range};
 use airship_uq::ci::{Interval, mean_interval};
@@ -352,7 +354,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             eprintln!("warning: {w}");
         }
     }
-    let manifest = shard::Manifest {
+    let manifest = Manifest {
         version: LONG_VERSION.to_string(),
         scenario: serde_json::to_value(&scenario).map_err(|e| Failure::Run(e.to_string()))?,
         scenario_sha256: scenario.hash(),
@@ -374,7 +376,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         Some((i, k)) => format!("checkpoint-{i}-of-{k}.shard"),
         None => "checkpoint.shard".into(),
     });
-    let mut prior: Option<shard::Shard> = None;
+    let mut prior: Option<airship_scenario::shard::Shard> = None;
     if o.resume && ckpt.exists() {
         let c = shard::read(&ckpt).map_err(Failure::Input)?;
         let diff = manifest.differences(&c.manifest);
@@ -626,36 +628,7 @@ pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path, force: bool) -> Result<(),
     for p in paths {
         shards.push((p.display().to_string(), shard::read(p).map_err(Failure::Input)?));
     }
-    let (first_name, first) = (&shards[0].0.clone(), shards[0].1.manifest.clone());
-    for (name, s) in &shards[1..] {
-        let d = first.differences(&s.manifest);
-        if !d.is_empty() {
-            return Err(Failure::Input(format!("{name} and {first_name} are shards of different studies: {}", d.join("; "))));
-        }
-    }
-    shards.sort_by_key(|(_, s)| (s.result.start, s.result.start + s.result.completed));
-    let mut expect = 0usize;
-    let mut prev = String::new();
-    for (name, s) in &shards {
-        let (a, b) = (s.result.start, s.result.start + s.result.completed);
-        if a > expect {
-            return Err(Failure::Input(format!("realizations {expect}..{a} are missing (gap before {name})")));
-        }
-        if a < expect {
-            return Err(Failure::Input(format!("realizations {a}..{} appear twice: in {prev} and in {name}", expect.min(b))));
-        }
-        expect = b;
-        prev = name.clone();
-    }
-    if expect != first.n_total {
-        return Err(Failure::Input(format!("realizations {expect}..{} are missing (after {prev})", first.n_total)));
-    }
-    let wall: f64 = shards.iter().map(|(_, s)| s.wall_time_s).sum();
-    let mut it = shards.into_iter();
-    let mut res = it.next().expect("at least one shard").1.result;
-    for (_, s) in it {
-        res.append(s.result).map_err(Failure::Run)?;
-    }
+    let (res, first, wall) = airship_scenario::shard::merge(shards).map_err(Failure::Input)?;
     report_failures(cli, &res)?;
     let scenario = first.scenario().map_err(Failure::Input)?;
     let this = StudyIdentity { scenario_sha256: scenario.hash(), seed: res.seed, sampler: res.sampler.clone(), n: res.n_total as u64 };

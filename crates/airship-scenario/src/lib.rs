@@ -12,6 +12,7 @@
 
 pub mod builtin;
 pub mod error;
+pub mod shard;
 pub mod spec;
 pub mod study;
 pub mod vtol;

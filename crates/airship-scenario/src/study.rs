@@ -171,6 +171,48 @@ pub fn block_range(i: usize, k: usize, n: usize) -> std::ops::Range<usize> {
 /// One realization given by hand: `(temperature_k, pressure_pa, Some((wind speed m/s, wind direction deg)))`.
 pub type SampleRow = (f64, f64, Option<(f64, f64)>);
 
+/// Parses realizations (the `--samples-from` file, named `file` in errors) from CSV with columns
+/// `temperature_K` and `pressure_Pa` (and, if both present, `wind_speed_m_s` and
+/// `wind_direction_deg`); other columns are ignored, a column named twice is refused, every value
+/// must be a finite number (temperature and pressure > 0), and at least one row is needed. A
+/// `samples.csv` of any version of this tool qualifies.
+pub fn parse_samples_csv(file: &str, bytes: &[u8]) -> Result<Vec<SampleRow>, String> {
+    let mut rdr = csv::Reader::from_reader(bytes);
+    let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
+    for (i, h) in headers.iter().enumerate() {
+        if let Some(j) = headers.iter().take(i).position(|g| g.trim() == h.trim()) {
+            return Err(format!("{file}: column '{}' appears twice (columns {} and {}): each column must be named once", h.trim(), j + 1, i + 1));
+        }
+    }
+    let find = |name: &str| headers.iter().position(|h| h.trim() == name);
+    let col =
+        |name: &str| find(name).ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"));
+    let (ti, pi) = (col("temperature_K")?, col("pressure_Pa")?);
+    let wind = find("wind_speed_m_s").zip(find("wind_direction_deg"));
+    let mut out = Vec::new();
+    for (row, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{file}: {e}"))?;
+        let line = row + 2;
+        let get = |i: usize, name: &str, positive: bool| -> Result<f64, String> {
+            let txt = rec.get(i).unwrap_or("").trim();
+            let v: f64 = txt.parse().map_err(|_| format!("{file}:{line}: {name} = '{txt}' is not a number"))?;
+            if !(v.is_finite() && (!positive || v > 0.0)) {
+                return Err(format!("{file}:{line}: {name} = {v}: out of range: a finite number{}", if positive { " > 0" } else { "" }));
+            }
+            Ok(v)
+        };
+        let w = match wind {
+            Some((si, di)) => Some((get(si, "wind_speed_m_s", false)?, get(di, "wind_direction_deg", false)?)),
+            None => None,
+        };
+        out.push((get(ti, "temperature_K", true)?, get(pi, "pressure_Pa", true)?, w));
+    }
+    if out.is_empty() {
+        return Err(format!("{file}: no rows: at least one realization is needed"));
+    }
+    Ok(out)
+}
+
 /// The user's choice of quantile method (`--quantiles`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum QuantileChoice {

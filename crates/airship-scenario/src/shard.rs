@@ -9,12 +9,11 @@
 //! the indices `start..end` (in order, once per controller), or which has bytes after the
 //! trailer is refused: a damaged or edited shard never becomes a result.
 
-use airship_scenario::Scenario;
-use airship_scenario::study::{ControllerResult, RealizationSummary, StudyResult};
+use crate::Scenario;
+use crate::study::{ControllerResult, RealizationSummary, StudyResult};
 use airship_uq::TimeSeriesStats;
 use airship_uq::codec::{Reader, Writer};
 use serde_json::{Value, json};
-use std::path::Path;
 
 const MAGIC: &[u8] = b"AIRSHIP-SHARD-2\n";
 /// The magic of the format before checksums (refused with a message saying so).
@@ -147,8 +146,8 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
     })
 }
 
-/// Writes a shard file.
-pub fn write(path: &Path, manifest: &Manifest, res: &StudyResult, wall_time_s: f64) -> Result<(), String> {
+/// The bytes of a shard file holding `res` (written by the caller, atomically).
+pub fn encode(manifest: &Manifest, res: &StudyResult, wall_time_s: f64) -> Result<Vec<u8>, String> {
     let mut header = manifest.to_json();
     header["start"] = res.start.into();
     header["end"] = (res.start + res.completed).into();
@@ -166,7 +165,7 @@ pub fn write(path: &Path, manifest: &Manifest, res: &StudyResult, wall_time_s: f
     }
     let digest = sha256(&w.buf);
     w.bytes(&digest);
-    crate::atomic::write_file(path, &w.buf).map_err(|e| e.to_string())
+    Ok(w.buf)
 }
 
 /// A shard read back: its manifest, its results, its wall time.
@@ -177,13 +176,6 @@ pub struct Shard {
     pub result: StudyResult,
     /// Wall time of the run that wrote it, s.
     pub wall_time_s: f64,
-}
-
-/// Reads a shard file.
-pub fn read(path: &Path) -> Result<Shard, String> {
-    let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-    decode(&bytes).map_err(|m| format!("{file}: not a valid shard file: {m}"))
 }
 
 /// Decodes the bytes of a shard file, checking the magic, the checksum and the indices.
@@ -248,4 +240,44 @@ pub fn decode(bytes: &[u8]) -> Result<Shard, String> {
         result: StudyResult { times, controllers, sampler, seed, start, completed: end - start, requested: end - start, n_total },
         wall_time_s: header["wall_time_s"].as_f64().unwrap_or(0.0),
     })
+}
+
+/// Checks that `shards` (each with the name to report it by) come from one study and tile its
+/// realizations `[0, n)` exactly once, and merges them (exactly: see `airship_uq::stats`) into
+/// the result of a single run. Returns it with the first shard's manifest and the summed wall time.
+pub fn merge(mut shards: Vec<(String, Shard)>) -> Result<(StudyResult, Manifest, f64), String> {
+    let Some((first_name, first)) = shards.first().map(|(n, s)| (n.clone(), s.manifest.clone())) else {
+        return Err("no shard to merge".into());
+    };
+    for (name, s) in &shards[1..] {
+        let d = first.differences(&s.manifest);
+        if !d.is_empty() {
+            return Err(format!("{name} and {first_name} are shards of different studies: {}", d.join("; ")));
+        }
+    }
+    shards.sort_by_key(|(_, s)| (s.result.start, s.result.start + s.result.completed));
+    let mut expect = 0usize;
+    let mut prev = String::new();
+    for (name, s) in &shards {
+        let (a, b) = (s.result.start, s.result.start + s.result.completed);
+        if a > expect {
+            return Err(format!("realizations {expect}..{a} are missing (gap before {name})"));
+        }
+        if a < expect {
+            return Err(format!("realizations {a}..{} appear twice: in {prev} and in {name}", expect.min(b)));
+        }
+        expect = b;
+        prev = name.clone();
+    }
+    if expect != first.n_total {
+        return Err(format!("realizations {expect}..{} are missing (after {prev})", first.n_total));
+    }
+    let wall: f64 = shards.iter().map(|(_, s)| s.wall_time_s).sum();
+    let mut it = shards.into_iter();
+    let (_, head) = it.next().ok_or("no shard to merge")?;
+    let mut res = head.result;
+    for (name, s) in it {
+        res.append(s.result).map_err(|e| format!("{name}: {e}"))?;
+    }
+    Ok((res, first, wall))
 }

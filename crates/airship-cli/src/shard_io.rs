@@ -1,0 +1,19 @@
+//! Shard files on disk: the format (`airship_scenario::shard`) written atomically and read
+//! back with the file named in every error.
+
+use airship_scenario::shard::{self, Manifest, Shard};
+use airship_scenario::study::StudyResult;
+use std::path::Path;
+
+/// Writes a shard (or checkpoint) file atomically.
+pub fn write(path: &Path, manifest: &Manifest, res: &StudyResult, wall_time_s: f64) -> Result<(), String> {
+    let bytes = shard::encode(manifest, res, wall_time_s)?;
+    crate::atomic::write_file(path, &bytes).map_err(|e| e.to_string())
+}
+
+/// Reads and verifies a shard (or checkpoint) file.
+pub fn read(path: &Path) -> Result<Shard, String> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+    shard::decode(&bytes).map_err(|m| format!("{file}: not a valid shard file: {m}"))
+}
