@@ -328,6 +328,12 @@ enum Task {
         #[arg(long)]
         quick: bool,
     },
+    /// Run the coverage-guided fuzz targets (cargo fuzz / libFuzzer, on the stable toolchain
+    /// through RUSTC_BOOTSTRAP=1, no sanitizer) for --minutes each; seeds from the shipped
+    /// scenarios and a small study's shards; a crash, hang (> 10 s) or allocation over 512 MB
+    /// fails the task with the input saved under fuzz/artifacts/.
+    #[command(after_help = "Examples:\n  cargo xtask fuzz --minutes 10\n  cargo xtask fuzz --minutes 0.5 --target shard_decode")]
+    Fuzz(FuzzArgs),
     /// Compare two CSV outputs column by column against each column's scale (its largest |value|
     /// in OLD): a column passes if max |new - old| <= REL x scale + ABS; text columns must be equal.
     #[command(after_help = "Example:\n  cargo xtask compare old/stats.csv new/stats.csv --rel 1e-12")]
@@ -367,6 +373,131 @@ struct ConvergeArgs {
 }
 
 #[derive(clap::Args)]
+struct FuzzArgs {
+    /// Minutes per target.
+    #[arg(long, default_value_t = 1.0)]
+    minutes: f64,
+    /// Only this target (default: all).
+    #[arg(long, value_parser = FUZZ_TARGETS)]
+    target: Option<String>,
+}
+
+/// The fuzz targets of `fuzz/fuzz_targets/`.
+const FUZZ_TARGETS: [&str; 4] = ["scenario_json", "samples_csv", "shard_decode", "shard_merge"];
+
+/// Seeds for each target: the shipped scenarios, a samples.csv and a small study's shards (and
+/// their concatenations for the merge target), written under `TARGET_DIR/fuzz-seeds/`.
+fn fuzz_seeds() -> Result<PathBuf, String> {
+    let seeds = target_dir().join("fuzz-seeds");
+    let _ = std::fs::remove_dir_all(&seeds);
+    let dir = |t: &str| -> Result<PathBuf, String> {
+        let d = seeds.join(t);
+        std::fs::create_dir_all(&d).map_err(|e| format!("{}: {e}", d.display()))?;
+        Ok(d)
+    };
+    let w = |p: PathBuf, b: &[u8]| std::fs::write(&p, b).map_err(|e| format!("{}: {e}", p.display()));
+    for e in std::fs::read_dir(root().join("scenarios")).map_err(|e| e.to_string())?.flatten() {
+        w(dir("scenario_json")?.join(e.file_name()), &std::fs::read(e.path()).map_err(|e| e.to_string())?)?;
+    }
+    let bin = build_cli()?;
+    let work = target_dir().join("fuzz-work");
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).map_err(|e| e.to_string())?;
+    // a small study: 4 realizations of 0.3 s, in two shards and whole
+    let text = std::fs::read_to_string(root().join("scenarios/paper_uq.json")).map_err(|e| e.to_string())?;
+    let small = text.replacen("\"t_final_s\": 60.0", "\"t_final_s\": 0.3", 1).replacen("\"samples\": 100", "\"samples\": 4", 1);
+    let scen = work.join("small.json");
+    w(scen.clone(), small.as_bytes())?;
+    for shard in ["0/2", "1/2"] {
+        run(Command::new(&bin).arg("uq").arg(&scen).args(["--quiet", "--shard", shard, "--out"]).arg(&work))?;
+    }
+    run(Command::new(&bin).arg("uq").arg(&scen).args(["--quiet", "--out"]).arg(work.join("whole")))?;
+    w(dir("samples_csv")?.join("samples.csv"), &std::fs::read(work.join("whole/samples.csv")).map_err(|e| e.to_string())?)?;
+    w(dir("samples_csv")?.join("draws.csv"), b"temperature_K,pressure_Pa,wind_speed_m_s,wind_direction_deg\n293.15,101325,2,90\n")?;
+    let a = std::fs::read(work.join("shard-0-of-2.shard")).map_err(|e| e.to_string())?;
+    let b = std::fs::read(work.join("shard-1-of-2.shard")).map_err(|e| e.to_string())?;
+    // whole files, and without their 32-byte trailer (the targets append a valid one)
+    let (a0, b0) = (&a[..a.len() - 32], &b[..b.len() - 32]);
+    for (name, bytes) in [("shard0", &a[..]), ("shard1", &b[..]), ("shard0_body", a0), ("shard1_body", b0)] {
+        w(dir("shard_decode")?.join(name), bytes)?;
+    }
+    // the merge target splits its input at byte 0's share of the rest
+    let cut = ((a0.len() * 255).div_ceil(a0.len() + b0.len())).min(255) as u8;
+    let mut ab = vec![cut];
+    ab.extend_from_slice(a0);
+    ab.extend_from_slice(b0);
+    w(dir("shard_merge")?.join("pair"), &ab)?;
+    Ok(seeds)
+}
+
+fn fuzz(a: &FuzzArgs) -> Result<(), String> {
+    if !(a.minutes.is_finite() && a.minutes > 0.0) {
+        return Err(format!("--minutes {}: expected a number of minutes > 0", a.minutes));
+    }
+    let has_fuzz = Command::new(cargo()).args(["fuzz", "--version"]).output().is_ok_and(|o| o.status.success());
+    if !has_fuzz {
+        eprintln!("xtask fuzz: installing cargo-fuzz (cargo install cargo-fuzz --locked)");
+        run(Command::new(cargo()).args(["install", "cargo-fuzz", "--locked", "--quiet"]))?;
+    }
+    let seeds = fuzz_seeds()?;
+    let fuzz_dir = root().join("fuzz");
+    let targets: Vec<&str> = match &a.target {
+        Some(t) => vec![t.as_str()],
+        None => FUZZ_TARGETS.to_vec(),
+    };
+    let seconds = (a.minutes * 60.0).round().max(1.0) as u64;
+    let mut rows = Vec::new();
+    for t in targets {
+        let corpus = target_dir().join("fuzz-corpus").join(t);
+        std::fs::create_dir_all(&corpus).map_err(|e| e.to_string())?;
+        eprintln!("xtask fuzz: {t} for {seconds} s");
+        let out = Command::new(cargo())
+            .current_dir(&fuzz_dir)
+            .env("RUSTC_BOOTSTRAP", "1")
+            .args(["fuzz", "run", "--sanitizer", "none", "--release", t])
+            .arg(&corpus)
+            .arg(seeds.join(t))
+            .arg("--")
+            .args([format!("-max_total_time={seconds}"), "-timeout=10".into(), "-rss_limit_mb=2048".into(), "-malloc_limit_mb=512".into()])
+            .output()
+            .map_err(|e| format!("cannot start cargo fuzz: {e}"))?;
+        let err = String::from_utf8_lossy(&out.stderr);
+        let runs = err.lines().rev().find_map(|l| l.strip_prefix("Done ").and_then(|r| r.split_whitespace().next()).map(str::to_string));
+        if !out.status.success() {
+            // the panic and libFuzzer's summary, not the input's bytes
+            let tail: Vec<String> = err
+                .lines()
+                .filter(|l| {
+                    l.contains("panicked")
+                        || l.contains("ERROR")
+                        || l.contains("SUMMARY")
+                        || l.contains("artifact")
+                        || l.starts_with("thread")
+                })
+                .map(|l| l.chars().take(300).collect())
+                .collect();
+            return Err(format!("{t}: the fuzzer found a failure (input under fuzz/artifacts/{t}/):\n{}", tail.join("\n")));
+        }
+        let corpus_len = std::fs::read_dir(&corpus).map_or(0, |d| d.count());
+        rows.push((t.to_string(), runs.unwrap_or_else(|| "?".into()), corpus_len));
+    }
+    println!("{:<16} {:>14} {:>8}  ({seconds} s each, no failure)", "target", "executions", "corpus");
+    let mut json = String::from("{\n  \"seconds_per_target\": ");
+    json.push_str(&format!("{seconds},\n  \"targets\": [\n"));
+    for (i, (t, runs, n)) in rows.iter().enumerate() {
+        println!("{t:<16} {runs:>14} {n:>8}");
+        json.push_str(&format!(
+            "    {{\"target\": \"{t}\", \"executions\": {runs}, \"corpus\": {n}}}{}\n",
+            if i + 1 < rows.len() { "," } else { "" }
+        ));
+    }
+    json.push_str("  ]\n}\n");
+    let path = target_dir().join("fuzz.json");
+    std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(())
+}
+
+#[derive(clap::Args)]
 struct CompareArgs {
     /// The reference CSV.
     old: String,
@@ -391,6 +522,7 @@ fn main() -> ExitCode {
         Task::Converge(a) => ("converge", converge(a)),
         Task::Bench { quick } => ("bench", bench(*quick)),
         Task::Compare(c) => ("compare", compare(c)),
+        Task::Fuzz(a) => ("fuzz", fuzz(a)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

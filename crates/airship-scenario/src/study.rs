@@ -181,7 +181,12 @@ pub fn parse_samples_csv(file: &str, bytes: &[u8]) -> Result<Vec<SampleRow>, Str
     let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
     for (i, h) in headers.iter().enumerate() {
         if let Some(j) = headers.iter().take(i).position(|g| g.trim() == h.trim()) {
-            return Err(format!("{file}: column '{}' appears twice (columns {} and {}): each column must be named once", h.trim(), j + 1, i + 1));
+            return Err(format!(
+                "{file}: column '{}' appears twice (columns {} and {}): each column must be named once",
+                h.trim(),
+                j + 1,
+                i + 1
+            ));
         }
     }
     let find = |name: &str| headers.iter().position(|h| h.trim() == name);

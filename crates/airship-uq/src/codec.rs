@@ -79,6 +79,10 @@ impl<'a> Reader<'a> {
         }
         Ok(())
     }
+    /// Bytes not read yet.
+    pub fn remaining(&self) -> usize {
+        self.buf.len() - self.pos
+    }
     /// True when everything was read.
     pub fn at_end(&self) -> bool {
         self.pos == self.buf.len()

@@ -10,6 +10,20 @@
 //! precision 6e-8), which is far below that rank error. Memory: at most about `3k`
 //! items (12 bytes per item for `k = 256`: ~3 KB per cell), whatever `n`.
 
+/// Largest sketch size parameter accepted (far beyond any useful accuracy).
+pub const MAX_K: usize = 1 << 16;
+/// Levels a sketch can have: level `h` items weigh `2^h`, so 64 levels cover any `u64` count.
+const MAX_LEVELS: usize = 64;
+
+/// A decoded sketch size parameter `k`, checked to be in `8..=MAX_K`.
+pub(crate) fn checked_k(k: u64) -> Result<usize, crate::UqError> {
+    if (8..=MAX_K as u64).contains(&k) {
+        Ok(k as usize)
+    } else {
+        Err(crate::UqError::Corrupt(format!("sketch size parameter k = {k} (8..={MAX_K})")))
+    }
+}
+
 /// The KLL sketch.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Kll {
@@ -22,6 +36,7 @@ pub struct Kll {
 impl Kll {
     /// Empty sketch with top capacity `k` (>= 8).
     pub fn new(k: usize) -> Self {
+        let k = k.min(MAX_K);
         Kll { k: k.max(8), levels: vec![Vec::new()], n: 0, coin: 0x853c_49e6_748f_ea9b }
     }
 
@@ -102,10 +117,13 @@ impl Kll {
 
     /// Reads a sketch written by [`Kll::encode`].
     pub fn decode(r: &mut crate::codec::Reader) -> Result<Self, crate::UqError> {
-        let k = r.u64()? as usize;
+        let k = checked_k(r.u64()?)?;
         let n = r.u64()?;
         let coin = r.u64()?;
         let nl = r.len(8)?;
+        if !(1..=MAX_LEVELS).contains(&nl) {
+            return Err(crate::UqError::Corrupt(format!("a sketch with {nl} levels (1..={MAX_LEVELS})")));
+        }
         let mut levels = Vec::with_capacity(nl);
         for _ in 0..nl {
             let len = r.len(4)?;

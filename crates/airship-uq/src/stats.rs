@@ -450,9 +450,15 @@ impl TimeSeriesStats {
         let cells = n_times.checked_mul(n_vars).ok_or_else(|| UqError::Corrupt("shape overflows".into()))?;
         let mode = match r.u64()? {
             0 => QuantileMode::Exact,
-            1 => QuantileMode::Sketch { k: r.u64()? as usize },
+            1 => QuantileMode::Sketch { k: crate::sketch::checked_k(r.u64()?)? },
             t => return Err(UqError::Corrupt(format!("unknown quantile mode {t}"))),
         };
+        // every cell takes at least its moments' 88 bytes: a shape the data cannot hold is
+        // refused before anything is allocated for it
+        const CELL_BYTES: usize = 8 * (1 + 8 + 2);
+        if cells.saturating_mul(CELL_BYTES) > r.remaining() {
+            return Err(UqError::Corrupt(format!("{n_times} x {n_vars} cells exceed the {} bytes left", r.remaining())));
+        }
         let mut st = TimeSeriesStats::new(0, 0, mode);
         st.n_times = n_times;
         st.n_vars = n_vars;

@@ -1,0 +1,51 @@
+//! Inputs the fuzzer (`cargo xtask fuzz`, targets in `fuzz/fuzz_targets/`) found to crash,
+//! replayed through the same entry points by the ordinary test run, each with the verdict it
+//! must now get. `fuzz/regressions/<target>/<what it broke>`.
+
+use airship_scenario::shard;
+use sha2::Digest;
+use std::path::Path;
+
+fn regressions(target: &str) -> Vec<(String, Vec<u8>)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions").join(target);
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| {
+            let p = e.unwrap().path();
+            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// The `shard_merge` target's input: byte 0 says where to cut the rest into two shards, each
+/// given a valid SHA-256 trailer.
+fn split_and_seal(data: &[u8]) -> [Vec<u8>; 2] {
+    let (&k, rest) = data.split_first().unwrap();
+    let cut = (k as usize * rest.len()) / 255;
+    let (a, b) = rest.split_at(cut.min(rest.len()));
+    let seal = |x: &[u8]| {
+        let mut v = x.to_vec();
+        v.extend_from_slice(&sha2::Sha256::digest(x));
+        v
+    };
+    [seal(a), seal(b)]
+}
+
+/// `stats-shape-capacity-overflow`: a shard whose statistics header claimed more cells than
+/// `usize` can count (and than the bytes could hold) made the decoder reserve them: "capacity
+/// overflow" panic. Now refused as corrupt, before any allocation.
+#[test]
+fn regress_shard_merge_inputs_are_refused_without_a_panic() {
+    let cases = regressions("shard_merge");
+    assert!(!cases.is_empty());
+    for (name, data) in cases {
+        let parts = split_and_seal(&data);
+        let decoded: Vec<Result<shard::Shard, String>> = parts.iter().map(|p| shard::decode(p)).collect();
+        assert!(decoded.iter().any(Result::is_err), "{name}: a damaged shard was accepted");
+        for e in decoded.iter().filter_map(|d| d.as_ref().err()) {
+            assert!(!e.is_empty(), "{name}");
+        }
+    }
+}
