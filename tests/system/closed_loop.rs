@@ -86,3 +86,50 @@ fn lift_error_offset_closed_form_and_its_removal_by_the_integrator() {
     let e = (s2.last().unwrap().reference_g.unwrap() - s2.last().unwrap().position_g).norm();
     assert!(e < 1e-3, "Hua residual {e} m");
 }
+
+/// Flies a scenario (its own atmosphere) and returns its samples.
+fn fly_samples(s: &airship_scenario::Scenario) -> Vec<airship_sim::Sample> {
+    let plant = s.plant_at(s.atmosphere).unwrap();
+    let mut driver = s.build_driver(&s.driver);
+    let reference = s.build_reference();
+    let cfg = s.sim_config().unwrap();
+    let mut samples = Vec::new();
+    let x0 = s.initial_state(&driver);
+    let rep = run(&plant, &mut driver, &reference, &cfg, x0, |x| samples.push(*x));
+    assert_eq!(rep.outcome, RunOutcome::Completed, "{}", s.name);
+    samples
+}
+
+/// Hua et al.'s Props. 1-3 behind the airship's controller interface, each reaching its own
+/// objective (issue 22): Prop. 2 the reference velocity (0.3 m/s along x) to 1e-4 m/s; Prop. 3
+/// the reference velocity (0.3, 0, 0.2) m/s in spite of a 3% lift error and the oblique hull's
+/// pitch moment, which leave Prop. 2 flown on the same scenario 0.165 m/s short in climb; Prop. 1
+/// the thrust direction, z_B within 1 deg of the commanded 5 deg tilt from 2 s to 8 s.
+#[test]
+fn hua_props_1_to_3_reach_their_objectives_on_the_airship() {
+    let velocity_at_end = |samples: &[airship_sim::Sample]| samples[samples.len() - 1].velocity_g;
+    let v = velocity_at_end(&fly_samples(&scenario("paper_velocity_hua")));
+    assert!((v - airship_math::Vec3::new(0.3, 0.0, 0.0)).norm() < 1e-4, "Prop. 2: {v}");
+
+    let s = scenario("paper_velocity_integral_hua");
+    let target = airship_math::Vec3::new(0.3, 0.0, 0.2);
+    let with_integral = (velocity_at_end(&fly_samples(&s)) - target).norm();
+    let mut plain = s.clone();
+    let DriverSpec::Hua { config } = &mut plain.driver else { panic!("a Hua driver") };
+    config.law = airship_control::hua_airship::HuaAirshipLaw::Velocity;
+    let without = (velocity_at_end(&fly_samples(&plain)) - target).norm();
+    assert!(with_integral < 1e-3, "Prop. 3: velocity error {with_integral}");
+    assert!(without > 0.1, "Prop. 2 on the same scenario keeps an error: {without}");
+
+    let s = scenario("paper_thrust_direction_hua");
+    let samples = fly_samples(&s);
+    let want = airship_math::Vec3::new(5f64.to_radians().sin(), 0.0, 5f64.to_radians().cos());
+    for x in samples.iter().filter(|x| x.t_s >= 2.0) {
+        // z_B in G is the third row of D (eq. 42), from the logged Euler angles
+        let d = airship_math::attitude_from_euler123(x.attitude.roll_rad, x.attitude.pitch_rad, x.attitude.yaw_rad);
+        let z_b = d.row(2).transpose();
+        let angle = z_b.dot(&want).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(angle < 1.0, "Prop. 1: z_B {angle} deg off the commanded direction at t = {}", x.t_s);
+        assert!(x.control.unwrap().thrust_n == 38.3);
+    }
+}

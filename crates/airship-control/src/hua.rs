@@ -489,6 +489,33 @@ impl FrameAdapter {
 mod tests {
     use super::*;
 
+    /// Remark 1's form `gamma = gamma_d + satbar_M(gammahat_e - gamma_d) - xddot_r` with a
+    /// non-zero `gamma_d` and a bound `M` that is active (`|gammahat_e - gamma_d| > M`): the value
+    /// against the formula written out here, and `gammadot` against a central difference along a
+    /// moving estimate (both saturated and, for small M, inside the ball).
+    #[test]
+    fn gamma_with_a_nonzero_gamma_d_and_an_active_bound() {
+        let g = HuaGains { gamma_d: [0.5, 0.0, 1.0], sat_m: 1.0, ..HuaGains::paper() };
+        let s = HuaState { x: Vec3::zeros(), xdot: Vec3::new(0.1, 0.0, -0.2), r: Mat3::identity(), omega: Vec3::zeros() };
+        let r = HuaReference { x: Vec3::zeros(), v: Vec3::zeros(), a: Vec3::new(0.05, 0.0, 0.0), j: Vec3::zeros() };
+        let est = |t: f64| Vec3::new(0.2 * t.sin(), 0.1, 3.7 + 0.3 * t);
+        let est_dot = |t: f64| Vec3::new(0.2 * t.cos(), 0.0, 0.3);
+        let at = |t: f64| gamma_terms(&g, &HuaMode::Velocity, &s, &r, &HuaInternal::default(), &est(t), &est_dot(t));
+        for t in [0.0, 0.7, 2.0] {
+            let d = est(t) - Vec3::from(g.gamma_d);
+            assert!(d.norm() > g.sat_m, "the bound is active");
+            let expected = Vec3::from(g.gamma_d) + d * (g.sat_m / d.norm()) - r.a;
+            assert!((at(t).gamma - expected).norm() < 1e-15);
+            let h = 1e-6;
+            let fd = (at(t + h).gamma - at(t - h).gamma) / (2.0 * h);
+            assert!((fd - at(t).gamma_dot).norm() < 1e-8, "{fd} vs {}", at(t).gamma_dot);
+        }
+        // inside the ball the estimate passes unchanged: gamma = gammahat_e - xddot_r
+        let wide = HuaGains { sat_m: 10.0, ..g.clone() };
+        let t = gamma_terms(&wide, &HuaMode::Velocity, &s, &r, &HuaInternal::default(), &est(0.3), &est_dot(0.3));
+        assert!((t.gamma - (est(0.3) - r.a)).norm() < 1e-15);
+    }
+
     /// The laws' singular points (Hua et al. sec. 3.2, eq. 25): as `|gamma| -> 0` (no thrust
     /// direction defined) and where `gamma` points against the thrust axis (`|gamma| + gammabar_3
     /// = 0`, the singularity of eq. 11), the robustified law stays finite: the factors

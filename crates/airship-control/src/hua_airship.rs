@@ -23,6 +23,38 @@ use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship
 use airship_math::{Vec3, clamp_box_flags, euler123_from_attitude, skew};
 use serde::{Deserialize, Serialize};
 
+/// Which of Hua et al.'s laws flies the airship (all behind the same inner loop and allocation).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum HuaAirshipLaw {
+    /// Prop. 4/5 (eqs. 17-23): track the reference position (the bounded integrator if
+    /// `integral`).
+    #[default]
+    Position,
+    /// Prop. 2 (eq. 11): track the reference velocity (the position is not controlled).
+    Velocity,
+    /// Prop. 3 (eqs. 13-16): track the reference velocity with the bounded integral of the
+    /// velocity error, which removes the steady error a wrong `gamma_e` leaves.
+    VelocityIntegral,
+    /// Prop. 1 (eq. 7): point the thrust along `direction_g` with a constant thrust.
+    ThrustDirection {
+        /// Desired direction of the thrust force in G (z up), any length > 0.
+        direction_g: [f64; 3],
+        /// Gain k of eq. (7), 1/s.
+        gain_per_s: f64,
+        /// The constant thrust, N.
+        thrust_n: f64,
+    },
+}
+
+impl HuaAirshipLaw {
+    /// True for the default (position) law.
+    pub fn is_position(&self) -> bool {
+        *self == HuaAirshipLaw::Position
+    }
+}
+
 /// Configuration of the Hua law on the airship.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
@@ -40,6 +72,9 @@ pub struct HuaAirshipConfig {
     pub torque_max_nm: [f64; 3],
     /// Thrust bound, N (Table 2's F_max_3: 54.6).
     pub thrust_max_n: f64,
+    /// The law (default: position, Prop. 5).
+    #[serde(default, skip_serializing_if = "HuaAirshipLaw::is_position")]
+    pub law: HuaAirshipLaw,
 }
 
 /// The controller.
@@ -85,7 +120,40 @@ impl HuaAirship {
             model.thrust_coeff_n_per_rad2_s2,
             model.rotor_speed_max_rad_s,
         );
-        let mode = HuaMode::Position { integral: cfg.integral };
+        let mode = match &cfg.law {
+            HuaAirshipLaw::Position => HuaMode::Position { integral: cfg.integral },
+            HuaAirshipLaw::Velocity => HuaMode::Velocity,
+            HuaAirshipLaw::VelocityIntegral => HuaMode::VelocityIntegral,
+            HuaAirshipLaw::ThrustDirection { direction_g, gain_per_s, thrust_n } => {
+                let d = Vec3::from(*direction_g);
+                let n = d.norm();
+                if !(n.is_finite() && n > 0.0) {
+                    return Err(ControlError::OutOfRange {
+                        field: "law.direction_g".into(),
+                        value: n,
+                        allowed: "a finite direction of length > 0",
+                    });
+                }
+                if !(gain_per_s.is_finite() && *gain_per_s > 0.0) {
+                    return Err(ControlError::OutOfRange {
+                        field: "law.gain_per_s".into(),
+                        value: *gain_per_s,
+                        allowed: "a finite number > 0",
+                    });
+                }
+                if !(thrust_n.is_finite() && *thrust_n > 0.0 && *thrust_n <= cfg.thrust_max_n) {
+                    return Err(ControlError::OutOfRange {
+                        field: "law.thrust_n".into(),
+                        value: *thrust_n,
+                        allowed: "in (0, thrust_max_n]",
+                    });
+                }
+                // the paper's thrust force is -u R e3 (NED) and eq. (7) brings R e3 to gamma:
+                // gamma = -(the force direction in NED)
+                let gamma = -FrameAdapter.vec(&(d / n));
+                HuaMode::ThrustDirection { direction: gamma.into(), k: *gain_per_s, thrust_accel_m_s2: thrust_n / model.mass_kg }
+            }
+        };
         let mut c = HuaAirship { model, cfg, mode, allocator, trim, previous_commands: trim, internal: HuaInternal::default(), period_s };
         c.reset();
         Ok(c)

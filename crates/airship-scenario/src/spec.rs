@@ -111,6 +111,17 @@ pub enum ReferenceSpec {
         #[serde(default)]
         heading_rad: f64,
     },
+    /// Fly at a constant velocity from a start point (`r(t) = start + v t`): the reference of
+    /// Hua et al.'s velocity laws (driver `hua` with `law` `velocity` or `velocity_integral`).
+    Velocity {
+        /// Start point in G, m (also the initial position).
+        start_m: [f64; 3],
+        /// Velocity in G, m/s.
+        velocity_m_s: [f64; 3],
+        /// Heading command, rad.
+        #[serde(default)]
+        heading_rad: f64,
+    },
 }
 
 /// Timing of a run.
@@ -383,6 +394,9 @@ impl Scenario {
             Some(ReferenceSpec::Waypoints { start_m, speed_m_s, waypoints, heading_rad }) => {
                 Reference::Waypoints(WaypointPath::new(Vec3::from(*start_m), waypoints, *speed_m_s, *heading_rad))
             }
+            Some(ReferenceSpec::Velocity { start_m, velocity_m_s, heading_rad }) => {
+                Reference::Velocity { start_g: Vec3::from(*start_m), velocity_g: Vec3::from(*velocity_m_s), heading_rad: *heading_rad }
+            }
         }
     }
 
@@ -390,7 +404,7 @@ impl Scenario {
     pub fn initial_state(&self, driver: &Driver) -> AirshipState {
         let p = match &self.reference {
             Some(ReferenceSpec::Point { position_m, .. }) => Vec3::from(*position_m),
-            Some(ReferenceSpec::Waypoints { start_m, .. }) => Vec3::from(*start_m),
+            Some(ReferenceSpec::Waypoints { start_m, .. } | ReferenceSpec::Velocity { start_m, .. }) => Vec3::from(*start_m),
             None => Vec3::zeros(),
         };
         airship_sim::initial_state(driver, p)
@@ -452,6 +466,13 @@ fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError
     match r {
         ReferenceSpec::Point { position_m, heading_rad } => {
             finite3("reference.position_m".into(), position_m)?;
+            if !heading_rad.is_finite() {
+                return Err(ScenarioError::invalid(file, "reference.heading_rad", heading_rad, "a finite number"));
+            }
+        }
+        ReferenceSpec::Velocity { start_m, velocity_m_s, heading_rad } => {
+            finite3("reference.start_m".into(), start_m)?;
+            finite3("reference.velocity_m_s".into(), velocity_m_s)?;
             if !heading_rad.is_finite() {
                 return Err(ScenarioError::invalid(file, "reference.heading_rad", heading_rad, "a finite number"));
             }

@@ -82,6 +82,16 @@ pub enum Reference {
     },
     /// Waypoints joined by straight lines.
     Waypoints(WaypointPath),
+    /// A constant velocity from a start point: `r(t) = start + v t` (the objective of Hua et
+    /// al.'s velocity laws, Props. 2-3, which track `v` and leave the position free).
+    Velocity {
+        /// Position at t = 0 in G, m.
+        start_g: Vec3,
+        /// Velocity in G, m/s.
+        velocity_g: Vec3,
+        /// Heading, rad.
+        heading_rad: f64,
+    },
 }
 
 impl Reference {
@@ -95,14 +105,15 @@ impl Reference {
                 let (p, v) = w.sample(t_s);
                 (p, v, w.heading_rad)
             }
+            Reference::Velocity { start_g, velocity_g, heading_rad } => (start_g + velocity_g * t_s, *velocity_g, *heading_rad),
         };
         ReferenceSample { position_g: p, velocity_g: v, acceleration_g: Vec3::zeros(), jerk_g: Vec3::zeros(), heading_rad: h }
     }
 
-    /// The moving segments (none for a point).
+    /// The moving segments (none for a point or a constant velocity).
     pub fn ramps(&self) -> Vec<(f64, f64, Vec3, Vec3)> {
         match self {
-            Reference::Point { .. } => Vec::new(),
+            Reference::Point { .. } | Reference::Velocity { .. } => Vec::new(),
             Reference::Waypoints(w) => w.ramps().collect(),
         }
     }
