@@ -462,7 +462,8 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             ckpt.display()
         )));
     }
-    report_failures(cli, &res)?;
+    // a shard whose realizations all failed is still a part of the study: the merge judges the whole
+    report_failures(cli, &res, shard.is_none())?;
     let meta = RunMeta {
         file,
         wall_time_s: wall,
@@ -490,7 +491,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
 
 /// Says on stderr how many realizations failed (and why, for the first few); an error when none
 /// of a controller's realizations completed (its statistics would be empty).
-fn report_failures(cli: &Cli, res: &StudyResult) -> Result<(), Failure> {
+fn report_failures(cli: &Cli, res: &StudyResult, fail_if_none_completed: bool) -> Result<(), Failure> {
     for c in &res.controllers {
         let failed: Vec<_> = c.summaries.iter().filter(|s| !s.ok()).collect();
         if failed.is_empty() {
@@ -499,7 +500,7 @@ fn report_failures(cli: &Cli, res: &StudyResult) -> Result<(), Failure> {
         let examples: Vec<String> = failed.iter().take(3).map(|s| format!("realization {}: {}", s.index, s.status)).collect();
         let more = if failed.len() > 3 { format!("; and {} more (see samples.csv)", failed.len() - 3) } else { String::new() };
         let msg = format!("{}: {} of {} realizations failed ({}{more})", c.name, failed.len(), c.summaries.len(), examples.join("; "));
-        if failed.len() == c.summaries.len() {
+        if fail_if_none_completed && failed.len() == c.summaries.len() {
             return Err(Failure::Run(format!("no realization completed: {msg}; nothing written")));
         }
         if !cli.quiet {
@@ -629,7 +630,7 @@ pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path, force: bool) -> Result<(),
         shards.push((p.display().to_string(), shard::read(p).map_err(Failure::Input)?));
     }
     let (res, first, wall) = airship_scenario::shard::merge(shards).map_err(Failure::Input)?;
-    report_failures(cli, &res)?;
+    report_failures(cli, &res, true)?;
     let scenario = first.scenario().map_err(Failure::Input)?;
     let this = StudyIdentity { scenario_sha256: scenario.hash(), seed: res.seed, sampler: res.sampler.clone(), n: res.n_total as u64 };
     check_not_another_study(out, &this, force)?;

@@ -167,6 +167,14 @@ fn a_study_with_no_completed_realization_fails() {
     assert!(!out.join("stats.csv").exists());
     let o = ok(bin().arg("uq").arg(&scen).args(["--inject-fault", "3", "--out"]).arg(dir.join("one")).output().unwrap());
     assert!(String::from_utf8_lossy(&o.stderr).contains("1 of 8 realizations failed"));
+    // a shard whose realizations all failed is still a part of the study (written, warned);
+    // the merge judges the whole: 4 of 8 failed, the statistics hold the other four
+    let parts = dir.join("parts");
+    let o = ok(bin().arg("uq").arg(&scen).args(["--inject-fault", "0,1,2,3", "--shard", "0/2", "--out"]).arg(&parts).output().unwrap());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("4 of 4 realizations failed"));
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--shard", "1/2", "--out"]).arg(&parts).output().unwrap());
+    let o = ok(bin().arg("merge").arg(&parts).arg("--out").arg(dir.join("merged")).output().unwrap());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("4 of 8 realizations failed"));
 }
 
 /// Sends `signal` to a study of 96 x 60 s flights on one thread (about 1.5 s) after `ms`, then
