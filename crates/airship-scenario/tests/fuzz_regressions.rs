@@ -49,3 +49,26 @@ fn regress_shard_merge_inputs_are_refused_without_a_panic() {
         }
     }
 }
+
+/// `noncanonical-header-json`: a sealed shard whose header JSON is valid but not in the form the
+/// writer produces (the fuzzer's first round-trip property, equal lengths, was too strict). It
+/// is a shard: it decodes, and its canonical re-encoding decodes to the same manifest and range
+/// and re-encodes to itself.
+#[test]
+fn regress_shard_decode_inputs_round_trip_through_the_canonical_form() {
+    let cases = regressions("shard_decode");
+    assert!(!cases.is_empty());
+    for (name, data) in cases {
+        let mut sealed = data.clone();
+        sealed.extend_from_slice(&sha2::Sha256::digest(&data));
+        let s = shard::decode(&sealed).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let canonical = shard::encode(&s.manifest, &s.result, s.wall_time_s).unwrap();
+        assert_ne!(canonical.len(), sealed.len(), "{name}: the input is not the canonical form");
+        let t = shard::decode(&canonical).unwrap();
+        assert_eq!(t.manifest, s.manifest, "{name}");
+        assert_eq!((t.result.start, t.result.completed), (s.result.start, s.result.completed), "{name}");
+        assert!(shard::encode(&t.manifest, &t.result, t.wall_time_s).unwrap() == canonical, "{name}");
+        // and without the trailer it is refused
+        assert!(shard::decode(&data).is_err(), "{name}");
+    }
+}
