@@ -479,7 +479,10 @@ fn fuzz(a: &FuzzArgs) -> Result<(), String> {
             return Err(format!("{t}: the fuzzer found a failure (input under fuzz/artifacts/{t}/):\n{}", tail.join("\n")));
         }
         let corpus_len = std::fs::read_dir(&corpus).map_or(0, |d| d.count());
-        rows.push((t.to_string(), runs.unwrap_or_else(|| "?".into()), corpus_len));
+        let runs = runs.unwrap_or_else(|| "?".into());
+        // said as soon as known: a failure in a later target does not lose it
+        eprintln!("xtask fuzz: {t}: {runs} executions in {seconds} s, corpus {corpus_len} inputs, no failure");
+        rows.push((t.to_string(), runs, corpus_len));
     }
     println!("{:<16} {:>14} {:>8}  ({seconds} s each, no failure)", "target", "executions", "corpus");
     let mut json = String::from("{\n  \"seconds_per_target\": ");
