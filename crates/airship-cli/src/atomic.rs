@@ -58,6 +58,11 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     Ok(())
 }
 
+/// SHA-256 of `bytes`, lower-case hex (the form `sha256sum` prints).
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The name of the checksum listing a committed [`OutputSet`] leaves in its directory.
 pub const LISTING: &str = "outputs.sha256";
 
@@ -86,8 +91,7 @@ impl OutputSet {
             std::fs::create_dir_all(dir).map_err(err(dir))?;
         }
         write_synced(&staged, bytes).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
-        let digest: String = sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect();
-        self.files.push((PathBuf::from(rel), digest));
+        self.files.push((PathBuf::from(rel), sha256_hex(bytes)));
         Ok(())
     }
 

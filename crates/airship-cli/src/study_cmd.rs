@@ -246,11 +246,6 @@ pub fn parse_shard(spec: &str, env: impl Fn(&str) -> Option<String>) -> Result<(
     Ok((index, count))
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
-}
-
 fn quantile_label(m: QuantileMode) -> String {
     match m {
         QuantileMode::Exact => "exact (numpy linear interpolation)".to_string(),
@@ -318,7 +313,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             warnings.push(format!("{}: {w}", p.display()));
         }
     }
-    let samples_from_sha = samples_from.as_ref().map(|l| sha256_hex(format!("{l:?}").as_bytes()));
+    let samples_from_sha = samples_from.as_ref().map(|l| crate::atomic::sha256_hex(format!("{l:?}").as_bytes()));
     let sampler = o.sampler.as_deref().map(|s| match s {
         "lhs" => SamplerKind::Lhs,
         "sobol" => SamplerKind::Sobol,
