@@ -28,9 +28,19 @@ fn err(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
 
 /// Writes `bytes` to `path` and flushes them to disk (no rename).
 fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    write_unsynced(path, bytes)?;
+    sync_file(path)
+}
+
+/// Writes `bytes` to `path`, leaving them to the page cache.
+fn write_unsynced(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let mut f = std::fs::File::create(path).map_err(err(path))?;
-    f.write_all(bytes).map_err(err(path))?;
-    f.sync_all().map_err(err(path))
+    f.write_all(bytes).map_err(err(path))
+}
+
+/// Flushes a written file's data to disk.
+fn sync_file(path: &Path) -> Result<(), WriteError> {
+    std::fs::File::options().write(true).open(path).and_then(|f| f.sync_all()).map_err(err(path))
 }
 
 /// Flushes a directory's entries (renames into it) to disk; best effort where unsupported.
@@ -84,13 +94,14 @@ impl OutputSet {
         Ok(OutputSet { out: out.to_path_buf(), staging, files: Vec::new(), committed: false })
     }
 
-    /// Stages `rel` (a path relative to `out`, e.g. `stats.csv` or `hua/stats.csv`).
+    /// Stages `rel` (a path relative to `out`, e.g. `stats.csv` or `hua/stats.csv`); it is
+    /// flushed to disk with the others at [`OutputSet::commit`], before anything is moved.
     pub fn add(&mut self, rel: &str, bytes: &[u8]) -> Result<(), WriteError> {
         let staged = self.staging.join(rel);
         if let Some(dir) = staged.parent() {
             std::fs::create_dir_all(dir).map_err(err(dir))?;
         }
-        write_synced(&staged, bytes).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
+        write_unsynced(&staged, bytes).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
         self.files.push((PathBuf::from(rel), sha256_hex(bytes)));
         Ok(())
     }
@@ -103,6 +114,11 @@ impl OutputSet {
         }
         let staged_listing = self.staging.join(LISTING);
         write_synced(&staged_listing, listing.as_bytes())?;
+        // every staged file on disk before the first rename (a full disk or an I/O error shows
+        // here, while the previous outputs are still whole)
+        for (rel, _) in &self.files {
+            sync_file(&self.staging.join(rel)).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
+        }
         // the old listing goes first: a crash during the renames leaves no listing that vouches
         // for a mixture
         let _ = std::fs::remove_file(self.out.join(LISTING));

@@ -1,5 +1,6 @@
 //! The figures of a run and of a study, like the papers' Figs. 6-9 and 10-15.
 
+use crate::output::Bands;
 use crate::plot::{Band, Figure, GREY, PALETTE, Panel, Series, figure};
 use airship_math::euler123_from_attitude;
 use airship_scenario::study::{ControllerResult, STAT_VARS};
@@ -114,15 +115,15 @@ struct Envelope {
     max: Vec<(f64, f64)>,
 }
 
-fn envelope(times: &[f64], c: &ControllerResult, name: &str, k: f64) -> Envelope {
+fn envelope(times: &[f64], c: &ControllerResult, bands: &Bands, name: &str, k: f64) -> Envelope {
     let v = var(name);
     let mut e = Envelope { mean: Vec::new(), lo: Vec::new(), hi: Vec::new(), min: Vec::new(), max: Vec::new() };
     for (ti, &t) in times.iter().enumerate() {
         let m = c.stats.moments(ti, v);
-        let q = c.stats.quantiles(ti, v, &[0.025, 0.975]);
+        let (lo, hi) = bands.at(ti, v);
         e.mean.push((t, m.mean() * k));
-        e.lo.push(q[0] * k);
-        e.hi.push(q[1] * k);
+        e.lo.push(lo * k);
+        e.hi.push(hi * k);
         e.min.push((t, m.min * k));
         e.max.push((t, m.max * k));
     }
@@ -130,8 +131,8 @@ fn envelope(times: &[f64], c: &ControllerResult, name: &str, k: f64) -> Envelope
 }
 
 /// A panel of mean, 95% band and min/max envelope of one variable (scaled by `k`).
-fn stat_panel(times: &[f64], c: &ControllerResult, name: &str, label: &str, k: f64, color: usize) -> Panel {
-    let e = envelope(times, c, name, k);
+fn stat_panel(times: &[f64], c: &ControllerResult, bands: &Bands, name: &str, label: &str, k: f64, color: usize) -> Panel {
+    let e = envelope(times, c, bands, name, k);
     Panel {
         y_label: label.into(),
         bands: vec![Band {
@@ -148,10 +149,10 @@ fn stat_panel(times: &[f64], c: &ControllerResult, name: &str, label: &str, k: f
 }
 
 /// A panel overlaying every controller's mean and 95% band of one variable.
-fn overlay_panel(times: &[f64], cs: &[ControllerResult], name: &str, label: &str, k: f64) -> Panel {
+fn overlay_panel(times: &[f64], cs: &[ControllerResult], bands: &[Bands], name: &str, label: &str, k: f64) -> Panel {
     let mut p = Panel { y_label: label.into(), ..Default::default() };
-    for (i, c) in cs.iter().enumerate() {
-        let e = envelope(times, c, name, k);
+    for (i, (c, b)) in cs.iter().zip(bands).enumerate() {
+        let e = envelope(times, c, b, name, k);
         let color = i % PALETTE.len();
         p.bands.push(Band {
             label: format!("{}: 95% band", c.name),
@@ -169,7 +170,7 @@ fn overlay_panel(times: &[f64], cs: &[ControllerResult], name: &str, label: &str
 const DEG: f64 = 180.0 / std::f64::consts::PI;
 
 /// The study figures (Santos–Cunha Figs. 10-15).
-pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]) -> Result<Vec<Figure>> {
+pub fn study_figures(times: &[f64], c: &ControllerResult, bands: &Bands, dp: &[f64], da: &[f64]) -> Result<Vec<Figure>> {
     let mut out = Vec::new();
     let n = |d: &[f64]| d.iter().enumerate().map(|(i, &v)| ((i + 1) as f64, v)).collect::<Vec<_>>();
     let conv = [
@@ -194,7 +195,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]
     let pos: Vec<Panel> = ["x", "y", "z"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, &format!("{a}_m"), &format!("position {a} [m]"), 1.0, i))
+        .map(|(i, a)| stat_panel(times, c, bands, &format!("{a}_m"), &format!("position {a} [m]"), 1.0, i))
         .collect();
     out.push(fig(
         "fig11_position.svg",
@@ -204,7 +205,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]
     let att: Vec<Panel> = ["roll", "pitch", "yaw"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG, i))
+        .map(|(i, a)| stat_panel(times, c, bands, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG, i))
         .collect();
     out.push(fig(
         "fig12_attitude_error.svg",
@@ -214,7 +215,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]
     let tq: Vec<Panel> = ["x", "y", "z"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, &format!("torque_cmd_{a}_nm"), &format!("torque about body {a} [N m]"), 1.0, i))
+        .map(|(i, a)| stat_panel(times, c, bands, &format!("torque_cmd_{a}_nm"), &format!("torque about body {a} [N m]"), 1.0, i))
         .collect();
     out.push(fig(
         "fig13_torque.svg",
@@ -227,28 +228,32 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, dp: &[f64], da: &[f64]
         figure(
             "Force magnitude command statistics (Santos–Cunha Fig. 14)",
             "time [s]",
-            &[stat_panel(times, c, "thrust_cmd_n", "thrust command [N]", 1.0, 0)],
+            &[stat_panel(times, c, bands, "thrust_cmd_n", "thrust command [N]", 1.0, 0)],
         )?,
     ));
     out.push(fig(
         "fig15_lift.svg",
         &format!("{}: aerostatic lift (buoyancy minus helium weight) over the realizations.", c.name),
-        figure("Aerostatic lift statistics (Santos–Cunha Fig. 15)", "time [s]", &[stat_panel(times, c, "lift_n", "lift [N]", 1.0, 2)])?,
+        figure(
+            "Aerostatic lift statistics (Santos–Cunha Fig. 15)",
+            "time [s]",
+            &[stat_panel(times, c, bands, "lift_n", "lift [N]", 1.0, 2)],
+        )?,
     ));
     Ok(out)
 }
 
 /// Figures overlaying every controller of a comparison study (mean and 95% band of each on the
 /// same axes, on the same realizations).
-pub fn compare_figures(times: &[f64], cs: &[ControllerResult]) -> Result<Vec<Figure>> {
+pub fn compare_figures(times: &[f64], cs: &[ControllerResult], bands: &[Bands]) -> Result<Vec<Figure>> {
     let names = cs.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(" and ");
     let pos: Vec<Panel> =
-        ["x", "y", "z"].iter().map(|a| overlay_panel(times, cs, &format!("{a}_m"), &format!("position {a} [m]"), 1.0)).collect();
+        ["x", "y", "z"].iter().map(|a| overlay_panel(times, cs, bands, &format!("{a}_m"), &format!("position {a} [m]"), 1.0)).collect();
     let att: Vec<Panel> = ["roll", "pitch", "yaw"]
         .iter()
-        .map(|a| overlay_panel(times, cs, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG))
+        .map(|a| overlay_panel(times, cs, bands, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG))
         .collect();
-    let thrust = [overlay_panel(times, cs, "thrust_cmd_n", "thrust command [N]", 1.0)];
+    let thrust = [overlay_panel(times, cs, bands, "thrust_cmd_n", "thrust command [N]", 1.0)];
     Ok(vec![
         fig(
             "figc_position.svg",

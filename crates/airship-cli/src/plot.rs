@@ -111,7 +111,7 @@ fn x_tick_format(integer: bool) -> impl Fn(&f64) -> String {
 
 /// The corner of the panel whose legend box (about a third of the width, `rows` lines high)
 /// covers the fewest data points.
-fn legend_corner(xs: (f64, f64), ys: (f64, f64), panel: &Panel, rows: usize) -> SeriesLabelPosition {
+fn legend_corner(xs: (f64, f64), ys: (f64, f64), drawn: &Drawn, rows: usize) -> SeriesLabelPosition {
     let (w, h) = ((xs.1 - xs.0) * 0.34, (ys.1 - ys.0) * (0.06 + 0.075 * rows as f64).min(0.9));
     let corners = [
         (SeriesLabelPosition::UpperRight, xs.1 - w, xs.1, ys.1 - h, ys.1),
@@ -119,12 +119,7 @@ fn legend_corner(xs: (f64, f64), ys: (f64, f64), panel: &Panel, rows: usize) -> 
         (SeriesLabelPosition::LowerRight, xs.1 - w, xs.1, ys.0, ys.0 + h),
         (SeriesLabelPosition::LowerLeft, xs.0, xs.0 + w, ys.0, ys.0 + h),
     ];
-    let points =
-        || {
-            panel.series.iter().flat_map(|s| s.xy.iter().copied()).chain(
-                panel.bands.iter().flat_map(|b| b.x.iter().zip(b.lo.iter().zip(&b.hi)).flat_map(|(&x, (&lo, &hi))| [(x, lo), (x, hi)])),
-            )
-        };
+    let points = || drawn.points();
     let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
     for (pos, x0, x1, y0, y1) in corners {
         let covered = points().filter(|&(x, y)| x >= x0 && x <= x1 && y >= y0 && y <= y1).count();
@@ -135,13 +130,96 @@ fn legend_corner(xs: (f64, f64), ys: (f64, f64), panel: &Panel, rows: usize) -> 
     best.1
 }
 
-/// Renders panels stacked vertically under a title and returns the SVG text.
+/// Width of a figure, px (the plotting area is about 770 px of it).
+const WIDTH_PX: u32 = 900;
+/// Columns a curve is decimated to: at least one per pixel of the plotting area.
+const COLUMNS: usize = 800;
+
+/// The indices of `(x[i], y[i])` to keep so that a line through them looks the same at
+/// `columns` pixel columns over `[x0, x1]`: in each column, the points of least and greatest
+/// `y` (in their order along the curve), so a spike of one sample survives; the first and last
+/// points always. Curves of at most `2 columns` points are kept whole.
+pub fn decimate(x: &[f64], y: &[f64], x0: f64, x1: f64, columns: usize) -> Vec<usize> {
+    let n = x.len().min(y.len());
+    if n <= 2 * columns {
+        return (0..n).collect();
+    }
+    let scale = columns as f64 / (x1 - x0).max(f64::MIN_POSITIVE);
+    let column = |i: usize| (((x[i] - x0) * scale).floor().max(0.0) as usize).min(columns - 1);
+    let mut keep = Vec::with_capacity(2 * columns + 2);
+    let mut i = 0;
+    while i < n {
+        let c = column(i);
+        let (mut lo, mut hi) = (i, i);
+        let mut j = i + 1;
+        while j < n && column(j) == c {
+            if y[j] < y[lo] {
+                lo = j;
+            }
+            if y[j] > y[hi] {
+                hi = j;
+            }
+            j += 1;
+        }
+        keep.push(lo.min(hi));
+        if hi != lo {
+            keep.push(lo.max(hi));
+        }
+        i = j;
+    }
+    if keep.first() != Some(&0) {
+        keep.insert(0, 0);
+    }
+    if keep.last() != Some(&(n - 1)) {
+        keep.push(n - 1);
+    }
+    keep
+}
+
+/// What is drawn of a panel: each band's outline (upper edge, then the lower one reversed)
+/// and each line's points, all decimated to [`COLUMNS`] columns ([`decimate`]).
+struct Drawn {
+    outlines: Vec<Vec<(f64, f64)>>,
+    lines: Vec<Vec<(f64, f64)>>,
+}
+
+impl Drawn {
+    fn of(panel: &Panel, x0: f64, x1: f64) -> Drawn {
+        let pick = |x: &[f64], y: &[f64]| decimate(x, y, x0, x1, COLUMNS).into_iter().map(|i| (x[i], y[i])).collect::<Vec<_>>();
+        Drawn {
+            outlines: panel
+                .bands
+                .iter()
+                .map(|b| {
+                    let mut outline = pick(&b.x, &b.hi);
+                    outline.extend(pick(&b.x, &b.lo).into_iter().rev());
+                    outline
+                })
+                .collect(),
+            lines: panel
+                .series
+                .iter()
+                .map(|s| {
+                    let (x, y): (Vec<f64>, Vec<f64>) = s.xy.iter().copied().unzip();
+                    pick(&x, &y)
+                })
+                .collect(),
+        }
+    }
+
+    fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.outlines.iter().chain(&self.lines).flatten().copied()
+    }
+}
+
+/// Renders panels stacked vertically under a title and returns the SVG text. Curves are
+/// decimated to the figure's pixel columns ([`decimate`]) before they are drawn.
 pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
     register_font();
     let h = 60 + 230 * panels.len() as u32;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, h)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH_PX, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
         let root = root.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e:?}"))?;
         let areas = root.split_evenly((panels.len(), 1));
@@ -150,6 +228,7 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 panel.series.iter().flat_map(|s| s.xy.iter().map(|p| p.0)).chain(panel.bands.iter().flat_map(|b| b.x.iter().copied()));
             let first = xs.next().unwrap_or(0.0);
             let (x0, x1) = xs.fold((first, first), |(a, b), x| (a.min(x), b.max(x)));
+            let drawn = Drawn::of(panel, x0, x1);
             let ys: Vec<f64> = panel
                 .series
                 .iter()
@@ -185,23 +264,21 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(|e| anyhow!("{e:?}"))?;
-            for b in &panel.bands {
-                let mut poly: Vec<(f64, f64)> = b.x.iter().copied().zip(b.hi.iter().copied()).collect();
-                poly.extend(b.x.iter().copied().zip(b.lo.iter().copied()).rev());
+            for (b, poly) in panel.bands.iter().zip(&drawn.outlines) {
                 let c = b.color;
                 chart
-                    .draw_series(std::iter::once(Polygon::new(poly, c.mix(b.alpha).filled())))
+                    .draw_series(std::iter::once(Polygon::new(poly.clone(), c.mix(b.alpha).filled())))
                     .map_err(|e| anyhow!("{e:?}"))?
                     .label(b.label.as_str())
                     .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], c.mix(0.4).filled()));
             }
-            for s in &panel.series {
+            for (s, xy) in panel.series.iter().zip(&drawn.lines) {
                 let c = s.color;
                 let style = ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: if s.dashed { 1 } else { 2 } };
                 let anno = if s.dashed {
-                    chart.draw_series(DashedLineSeries::new(s.xy.iter().copied(), 6, 4, style)).map_err(|e| anyhow!("{e:?}"))?
+                    chart.draw_series(DashedLineSeries::new(xy.iter().copied(), 6, 4, style)).map_err(|e| anyhow!("{e:?}"))?
                 } else {
-                    chart.draw_series(LineSeries::new(s.xy.iter().copied(), style)).map_err(|e| anyhow!("{e:?}"))?
+                    chart.draw_series(LineSeries::new(xy.iter().copied(), style)).map_err(|e| anyhow!("{e:?}"))?
                 };
                 if !s.label.is_empty() {
                     let dashed = s.dashed;
@@ -221,7 +298,7 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(200, 200, 200))
                 .label_font(("sans-serif", 12))
-                .position(legend_corner((x0, x1), (y0, y1), panel, rows))
+                .position(legend_corner((x0, x1), (y0, y1), &drawn, rows))
                 .draw()
                 .map_err(|e| anyhow!("{e:?}"))?;
         }
@@ -256,11 +333,11 @@ mod tests {
         // a line rising from lower left to upper right leaves the upper-left corner empty
         let rising: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64, i as f64)).collect();
         let p = Panel { series: vec![Series { label: "a".into(), xy: rising, color: GREY, dashed: false }], ..Default::default() };
-        assert!(matches!(legend_corner((0.0, 100.0), (0.0, 100.0), &p, 1), SeriesLabelPosition::UpperLeft));
+        assert!(matches!(legend_corner((0.0, 100.0), (0.0, 100.0), &Drawn::of(&p, 0.0, 100.0), 1), SeriesLabelPosition::UpperLeft));
         // a line along the top: a lower corner
         let top: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64, 95.0)).collect();
         let p = Panel { series: vec![Series { label: "a".into(), xy: top, color: GREY, dashed: false }], ..Default::default() };
-        assert!(matches!(legend_corner((0.0, 100.0), (0.0, 100.0), &p, 1), SeriesLabelPosition::LowerRight));
+        assert!(matches!(legend_corner((0.0, 100.0), (0.0, 100.0), &Drawn::of(&p, 0.0, 100.0), 1), SeriesLabelPosition::LowerRight));
     }
 
     /// The points of every `<polyline>` of an SVG, as (x, y) pairs.
@@ -279,6 +356,30 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    /// Decimation keeps a one-sample spike and every column's extremes: at each of the columns,
+    /// the kept points' least and greatest y equal those of all the points in the column.
+    #[test]
+    fn decimation_keeps_every_column_extremes() {
+        let n = 6001;
+        let x: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+        let mut y: Vec<f64> = x.iter().map(|t| (3.0 * t).sin() + 0.1 * (40.0 * t).cos()).collect();
+        y[3217] = 9.0; // one sample
+        y[4000] = -7.0;
+        let keep = decimate(&x, &y, 0.0, 60.0, 800);
+        assert!(keep.len() <= 1602 && keep.len() >= 800, "{}", keep.len());
+        assert!(keep.contains(&3217) && keep.contains(&4000) && keep[0] == 0 && *keep.last().unwrap() == n - 1);
+        assert!(keep.windows(2).all(|w| w[0] < w[1]));
+        let col = |t: f64| ((t * (800.0 / 60.0)).floor() as usize).min(799);
+        for c in 0..800 {
+            let all: Vec<f64> = (0..n).filter(|&i| col(x[i]) == c).map(|i| y[i]).collect();
+            let kept: Vec<f64> = keep.iter().filter(|&&i| col(x[i]) == c).map(|&i| y[i]).collect();
+            let ext = |v: &[f64]| (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+            assert_eq!(ext(&all), ext(&kept), "column {c}");
+        }
+        // short curves are kept whole
+        assert_eq!(decimate(&x[..100], &y[..100], 0.0, 1.0, 800).len(), 100);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! `airship uq`: the Monte Carlo study, its files, figures and report.
 
 use crate::atomic::OutputSet;
+use crate::output::Bands;
 use crate::plot::Figure;
 use crate::shard_io as shard;
 use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report};
@@ -92,10 +93,6 @@ fn envelope(c: &ControllerResult, t: usize, v: usize) -> f64 {
     let m = c.stats.moments(t, v);
     m.max - m.min
 }
-fn band(c: &ControllerResult, t: usize, v: usize) -> f64 {
-    let q = c.stats.quantiles(t, v, &[0.025, 0.975]);
-    q[1] - q[0]
-}
 
 /// The convergence metrics (eqs. 61-62) over the successful realizations, in index order.
 pub fn convergence(c: &ControllerResult) -> (Vec<f64>, Vec<f64>) {
@@ -111,7 +108,7 @@ fn interval_json(i: &Interval) -> Value {
 }
 
 /// Headline figures of one controller.
-pub fn headline(res: &StudyResult, c: &ControllerResult) -> Value {
+pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Value {
     let (dp, da) = convergence(c);
     let deg = 180.0 / std::f64::consts::PI;
     let lm = c.stats.moments(0, var("lift_n"));
@@ -121,7 +118,10 @@ pub fn headline(res: &StudyResult, c: &ControllerResult) -> Value {
     });
     let over =
         |names: [&str; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| names.map(|a| k * max_over_time(res, c, a, f));
-    let pos_band = over(["x_m", "y_m", "z_m"], 1.0, &band);
+    let pos_band = over(["x_m", "y_m", "z_m"], 1.0, &|_, t, v| {
+        let (lo, hi) = bands.at(t, v);
+        hi - lo
+    });
     let pos_env = over(["x_m", "y_m", "z_m"], 1.0, &envelope);
     let att_env = over(["roll_err_rad", "pitch_err_rad", "yaw_err_rad"], deg, &envelope);
     let att_std = over(["roll_err_rad", "pitch_err_rad", "yaw_err_rad"], deg, &|c, t, v| c.stats.moments(t, v).std());
@@ -202,12 +202,18 @@ pub fn paired(res: &StudyResult) -> Vec<Value> {
 }
 
 /// Stages one controller's files under `prefix` (empty for the primary, `name/` for the others).
-fn write_controller(set: &mut OutputSet, prefix: &str, res: &StudyResult, c: &ControllerResult) -> Result<Vec<Figure>, Failure> {
-    set.add(&format!("{prefix}stats.csv"), output::stats_csv(&res.times, c).as_bytes())?;
+fn write_controller(
+    set: &mut OutputSet,
+    prefix: &str,
+    res: &StudyResult,
+    c: &ControllerResult,
+    bands: &Bands,
+) -> Result<Vec<Figure>, Failure> {
+    set.add(&format!("{prefix}stats.csv"), output::stats_csv(&res.times, c, bands).as_bytes())?;
     let (dp, da) = convergence(c);
     set.add(&format!("{prefix}convergence.csv"), output::convergence_csv(&dp, &da).as_bytes())?;
     set.add(&format!("{prefix}samples.csv"), output::samples_csv(c).as_bytes())?;
-    let figs = figures::study_figures(&res.times, c, &dp, &da)?;
+    let figs = figures::study_figures(&res.times, c, bands, &dp, &da)?;
     for f in &figs {
         set.add(&format!("{prefix}{}", f.file), f.svg.as_bytes())?;
     }
@@ -249,7 +255,15 @@ pub fn parse_shard(spec: &str, env: impl Fn(&str) -> Option<String>) -> Result<(
 fn quantile_label(m: QuantileMode) -> String {
     match m {
         QuantileMode::Exact => "exact (numpy linear interpolation)".to_string(),
-        QuantileMode::Sketch { k } => format!("KLL sketch, k = {k} (rank error about {:.1}% of n)", 1.65 * 200.0 / k as f64),
+        QuantileMode::Sketch { k, horizon } => {
+            let s = airship_uq::sketch::Schedule::new(k, horizon);
+            format!(
+                "index-aligned sketch, k = {}, {} levels (rank error at most {:.2}% of n at 99%)",
+                s.k(),
+                s.levels(),
+                100.0 * s.rank_error(horizon)
+            )
+        }
     }
 }
 
@@ -463,6 +477,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         file,
         wall_time_s: wall,
         threads: study.threads().to_string(),
+        workers: study.threads(),
         quantiles: quantile_label(study.quantile_mode()),
         warnings,
     };
@@ -510,6 +525,8 @@ pub struct RunMeta {
     pub file: String,
     pub wall_time_s: f64,
     pub threads: String,
+    /// Worker threads for the outputs' own parallel work (the quantile tables).
+    pub workers: usize,
     pub quantiles: String,
     /// Warnings given on stderr, kept in summary.json.
     pub warnings: Vec<String>,
@@ -534,12 +551,14 @@ pub fn write_outputs(
     meta: &RunMeta,
 ) -> Result<(), Failure> {
     let mut set = OutputSet::new(out)?;
-    let mut figs = write_controller(&mut set, "", res, &res.controllers[0])?;
-    for c in &res.controllers[1..] {
-        write_controller(&mut set, &format!("{}/", c.name), res, c)?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(meta.workers.max(1)).build().map_err(|e| Failure::Run(e.to_string()))?;
+    let bands: Vec<Bands> = pool.install(|| res.controllers.iter().map(Bands::of).collect());
+    let mut figs = write_controller(&mut set, "", res, &res.controllers[0], &bands[0])?;
+    for (c, b) in res.controllers[1..].iter().zip(&bands[1..]) {
+        write_controller(&mut set, &format!("{}/", c.name), res, c, b)?;
     }
     if res.controllers.len() > 1 {
-        let overlays = figures::compare_figures(&res.times, &res.controllers)?;
+        let overlays = figures::compare_figures(&res.times, &res.controllers, &bands)?;
         for f in &overlays {
             set.add(&f.file, f.svg.as_bytes())?;
         }
@@ -555,7 +574,7 @@ pub fn write_outputs(
         })
         .collect();
     let priors_json: Vec<Value> = priors.iter().map(|(n, p)| json!({"input": n, "prior": p.describe()})).collect();
-    let headlines: Vec<Value> = res.controllers.iter().map(|c| headline(res, c)).collect();
+    let headlines: Vec<Value> = res.controllers.iter().zip(&bands).map(|(c, b)| headline(res, c, b)).collect();
     let doc = json!({
         "scenario": scenario.name,
         "scenario_file": meta.file,
@@ -633,6 +652,7 @@ pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path, force: bool) -> Result<(),
         file: format!("merged from {} shards", paths.len()),
         wall_time_s: wall,
         threads: "sharded".into(),
+        workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
         quantiles: first.quantile_mode.clone(),
         warnings: Vec::new(),
     };

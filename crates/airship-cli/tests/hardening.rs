@@ -365,7 +365,7 @@ fn list_and_validate_speak_json_and_accept_the_schema_key() {
 fn the_quantile_method_is_chosen_and_stated() {
     let dir = tmp("quantiles");
     let scen = study_file(&dir, 8, 2.0);
-    for (mode, says) in [("exact", "exact"), ("sketch", "KLL sketch")] {
+    for (mode, says) in [("exact", "exact"), ("sketch", "index-aligned sketch")] {
         let out = dir.join(mode);
         ok(bin().arg("uq").arg(&scen).args(["--quiet", "--quantiles", mode, "--out"]).arg(&out).output().unwrap());
         let s: serde_json::Value = serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();

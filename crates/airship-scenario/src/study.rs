@@ -15,7 +15,7 @@ use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::{WindField, WindSpec};
 use airship_sim::{Driver, LaneWinds, RunOutcome, RunReport, Sample, SantosCunhaLanes, run_in_wind, run_lanes_dispatch};
 use airship_uq::convergence::trapezoid;
-use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_folded, run_ordered};
+use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use serde::Serialize;
 
 /// The per-time variables of `stats.csv`, in order (the spec's "Output files" variables, each
@@ -151,7 +151,7 @@ impl StudyResult {
             return Err("results of different studies".into());
         }
         for (a, b) in self.controllers.iter_mut().zip(other.controllers) {
-            a.stats.merge(&b.stats).map_err(|e| e.to_string())?;
+            a.stats.merge(b.stats).map_err(|e| e.to_string())?;
             a.summaries.extend(b.summaries);
         }
         self.completed += other.completed;
@@ -350,7 +350,7 @@ impl Study {
         let cells = cfg.n_samples() * STAT_VARS.len();
         let mode = match opts.quantiles {
             Some(QuantileChoice::Exact) => QuantileMode::Exact,
-            Some(QuantileChoice::Sketch) => QuantileMode::Sketch { k: airship_uq::stats::DEFAULT_SKETCH_K },
+            Some(QuantileChoice::Sketch) => QuantileMode::Sketch { k: airship_uq::stats::DEFAULT_SKETCH_K, horizon: inputs.len() as u64 },
             None => QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib.saturating_mul(1 << 20)),
         };
         if let Some(l) = opts.lanes.filter(|l| !(1..=MAX_LANES).contains(l)) {
@@ -442,7 +442,11 @@ impl Study {
             .iter()
             .map(|(name, _)| ControllerResult {
                 name: name.clone(),
-                stats: TimeSeriesStats::new(times.len(), nv, self.mode),
+                stats: {
+                    let mut st = TimeSeriesStats::new(times.len(), nv, self.mode);
+                    st.reserve(range.len());
+                    st
+                },
                 summaries: Vec::new(),
             })
             .collect();
@@ -469,92 +473,36 @@ impl Study {
         let n_batches = total.div_ceil(lanes);
         let chunk = self.chunk.div_ceil(lanes).max(1);
         let batch_inputs = |b: usize| batch(b).map(|i| self.input(i)).collect::<Vec<_>>();
-        let push = |stats: &mut TimeSeriesStats, summary: &mut RealizationSummary, record: &[f64]| {
-            if summary.ok() && !stats.push(record) {
-                summary.status = REJECTED.into();
-            }
-        };
-        let end = if self.mode == QuantileMode::Exact {
-            // order-independent accumulation (exact sums, sorted value stores): fold in the workers
-            type Acc = (Vec<TimeSeriesStats>, Vec<(usize, Vec<RealizationSummary>)>);
-            // room for a worker's share of a chunk, so folding never reallocates the exact store
-            // (merges move its blocks)
-            let per_worker = (chunk.div_ceil(self.threads.max(1)) * lanes).min(total);
-            let fresh = || -> Acc {
-                let new = || {
-                    let mut st = TimeSeriesStats::new(times.len(), nv, self.mode);
-                    st.reserve_records(per_worker);
-                    st
-                };
-                (self.drivers.iter().map(|_| new()).collect(), Vec::new())
-            };
-            run_folded(
-                0..n_batches,
-                self.threads,
-                chunk,
-                fresh,
-                |acc: &mut Acc, b| {
-                    // the batch's records folded together, controller by controller (one pass over the cells)
-                    let mut flown = self.realize_batch(&batch_inputs(b));
-                    for (d, st) in acc.0.iter_mut().enumerate() {
-                        let ok: Vec<usize> = (0..flown.len()).filter(|&j| flown[j][d].0.ok()).collect();
-                        let records: Vec<&[f64]> = ok.iter().map(|&j| flown[j][d].1.as_slice()).collect();
-                        let folded = st.push_batch(&records);
-                        for (&j, f) in ok.iter().zip(folded) {
-                            if !f {
-                                flown[j][d].0.status = REJECTED.into();
-                            }
-                        }
+        // per chunk: the batches flown in parallel, then their records folded into each
+        // controller's statistics in index order, the cells in groups on the same workers
+        let end = run_chunked(
+            0..n_batches,
+            self.threads,
+            chunk,
+            |b| self.realize_batch(&batch_inputs(b)),
+            |pool, batches, flown| {
+                let first_index = batch(batches.start).start;
+                let mut flown: Vec<Vec<(RealizationSummary, Vec<f64>)>> = flown.into_iter().flatten().collect();
+                for (d, c) in controllers.iter_mut().enumerate() {
+                    let records: Vec<Option<&[f64]>> =
+                        flown.iter().map(|per_ctl| per_ctl[d].0.ok().then_some(per_ctl[d].1.as_slice())).collect();
+                    let folded = pool.install(|| c.stats.fold(first_index as u64, &records)).expect("realizations in index order");
+                    let rejected: Vec<usize> = (0..records.len()).filter(|&j| records[j].is_some() && !folded[j]).collect();
+                    for j in rejected {
+                        flown[j][d].0.status = REJECTED.into();
                     }
-                    for (i, per_ctl) in batch(b).zip(flown) {
-                        acc.1.push((i, per_ctl.into_iter().map(|(s, _)| s).collect()));
+                }
+                for per_ctl in flown {
+                    for (c, (s, _)) in controllers.iter_mut().zip(per_ctl) {
+                        c.summaries.push(s);
                     }
-                },
-                |a: &mut Acc, b: Acc| {
-                    for (x, y) in a.0.iter_mut().zip(b.0) {
-                        x.merge_owned(y).expect("same shape");
-                    }
-                    a.1.extend(b.1);
-                },
-                |(stats, mut sums): Acc, r| {
-                    for (c, s) in controllers.iter_mut().zip(stats) {
-                        c.stats.merge_owned(s).expect("same shape");
-                    }
-                    sums.sort_by_key(|(i, _)| *i);
-                    for (_, per_ctl) in sums {
-                        for (c, s) in controllers.iter_mut().zip(per_ctl) {
-                            c.summaries.push(s);
-                        }
-                    }
-                    let done = batch(r.end - 1).end - first;
-                    progress(done, total);
-                    hand_over(&mut controllers, done, &mut checkpoint);
-                },
-                stop,
-            )
-        } else {
-            // the KLL sketch depends on insertion order: fold in index order
-            run_ordered(
-                0..n_batches,
-                self.threads,
-                chunk,
-                |b| self.realize_batch(&batch_inputs(b)),
-                |b, per_batch| {
-                    for per_ctl in per_batch {
-                        for (c, (mut summary, record)) in controllers.iter_mut().zip(per_ctl) {
-                            push(&mut c.stats, &mut summary, &record);
-                            c.summaries.push(summary);
-                        }
-                    }
-                    let done = batch(b).end - first;
-                    progress(done, total);
-                    if (b + 1) % chunk == 0 || b + 1 == n_batches {
-                        hand_over(&mut controllers, done, &mut checkpoint);
-                    }
-                },
-                stop,
-            )
-        };
+                }
+                let done = batch(batches.end - 1).end - first;
+                progress(done, total);
+                hand_over(&mut controllers, done, &mut checkpoint);
+            },
+            stop,
+        );
         // first realization not run
         let end = if end == n_batches { range.end } else { batch(end).start };
         StudyResult {

@@ -19,6 +19,22 @@ pub enum UqError {
         /// (times, variables) of the right operand.
         right: (usize, usize),
     },
+    /// Statistics folded or merged out of index order.
+    #[error("realizations {next}.. do not continue the statistics of {}..{}", have.0, have.1)]
+    NotContiguous {
+        /// Index range already covered.
+        have: (u64, u64),
+        /// First index offered.
+        next: u64,
+    },
+    /// Realizations beyond the study size a sketch was built for.
+    #[error("realization {end} is beyond the {horizon} realizations the sketch was built for")]
+    BeyondHorizon {
+        /// End of the offered range.
+        end: u64,
+        /// The sketch's horizon.
+        horizon: u64,
+    },
     /// Serialised statistics that cannot be read back.
     #[error("corrupt statistics data: {0}")]
     Corrupt(String),

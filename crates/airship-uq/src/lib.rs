@@ -6,10 +6,11 @@
 //!   (support -> uniform; support and mean -> truncated exponential; mean and variance -> normal);
 //! - [`sampler`]: plain Monte Carlo, Latin hypercube and scrambled Sobol designs, where
 //!   realization `i` depends only on `(seed, i)` (and `n` for LHS), never on threads;
-//! - [`ensemble`]: a parallel runner (rayon) that folds results in index order, so
+//! - [`ensemble`]: a parallel runner (rayon) that hands results over in index order, so
 //!   statistics are bit-identical whatever the thread count;
 //! - [`stats`]: mergeable per-time statistics (count, mean, variance, min, max;
-//!   exact quantiles within a memory budget, a mergeable KLL sketch beyond it);
+//!   exact quantiles within a memory budget, beyond it a mergeable sketch whose compactions
+//!   are fixed by the realization index, so it too is shard- and thread-independent);
 //! - [`ci`]: CLT confidence intervals; [`sensitivity`]: Sobol indices with bootstrap;
 //!   [`convergence`]: the running mean-square metrics of Santos–Cunha eqs. (61)-(62).
 
@@ -29,7 +30,7 @@ pub mod sobol;
 pub mod stats;
 
 pub use ci::{Interval, mean_interval, std_interval};
-pub use ensemble::{run_folded, run_ordered};
+pub use ensemble::run_chunked;
 pub use error::UqError;
 pub use prior::{Knowledge, Prior};
 pub use rng::{RNG_ALGORITHM, realization_rng};

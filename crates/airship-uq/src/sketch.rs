@@ -1,183 +1,452 @@
-//! A mergeable quantile sketch: KLL (Karnin, Lang & Liberty, "Optimal quantile
-//! approximation in streams", FOCS 2016), with deterministic compaction offsets so that
-//! the same input order gives the same sketch.
+//! A mergeable quantile sketch whose every compaction is fixed by the realization **index**,
+//! so the sketch of a study is the same bits whatever the thread count, the order in which
+//! pieces are folded, and however the study is cut into shards and merged back.
 //!
-//! **Error.** Level `h` holds items of weight `2^h`; level capacities shrink
-//! geometrically (factor 2/3) below the top one, of capacity `k`. The normalised rank
-//! error is about `1.65 / (k/200) %` at 99% confidence (the published figure for KLL,
-//! `k = 200` -> 1.65%); with the default `k = 256`, about 1.3% of `n`: the returned
-//! value's rank lies within `p n ± 0.013 n`. Items are stored as `f32` (relative
-//! precision 6e-8), which is far below that rank error. Memory: at most about `3k`
-//! items (12 bytes per item for `k = 256`: ~3 KB per cell), whatever `n`.
+//! **How.** A compactor hierarchy in the manner of KLL (Karnin, Lang & Liberty, "Optimal
+//! quantile approximation in streams", FOCS 2016): level `h` holds items of weight `2^h`, and a
+//! full level is sorted and halved (every other item kept, weight doubled). Here, unlike KLL, a
+//! level compacts when an index **span** is complete, not when a buffer is full: level `h` has
+//! capacity `c_h` and its spans are the aligned index ranges `[s S_h, (s+1) S_h)` with
+//! `S_h = c_h 2^h`. Capacities are powers of two that at most double from one level to the next,
+//! so `S_{h+1} / S_h` is 2 or 4 and spans nest. Whether a span's realizations arrive in one run
+//! or in pieces from several shards, it is compacted once, when all of them are in, from the
+//! multiset of its items (sorted first), with an offset (keep the odd or the even items) drawn
+//! from a hash of `(h, s)`: the result depends on nothing else. The levels are fixed from the
+//! study's size (the *horizon*, its total number of realizations) and the size parameter `k`:
+//! the top compacting level has capacity `k`, each level below half the one above (at least
+//! [`MIN_CAPACITY`]), and the top level, which never compacts, takes the rest (at most `2k` items).
+//!
+//! **Error.** A compaction at level `h` moves the weighted rank of any value by 0 or `±2^h`,
+//! with a sign given by the offset, which behaves as a fair coin. The rank error of a query is
+//! then a sum of independent terms of variance at most `4^h` per compaction, and
+//! [`Schedule::rank_error`] states its 99% bound (2.576 standard deviations) as a fraction of
+//! the count: with the default `k = 256`, 0.45% of `n` at `n = 10^3`, 0.9% at `10^4`, 1.5% at
+//! `10^5` and `10^6`. Horizons up to `2k` keep every value (no compaction: the quantiles are exact). Items
+//! are stored as `f32` (relative precision 6e-8 of the value), far below that rank error.
+//! Memory: [`Schedule::items_per_cell`] items of 4 bytes per cell, e.g. 904 at `10^5` (3.6 KB).
+//! A shard whose first index is not on a span boundary holds up to twice that (the partial
+//! spans at both of its ends, completed when shards are merged).
 
-/// Largest sketch size parameter accepted (far beyond any useful accuracy).
-pub const MAX_K: usize = 1 << 16;
-/// Levels a sketch can have: level `h` items weigh `2^h`, so 64 levels cover any `u64` count.
-const MAX_LEVELS: usize = 64;
+use crate::UqError;
+use crate::codec::{Reader, Writer};
 
-/// A decoded sketch size parameter `k`, checked to be in `8..=MAX_K`.
-pub(crate) fn checked_k(k: u64) -> Result<usize, crate::UqError> {
-    if (8..=MAX_K as u64).contains(&k) {
+/// Smallest capacity of a level.
+pub const MIN_CAPACITY: usize = 8;
+/// Largest size parameter `k` accepted (far beyond any useful accuracy).
+pub const MAX_K: usize = 1 << 12;
+/// Largest horizon (realizations of a study) a schedule is built for.
+pub const MAX_HORIZON: u64 = 1 << 48;
+
+/// A decoded size parameter `k`, checked to be a power of two in `MIN_CAPACITY..=MAX_K`.
+pub(crate) fn checked_k(k: u64) -> Result<usize, UqError> {
+    if (MIN_CAPACITY as u64..=MAX_K as u64).contains(&k) && k.is_power_of_two() {
         Ok(k as usize)
     } else {
-        Err(crate::UqError::Corrupt(format!("sketch size parameter k = {k} (8..={MAX_K})")))
+        Err(UqError::Corrupt(format!("sketch size parameter k = {k} (a power of two in {MIN_CAPACITY}..={MAX_K})")))
     }
 }
 
-/// The KLL sketch.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Kll {
+/// The levels of a sketch: capacities and spans, fixed by `k` and the horizon.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Schedule {
     k: usize,
-    levels: Vec<Vec<f32>>,
-    n: u64,
-    coin: u64,
+    horizon: u64,
+    /// Capacity of each compacting level `0..H` (items per cell).
+    caps: Vec<usize>,
+    /// Realizations per span of each compacting level: `caps[h] << h`.
+    spans: Vec<u64>,
 }
 
-impl Kll {
-    /// Empty sketch with top capacity `k` (>= 8).
-    pub fn new(k: usize) -> Self {
-        let k = k.min(MAX_K);
-        Kll { k: k.max(8), levels: vec![Vec::new()], n: 0, coin: 0x853c_49e6_748f_ea9b }
-    }
-
-    /// Number of items inserted.
-    pub fn count(&self) -> u64 {
-        self.n
-    }
-
-    fn capacity(&self, h: usize) -> usize {
-        let depth = self.levels.len() - 1 - h;
-        ((self.k as f64) * (2.0f64 / 3.0).powi(depth as i32)).ceil().max(2.0) as usize
-    }
-
-    fn size(&self) -> usize {
-        self.levels.iter().map(|l| l.len()).sum()
-    }
-
-    fn total_capacity(&self) -> usize {
-        (0..self.levels.len()).map(|h| self.capacity(h)).sum()
-    }
-
-    fn next_coin(&mut self) -> usize {
-        self.coin = self.coin.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-        (self.coin >> 63) as usize
-    }
-
-    fn compress(&mut self) {
-        while self.size() > self.total_capacity() {
-            let h = (0..self.levels.len()).find(|&h| self.levels[h].len() >= self.capacity(h)).unwrap_or(0);
-            if h + 1 == self.levels.len() {
-                self.levels.push(Vec::new());
+impl Schedule {
+    /// The schedule for a study of `horizon` realizations and size parameter `k` (rounded down
+    /// to a power of two and clamped to `MIN_CAPACITY..=MAX_K`; `horizon` clamped to `1..=MAX_HORIZON`).
+    pub fn new(k: usize, horizon: u64) -> Schedule {
+        let k = prev_power_of_two(k.clamp(MIN_CAPACITY, MAX_K));
+        let horizon = horizon.clamp(1, MAX_HORIZON);
+        let mut levels = 0usize;
+        loop {
+            let s = Self::with_levels(k, horizon, levels);
+            if s.top_capacity() <= 2 * k as u64 {
+                return s;
             }
-            let mut level = std::mem::take(&mut self.levels[h]);
-            level.sort_by(f32::total_cmp);
-            let keep_last = level.len() % 2 == 1;
-            let leftover = if keep_last { level.pop() } else { None };
-            let offset = self.next_coin();
-            let promoted: Vec<f32> = level.iter().skip(offset).step_by(2).copied().collect();
-            self.levels[h + 1].extend(promoted);
-            if let Some(x) = leftover {
-                self.levels[h].push(x);
+            levels += 1;
+        }
+    }
+
+    fn with_levels(k: usize, horizon: u64, levels: usize) -> Schedule {
+        // level levels-1 has capacity k, each one below half of it, never below MIN_CAPACITY
+        let caps: Vec<usize> = (0..levels).map(|h| (k >> (levels - 1 - h).min(63)).max(MIN_CAPACITY)).collect();
+        let spans = caps.iter().enumerate().map(|(h, &c)| (c as u64) << h).collect();
+        Schedule { k, horizon, caps, spans }
+    }
+
+    /// The size parameter.
+    pub fn k(&self) -> usize {
+        self.k
+    }
+    /// The horizon (total realizations) the schedule is built for.
+    pub fn horizon(&self) -> u64 {
+        self.horizon
+    }
+    /// Levels, the top (non-compacting) one included.
+    pub fn levels(&self) -> usize {
+        self.caps.len() + 1
+    }
+    fn top(&self) -> usize {
+        self.caps.len()
+    }
+
+    /// Most items the top level can receive over the horizon.
+    fn top_capacity(&self) -> u64 {
+        match self.caps.last() {
+            None => self.horizon,
+            Some(&c) => (self.horizon / self.spans[self.top() - 1]) * (c as u64 / 2),
+        }
+    }
+
+    /// Capacity of level `h` (items per cell).
+    fn capacity(&self, h: usize) -> u64 {
+        if h < self.top() { self.caps[h] as u64 } else { self.top_capacity() }
+    }
+
+    /// Largest number of items a cell holds (one run from index 0).
+    pub fn items_per_cell(&self) -> usize {
+        self.caps.iter().sum::<usize>() + self.top_capacity() as usize
+    }
+
+    /// The index range of span `s` of level `h` (the top level has one span, the whole horizon).
+    fn span_range(&self, h: usize, s: u64) -> (u64, u64) {
+        if h < self.top() {
+            let w = self.spans[h];
+            (s * w, (s + 1) * w)
+        } else {
+            (0, self.horizon)
+        }
+    }
+
+    /// The span of level `h` holding realization `i`.
+    fn span_of(&self, h: usize, i: u64) -> u64 {
+        if h < self.top() { i / self.spans[h] } else { 0 }
+    }
+
+    /// Number of spans of level `h` that can exist over the horizon.
+    fn spans_at(&self, h: usize) -> u64 {
+        if h < self.top() { self.horizon.div_ceil(self.spans[h]) } else { 1 }
+    }
+
+    /// 99% bound on the normalised rank error of a quantile after `n` realizations from index
+    /// 0: `2.576 sqrt(sum_h m_h 4^h) / n`, `m_h = floor(n / S_h)` compactions at level `h`
+    /// (each moving a rank by 0 or `±2^h` with a fair-coin sign). Zero while nothing compacts.
+    pub fn rank_error(&self, n: u64) -> f64 {
+        if n == 0 {
+            return 0.0;
+        }
+        let var: f64 = self.spans.iter().enumerate().map(|(h, &s)| (n / s) as f64 * 4f64.powi(h as i32)).sum();
+        2.576 * var.sqrt() / n as f64
+    }
+
+    /// The offset (0: keep items 0, 2, 4...; 1: keep 1, 3, 5...) of the compaction of span `s`
+    /// of level `h`: one bit of a SplitMix64 hash, the same in every run and shard.
+    fn offset(h: usize, s: u64) -> usize {
+        let mut z = s ^ ((h as u64) << 56) ^ 0x9e37_79b9_7f4a_7c15;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) & 1) as usize
+    }
+}
+
+fn prev_power_of_two(x: usize) -> usize {
+    if x.is_power_of_two() { x } else { x.next_power_of_two() >> 1 }
+}
+
+/// The items of one span of one level for a group of cells, item-major: item `j` of cell `c`
+/// at `items[j * width + c]`. Every cell of the group holds the same number of items (a
+/// realization enters all of them or none).
+#[derive(Clone, Debug, PartialEq)]
+struct OpenSpan {
+    span: u64,
+    count: usize,
+    items: Vec<f32>,
+}
+
+/// The sketches of a group of `width` cells: per level, the spans not yet complete.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SketchGroup {
+    width: usize,
+    levels: Vec<Vec<OpenSpan>>,
+}
+
+/// Cells gathered together when a level is sorted (one cache line of `f32` per item row).
+const GATHER: usize = 16;
+
+impl SketchGroup {
+    /// Empty sketches of `width` cells.
+    pub fn new(width: usize, schedule: &Schedule) -> Self {
+        SketchGroup { width, levels: vec![Vec::new(); schedule.levels()] }
+    }
+
+    fn span_mut(&mut self, h: usize, s: u64) -> &mut OpenSpan {
+        let level = &mut self.levels[h];
+        let at = match level.iter().position(|o| o.span == s) {
+            Some(at) => at,
+            None => {
+                level.push(OpenSpan { span: s, count: 0, items: Vec::new() });
+                level.sort_by_key(|o| o.span);
+                level.iter().position(|o| o.span == s).expect("just added")
+            }
+        };
+        &mut level[at]
+    }
+
+    /// Adds realization `i`'s values (`values[c]` for cell `c` of the group).
+    pub fn insert(&mut self, schedule: &Schedule, i: u64, values: &[f64]) {
+        debug_assert_eq!(values.len(), self.width);
+        let o = self.span_mut(0, schedule.span_of(0, i));
+        o.items.extend(values.iter().map(|&x| x as f32));
+        o.count += 1;
+    }
+
+    /// Compacts every open span that `[lo, hi)` now covers entirely, level by level upwards.
+    pub fn settle(&mut self, schedule: &Schedule, lo: u64, hi: u64) {
+        for h in 0..schedule.top() {
+            let mut k = 0;
+            while k < self.levels[h].len() {
+                let (a, b) = schedule.span_range(h, self.levels[h][k].span);
+                if lo <= a && b <= hi {
+                    let done = self.levels[h].remove(k);
+                    self.compact(schedule, h, done);
+                } else {
+                    k += 1;
+                }
             }
         }
     }
 
-    /// Inserts a value.
-    pub fn insert(&mut self, x: f64) {
-        self.levels[0].push(x as f32);
-        self.n += 1;
-        if self.levels[0].len() >= self.capacity(0) {
-            self.compress();
+    /// Sorts each cell's items of a complete span of level `h`, keeps every other one (from the
+    /// span's offset) and adds them to the parent span of level `h + 1`.
+    fn compact(&mut self, schedule: &Schedule, h: usize, done: OpenSpan) {
+        let offset = Schedule::offset(h, done.span);
+        let kept = (done.count + 1 - offset.min(done.count)) / 2;
+        if kept == 0 {
+            return;
         }
-    }
-
-    /// Merges another sketch (the result summarises both streams).
-    pub fn merge(&mut self, other: &Kll) {
-        while self.levels.len() < other.levels.len() {
-            self.levels.push(Vec::new());
-        }
-        for (a, b) in self.levels.iter_mut().zip(&other.levels) {
-            a.extend_from_slice(b);
-        }
-        self.n += other.n;
-        self.compress();
-    }
-
-    /// Serialises the sketch (bit-exact round trip).
-    pub fn encode(&self, w: &mut crate::codec::Writer) {
-        w.u64(self.k as u64);
-        w.u64(self.n);
-        w.u64(self.coin);
-        w.u64(self.levels.len() as u64);
-        for l in &self.levels {
-            w.u64(l.len() as u64);
-            l.iter().for_each(|&x| w.f32(x));
-        }
-    }
-
-    /// Reads a sketch written by [`Kll::encode`].
-    pub fn decode(r: &mut crate::codec::Reader) -> Result<Self, crate::UqError> {
-        let k = checked_k(r.u64()?)?;
-        let n = r.u64()?;
-        let coin = r.u64()?;
-        let nl = r.len(8)?;
-        if !(1..=MAX_LEVELS).contains(&nl) {
-            return Err(crate::UqError::Corrupt(format!("a sketch with {nl} levels (1..={MAX_LEVELS})")));
-        }
-        let mut levels = Vec::with_capacity(nl);
-        for _ in 0..nl {
-            let len = r.len(4)?;
-            levels.push((0..len).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?);
-        }
-        Ok(Kll { k, levels, n, coin })
-    }
-
-    /// Approximate `p`-quantile: the smallest kept value whose weighted rank reaches `p n`.
-    pub fn quantile(&self, p: f64) -> f64 {
-        let mut items: Vec<(f32, u64)> = self.levels.iter().enumerate().flat_map(|(h, l)| l.iter().map(move |&x| (x, 1u64 << h))).collect();
-        if items.is_empty() {
-            return f64::NAN;
-        }
-        items.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let total: u64 = items.iter().map(|i| i.1).sum();
-        let target = p * total as f64;
-        let mut cum = 0u64;
-        for (x, w) in &items {
-            cum += w;
-            if cum as f64 >= target {
-                return *x as f64;
+        let (a, _) = schedule.span_range(h, done.span);
+        let width = self.width;
+        let parent = self.span_mut(h + 1, schedule.span_of(h + 1, a));
+        let base = parent.count * width;
+        parent.items.resize(base + kept * width, 0.0);
+        let mut column = vec![0f32; done.count * GATHER];
+        for c0 in (0..width).step_by(GATHER) {
+            let g = GATHER.min(width - c0);
+            for j in 0..done.count {
+                let row = &done.items[j * width + c0..j * width + c0 + g];
+                for (d, &x) in row.iter().enumerate() {
+                    column[d * done.count + j] = x;
+                }
+            }
+            for d in 0..g {
+                let col = &mut column[d * done.count..(d + 1) * done.count];
+                col.sort_unstable_by(f32::total_cmp);
+                for (j, &x) in col.iter().skip(offset).step_by(2).enumerate() {
+                    parent.items[base + j * width + c0 + d] = x;
+                }
             }
         }
-        items.last().map_or(f64::NAN, |i| i.0 as f64)
+        parent.count += kept;
     }
+
+    /// Adds the items of `other` (the same cells, the realizations right after this group's),
+    /// then compacts what `[lo, hi)`, the union's range, covers entirely.
+    pub fn absorb(&mut self, schedule: &Schedule, other: SketchGroup, lo: u64, hi: u64) {
+        for (h, spans) in other.levels.into_iter().enumerate() {
+            for o in spans {
+                let mine = self.span_mut(h, o.span);
+                mine.items.extend_from_slice(&o.items);
+                mine.count += o.count;
+            }
+        }
+        self.settle(schedule, lo, hi);
+    }
+
+    /// `(value, level)` of every item of cell `c`, for `ps` quantiles.
+    fn items_of(&self, c: usize, out: &mut Vec<(f32, u8)>) {
+        out.clear();
+        for (h, spans) in self.levels.iter().enumerate() {
+            for o in spans {
+                out.extend((0..o.count).map(|j| (o.items[j * self.width + c], h as u8)));
+            }
+        }
+    }
+
+    /// Quantiles `ps` of cell `c`: numpy's linear rule ("type 7") on the multiset in which each
+    /// item is repeated as many times as its weight (so, before any compaction, exactly numpy's).
+    pub fn quantiles(&self, c: usize, ps: &[f64], scratch: &mut Vec<(f32, u8)>) -> Vec<f64> {
+        self.items_of(c, scratch);
+        scratch.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let total: u64 = scratch.iter().map(|&(_, h)| 1u64 << h).sum();
+        ps.iter()
+            .map(|&p| {
+                if total == 0 {
+                    return f64::NAN;
+                }
+                let pos = (total - 1) as f64 * p.clamp(0.0, 1.0);
+                let lo = pos.floor() as u64;
+                let (a, b) = (value_at_rank(scratch, lo), value_at_rank(scratch, (lo + 1).min(total - 1)));
+                a + (pos - lo as f64) * (b - a)
+            })
+            .collect()
+    }
+
+    /// Serialises the group (bit-exact round trip with [`SketchGroup::decode`]).
+    pub fn encode(&self, w: &mut Writer) {
+        for spans in &self.levels {
+            w.u64(spans.len() as u64);
+            for o in spans {
+                w.u64(o.span);
+                w.u64(o.count as u64);
+                o.items.iter().for_each(|&x| w.f32(x));
+            }
+        }
+    }
+
+    /// Reads a group of `width` cells written by [`SketchGroup::encode`], checking every span
+    /// against the schedule (index in range, at most two per level, count within capacity).
+    pub fn decode(r: &mut Reader, width: usize, schedule: &Schedule) -> Result<Self, UqError> {
+        let mut g = SketchGroup::new(width, schedule);
+        for h in 0..schedule.levels() {
+            let n = r.u64()?;
+            if n > 2 {
+                return Err(UqError::Corrupt(format!("{n} open spans at sketch level {h} (at most 2)")));
+            }
+            for _ in 0..n {
+                let span = r.u64()?;
+                let count = r.u64()?;
+                if span >= schedule.spans_at(h) || count == 0 || count > schedule.capacity(h) {
+                    return Err(UqError::Corrupt(format!(
+                        "sketch level {h}: span {span} with {count} items (spans 0..{}, 1..={} items)",
+                        schedule.spans_at(h),
+                        schedule.capacity(h)
+                    )));
+                }
+                if g.levels[h].iter().any(|o| o.span == span) {
+                    return Err(UqError::Corrupt(format!("sketch level {h}: span {span} twice")));
+                }
+                let len = (count as usize).checked_mul(width).filter(|&l| l.saturating_mul(4) <= r.remaining());
+                let len =
+                    len.ok_or_else(|| UqError::Corrupt(format!("sketch level {h}: {count} items of {width} cells exceed the data")))?;
+                let items = (0..len).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+                g.levels[h].push(OpenSpan { span, count: count as usize, items });
+            }
+            g.levels[h].sort_by_key(|o| o.span);
+        }
+        Ok(g)
+    }
+}
+
+/// The value at 0-based rank `r` of the weighted multiset (`scratch` sorted by value).
+fn value_at_rank(sorted: &[(f32, u8)], r: u64) -> f64 {
+    let mut cum = 0u64;
+    for &(x, h) in sorted {
+        cum += 1u64 << h;
+        if cum > r {
+            return x as f64;
+        }
+    }
+    sorted.last().map_or(f64::NAN, |i| i.0 as f64)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Rank error on a shuffled stream of 100 000 distinct values, sketched in one
-    /// piece and in 7 merged pieces, stays within the stated 1.3% (k = 256).
+    /// Spans nest (each divides the next), capacities are powers of two, and the top level
+    /// never receives more than `2k` items, for horizons from 1 to 10^7.
     #[test]
-    fn rank_error_within_statement() {
-        let n = 100_000u64;
-        let vals: Vec<f64> = (0..n).map(|i| ((i * 48271) % n) as f64).collect();
-        let mut one = Kll::new(256);
-        vals.iter().for_each(|&x| one.insert(x));
-        let mut parts: Vec<Kll> = (0..7).map(|_| Kll::new(256)).collect();
-        for (i, &x) in vals.iter().enumerate() {
-            parts[i % 7].insert(x);
-        }
-        let mut merged = parts[0].clone();
-        parts[1..].iter().for_each(|p| merged.merge(p));
-        assert_eq!(merged.count(), n);
-        for s in [&one, &merged] {
-            assert!(s.size() <= 3 * 256 + 64, "size {}", s.size());
-            for p in [0.025, 0.1, 0.5, 0.9, 0.975] {
-                let q = s.quantile(p);
-                let rank = q / n as f64; // values are 0..n-1, so rank = value / n
-                assert!((rank - p).abs() < 0.013, "p {p}: rank {rank}");
+    fn schedules_nest() {
+        for k in [8usize, 64, 256, 1000] {
+            for horizon in [1u64, 7, 512, 513, 1000, 4096, 10_000, 100_000, 10_000_000] {
+                let s = Schedule::new(k, horizon);
+                assert!(s.k().is_power_of_two() && s.k() <= k.max(8));
+                assert!(s.top_capacity() <= 2 * s.k() as u64, "k {k} horizon {horizon}");
+                for h in 1..s.caps.len() {
+                    assert!(s.caps[h] == s.caps[h - 1] || s.caps[h] == 2 * s.caps[h - 1]);
+                    assert_eq!(s.spans[h] % s.spans[h - 1], 0);
+                }
+                assert!(s.caps.iter().all(|c| c.is_power_of_two() && *c >= MIN_CAPACITY));
             }
+        }
+        // the stated memory and error of the default
+        let s = Schedule::new(256, 100_000);
+        assert_eq!(s.items_per_cell(), 904);
+        assert!((s.rank_error(100_000) - 0.015).abs() < 0.001, "{}", s.rank_error(100_000));
+    }
+
+    fn sketch_of(schedule: &Schedule, values: &[f64], pieces: &[std::ops::Range<usize>]) -> SketchGroup {
+        let mut whole: Option<(SketchGroup, u64, u64)> = None;
+        for r in pieces {
+            let mut g = SketchGroup::new(1, schedule);
+            for i in r.clone() {
+                g.insert(schedule, i as u64, &values[i..i + 1]);
+                g.settle(schedule, r.start as u64, i as u64 + 1);
+            }
+            whole = Some(match whole {
+                None => (g, r.start as u64, r.end as u64),
+                Some((mut w, lo, _)) => {
+                    w.absorb(schedule, g, lo, r.end as u64);
+                    (w, lo, r.end as u64)
+                }
+            });
+        }
+        whole.expect("pieces").0
+    }
+
+    /// True rank of `q` in `values` as a fraction: the midpoint of the ranks of values equal to it.
+    fn rank(values: &[f64], q: f64) -> f64 {
+        let below = values.iter().filter(|&&x| (x as f32 as f64) < q).count();
+        let equal = values.iter().filter(|&&x| (x as f32 as f64) == q).count();
+        (below as f64 + 0.5 * equal as f64) / values.len() as f64
+    }
+
+    /// Against exact ranks: shuffled, sorted, reversed and heavy-tailed streams of 10^5 values;
+    /// the error stays within the stated 99% bound, and cutting the stream into uneven pieces
+    /// (as shards) gives the same sketch bit for bit.
+    #[test]
+    fn rank_error_within_statement_and_pieces_change_nothing() {
+        let n = 100_000usize;
+        let s = Schedule::new(256, n as u64);
+        let bound = s.rank_error(n as u64);
+        let streams: Vec<(&str, Vec<f64>)> = vec![
+            ("shuffled", (0..n).map(|i| ((i * 48271) % n) as f64).collect()),
+            ("sorted", (0..n).map(|i| i as f64).collect()),
+            ("reversed", (0..n).map(|i| (n - i) as f64).collect()),
+            ("cauchy-like", (0..n).map(|i| (std::f64::consts::PI * (((i * 7919) % n) as f64 + 0.5) / n as f64 - 1.5).tan()).collect()),
+        ];
+        for (name, vals) in &streams {
+            let one = sketch_of(&s, vals, std::slice::from_ref(&(0..n)));
+            let cut = sketch_of(&s, vals, &[0..1, 1..33_333, 33_333..33_339, 33_339..77_777, 77_777..n]);
+            let mut scratch = Vec::new();
+            let ps = [0.001, 0.025, 0.1, 0.5, 0.9, 0.975, 0.999];
+            let q1 = one.quantiles(0, &ps, &mut scratch);
+            assert_eq!(q1, cut.quantiles(0, &ps, &mut scratch), "{name}");
+            for (p, q) in ps.iter().zip(q1) {
+                let r = rank(vals, q);
+                assert!((r - p).abs() <= bound, "{name} p {p}: rank {r} (bound {bound})");
+            }
+        }
+    }
+
+    /// Before anything compacts (horizon <= 2k) the sketch's quantiles are numpy's linear ones.
+    #[test]
+    fn small_horizon_is_exact() {
+        let s = Schedule::new(256, 100);
+        assert_eq!(s.levels(), 1);
+        let vals: Vec<f64> = (0..100).map(|i| ((i * 37) % 100) as f64 * 0.25).collect();
+        let g = sketch_of(&s, &vals, &[0..40, 40..100]);
+        let mut sorted = vals.clone();
+        sorted.sort_by(f64::total_cmp);
+        let q = g.quantiles(0, &[0.025, 0.5, 0.975], &mut Vec::new());
+        for (p, q) in [0.025, 0.5, 0.975].iter().zip(q) {
+            assert_eq!(q, crate::stats::quantile_sorted(&sorted, *p));
         }
     }
 }

@@ -13,11 +13,13 @@
 //! non-finite values are refused (the caller marks that realization as failed).
 //!
 //! Quantiles are exact (all values kept, sorted on demand) in [`QuantileMode::Exact`];
-//! beyond a memory budget [`QuantileMode::Sketch`] keeps a KLL sketch per cell
-//! ([`crate::sketch::Kll`]), whose rank error is stated there.
+//! beyond a memory budget [`QuantileMode::Sketch`] keeps a sketch per cell whose compactions
+//! are fixed by the realization index ([`crate::sketch`], where its rank error is stated), so
+//! it too is the same bits for any thread count and any cut into shards.
 
 use crate::UqError;
-use crate::sketch::Kll;
+use crate::sketch::{Schedule, SketchGroup};
+use rayon::prelude::*;
 
 /// Largest magnitude accepted by [`Moments::push`].
 pub const MAX_ABS_VALUE: f64 = 1_125_899_906_842_624.0; // 2^50
@@ -131,6 +133,13 @@ impl ExactSum {
         self.add_mag(&other.limbs);
     }
 
+    /// Adds `q` quanta (2^-96 each), exactly.
+    #[inline]
+    fn add_quanta(&mut self, q: i128) {
+        let ext = if q < 0 { u64::MAX } else { 0 };
+        self.add_mag(&[q as u64, (q >> 64) as u64, ext, ext]);
+    }
+
     fn negated(&self) -> [u64; 4] {
         let mut out = [0u64; 4];
         let mut carry = true;
@@ -177,6 +186,29 @@ impl ExactSum {
     }
 }
 
+/// `round(x 2^96)` (ties away from zero: the rounding of [`ExactSum::add`]) if `|x| < 2^24`,
+/// where it is below 2^120 in magnitude; `None` for larger values.
+#[inline]
+fn small_quanta(x: f64) -> Option<i128> {
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i32;
+    if exp >= 1023 + 24 {
+        return None;
+    }
+    let frac = bits & ((1u64 << 52) - 1);
+    let (m, e) = if exp == 0 { (frac, -1074) } else { (frac | (1u64 << 52), exp - 1075) };
+    let shift = e + FRAC_BITS;
+    let mag = if shift >= 0 {
+        (m as i128) << shift
+    } else if -shift >= 54 {
+        0
+    } else {
+        let s = (-shift) as u32;
+        ((m + (1u64 << (s - 1))) >> s) as i128
+    };
+    Some(if bits >> 63 == 1 { -mag } else { mag })
+}
+
 /// Count, exact sums of `x` and `x^2`, min and max of a scalar.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Moments {
@@ -214,6 +246,40 @@ impl Moments {
             self.push_admissible(x);
         }
         ok
+    }
+
+    /// Adds values the caller has checked with [`admissible`]: the same bits as
+    /// [`Moments::push`] one by one, faster. Values below 2^24 in magnitude (squares: values below
+    /// 2^12) are rounded to quanta exactly as [`ExactSum::add`] rounds them ([`small_quanta`]) and
+    /// summed in a 128-bit integer, which is added to the 256-bit sum every 64 values.
+    #[inline]
+    fn push_admissible_many(&mut self, xs: impl Iterator<Item = f64>) {
+        const FLUSH: usize = 64; // 64 values below 2^120 quanta each stay below 2^127
+        let (mut s1, mut s2, mut k) = (0i128, 0i128, 0usize);
+        let (mut lo, mut hi) = (self.min, self.max);
+        for x in xs {
+            debug_assert!(admissible(x));
+            lo = lo.min(x);
+            hi = hi.max(x);
+            match small_quanta(x) {
+                Some(q) => s1 += q,
+                None => self.sum.add(x),
+            }
+            let sq = x * x;
+            match small_quanta(sq) {
+                Some(q) => s2 += q,
+                None => self.sum_sq.add(sq),
+            }
+            k += 1;
+            if k % FLUSH == 0 {
+                self.sum.add_quanta(std::mem::take(&mut s1));
+                self.sum_sq.add_quanta(std::mem::take(&mut s2));
+            }
+        }
+        self.sum.add_quanta(s1);
+        self.sum_sq.add_quanta(s2);
+        self.count += k as u64;
+        (self.min, self.max) = (lo, hi);
     }
 
     /// Adds a value the caller has checked with [`admissible`].
@@ -265,7 +331,7 @@ impl Moments {
     }
 }
 
-/// The KLL sketch's size parameter when a sketch is used (rank error about 1.65 / k * 200% of n, 1.3% at 256).
+/// The sketch's size parameter when a sketch is used (see [`crate::sketch`] for its error).
 pub const DEFAULT_SKETCH_K: usize = 256;
 
 /// How per-time quantiles are kept.
@@ -273,20 +339,31 @@ pub const DEFAULT_SKETCH_K: usize = 256;
 pub enum QuantileMode {
     /// Keep every value: exact order statistics.
     Exact,
-    /// A KLL sketch of parameter `k` per cell (see [`Kll`]).
+    /// An index-aligned sketch per cell (see [`crate::sketch`]).
     Sketch {
-        /// Capacity of the top compactor.
+        /// Capacity of the top compacting level (a power of two).
         k: usize,
+        /// Realizations in the whole study: fixes the sketch's levels, so that every shard of
+        /// a study compacts alike.
+        horizon: u64,
     },
 }
 
 impl QuantileMode {
-    /// Exact if `n_cells * n_realizations * 8` bytes fit in `budget_bytes`, else a sketch with k = 256.
+    /// Exact if `n_cells * n_realizations * 8` bytes fit in `budget_bytes`, else a sketch with
+    /// k = 256 for a study of `n_realizations`.
     pub fn for_budget(n_cells: usize, n_realizations: usize, budget_bytes: usize) -> Self {
         if n_cells.saturating_mul(n_realizations).saturating_mul(8) <= budget_bytes {
             QuantileMode::Exact
         } else {
-            QuantileMode::Sketch { k: DEFAULT_SKETCH_K }
+            QuantileMode::Sketch { k: DEFAULT_SKETCH_K, horizon: n_realizations as u64 }
+        }
+    }
+
+    fn schedule(&self) -> Option<Schedule> {
+        match *self {
+            QuantileMode::Exact => None,
+            QuantileMode::Sketch { k, horizon } => Some(Schedule::new(k, horizon)),
         }
     }
 }
@@ -303,36 +380,141 @@ pub fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
+/// [`quantile_sorted`] of unsorted data, by selection (`O(n)` per level, `values` reordered).
+pub fn quantile_select(values: &mut [f64], p: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let h = (values.len() - 1) as f64 * p.clamp(0.0, 1.0);
+    let lo = h.floor() as usize;
+    let (a, b) = order_statistics(values, lo);
+    a + (h - lo as f64) * (b - a)
+}
+
+/// The order statistics of ranks `r` and `r + 1` (0-based; `r + 1` clamped to the last) under
+/// `f64::total_cmp`. Near either end (the 2.5% and 97.5% quantiles of a few hundred values) a
+/// small sorted buffer of the extremes does it in one pass; elsewhere, selection.
+fn order_statistics(values: &mut [f64], r: usize) -> (f64, f64) {
+    const SMALL: usize = 24;
+    let n = values.len();
+    let r1 = (r + 1).min(n - 1);
+    let extremes = |m: usize, flip: bool, values: &[f64]| -> Vec<f64> {
+        // the m least values (of -x if flip: the m greatest), sorted
+        let mut buf: Vec<f64> = Vec::with_capacity(m + 1);
+        for &x in values {
+            let x = if flip { -x } else { x };
+            if buf.len() == m && x.total_cmp(&buf[m - 1]).is_ge() {
+                continue;
+            }
+            let at = buf.partition_point(|y| y.total_cmp(&x).is_le());
+            buf.insert(at, x);
+            buf.truncate(m);
+        }
+        buf
+    };
+    if r1 < SMALL {
+        let buf = extremes(r1 + 1, false, values);
+        (buf[r], buf[r1])
+    } else if n - r <= SMALL {
+        // ranks counted from the top: r is the (n - 1 - r)-th greatest
+        let buf = extremes(n - r, true, values);
+        (-buf[n - 1 - r], -buf[n - 1 - r1])
+    } else {
+        let (_, &mut a, rest) = values.select_nth_unstable_by(r, f64::total_cmp);
+        let b = rest.iter().copied().min_by(f64::total_cmp).unwrap_or(a);
+        (a, if r1 == r { a } else { b })
+    }
+}
+
+/// Cells per group: the statistics are folded group by group, in parallel.
+pub const GROUP_CELLS: usize = 2048;
+
+/// The statistics of a group of consecutive cells.
+#[derive(Clone, Debug)]
+struct Group {
+    moments: Vec<Moments>,
+    /// Exact mode: the folded records' values of the group's cells, record after record.
+    exact: Vec<f64>,
+    sketch: Option<SketchGroup>,
+}
+
+impl Group {
+    fn width(&self) -> usize {
+        self.moments.len()
+    }
+
+    fn values(&self, c: usize) -> Vec<f64> {
+        self.exact.iter().skip(c).step_by(self.width()).copied().collect()
+    }
+
+    /// Quantiles `ps` of every cell of the group, cell after cell.
+    fn quantile_table(&self, ps: &[f64]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.width() * ps.len());
+        match &self.sketch {
+            None => {
+                // gathered a few cells at a time, so each record's row is read once per block
+                const BLOCK: usize = 16;
+                let (w, n) = (self.width(), self.exact.len() / self.width().max(1));
+                let mut columns: Vec<Vec<f64>> = (0..BLOCK).map(|_| Vec::with_capacity(n)).collect();
+                for c0 in (0..w).step_by(BLOCK) {
+                    let g = BLOCK.min(w - c0);
+                    columns.iter_mut().for_each(Vec::clear);
+                    for row in self.exact.chunks_exact(w) {
+                        for (col, &x) in columns.iter_mut().zip(&row[c0..c0 + g]) {
+                            col.push(x);
+                        }
+                    }
+                    for col in &mut columns[..g] {
+                        out.extend(ps.iter().map(|&p| quantile_select(col, p)));
+                    }
+                }
+            }
+            Some(g) => {
+                let mut scratch = Vec::new();
+                for c in 0..self.width() {
+                    out.extend(g.quantiles(c, ps, &mut scratch));
+                }
+            }
+        }
+        out
+    }
+}
+
 /// Per-time statistics of a multivariate time series: `n_times x n_vars` cells, each
-/// with [`Moments`] and a quantile store. Mergeable.
+/// with [`Moments`] and a quantile store, over the realizations of an index range.
+///
+/// Realizations are folded in index order, a batch at a time ([`TimeSeriesStats::fold`]), the
+/// cells in groups of [`GROUP_CELLS`] handled in parallel (on the caller's rayon pool); two
+/// statistics of consecutive index ranges merge ([`TimeSeriesStats::merge`]). The sums are exact
+/// and every cell's quantile store depends only on which realization gave which value, so the
+/// result is the same bits whatever the thread count, the batch sizes and the cuts between merged pieces.
 #[derive(Clone, Debug)]
 pub struct TimeSeriesStats {
     n_times: usize,
     n_vars: usize,
-    moments: Vec<Moments>,
     mode: QuantileMode,
-    /// Exact mode: the folded records one after another (`block[r * cells + c]`), in blocks, so
-    /// folding is an append and merging moves the other side's blocks; a cell's values are
-    /// gathered, block after block, when its quantiles are asked for.
-    exact: Vec<Vec<f64>>,
-    sketches: Vec<Kll>,
+    schedule: Option<Schedule>,
+    /// Realization indices accounted for (folded or skipped), `None` before the first.
+    covered: Option<(u64, u64)>,
+    groups: Vec<Group>,
 }
 
 impl TimeSeriesStats {
     /// Empty statistics.
     pub fn new(n_times: usize, n_vars: usize, mode: QuantileMode) -> Self {
         let cells = n_times * n_vars;
-        TimeSeriesStats {
-            n_times,
-            n_vars,
-            moments: vec![Moments::default(); cells],
-            mode,
-            exact: Vec::new(),
-            sketches: match mode {
-                QuantileMode::Sketch { k } => vec![Kll::new(k); cells],
-                QuantileMode::Exact => Vec::new(),
-            },
-        }
+        let schedule = mode.schedule();
+        let groups = (0..cells.div_ceil(GROUP_CELLS))
+            .map(|g| {
+                let width = GROUP_CELLS.min(cells - g * GROUP_CELLS);
+                Group {
+                    moments: vec![Moments::default(); width],
+                    exact: Vec::new(),
+                    sketch: schedule.as_ref().map(|s| SketchGroup::new(width, s)),
+                }
+            })
+            .collect();
+        TimeSeriesStats { n_times, n_vars, mode, schedule, covered: None, groups }
     }
 
     /// Shape `(n_times, n_vars)`.
@@ -343,115 +525,199 @@ impl TimeSeriesStats {
     pub fn mode(&self) -> QuantileMode {
         self.mode
     }
+    /// The sketch's levels (sketch mode only).
+    pub fn schedule(&self) -> Option<&Schedule> {
+        self.schedule.as_ref()
+    }
     /// Number of realizations folded in (count of cell 0).
     pub fn count(&self) -> u64 {
-        self.moments.first().map_or(0, |m| m.count)
+        self.groups.first().and_then(|g| g.moments.first()).map_or(0, |m| m.count)
+    }
+    /// The realization indices accounted for (folded, or skipped as failed), if any.
+    pub fn covered(&self) -> Option<std::ops::Range<u64>> {
+        self.covered.map(|(a, b)| a..b)
     }
 
-    /// Folds one realization, `values[t * n_vars + v]`. Returns false (and changes nothing)
-    /// if any value is not [`admissible`] or the record is not `n_times * n_vars` long.
+    /// Room for `records` more records in the exact store, so that folding them never copies
+    /// the store to grow it (exact mode; nothing otherwise).
+    pub fn reserve(&mut self, records: usize) {
+        if self.mode == QuantileMode::Exact {
+            self.groups.iter_mut().for_each(|g| g.exact.reserve(records.saturating_mul(g.moments.len())));
+        }
+    }
+
+    /// True if `record` can be folded: `n_times * n_vars` values, all [`admissible`].
+    pub fn accepts(&self, record: &[f64]) -> bool {
+        record.len() == self.n_times * self.n_vars && record.iter().all(|&x| admissible(x))
+    }
+
+    /// Folds one realization, `values[t * n_vars + v]`, as the one after the last accounted
+    /// for (index 0 at first). Returns false (and folds nothing, but counts the index) if any
+    /// value is not [`admissible`] or the record is not `n_times * n_vars` long.
     pub fn push(&mut self, values: &[f64]) -> bool {
         self.push_batch(&[values])[0]
     }
 
-    /// Folds several realizations at once, as [`TimeSeriesStats::push`] one after another would
-    /// (the same bits: the sums are exact, the values are stored in the given order), but
-    /// walking the cells once for all of them. Returns which records were folded.
+    /// [`TimeSeriesStats::push`] for consecutive realizations.
     pub fn push_batch(&mut self, records: &[&[f64]]) -> Vec<bool> {
-        let folded: Vec<bool> = records.iter().map(|r| r.len() == self.moments.len() && r.iter().all(|&x| admissible(x))).collect();
-        let good: Vec<&[f64]> = records.iter().zip(&folded).filter(|(_, ok)| **ok).map(|(r, _)| *r).collect();
-        for (c, m) in self.moments.iter_mut().enumerate() {
-            for r in &good {
-                m.push_admissible(r[c]);
-            }
-        }
-        for r in &good {
-            match self.mode {
-                QuantileMode::Exact => match self.exact.last_mut() {
-                    Some(b) => b.extend_from_slice(r),
-                    None => self.exact.push(r.to_vec()),
-                },
-                QuantileMode::Sketch { .. } => self.sketches.iter_mut().zip(r.iter()).for_each(|(s, &x)| s.insert(x)),
-            }
-        }
-        folded
+        let next = self.covered.map_or(0, |c| c.1);
+        let some: Vec<Option<&[f64]>> = records.iter().map(|&r| Some(r)).collect();
+        self.fold(next, &some).expect("the next index")
     }
 
-    /// Room for `records` more folded records without reallocating (exact mode; no-op otherwise).
-    pub fn reserve_records(&mut self, records: usize) {
-        if self.mode == QuantileMode::Exact {
-            let extra = records * self.n_times * self.n_vars;
-            match self.exact.last_mut() {
-                Some(b) => b.reserve(extra),
-                None => self.exact.push(Vec::with_capacity(extra)),
-            }
+    /// Folds realizations `first..first + records.len()`: `Some(record)` for one that flew,
+    /// `None` for one that failed (its index is accounted for, nothing is folded). A record
+    /// that [`TimeSeriesStats::accepts`] refuses is treated as failed; the result says which
+    /// records were folded. `first` must continue the range already covered (any value if
+    /// none is), and the range must stay within the sketch's horizon (sketch mode).
+    pub fn fold(&mut self, first: u64, records: &[Option<&[f64]>]) -> Result<Vec<bool>, UqError> {
+        let lo = match self.covered {
+            Some((lo, hi)) if hi != first => return Err(UqError::NotContiguous { have: (lo, hi), next: first }),
+            Some((lo, _)) => lo,
+            None => first,
+        };
+        let end = first.checked_add(records.len() as u64).ok_or(UqError::NotContiguous { have: (lo, first), next: first })?;
+        if let Some(s) = self.schedule.as_ref().filter(|s| end > s.horizon()) {
+            return Err(UqError::BeyondHorizon { end, horizon: s.horizon() });
         }
+        let folded: Vec<bool> = records.iter().map(|r| r.is_some_and(|r| self.accepts(r))).collect();
+        let good: Vec<(u64, &[f64])> = records
+            .iter()
+            .zip(&folded)
+            .enumerate()
+            .filter(|(_, (_, ok))| **ok)
+            .map(|(j, (r, _))| (first + j as u64, r.expect("some")))
+            .collect();
+        let schedule = self.schedule.as_ref();
+        self.groups.par_iter_mut().enumerate().for_each(|(gi, g)| {
+            let c0 = gi * GROUP_CELLS;
+            let w = g.width();
+            for (m, c) in g.moments.iter_mut().zip(c0..) {
+                m.push_admissible_many(good.iter().map(|(_, r)| r[c]));
+            }
+            match (&mut g.sketch, schedule) {
+                (Some(sk), Some(s)) => {
+                    // index by index, so every span completes (and compacts) as soon as it can
+                    let mut next = good.iter().peekable();
+                    for i in first..end {
+                        if let Some((_, r)) = next.next_if(|(j, _)| *j == i) {
+                            sk.insert(s, i, &r[c0..c0 + w]);
+                        }
+                        sk.settle(s, lo, i + 1);
+                    }
+                }
+                _ => {
+                    g.exact.reserve(good.len() * w);
+                    for (_, r) in &good {
+                        g.exact.extend_from_slice(&r[c0..c0 + w]);
+                    }
+                }
+            }
+        });
+        self.covered = Some((lo, end));
+        Ok(folded)
     }
 
-    /// [`TimeSeriesStats::merge`] taking `other` by value: the same result, but `other`'s
-    /// exact records are moved (their blocks appended), not copied.
-    pub fn merge_owned(&mut self, mut other: TimeSeriesStats) -> Result<(), UqError> {
-        let blocks = std::mem::take(&mut other.exact);
-        self.merge(&other)?;
-        self.exact.extend(blocks);
-        Ok(())
-    }
-
-    /// Merges statistics of the same shape and mode.
-    pub fn merge(&mut self, other: &TimeSeriesStats) -> Result<(), UqError> {
-        if self.shape() != other.shape() || self.mode != other.mode {
+    /// Merges the statistics of the realizations right after these (same shape and mode):
+    /// the result is that of folding both ranges into one, bit for bit.
+    pub fn merge(&mut self, other: TimeSeriesStats) -> Result<(), UqError> {
+        if self.shape() != other.shape() {
             return Err(UqError::ShapeMismatch { left: self.shape(), right: other.shape() });
         }
-        for (a, b) in self.moments.iter_mut().zip(&other.moments) {
-            a.merge(b);
+        if self.mode != other.mode {
+            return Err(UqError::Corrupt(format!("cannot merge statistics kept as {:?} with {:?}", self.mode, other.mode)));
         }
-        self.exact.extend(other.exact.iter().cloned());
-        for (a, b) in self.sketches.iter_mut().zip(&other.sketches) {
-            a.merge(b);
-        }
+        let (lo, hi) = match (self.covered, other.covered) {
+            (_, None) => return Ok(()),
+            (None, Some(c)) => {
+                *self = other;
+                let _ = c;
+                return Ok(());
+            }
+            (Some((a, b)), Some((c, d))) if b == c => (a, d),
+            (Some(have), Some((c, _))) => return Err(UqError::NotContiguous { have, next: c }),
+        };
+        let schedule = self.schedule.as_ref();
+        self.groups.par_iter_mut().zip(other.groups.into_par_iter()).for_each(|(a, b)| {
+            for (x, y) in a.moments.iter_mut().zip(&b.moments) {
+                x.merge(y);
+            }
+            a.exact.extend_from_slice(&b.exact);
+            if let (Some(sa), Some(sb), Some(s)) = (a.sketch.as_mut(), b.sketch, schedule) {
+                sa.absorb(s, sb, lo, hi);
+            }
+        });
+        self.covered = Some((lo, hi));
         Ok(())
     }
 
     /// Serialises the statistics (bit-exact round trip; see [`TimeSeriesStats::decode`]).
     pub fn encode(&self, w: &mut crate::codec::Writer) {
-        w.bytes(b"TSS1");
+        w.bytes(b"TSS2");
         w.u64(self.n_times as u64);
         w.u64(self.n_vars as u64);
         match self.mode {
             QuantileMode::Exact => w.u64(0),
-            QuantileMode::Sketch { k } => {
+            QuantileMode::Sketch { k, horizon } => {
                 w.u64(1);
                 w.u64(k as u64);
+                w.u64(horizon);
             }
         }
-        for m in &self.moments {
-            w.u64(m.count);
-            m.sum.limbs().iter().chain(m.sum_sq.limbs().iter()).for_each(|&l| w.u64(l));
-            w.f64(m.min);
-            w.f64(m.max);
-        }
-        if self.mode == QuantileMode::Exact {
-            for c in 0..self.moments.len() {
-                let values = self.cell_values(c);
-                w.u64(values.len() as u64);
-                values.iter().for_each(|&x| w.f64(x));
+        match self.covered {
+            None => w.u64(0),
+            Some((a, b)) => {
+                w.u64(1);
+                w.u64(a);
+                w.u64(b);
             }
         }
-        for s in &self.sketches {
-            s.encode(w);
+        for g in &self.groups {
+            for m in &g.moments {
+                w.u64(m.count);
+                m.sum.limbs().iter().chain(m.sum_sq.limbs().iter()).for_each(|&l| w.u64(l));
+                w.f64(m.min);
+                w.f64(m.max);
+            }
+            match &g.sketch {
+                None => {
+                    w.u64(g.exact.len() as u64);
+                    g.exact.iter().for_each(|&x| w.f64(x));
+                }
+                Some(s) => s.encode(w),
+            }
         }
     }
 
-    /// Reads statistics written by [`TimeSeriesStats::encode`].
+    /// Reads statistics written by [`TimeSeriesStats::encode`], checking that they hold together
+    /// (every cell the same count, the exact store that many records, the sketch its schedule).
     pub fn decode(r: &mut crate::codec::Reader) -> Result<Self, UqError> {
-        r.expect(b"TSS1")?;
+        r.expect(b"TSS2")?;
         let n_times = r.u64()? as usize;
         let n_vars = r.u64()? as usize;
         let cells = n_times.checked_mul(n_vars).ok_or_else(|| UqError::Corrupt("shape overflows".into()))?;
         let mode = match r.u64()? {
             0 => QuantileMode::Exact,
-            1 => QuantileMode::Sketch { k: crate::sketch::checked_k(r.u64()?)? },
+            1 => {
+                let k = crate::sketch::checked_k(r.u64()?)?;
+                let horizon = r.u64()?;
+                if !(1..=crate::sketch::MAX_HORIZON).contains(&horizon) {
+                    return Err(UqError::Corrupt(format!("sketch horizon {horizon} (1..={})", crate::sketch::MAX_HORIZON)));
+                }
+                QuantileMode::Sketch { k, horizon }
+            }
             t => return Err(UqError::Corrupt(format!("unknown quantile mode {t}"))),
+        };
+        let covered = match r.u64()? {
+            0 => None,
+            1 => {
+                let (a, b) = (r.u64()?, r.u64()?);
+                if a > b || matches!(mode, QuantileMode::Sketch { horizon, .. } if b > horizon) {
+                    return Err(UqError::Corrupt(format!("covered realizations {a}..{b}")));
+                }
+                Some((a, b))
+            }
+            t => return Err(UqError::Corrupt(format!("unknown coverage tag {t}"))),
         };
         // every cell takes at least its moments' 88 bytes: a shape the data cannot hold is
         // refused before anything is allocated for it
@@ -459,42 +725,40 @@ impl TimeSeriesStats {
         if cells.saturating_mul(CELL_BYTES) > r.remaining() {
             return Err(UqError::Corrupt(format!("{n_times} x {n_vars} cells exceed the {} bytes left", r.remaining())));
         }
-        let mut st = TimeSeriesStats::new(0, 0, mode);
-        st.n_times = n_times;
-        st.n_vars = n_vars;
-        st.moments.reserve(cells);
-        for _ in 0..cells {
-            let count = r.u64()?;
-            let mut l = [0u64; 8];
-            for x in l.iter_mut() {
-                *x = r.u64()?;
+        let mut st = TimeSeriesStats::new(n_times, n_vars, mode);
+        st.covered = covered;
+        let count = covered.map(|(a, b)| b - a);
+        let mut first_count = None;
+        let schedule = st.schedule.clone();
+        for g in st.groups.iter_mut() {
+            for m in g.moments.iter_mut() {
+                let n = r.u64()?;
+                if *first_count.get_or_insert(n) != n || count.is_some_and(|c| n > c) || (count.is_none() && n != 0) {
+                    return Err(UqError::Corrupt(format!("a cell with {n} values where the others have {first_count:?}")));
+                }
+                let mut l = [0u64; 8];
+                for x in l.iter_mut() {
+                    *x = r.u64()?;
+                }
+                let (min, max) = (r.f64()?, r.f64()?);
+                *m = Moments {
+                    count: n,
+                    sum: ExactSum::from_limbs([l[0], l[1], l[2], l[3]]),
+                    sum_sq: ExactSum::from_limbs([l[4], l[5], l[6], l[7]]),
+                    min,
+                    max,
+                };
             }
-            let (min, max) = (r.f64()?, r.f64()?);
-            st.moments.push(Moments {
-                count,
-                sum: ExactSum::from_limbs([l[0], l[1], l[2], l[3]]),
-                sum_sq: ExactSum::from_limbs([l[4], l[5], l[6], l[7]]),
-                min,
-                max,
-            });
-        }
-        match mode {
-            QuantileMode::Exact => {
-                let mut columns = Vec::with_capacity(cells);
-                for _ in 0..cells {
+            let width = g.width();
+            match &schedule {
+                None => {
                     let len = r.len(8)?;
-                    columns.push((0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?);
+                    if len as u64 != first_count.unwrap_or(0) * width as u64 {
+                        return Err(UqError::Corrupt(format!("{len} exact values for {first_count:?} records of {width} cells")));
+                    }
+                    g.exact = (0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
                 }
-                let n = columns.first().map_or(0, Vec::len);
-                if columns.iter().any(|c| c.len() != n) {
-                    return Err(UqError::Corrupt("cells hold different numbers of values".into()));
-                }
-                st.exact = vec![(0..n).flat_map(|r| columns.iter().map(move |c| c[r])).collect()];
-            }
-            QuantileMode::Sketch { .. } => {
-                for _ in 0..cells {
-                    st.sketches.push(Kll::decode(r)?);
-                }
+                Some(s) => g.sketch = Some(SketchGroup::decode(r, width, s)?),
             }
         }
         Ok(st)
@@ -502,33 +766,36 @@ impl TimeSeriesStats {
 
     /// Moments of cell `(t, v)`.
     pub fn moments(&self, t: usize, v: usize) -> &Moments {
-        &self.moments[t * self.n_vars + v]
+        let c = t * self.n_vars + v;
+        &self.groups[c / GROUP_CELLS].moments[c % GROUP_CELLS]
     }
 
-    /// The kept values of cell `(t, v)` in the order they were folded (exact mode only).
+    /// The kept values of cell `(t, v)` in index order (exact mode only).
     pub fn values(&self, t: usize, v: usize) -> Option<Vec<f64>> {
-        (self.mode == QuantileMode::Exact && t < self.n_times && v < self.n_vars).then(|| self.cell_values(t * self.n_vars + v))
-    }
-
-    fn cell_values(&self, c: usize) -> Vec<f64> {
-        let cells = self.moments.len();
-        if cells == 0 {
-            return Vec::new();
-        }
-        self.exact.iter().flat_map(|b| b.iter().skip(c).step_by(cells)).copied().collect()
+        let c = t * self.n_vars + v;
+        (self.mode == QuantileMode::Exact && t < self.n_times && v < self.n_vars)
+            .then(|| self.groups[c / GROUP_CELLS].values(c % GROUP_CELLS))
     }
 
     /// Quantiles `ps` of cell `(t, v)`: exact (numpy linear) or from the sketch.
     pub fn quantiles(&self, t: usize, v: usize, ps: &[f64]) -> Vec<f64> {
         let c = t * self.n_vars + v;
-        match self.mode {
-            QuantileMode::Exact => {
-                let mut s = self.cell_values(c);
-                s.sort_by(f64::total_cmp);
-                ps.iter().map(|&p| quantile_sorted(&s, p)).collect()
+        let g = &self.groups[c / GROUP_CELLS];
+        match &g.sketch {
+            None => {
+                let mut column = g.values(c % GROUP_CELLS);
+                ps.iter().map(|&p| quantile_select(&mut column, p)).collect()
             }
-            QuantileMode::Sketch { .. } => ps.iter().map(|&p| self.sketches[c].quantile(p)).collect(),
+            Some(s) => s.quantiles(c % GROUP_CELLS, ps, &mut Vec::new()),
         }
+    }
+
+    /// Quantiles `ps` of every cell at once, in parallel (on the caller's rayon pool):
+    /// `table[(t * n_vars + v) * ps.len() + j]` is cell `(t, v)`'s quantile `ps[j]`, the same
+    /// bits as [`TimeSeriesStats::quantiles`].
+    pub fn quantile_table(&self, ps: &[f64]) -> Vec<f64> {
+        let parts: Vec<Vec<f64>> = self.groups.par_iter().map(|g| g.quantile_table(ps)).collect();
+        parts.concat()
     }
 }
 
@@ -589,6 +856,39 @@ mod tests {
         }
     }
 
+    /// The 128-bit fast path gives the bits of one [`ExactSum::add`] per value, on values of
+    /// every magnitude (both sides of 2^12 and 2^24, subnormals, below half a quantum) and sign,
+    /// in runs longer than a flush.
+    #[test]
+    fn many_at_once_equals_one_by_one() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            5e-324,
+            -5e-324,
+            2f64.powi(-97),
+            2f64.powi(-98),
+            2f64.powi(12),
+            2f64.powi(24),
+            -2f64.powi(24),
+            2f64.powi(24) - 1.0,
+        ];
+        for i in 0..5000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let m = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            vals.push(m * 2f64.powi((i % 160) - 110));
+        }
+        let mut one = Moments::default();
+        vals.iter().for_each(|&v| assert!(one.push(v)));
+        let mut many = Moments::default();
+        many.push_admissible_many(vals[..7].iter().copied());
+        many.push_admissible_many(vals[7..].iter().copied());
+        assert_eq!(one, many);
+    }
+
     #[test]
     fn exact_sum_handles_signs_and_cancellation() {
         let mut s = ExactSum::default();
@@ -614,7 +914,7 @@ mod tests {
 
     #[test]
     fn encode_decode_round_trips_bit_for_bit() {
-        for mode in [QuantileMode::Exact, QuantileMode::Sketch { k: 16 }] {
+        for mode in [QuantileMode::Exact, QuantileMode::Sketch { k: 8, horizon: 40 }] {
             let mut st = TimeSeriesStats::new(3, 2, mode);
             for r in 0..40 {
                 let rec: Vec<f64> = (0..6).map(|c| ((r * 7 + c) as f64).sin() * 3.0).collect();
@@ -636,42 +936,97 @@ mod tests {
         }
     }
 
-    /// Moving the other side's blocks (`merge_owned`) gives the bytes of copying them (`merge`)
-    /// and of pushing every record into one accumulator, reserved or not.
+    /// Everything a study reads of its statistics: moments, the quantile table, and (exact
+    /// mode) the values in index order.
+    fn digest(st: &TimeSeriesStats) -> (Vec<Moments>, Vec<u64>, Vec<Option<Vec<f64>>>) {
+        let (nt, nv) = st.shape();
+        let cells: Vec<(usize, usize)> = (0..nt).flat_map(|t| (0..nv).map(move |v| (t, v))).collect();
+        let table = st.quantile_table(&[0.0, 0.025, 0.5, 0.975, 1.0]);
+        (
+            cells.iter().map(|&(t, v)| *st.moments(t, v)).collect(),
+            table.iter().map(|x| x.to_bits()).collect(),
+            cells.iter().map(|&(t, v)| st.values(t, v)).collect(),
+        )
+    }
+
+    /// Folding a range in one piece, one record at a time, or in uneven pieces folded apart and
+    /// merged (as threads and shards do), with failed realizations among them, gives the same
+    /// bits, in both modes, over several cell groups; the quantile table equals the per-cell query.
     #[test]
-    fn merge_owned_equals_merge_and_one_accumulator() {
-        let rec = |r: usize| -> Vec<f64> { (0..6).map(|c| ((r * 11 + c) as f64).cos() * 2.0).collect() };
-        let bytes = |st: &TimeSeriesStats| {
-            let mut w = crate::codec::Writer::default();
-            st.encode(&mut w);
-            w.buf
+    fn pieces_merged_equal_one_accumulator() {
+        let (nt, nv) = (300, 9); // 2700 cells: two groups
+        let n = 700usize;
+        let rec = |r: usize| -> Option<Vec<f64>> {
+            (r % 97 != 13).then(|| (0..nt * nv).map(|c| ((r * 7919 + c * 104_729) % 10_007) as f64 * 1e-3 - 5.0).collect())
         };
-        let mut whole = TimeSeriesStats::new(3, 2, QuantileMode::Exact);
-        (0..30).for_each(|r| assert!(whole.push(&rec(r))));
-        let part = |rs: std::ops::Range<usize>, reserve: usize| {
-            let mut st = TimeSeriesStats::new(3, 2, QuantileMode::Exact);
-            st.reserve_records(reserve);
-            rs.for_each(|r| assert!(st.push(&rec(r))));
-            st
-        };
-        let mut copied = part(0..10, 0);
-        copied.merge(&part(10..30, 0)).unwrap();
-        let mut moved = TimeSeriesStats::new(3, 2, QuantileMode::Exact);
-        moved.merge_owned(part(0..10, 4)).unwrap();
-        moved.merge_owned(part(10..25, 15)).unwrap();
-        let mut tail = part(25..28, 1);
-        tail.merge_owned(part(28..30, 0)).unwrap();
-        moved.merge_owned(tail).unwrap();
-        assert_eq!(bytes(&copied), bytes(&whole));
-        assert_eq!(bytes(&moved), bytes(&whole));
-        assert_eq!(moved.values(2, 1), whole.values(2, 1));
-        assert!(moved.merge_owned(TimeSeriesStats::new(2, 2, QuantileMode::Exact)).is_err());
+        let recs: Vec<Option<Vec<f64>>> = (0..n).map(rec).collect();
+        let view = |r: std::ops::Range<usize>| recs[r].iter().map(|x| x.as_deref()).collect::<Vec<_>>();
+        for mode in [QuantileMode::Exact, QuantileMode::Sketch { k: 16, horizon: n as u64 }] {
+            let mut whole = TimeSeriesStats::new(nt, nv, mode);
+            let folded = whole.fold(0, &view(0..n)).unwrap();
+            assert_eq!(folded.iter().filter(|f| !**f).count(), 8);
+            let mut single = TimeSeriesStats::new(nt, nv, mode);
+            for i in 0..n {
+                single.fold(i as u64, &view(i..i + 1)).unwrap();
+            }
+            let cuts = [0, 1, 64, 65, 300, 333, 512, 699, n];
+            let mut merged = TimeSeriesStats::new(nt, nv, mode);
+            for w in cuts.windows(2) {
+                let mut piece = TimeSeriesStats::new(nt, nv, mode);
+                piece.fold(w[0] as u64, &view(w[0]..w[1])).unwrap();
+                merged.merge(piece).unwrap();
+            }
+            assert_eq!(merged.covered(), Some(0..n as u64));
+            assert_eq!(whole.count(), (n - 8) as u64);
+            let d = digest(&whole);
+            assert!(d == digest(&single), "{mode:?}: one at a time");
+            assert!(d == digest(&merged), "{mode:?}: merged pieces");
+            for (t, v) in [(0, 0), (150, 4), (299, 8)] {
+                let q = whole.quantiles(t, v, &[0.0, 0.025, 0.5, 0.975, 1.0]);
+                let row = &d.1[(t * nv + v) * 5..(t * nv + v + 1) * 5];
+                assert_eq!(q.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), row);
+            }
+            // pieces out of order are refused, as is a range beyond a sketch's horizon
+            let mut late = TimeSeriesStats::new(nt, nv, mode);
+            late.fold(10, &view(10..20)).unwrap();
+            let mut early = TimeSeriesStats::new(nt, nv, mode);
+            early.fold(0, &view(0..5)).unwrap();
+            assert!(matches!(early.merge(late), Err(UqError::NotContiguous { have: (0, 5), next: 10 })));
+            assert!(early.fold(6, &view(6..7)).is_err());
+            if let QuantileMode::Sketch { .. } = mode {
+                assert!(matches!(whole.fold(n as u64, &view(0..1)), Err(UqError::BeyondHorizon { .. })));
+            }
+        }
+    }
+
+    /// Exact quantiles by selection equal those of the sorted values, bit for bit.
+    #[test]
+    fn selection_equals_sorting() {
+        for n in [1usize, 2, 3, 10, 24, 25, 40, 100, 799, 1001] {
+            let xs: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i % 11 == 3 {
+                        0.0
+                    } else if i % 13 == 5 {
+                        -0.0
+                    } else {
+                        ((i * 7919) % 97) as f64 * 0.37 - 10.0
+                    }
+                })
+                .collect();
+            let mut sorted = xs.clone();
+            sorted.sort_by(f64::total_cmp);
+            for p in [0.0, 0.001, 0.01, 0.025, 0.3, 0.5, 0.975, 0.99, 0.999, 1.0] {
+                let mut v = xs.clone();
+                assert_eq!(quantile_select(&mut v, p).to_bits(), quantile_sorted(&sorted, p).to_bits(), "n {n} p {p}");
+            }
+        }
     }
 
     /// A batch push equals pushing the records one by one, bit for bit, and skips the bad one.
     #[test]
     fn batch_push_equals_one_by_one() {
-        for mode in [QuantileMode::Exact, QuantileMode::Sketch { k: 8 }] {
+        for mode in [QuantileMode::Exact, QuantileMode::Sketch { k: 8, horizon: 5 }] {
             let recs: Vec<Vec<f64>> = (0..5).map(|r| (0..12).map(|c| ((r * 13 + c) as f64).sin() * 1e3).collect()).collect();
             let mut bad = recs[2].clone();
             bad[7] = f64::NAN;

@@ -6,7 +6,7 @@
 //! over (zeta, w) to show which input matters.
 
 use airship_uq::sensitivity::sobol_indices;
-use airship_uq::{Design, Knowledge, Prior, QuantileMode, SamplerKind, TimeSeriesStats, run_ordered};
+use airship_uq::{Design, Knowledge, Prior, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 
 fn trajectory(zeta: f64, w: f64, n: usize, dt: f64) -> Vec<f64> {
     // exact solution of the underdamped oscillator
@@ -27,7 +27,7 @@ fn main() {
     let design = Design::try_new(SamplerKind::Sobol, 7, n, 1).expect("valid design");
     let mut stats = TimeSeriesStats::new(steps, 1, QuantileMode::Exact);
     let mut rejected = 0;
-    run_ordered(
+    run_chunked(
         0..n,
         2,
         256,
@@ -36,10 +36,11 @@ fn main() {
             design.point(i, &mut u);
             trajectory(prior.inverse_cdf(u[0]), 2.0 * std::f64::consts::PI, steps, dt)
         },
-        |_, x| {
-            if !stats.push(&x) {
-                rejected += 1
-            }
+        |pool, chunk, xs| {
+            // the chunk folded in index order, the cells in parallel on the same workers
+            let records: Vec<Option<&[f64]>> = xs.iter().map(|x| Some(x.as_slice())).collect();
+            let folded = pool.install(|| stats.fold(chunk.start as u64, &records)).expect("chunks in order");
+            rejected += folded.iter().filter(|f| !**f).count();
         },
         || false,
     );
