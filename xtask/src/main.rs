@@ -143,6 +143,8 @@ fn bench(quick: bool) -> Result<(), String> {
         "closed_loop",
         "--bench",
         "study",
+        "--bench",
+        "stats",
         "--",
     ]);
     if quick {

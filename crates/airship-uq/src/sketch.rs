@@ -22,7 +22,9 @@
 //! [`Schedule::rank_error`] states its 99% bound (2.576 standard deviations) as a fraction of
 //! the count: with the default `k = 256`, 0.45% of `n` at `n = 10^3`, 0.9% at `10^4`, 1.5% at
 //! `10^5` and `10^6`. Horizons up to `2k` keep every value (no compaction: the quantiles are exact). Items
-//! are stored as `f32` (relative precision 6e-8 of the value), far below that rank error.
+//! are stored as `f32` (relative precision 6e-8 of the value), far below that rank error, in
+//! the integer form of their total order, and spans of up to 32 items are sorted by a sorting
+//! network over whole rows of cells.
 //! Memory: [`Schedule::items_per_cell`] items of 4 bytes per cell, e.g. 904 at `10^5` (3.6 KB).
 //! A shard whose first index is not on a span boundary holds up to twice that (the partial
 //! spans at both of its ends, completed when shards are merged).
@@ -160,13 +162,68 @@ fn prev_power_of_two(x: usize) -> usize {
 }
 
 /// The items of one span of one level for a group of cells, item-major: item `j` of cell `c`
-/// at `items[j * width + c]`. Every cell of the group holds the same number of items (a
-/// realization enters all of them or none).
+/// at `items[j * width + c]`, as [`key`]s. Every cell of the group holds the same number of
+/// items (a realization enters all of them or none).
 #[derive(Clone, Debug, PartialEq)]
 struct OpenSpan {
     span: u64,
     count: usize,
-    items: Vec<f32>,
+    items: Vec<u32>,
+}
+
+/// An `f32` as an unsigned integer in the same order as `f32::total_cmp` (sign bit flipped for
+/// positives, all bits for negatives), so that sorting and comparing are integer operations.
+#[inline]
+fn key(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
+}
+
+/// The `f32` of a [`key`].
+#[inline]
+fn value(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
+}
+
+/// The compare-exchange pairs of Batcher's odd-even merge sort on `n` (a power of two) items:
+/// applying them in order sorts any input (Knuth, TAOCP vol. 3, 5.3.4).
+fn batcher_pairs(n: usize) -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    let mut p = 1;
+    while p < n {
+        let mut k = p;
+        while k >= 1 {
+            let mut j = k % p;
+            while j + k < n {
+                for i in 0..k.min(n - j - k) {
+                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
+                        pairs.push((i + j, i + j + k));
+                    }
+                }
+                j += 2 * k;
+            }
+            k /= 2;
+        }
+        p *= 2;
+    }
+    pairs
+}
+
+/// Largest span count sorted by a network over whole rows (beyond it, cell by cell).
+const NETWORK_MAX: usize = 32;
+
+/// Sorts each cell's `count` items (rows of `width`) in place by a sorting network applied to
+/// whole rows: branch-free, every cell at once.
+fn sort_rows(items: &mut [u32], count: usize, width: usize) {
+    for (a, b) in batcher_pairs(count) {
+        let (head, tail) = items.split_at_mut(b * width);
+        let (ra, rb) = (&mut head[a * width..(a + 1) * width], &mut tail[..width]);
+        for (x, y) in ra.iter_mut().zip(rb.iter_mut()) {
+            let (lo, hi) = ((*x).min(*y), (*x).max(*y));
+            *x = lo;
+            *y = hi;
+        }
+    }
 }
 
 /// The sketches of a group of `width` cells: per level, the spans not yet complete.
@@ -202,7 +259,7 @@ impl SketchGroup {
     pub fn insert(&mut self, schedule: &Schedule, i: u64, values: &[f64]) {
         debug_assert_eq!(values.len(), self.width);
         let o = self.span_mut(0, schedule.span_of(0, i));
-        o.items.extend(values.iter().map(|&x| x as f32));
+        o.items.extend(values.iter().map(|&x| key(x as f32)));
         o.count += 1;
     }
 
@@ -224,7 +281,7 @@ impl SketchGroup {
 
     /// Sorts each cell's items of a complete span of level `h`, keeps every other one (from the
     /// span's offset) and adds them to the parent span of level `h + 1`.
-    fn compact(&mut self, schedule: &Schedule, h: usize, done: OpenSpan) {
+    fn compact(&mut self, schedule: &Schedule, h: usize, mut done: OpenSpan) {
         let offset = Schedule::offset(h, done.span);
         let kept = (done.count + 1 - offset.min(done.count)) / 2;
         if kept == 0 {
@@ -234,21 +291,29 @@ impl SketchGroup {
         let width = self.width;
         let parent = self.span_mut(h + 1, schedule.span_of(h + 1, a));
         let base = parent.count * width;
-        parent.items.resize(base + kept * width, 0.0);
-        let mut column = vec![0f32; done.count * GATHER];
-        for c0 in (0..width).step_by(GATHER) {
-            let g = GATHER.min(width - c0);
-            for j in 0..done.count {
-                let row = &done.items[j * width + c0..j * width + c0 + g];
-                for (d, &x) in row.iter().enumerate() {
-                    column[d * done.count + j] = x;
-                }
+        if done.count.is_power_of_two() && done.count <= NETWORK_MAX {
+            // sorted in place, row-wise; the kept items are whole rows
+            sort_rows(&mut done.items, done.count, width);
+            for row in done.items.chunks_exact(width).skip(offset).step_by(2) {
+                parent.items.extend_from_slice(row);
             }
-            for d in 0..g {
-                let col = &mut column[d * done.count..(d + 1) * done.count];
-                col.sort_unstable_by(f32::total_cmp);
-                for (j, &x) in col.iter().skip(offset).step_by(2).enumerate() {
-                    parent.items[base + j * width + c0 + d] = x;
+        } else {
+            parent.items.resize(base + kept * width, 0);
+            let mut column = vec![0u32; done.count * GATHER];
+            for c0 in (0..width).step_by(GATHER) {
+                let g = GATHER.min(width - c0);
+                for j in 0..done.count {
+                    let row = &done.items[j * width + c0..j * width + c0 + g];
+                    for (d, &x) in row.iter().enumerate() {
+                        column[d * done.count + j] = x;
+                    }
+                }
+                for d in 0..g {
+                    let col = &mut column[d * done.count..(d + 1) * done.count];
+                    col.sort_unstable();
+                    for (j, &x) in col.iter().skip(offset).step_by(2).enumerate() {
+                        parent.items[base + j * width + c0 + d] = x;
+                    }
                 }
             }
         }
@@ -269,7 +334,7 @@ impl SketchGroup {
     }
 
     /// `(value, level)` of every item of cell `c`, for `ps` quantiles.
-    fn items_of(&self, c: usize, out: &mut Vec<(f32, u8)>) {
+    fn items_of(&self, c: usize, out: &mut Vec<(u32, u8)>) {
         out.clear();
         for (h, spans) in self.levels.iter().enumerate() {
             for o in spans {
@@ -280,9 +345,9 @@ impl SketchGroup {
 
     /// Quantiles `ps` of cell `c`: numpy's linear rule ("type 7") on the multiset in which each
     /// item is repeated as many times as its weight (so, before any compaction, exactly numpy's).
-    pub fn quantiles(&self, c: usize, ps: &[f64], scratch: &mut Vec<(f32, u8)>) -> Vec<f64> {
+    pub fn quantiles(&self, c: usize, ps: &[f64], scratch: &mut Vec<(u32, u8)>) -> Vec<f64> {
         self.items_of(c, scratch);
-        scratch.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        scratch.sort_unstable();
         let total: u64 = scratch.iter().map(|&(_, h)| 1u64 << h).sum();
         ps.iter()
             .map(|&p| {
@@ -304,7 +369,7 @@ impl SketchGroup {
             for o in spans {
                 w.u64(o.span);
                 w.u64(o.count as u64);
-                o.items.iter().for_each(|&x| w.f32(x));
+                o.items.iter().for_each(|&k| w.f32(value(k)));
             }
         }
     }
@@ -334,7 +399,7 @@ impl SketchGroup {
                 let len = (count as usize).checked_mul(width).filter(|&l| l.saturating_mul(4) <= r.remaining());
                 let len =
                     len.ok_or_else(|| UqError::Corrupt(format!("sketch level {h}: {count} items of {width} cells exceed the data")))?;
-                let items = (0..len).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+                let items = (0..len).map(|_| r.f32().map(key)).collect::<Result<Vec<_>, _>>()?;
                 g.levels[h].push(OpenSpan { span, count: count as usize, items });
             }
             g.levels[h].sort_by_key(|o| o.span);
@@ -344,20 +409,59 @@ impl SketchGroup {
 }
 
 /// The value at 0-based rank `r` of the weighted multiset (`scratch` sorted by value).
-fn value_at_rank(sorted: &[(f32, u8)], r: u64) -> f64 {
+fn value_at_rank(sorted: &[(u32, u8)], r: u64) -> f64 {
     let mut cum = 0u64;
-    for &(x, h) in sorted {
+    for &(k, h) in sorted {
         cum += 1u64 << h;
         if cum > r {
-            return x as f64;
+            return value(k) as f64;
         }
     }
-    sorted.last().map_or(f64::NAN, |i| i.0 as f64)
+    sorted.last().map_or(f64::NAN, |i| value(i.0) as f64)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Keys order as `f32::total_cmp` and map back to the same bits; the network sorts every
+    /// 0/1 input of 2..=16 items (so, by the 0-1 principle, every input) and random ones of 32.
+    #[test]
+    fn keys_and_networks_sort() {
+        let xs = [f32::NEG_INFINITY, -3.5, -1e-30, -0.0, 0.0, 1e-40, 2.0, f32::MAX, f32::INFINITY];
+        for w in xs.windows(2) {
+            assert!(key(w[0]) < key(w[1]));
+        }
+        assert!(xs.iter().all(|&x| value(key(x)).to_bits() == x.to_bits()));
+        for n in [2usize, 4, 8, 16] {
+            let pairs = batcher_pairs(n);
+            for bits in 0u32..(1 << n) {
+                let mut v: Vec<u32> = (0..n).map(|i| (bits >> i) & 1).collect();
+                for &(a, b) in &pairs {
+                    if v[a] > v[b] {
+                        v.swap(a, b);
+                    }
+                }
+                assert!(v.windows(2).all(|w| w[0] <= w[1]), "n {n} input {bits:b}");
+            }
+        }
+        let mut x = 12345u32;
+        let width = 3;
+        let mut rows: Vec<u32> = (0..32 * width)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                x
+            })
+            .collect();
+        let mut expect: Vec<Vec<u32>> = (0..width).map(|c| (0..32).map(|j| rows[j * width + c]).collect()).collect();
+        expect.iter_mut().for_each(|e| e.sort());
+        sort_rows(&mut rows, 32, width);
+        for (c, e) in expect.iter().enumerate() {
+            assert_eq!(&(0..32).map(|j| rows[j * width + c]).collect::<Vec<_>>(), e);
+        }
+    }
 
     /// Spans nest (each divides the next), capacities are powers of two, and the top level
     /// never receives more than `2k` items, for horizons from 1 to 10^7.

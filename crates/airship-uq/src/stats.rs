@@ -249,9 +249,9 @@ impl Moments {
     }
 
     /// Adds values the caller has checked with [`admissible`]: the same bits as
-    /// [`Moments::push`] one by one, faster. Values below 2^24 in magnitude (squares: values below
-    /// 2^12) are rounded to quanta exactly as [`ExactSum::add`] rounds them ([`small_quanta`]) and
-    /// summed in a 128-bit integer, which is added to the 256-bit sum every 64 values.
+    /// [`Moments::push`] one by one, faster. Values below 2^24 in magnitude are rounded to quanta
+    /// exactly as [`ExactSum::add`] rounds them ([`small_quanta`]) and summed in a 128-bit
+    /// integer, which is added to the 256-bit sum every 64 values.
     #[inline]
     fn push_admissible_many(&mut self, xs: impl Iterator<Item = f64>) {
         const FLUSH: usize = 64; // 64 values below 2^120 quanta each stay below 2^127
@@ -580,7 +580,7 @@ impl TimeSeriesStats {
         if let Some(s) = self.schedule.as_ref().filter(|s| end > s.horizon()) {
             return Err(UqError::BeyondHorizon { end, horizon: s.horizon() });
         }
-        let folded: Vec<bool> = records.iter().map(|r| r.is_some_and(|r| self.accepts(r))).collect();
+        let folded: Vec<bool> = records.par_iter().map(|r| r.is_some_and(|r| self.accepts(r))).collect();
         let good: Vec<(u64, &[f64])> = records
             .iter()
             .zip(&folded)
@@ -887,6 +887,16 @@ mod tests {
         many.push_admissible_many(vals[..7].iter().copied());
         many.push_admissible_many(vals[7..].iter().copied());
         assert_eq!(one, many);
+        // runs of close values, both signs, zeros, around 2^-44 and 2^24
+        for (base, spread) in [(5.0, 0.3), (-3e-3, 1e-4), (2f64.powi(-43), 0.5), (1.6e7, 0.04), (1.0, 30.0), (2f64.powi(-44), 0.9)] {
+            let run: Vec<f64> =
+                (0..300).map(|i| if i % 17 == 0 { 0.0 } else { base * (1.0 + spread * ((i as f64) * 0.37).sin()) }).collect();
+            let mut one = Moments::default();
+            run.iter().for_each(|&v| assert!(one.push(v)));
+            let mut many = Moments::default();
+            many.push_admissible_many(run.iter().copied());
+            assert_eq!(one, many, "base {base}");
+        }
     }
 
     #[test]

@@ -1,0 +1,68 @@
+//! The statistics fold alone, at the paper study's shape (6 001 output times x 14 variables =
+//! 84 014 cells per realization): folding a chunk of 64 realizations' records into the exact
+//! store and into the sketch, and the quantile table of every cell. Divide by 64 for the cost
+//! per realization, to compare with the flight's (`study/` and `closed_loop/` benchmarks).
+
+use airship_uq::{QuantileMode, TimeSeriesStats};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+
+const TIMES: usize = 6001;
+const VARS: usize = 14;
+const CHUNK: usize = 64;
+
+/// Records shaped like a study's: per variable a magnitude from 1e-17 (a coordinate that stays
+/// at zero but for rounding) to 60 (the lift, in N), varying smoothly in time and between records.
+fn records(n: usize, seed: usize) -> Vec<Vec<f64>> {
+    let scale = [5.0, 1e-17, 0.2, 5.0, 1e-3, 2e-3, 1e-4, 1e-3, 2e-3, 1e-4, 40.0, 1.0, 2.0, 60.0];
+    (0..n)
+        .map(|r| {
+            let u = ((r + seed) as f64 * 0.618_033_988_75).fract();
+            (0..TIMES * VARS).map(|c| scale[c % VARS] * (1.0 + 0.01 * u) * ((c / VARS) as f64 * 1e-3 + u).sin()).collect()
+        })
+        .collect()
+}
+
+fn benches(c: &mut Criterion) {
+    let quick = std::env::var_os("AIRSHIP_BENCH_QUICK").is_some();
+    let recs = records(CHUNK, 0);
+    let view: Vec<Option<&[f64]>> = recs.iter().map(|r| Some(r.as_slice())).collect();
+    let mut g = c.benchmark_group("stats");
+    g.sample_size(10);
+    g.bench_function("fold_exact_64records", |b| {
+        b.iter_batched(
+            || {
+                let mut st = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Exact);
+                st.reserve(CHUNK);
+                st
+            },
+            |mut st| {
+                st.fold(0, &view).unwrap();
+                st
+            },
+            BatchSize::PerIteration,
+        )
+    });
+    // the sketch in its steady state: 1 024 realizations already in, then chunk after chunk
+    let mut st = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Sketch { k: 256, horizon: 1 << 24 });
+    let warm = if quick { 64 } else { 1024 };
+    for k in 0..warm / CHUNK {
+        st.fold((k * CHUNK) as u64, &view).unwrap();
+    }
+    let mut next = warm as u64;
+    g.bench_function("fold_sketch_64records", |b| {
+        b.iter(|| {
+            st.fold(next, &view).unwrap();
+            next += CHUNK as u64;
+        })
+    });
+    g.bench_function("quantile_table_sketch", |b| b.iter(|| st.quantile_table(&[0.025, 0.975])));
+    let mut ex = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Exact);
+    ex.fold(0, &view).unwrap();
+    let more = records(100 - CHUNK, CHUNK);
+    ex.fold(CHUNK as u64, &more.iter().map(|r| Some(r.as_slice())).collect::<Vec<_>>()).unwrap();
+    g.bench_function("quantile_table_exact_100records", |b| b.iter(|| ex.quantile_table(&[0.025, 0.975])));
+    g.finish();
+}
+
+criterion_group!(stats, benches);
+criterion_main!(stats);
