@@ -53,6 +53,15 @@ fn json_string_field(text: &str, key: &str) -> Option<String> {
     None
 }
 
+/// The number value of `"key": <number>` in a JSON text (summary.json is pretty-printed).
+fn json_number_field(text: &str, key: &str) -> Option<f64> {
+    let pat = format!("\"{key}\":");
+    let start = text.find(&pat)? + pat.len();
+    let rest = text[start..].trim_start();
+    let end = rest.find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).unwrap_or(rest.len());
+    rest[..end].parse().ok()
+}
+
 fn run(cmd: &mut Command) -> Result<(), String> {
     let status = cmd.status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed with {status}")) }
@@ -130,7 +139,149 @@ fn converge(a: &ConvergeArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn bench(quick: bool) -> Result<(), String> {
+fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
+    let mut rows = Vec::new();
+    if !processes_only {
+        rows = criterion_benches(quick)?;
+    }
+    let processes = process_timings(quick, scale)?;
+    let mut json = String::from("{\n  \"benchmarks\": [\n");
+    println!("{:<48} {:>14} {:>16} {:>22}", "benchmark", "median", "steps/s", "realization-steps/s/core");
+    for (name, median_ns) in rows.iter() {
+        let steps = steps_of(name);
+        let rate = steps.map(|s| s as f64 / (median_ns * 1e-9));
+        let per_core = rate.map(|r| if name.contains("threads2") { r / 2.0 } else { r });
+        println!(
+            "{name:<48} {:>14} {:>16} {:>22}",
+            human(*median_ns),
+            rate.map_or("-".into(), |r| format!("{r:.3e}")),
+            per_core.map_or("-".into(), |r| format!("{r:.3e}"))
+        );
+        json.push_str(&format!(
+            "    {{\"name\": \"{name}\", \"median_ns\": {median_ns}, \"steps\": {}, \"steps_per_s\": {}, \"steps_per_s_per_core\": {}}},\n",
+            steps.map_or("null".into(), |s| s.to_string()),
+            rate.map_or("null".into(), |r| format!("{r}")),
+            per_core.map_or("null".into(), |r| format!("{r}")),
+        ));
+    }
+    println!(
+        "\n{:<48} {:>10} {:>6} {:>14} {:>18} {:>12}",
+        "whole process (release binary)", "median", "runs", "in-process", "per realization", "peak RSS"
+    );
+    for p in &processes {
+        println!(
+            "{:<48} {:>10} {:>6} {:>14} {:>18} {:>12}",
+            p.name,
+            human(p.median_s * 1e9),
+            p.runs,
+            p.in_process_s.map_or("-".into(), |t| human(t * 1e9)),
+            p.per_realization_s.map_or("-".into(), |t| human(t * 1e9)),
+            p.peak_rss_kb.map_or("-".into(), |k| format!("{:.0} MB", k as f64 / 1024.0)),
+        );
+        json.push_str(&format!(
+            "    {{\"name\": \"{}\", \"median_ns\": {}, \"runs\": {}, \"in_process_s\": {}, \"per_realization_s\": {}, \"peak_rss_kb\": {}}},\n",
+            p.name,
+            p.median_s * 1e9,
+            p.runs,
+            p.in_process_s.map_or("null".into(), |t| t.to_string()),
+            p.per_realization_s.map_or("null".into(), |t| t.to_string()),
+            p.peak_rss_kb.map_or("null".into(), |k| k.to_string()),
+        ));
+    }
+    if json.ends_with(",\n") {
+        json.truncate(json.len() - 2);
+        json.push('\n');
+    }
+    json.push_str("  ]\n}\n");
+    let path = target_dir().join("bench.json");
+    std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// One whole-process benchmark: the median wall time of `runs` runs of the release binary, the
+/// study's own time (`wall_time_s` of summary.json) and per realization, the peak RSS.
+struct ProcessTiming {
+    name: String,
+    runs: usize,
+    median_s: f64,
+    in_process_s: Option<f64>,
+    per_realization_s: Option<f64>,
+    peak_rss_kb: Option<u64>,
+}
+
+/// Times the shipped binary as a user runs it, all default outputs written: `airship simulate
+/// paper_nominal`, `airship uq` (the paper's 100 realizations, 2 threads), and with `scale` the
+/// studies of 1 000 and 10 000 realizations. Peak RSS from GNU time (`/usr/bin/time`) if present.
+fn process_timings(quick: bool, scale: bool) -> Result<Vec<ProcessTiming>, String> {
+    let bin = build_cli()?;
+    let out = target_dir().join("bench-processes");
+    let gnu_time = Path::new("/usr/bin/time").exists();
+    let mut cases: Vec<(String, Vec<String>, usize, Option<usize>)> = vec![
+        ("process/simulate_paper_nominal".into(), vec!["simulate".into(), "paper_nominal".into()], if quick { 3 } else { 21 }, None),
+        ("process/uq_paper_n100_threads2".into(), vec!["uq".into(), "--threads".into(), "2".into()], if quick { 2 } else { 11 }, Some(100)),
+    ];
+    if scale {
+        for (n, threads, runs) in [(1000usize, 2usize, 3usize), (10_000, 2, 1), (10_000, 1, 1)] {
+            cases.push((
+                format!("process/uq_paper_n{n}_threads{threads}"),
+                ["uq", "--samples", &n.to_string(), "--threads", &threads.to_string()].iter().map(|s| s.to_string()).collect(),
+                runs,
+                Some(n),
+            ));
+        }
+    }
+    let mut timings = Vec::new();
+    for (name, args, runs, n) in cases {
+        let dir = out.join(name.replace('/', "_"));
+        let (mut walls, mut inside, mut rss) = (Vec::new(), Vec::new(), None::<u64>);
+        for _ in 0..runs {
+            let _ = std::fs::remove_dir_all(&dir);
+            let mut cmd = if gnu_time {
+                let mut c = Command::new("/usr/bin/time");
+                c.args(["-f", "%M"]).arg(&bin);
+                c
+            } else {
+                Command::new(&bin)
+            };
+            cmd.args(&args).args(["--quiet", "--out"]).arg(&dir);
+            let t0 = std::time::Instant::now();
+            let o = cmd.output().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+            walls.push(t0.elapsed().as_secs_f64());
+            if !o.status.success() {
+                return Err(format!("{cmd:?} failed: {}", String::from_utf8_lossy(&o.stderr)));
+            }
+            if gnu_time {
+                let kb = String::from_utf8_lossy(&o.stderr).lines().last().and_then(|l| l.trim().parse::<u64>().ok());
+                rss = rss.max(kb);
+            }
+            if let Some(t) = std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|text| json_number_field(&text, "wall_time_s"))
+            {
+                inside.push(t);
+            }
+        }
+        let in_process_s = (!inside.is_empty()).then(|| median(&mut inside));
+        timings.push(ProcessTiming {
+            name,
+            runs,
+            median_s: median(&mut walls),
+            in_process_s,
+            per_realization_s: n.zip(in_process_s).map(|(n, t)| t / n as f64),
+            peak_rss_kb: rss,
+        });
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    Ok(timings)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+/// The criterion benchmarks' medians, by name.
+fn criterion_benches(quick: bool) -> Result<Vec<(String, f64)>, String> {
     let mut cmd = Command::new(cargo());
     cmd.current_dir(root()).args([
         "bench",
@@ -156,31 +307,7 @@ fn bench(quick: bool) -> Result<(), String> {
     let mut rows = Vec::new();
     collect_estimates(&crit, &crit, &mut rows);
     rows.sort_by(|a, b| a.0.cmp(&b.0));
-    let mut json = String::from("{\n  \"benchmarks\": [\n");
-    println!("{:<48} {:>14} {:>16} {:>22}", "benchmark", "median", "steps/s", "realization-steps/s/core");
-    for (i, (name, median_ns)) in rows.iter().enumerate() {
-        let steps = steps_of(name);
-        let rate = steps.map(|s| s as f64 / (median_ns * 1e-9));
-        let per_core = rate.map(|r| if name.contains("threads2") { r / 2.0 } else { r });
-        println!(
-            "{name:<48} {:>14} {:>16} {:>22}",
-            human(*median_ns),
-            rate.map_or("-".into(), |r| format!("{r:.3e}")),
-            per_core.map_or("-".into(), |r| format!("{r:.3e}"))
-        );
-        json.push_str(&format!(
-            "    {{\"name\": \"{name}\", \"median_ns\": {median_ns}, \"steps\": {}, \"steps_per_s\": {}, \"steps_per_s_per_core\": {}}}{}\n",
-            steps.map_or("null".into(), |s| s.to_string()),
-            rate.map_or("null".into(), |r| format!("{r}")),
-            per_core.map_or("null".into(), |r| format!("{r}")),
-            if i + 1 < rows.len() { "," } else { "" }
-        ));
-    }
-    json.push_str("  ]\n}\n");
-    let path = target_dir().join("bench.json");
-    std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))?;
-    println!("wrote {}", path.display());
-    Ok(())
+    Ok(rows)
 }
 
 /// RK4 steps done by one iteration of a benchmark, from its name (`..._steps<N>...`).
@@ -324,11 +451,18 @@ enum Task {
     #[command(after_help = "Example:\n  cargo xtask converge --max 400")]
     Converge(ConvergeArgs),
     /// Run the criterion benchmarks and write TARGET_DIR/bench.json with the medians.
-    #[command(after_help = "Example:\n  cargo xtask bench --quick")]
+    #[command(after_help = "Examples:\n  cargo xtask bench\n  cargo xtask bench --quick\n  cargo xtask bench --processes-only --scale")]
     Bench {
         /// A short run that catches breakage (does not judge speed).
         #[arg(long)]
         quick: bool,
+        /// Also time the studies at scale as whole processes: 1 000 realizations on 2 threads
+        /// and 10 000 on 1 and 2 threads, with peak memory (about 3 minutes on 2 cores).
+        #[arg(long)]
+        scale: bool,
+        /// Only the whole-process timings (no criterion benchmarks).
+        #[arg(long)]
+        processes_only: bool,
     },
     /// Run the coverage-guided fuzz targets (cargo fuzz / libFuzzer, on the stable toolchain
     /// through RUSTC_BOOTSTRAP=1, no sanitizer) for --minutes each; seeds from the shipped
@@ -525,7 +659,7 @@ fn main() -> ExitCode {
     let (name, result) = match &cli.task {
         Task::Uq(a) => ("uq", uq(a)),
         Task::Converge(a) => ("converge", converge(a)),
-        Task::Bench { quick } => ("bench", bench(*quick)),
+        Task::Bench { quick, scale, processes_only } => ("bench", bench(*quick, *scale, *processes_only)),
         Task::Compare(c) => ("compare", compare(c)),
         Task::Fuzz(a) => ("fuzz", fuzz(a)),
     };

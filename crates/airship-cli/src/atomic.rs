@@ -1,7 +1,7 @@
 //! Outputs that appear complete or not at all.
 //!
 //! A single file is written to a temporary sibling, flushed to disk (`fsync`) and renamed over
-//! its final name ([`write_file`]). A run's set of outputs ([`OutputSet`]) is first written in
+//! its final name ([`write_file_with`]). A run's set of outputs ([`OutputSet`]) is first written in
 //! full into a staging directory inside `--out`; only when every file is on disk are they
 //! renamed into place, followed by `outputs.sha256` (the `sha256sum -c` listing of the set).
 //! A run that fails while writing (a full disk, a signal) removes its staging directory and
@@ -50,13 +50,18 @@ fn sync_dir(dir: &Path) {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary sibling, fsync, rename.
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+/// Writes a file atomically: `fill` writes the contents into a temporary sibling, which is
+/// flushed to disk (fsync) and renamed over `path`.
+pub fn write_file_with(path: &Path, fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>) -> Result<(), WriteError> {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-    if let Err(e) = write_synced(&tmp, bytes) {
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
+        fill(&mut f)?;
+        f.sync_all()
+    });
+    if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
-        return Err(WriteError { path: path.to_path_buf(), source: e.source });
+        return Err(WriteError { path: path.to_path_buf(), source: e });
     }
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);

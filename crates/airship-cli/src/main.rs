@@ -99,8 +99,9 @@ enum Command {
         /// so a killed run (SIGKILL, a node crash) loses at most that much; `--resume` continues it.
         #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
         checkpoint_every: f64,
-        /// Per-time quantiles: exact (every value kept, sorted) or sketch (KLL, bounded memory,
-        /// rank error about 1.3% of n). Default: exact within uq.quantile_budget_mib, else sketch.
+        /// Per-time quantiles: exact (every value kept) or sketch (bounded memory, 99% rank error
+        /// 0.5% of n at 1 000 realizations, 0.9% at 10 000, 1.5% at 100 000; the same bits for any
+        /// threads and shards). Default: exact within uq.quantile_budget_mib, else sketch.
         #[arg(long, value_parser = ["exact", "sketch"])]
         quantiles: Option<String>,
         /// Replace the outputs of a different study (another scenario, seed, sampler or sample
@@ -362,7 +363,6 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     let mut summary = summarize(&samples, &reference, &report);
     summary.wall_time_s = wall;
     let mut set = atomic::OutputSet::new(out)?;
-    set.add("timeseries.csv", output::timeseries_csv(&samples).as_bytes())?;
     let tmax = match &scenario.driver {
         airship_scenario::DriverSpec::SantosCunha { gains } => Some(gains.torque_max_nm),
         airship_scenario::DriverSpec::Hua { config } => Some(config.torque_max_nm),
@@ -373,8 +373,11 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     doc["scenario_sha256"] = scenario.hash().into();
     doc["version"] = LONG_VERSION.into();
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
+    // the table and the figures written side by side (two cores: the process's time is the flight's plus the longer of the two)
+    let (csv, figs) = rayon::join(|| output::timeseries_csv(&samples), || figures::flight_figures(&samples, tmax));
+    set.add("timeseries.csv", csv.as_bytes())?;
     set.add("summary.json", text.as_bytes())?;
-    for f in figures::flight_figures(&samples, tmax)? {
+    for f in figs? {
         set.add(&f.file, f.svg.as_bytes())?;
     }
     set.commit()?;

@@ -5,10 +5,14 @@ use airship_scenario::shard::{self, Manifest, Shard};
 use airship_scenario::study::StudyResult;
 use std::path::Path;
 
-/// Writes a shard (or checkpoint) file atomically.
+/// Writes a shard (or checkpoint) file atomically, streamed (never held whole in memory).
 pub fn write(path: &Path, manifest: &Manifest, res: &StudyResult, wall_time_s: f64) -> Result<(), String> {
-    let bytes = shard::encode(manifest, res, wall_time_s)?;
-    crate::atomic::write_file(path, &bytes).map_err(|e| e.to_string())
+    crate::atomic::write_file_with(path, |f| {
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, f);
+        shard::encode_to(manifest, res, wall_time_s, &mut out)?;
+        std::io::Write::flush(&mut out)
+    })
+    .map_err(|e| e.to_string())
 }
 
 /// Reads and verifies a shard (or checkpoint) file.

@@ -14,6 +14,7 @@ use crate::study::{ControllerResult, RealizationSummary, StudyResult};
 use airship_uq::TimeSeriesStats;
 use airship_uq::codec::{Reader, Writer};
 use serde_json::{Value, json};
+use sha2::Digest as _;
 
 const MAGIC: &[u8] = b"AIRSHIP-SHARD-2\n";
 /// The magic of the format before checksums (refused with a message saying so).
@@ -148,24 +149,37 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
 
 /// The bytes of a shard file holding `res` (written by the caller, atomically).
 pub fn encode(manifest: &Manifest, res: &StudyResult, wall_time_s: f64) -> Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    encode_to(manifest, res, wall_time_s, &mut bytes).map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
+/// [`encode`] streamed into `out` a megabyte at a time (the SHA-256 trailer computed as the
+/// bytes go), so that a shard of several hundred megabytes is never held twice in memory.
+pub fn encode_to(manifest: &Manifest, res: &StudyResult, wall_time_s: f64, out: &mut dyn std::io::Write) -> std::io::Result<()> {
     let mut header = manifest.to_json();
     header["start"] = res.start.into();
     header["end"] = (res.start + res.completed).into();
     header["times"] = res.times.clone().into();
     header["wall_time_s"] = wall_time_s.into();
-    let h = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
-    let mut w = Writer::default();
-    w.bytes(MAGIC);
-    w.u64(h.len() as u64);
-    w.bytes(&h);
-    for c in &res.controllers {
-        w.u64(c.summaries.len() as u64);
-        c.summaries.iter().for_each(|s| encode_summary(&mut w, s));
-        c.stats.encode(&mut w);
+    let h = serde_json::to_vec(&header).map_err(std::io::Error::other)?;
+    let mut hasher = sha2::Sha256::new();
+    {
+        let mut w = Writer::streaming(|b: &[u8]| {
+            hasher.update(b);
+            out.write_all(b)
+        });
+        w.bytes(MAGIC);
+        w.u64(h.len() as u64);
+        w.bytes(&h);
+        for c in &res.controllers {
+            w.u64(c.summaries.len() as u64);
+            c.summaries.iter().for_each(|s| encode_summary(&mut w, s));
+            c.stats.encode(&mut w);
+        }
+        w.finish()?;
     }
-    let digest = sha256(&w.buf);
-    w.bytes(&digest);
-    Ok(w.buf)
+    out.write_all(&hasher.finalize())
 }
 
 /// A shard read back: its manifest, its results, its wall time.

@@ -171,7 +171,7 @@ pub struct UqSpec {
     pub sampler: SamplerKind,
     /// The uncertain inputs; inputs not listed keep `atmosphere`'s value.
     pub inputs: UqInputs,
-    /// Memory budget for exact per-time quantiles, MiB; beyond it a KLL sketch is used.
+    /// Memory budget for exact per-time quantiles, MiB; beyond it the quantile sketch is used.
     #[serde(default = "default_quantile_budget")]
     pub quantile_budget_mib: usize,
     /// Realizations evaluated per parallel batch (memory: one batch of trajectories).

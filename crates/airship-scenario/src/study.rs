@@ -223,7 +223,7 @@ pub fn parse_samples_csv(file: &str, bytes: &[u8]) -> Result<Vec<SampleRow>, Str
 pub enum QuantileChoice {
     /// Keep every value: exact order statistics, whatever the memory.
     Exact,
-    /// A KLL sketch per cell (bounded memory, rank error about 1.3% of n).
+    /// The index-aligned sketch per cell (bounded memory; rank error in `airship_uq::sketch`).
     Sketch,
 }
 

@@ -3,17 +3,58 @@
 
 use crate::UqError;
 
-/// Appends little-endian words.
+/// Appends little-endian words: to `buf`, or, for a streaming writer
+/// ([`Writer::streaming`]), to a sink that gets the bytes a megabyte at a time, so that a
+/// large encoding never sits whole in memory.
 #[derive(Default)]
-pub struct Writer {
-    /// The bytes written so far.
+pub struct Writer<'a> {
+    /// The bytes written so far (for a streaming writer: not yet handed to the sink).
     pub buf: Vec<u8>,
+    sink: Option<Sink<'a>>,
+    error: Option<std::io::Error>,
 }
 
-impl Writer {
+/// Where a streaming [`Writer`] hands its bytes.
+type Sink<'a> = Box<dyn FnMut(&[u8]) -> std::io::Result<()> + 'a>;
+
+/// Bytes a streaming [`Writer`] gathers before handing them to its sink.
+const STREAM_CHUNK: usize = 1 << 20;
+
+impl<'a> Writer<'a> {
+    /// A writer handing its bytes to `sink` as it goes; [`Writer::finish`] hands the rest and
+    /// says whether every call succeeded (after a failure, the sink is not called again).
+    pub fn streaming(sink: impl FnMut(&[u8]) -> std::io::Result<()> + 'a) -> Self {
+        Writer { buf: Vec::with_capacity(STREAM_CHUNK + 64), sink: Some(Box::new(sink)), error: None }
+    }
+
+    #[inline]
+    fn spill(&mut self) {
+        if self.buf.len() >= STREAM_CHUNK {
+            self.hand_over();
+        }
+    }
+
+    fn hand_over(&mut self) {
+        if let Some(sink) = self.sink.as_mut() {
+            if self.error.is_none()
+                && let Err(e) = sink(&self.buf)
+            {
+                self.error = Some(e);
+            }
+            self.buf.clear();
+        }
+    }
+
+    /// Hands the remaining bytes to the sink; the first error of the sink, if any.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.hand_over();
+        self.error.take().map_or(Ok(()), Err)
+    }
+
     /// A `u64`.
     pub fn u64(&mut self, x: u64) {
         self.buf.extend_from_slice(&x.to_le_bytes());
+        self.spill();
     }
     /// An `f64`, bit for bit.
     pub fn f64(&mut self, x: f64) {
@@ -22,10 +63,12 @@ impl Writer {
     /// An `f32`, bit for bit.
     pub fn f32(&mut self, x: f32) {
         self.buf.extend_from_slice(&x.to_bits().to_le_bytes());
+        self.spill();
     }
     /// Raw bytes.
     pub fn bytes(&mut self, b: &[u8]) {
         self.buf.extend_from_slice(b);
+        self.spill();
     }
 }
 
@@ -86,5 +129,46 @@ impl<'a> Reader<'a> {
     /// True when everything was read.
     pub fn at_end(&self) -> bool {
         self.pos == self.buf.len()
+    }
+}
+
+#[cfg(test)]
+mod streaming_tests {
+    use super::*;
+
+    /// A streaming writer hands its sink exactly the bytes a buffered one keeps, over several
+    /// chunks; a failing sink is reported by `finish` and not called again.
+    #[test]
+    fn streaming_equals_buffered_and_reports_the_sink_error() {
+        let fill = |w: &mut Writer| {
+            for i in 0..300_000u64 {
+                w.u64(i * 7);
+                w.f32(i as f32);
+            }
+            w.bytes(b"end");
+        };
+        let mut buffered = Writer::default();
+        fill(&mut buffered);
+        let mut got = Vec::new();
+        let mut calls = 0;
+        {
+            let mut w = Writer::streaming(|b: &[u8]| {
+                calls += 1;
+                got.extend_from_slice(b);
+                Ok(())
+            });
+            fill(&mut w);
+            w.finish().unwrap();
+        }
+        assert!(calls >= 3, "{calls}");
+        assert!(got == buffered.buf);
+        let mut failing_calls = 0;
+        let mut w = Writer::streaming(|_: &[u8]| {
+            failing_calls += 1;
+            Err(std::io::Error::other("disk full"))
+        });
+        fill(&mut w);
+        assert_eq!(w.finish().unwrap_err().to_string(), "disk full");
+        assert_eq!(failing_calls, 1);
     }
 }

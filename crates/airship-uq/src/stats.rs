@@ -186,6 +186,100 @@ impl ExactSum {
     }
 }
 
+/// Folds `rows` (each holding the values of the same cells for one realization, in index
+/// order) into those cells' `moments`: the bits of [`Moments::push`] value by value. Compiled
+/// for AVX2 as well, chosen at run time (the same operations, so the same bits).
+fn fold_moments(moments: &mut [Moments], rows: &[&[f64]]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        #[allow(unsafe_code)]
+        return unsafe { fold_moments_avx2(moments, rows) };
+    }
+    fold_moments_split(moments, rows)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fold_moments_avx2(moments: &mut [Moments], rows: &[&[f64]]) {
+    fold_moments_split(moments, rows)
+}
+
+/// Magnitudes below which a value, and its square, are summed by [`fold_moments_split`]'s
+/// floating-point path.
+const SPLIT_MAX: f64 = 16_777_216.0; // 2^24
+/// Magnitudes from which a value has no bit below the quantum 2^-96 (its last bit weighs at
+/// least 2^-95), so summing it involves no rounding.
+const SPLIT_MIN: f64 = 1.0 / 8_796_093_022_208.0; // 2^-43
+
+/// The fold of [`fold_moments`], cell-wise in the inner loop (so it vectorises). Each value `x`
+/// with `2^-43 <= |x| < 2^24` (or 0), whose square is also in that range, is split exactly
+/// into three parts on the grids 2^-16, 2^-63 and 2^-96 by adding and subtracting `1.5 2^36`
+/// and `1.5 2^-11` (Rump's extraction: round-to-nearest keeps each part exact), and each part
+/// is summed in an `f64`, exactly for 64 values (the sums stay below 2^53 grid units). Every 64
+/// values the three sums, exact multiples of 2^-96, enter the 256-bit sum without rounding: the
+/// sum of the values themselves, which is what [`ExactSum::add`] adds when nothing is rounded.
+/// A cell with a value outside the range in a block takes [`Moments::push_admissible_many`]
+/// for that block instead.
+#[inline(always)]
+fn fold_moments_split(moments: &mut [Moments], rows: &[&[f64]]) {
+    const S1: f64 = 103_079_215_104.0; // 1.5 2^36: rounds to multiples of 2^-16
+    const S2: f64 = 0.000_732_421_875; // 1.5 2^-11: rounds to multiples of 2^-63
+    let w = moments.len();
+    let zeros = || vec![0f64; w];
+    let (mut sx, mut sq) = ([zeros(), zeros(), zeros()], [zeros(), zeros(), zeros()]);
+    let mut lo: Vec<f64> = moments.iter().map(|m| m.min).collect();
+    let mut hi: Vec<f64> = moments.iter().map(|m| m.max).collect();
+    let mut off = vec![0u64; w];
+    let split = |x: f64| {
+        let a = (x + S1) - S1;
+        let r = x - a;
+        let b = (r + S2) - S2;
+        (a, b, r - b)
+    };
+    let outside = |x: f64| {
+        let ax = x.abs();
+        (ax >= SPLIT_MAX) | ((ax < SPLIT_MIN) & (ax != 0.0))
+    };
+    for block in rows.chunks(64) {
+        for part in sx.iter_mut().chain(sq.iter_mut()) {
+            part.fill(0.0);
+        }
+        off.fill(0);
+        for row in block {
+            let row = &row[..w];
+            for c in 0..w {
+                let x = row[c];
+                lo[c] = lo[c].min(x);
+                hi[c] = hi[c].max(x);
+                let x2 = x * x;
+                off[c] |= (outside(x) | outside(x2)) as u64;
+                let (a, b, d) = split(x);
+                sx[0][c] += a;
+                sx[1][c] += b;
+                sx[2][c] += d;
+                let (a, b, d) = split(x2);
+                sq[0][c] += a;
+                sq[1][c] += b;
+                sq[2][c] += d;
+            }
+        }
+        for (c, m) in moments.iter_mut().enumerate() {
+            if off[c] == 0 {
+                m.count += block.len() as u64;
+                (m.min, m.max) = (lo[c], hi[c]);
+                for k in 0..3 {
+                    m.sum.add(sx[k][c]);
+                    m.sum_sq.add(sq[k][c]);
+                }
+            } else {
+                m.push_admissible_many(block.iter().map(|r| r[c]));
+                (lo[c], hi[c]) = (m.min, m.max);
+            }
+        }
+    }
+}
+
 /// `round(x 2^96)` (ties away from zero: the rounding of [`ExactSum::add`]) if `|x| < 2^24`,
 /// where it is below 2^120 in magnitude; `None` for larger values.
 #[inline]
@@ -592,9 +686,8 @@ impl TimeSeriesStats {
         self.groups.par_iter_mut().enumerate().for_each(|(gi, g)| {
             let c0 = gi * GROUP_CELLS;
             let w = g.width();
-            for (m, c) in g.moments.iter_mut().zip(c0..) {
-                m.push_admissible_many(good.iter().map(|(_, r)| r[c]));
-            }
+            let rows: Vec<&[f64]> = good.iter().map(|(_, r)| &r[c0..c0 + w]).collect();
+            fold_moments(&mut g.moments, &rows);
             match (&mut g.sketch, schedule) {
                 (Some(sk), Some(s)) => {
                     // index by index, so every span completes (and compacts) as soon as it can
@@ -896,6 +989,56 @@ mod tests {
             let mut many = Moments::default();
             many.push_admissible_many(run.iter().copied());
             assert_eq!(one, many, "base {base}");
+        }
+    }
+
+    /// The cell-wise fold (floating-point splits where they are exact, the integer path where
+    /// they are not) gives the bits of [`Moments::push`] value by value, on cells whose values
+    /// stay in the split's range, cross its edges (2^-43, 2^24, squares below 2^-43 or from 2^24),
+    /// are zero of either sign or huge; the AVX2 build and the portable one agree.
+    #[test]
+    fn cellwise_fold_equals_push_one_by_one() {
+        let cell = |c: usize, r: usize| -> f64 {
+            let u = ((r * 7919 + c * 104_729) % 10_007) as f64 / 10_007.0 - 0.5;
+            match c % 12 {
+                0 => 5.0 + u,
+                1 => 3e-3 * u,
+                2 => 1e-17 * u,
+                3 => 2f64.powi(-43) * (1.0 + u.abs()),
+                4 => 2f64.powi(-22) * (1.0 + u),
+                5 => 4096.0 * (1.0 + u),
+                6 => 1.6e7 * (1.0 + 0.1 * u),
+                7 => 3e14 * u,
+                8 => [0.0, -0.0][r % 2],
+                9 => {
+                    if r % 50 == 7 {
+                        1e-30
+                    } else {
+                        60.0 + u
+                    }
+                }
+                10 => -123.456 * (1.0 + u),
+                _ => u * 2f64.powi((r % 40) as i32 - 20),
+            }
+        };
+        let (cells, n) = (36, 150);
+        let rows: Vec<Vec<f64>> = (0..n).map(|r| (0..cells).map(|c| cell(c, r)).collect()).collect();
+        let view: Vec<&[f64]> = rows.iter().map(|r| r.as_slice()).collect();
+        let mut one = vec![Moments::default(); cells];
+        for r in &rows {
+            for (m, &x) in one.iter_mut().zip(r) {
+                assert!(m.push(x));
+            }
+        }
+        let mut fast = vec![Moments::default(); cells];
+        fold_moments(&mut fast, &view[..70]);
+        fold_moments(&mut fast, &view[70..]);
+        let mut portable = vec![Moments::default(); cells];
+        fold_moments_split(&mut portable, &view);
+        for c in 0..cells {
+            assert_eq!(one[c], fast[c], "cell {c}");
+            assert_eq!(one[c], portable[c], "cell {c}");
+            assert_eq!((one[c].min.to_bits(), one[c].max.to_bits()), (fast[c].min.to_bits(), fast[c].max.to_bits()), "cell {c}");
         }
     }
 
