@@ -121,9 +121,21 @@ impl OutputSet {
         write_synced(&staged_listing, listing.as_bytes())?;
         // every staged file on disk before the first rename (a full disk or an I/O error shows
         // here, while the previous outputs are still whole)
-        for (rel, _) in &self.files {
-            sync_file(&self.staging.join(rel)).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
-        }
+        // side by side: the file system can then commit them in one journal transaction
+        std::thread::scope(|scope| {
+            let pending: Vec<_> = self
+                .files
+                .iter()
+                .map(|(rel, _)| {
+                    let (staged, out) = (self.staging.join(rel), self.out.join(rel));
+                    scope.spawn(move || sync_file(&staged).map_err(|e| WriteError { path: out, source: e.source }))
+                })
+                .collect();
+            pending.into_iter().try_for_each(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(WriteError { path: self.out.clone(), source: std::io::Error::other("fsync thread panicked") }))
+            })
+        })?;
         // the old listing goes first: a crash during the renames leaves no listing that vouches
         // for a mixture
         let _ = std::fs::remove_file(self.out.join(LISTING));

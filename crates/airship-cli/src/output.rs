@@ -7,12 +7,13 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Shortest round-trip text of `x`, as Rust's `{:?}` writes it (`1.0`, `0.25`, `1e-7`), appended
-/// to `s`. Written by ryu (four times as fast) for zero and magnitudes in [1e-4, 1e10), where its
-/// text was found equal to `{:?}`'s on 3e7 random values; outside, by `{:?}` itself (below 1e-4
-/// ryu writes no exponent; from about 1e10 the two sometimes pick different last digits of
-/// equally short round-trip forms).
+/// to `s`. Written by ryu (four times as fast) wherever its text was found equal to `{:?}`'s (on
+/// 5e7 random values: zero, magnitudes below 1e-5, subnormals included, and from 1e-4 to 1e10);
+/// elsewhere by `{:?}` itself: from 1e-5 to 1e-4 ryu writes no exponent, from about 1e10 the two
+/// sometimes pick different last digits of equally short round-trip forms, and non-finite values.
 pub fn push_num(s: &mut String, x: f64) {
-    if x == 0.0 || (1e-4..1e10).contains(&x.abs()) {
+    let a = x.abs();
+    if a < 1e-5 || (1e-4..1e10).contains(&a) {
         s.push_str(ryu::Buffer::new().format_finite(x));
     } else {
         let _ = write!(s, "{x:?}");
@@ -30,11 +31,22 @@ pub fn num(x: f64) -> String {
 /// angles in radians throughout the file).
 pub const TIMESERIES_HEADER: &str = "t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,roll_rad,pitch_rad,yaw_rad,roll_err_rad,pitch_err_rad,yaw_err_rad,thrust_cmd_n,torque_cmd_x_nm,torque_cmd_y_nm,torque_cmd_z_nm,lift_n,rotor_1_rad_s,rotor_2_rad_s,rotor_3_rad_s,rotor_4_rad_s,rotor_5_rad_s,rotor_6_rad_s";
 
-/// `timeseries.csv` text of a run.
+/// `timeseries.csv` text of a run, written in blocks of rows in parallel (on the caller's rayon
+/// pool) and joined in order.
 pub fn timeseries_csv(samples: &[Sample]) -> String {
-    let mut s = String::with_capacity(samples.len() * 400);
+    use rayon::prelude::*;
+    const ROWS: usize = 512;
+    let blocks: Vec<String> = samples.par_chunks(ROWS).map(timeseries_rows).collect();
+    let mut s = String::with_capacity(TIMESERIES_HEADER.len() + 1 + blocks.iter().map(String::len).sum::<usize>());
     s.push_str(TIMESERIES_HEADER);
     s.push('\n');
+    blocks.iter().for_each(|b| s.push_str(b));
+    s
+}
+
+/// The rows of `timeseries.csv` for `samples`.
+fn timeseries_rows(samples: &[Sample]) -> String {
+    let mut s = String::with_capacity(samples.len() * 400);
     for x in samples {
         let r = x.reference_g;
         let c = x.control;
@@ -206,8 +218,8 @@ mod tests {
             x ^= x >> 7;
             x ^= x << 17;
             let v = f64::from_bits(x);
-            // every other value has a magnitude of 1e-6 to 1e12, where the fast path and its edges are
-            let v = if i % 2 == 0 { ((x >> 11) as f64 / (1u64 << 53) as f64) * 10f64.powi((i % 18) - 6) } else { v };
+            // every other value has a magnitude of 1e-30 to 1e12, where the fast path and its edges are
+            let v = if i % 2 == 0 { ((x >> 11) as f64 / (1u64 << 53) as f64) * 10f64.powi((i % 42) - 30) } else { v };
             assert_eq!(num(v), format!("{v:?}"), "bits {:#x}", v.to_bits());
         }
     }

@@ -209,11 +209,16 @@ fn write_controller(
     c: &ControllerResult,
     bands: &Bands,
 ) -> Result<Vec<Figure>, Failure> {
-    set.add(&format!("{prefix}stats.csv"), output::stats_csv(&res.times, c, bands).as_bytes())?;
     let (dp, da) = convergence(c);
-    set.add(&format!("{prefix}convergence.csv"), output::convergence_csv(&dp, &da).as_bytes())?;
-    set.add(&format!("{prefix}samples.csv"), output::samples_csv(c).as_bytes())?;
-    let figs = figures::study_figures(&res.times, c, bands, &dp, &da)?;
+    // the table (itself written in parallel blocks) beside the figures and the small files
+    let (stats, (figs, conv, samples)) = rayon::join(
+        || output::stats_csv(&res.times, c, bands),
+        || (figures::study_figures(&res.times, c, bands, &dp, &da), output::convergence_csv(&dp, &da), output::samples_csv(c)),
+    );
+    set.add(&format!("{prefix}stats.csv"), stats.as_bytes())?;
+    set.add(&format!("{prefix}convergence.csv"), conv.as_bytes())?;
+    set.add(&format!("{prefix}samples.csv"), samples.as_bytes())?;
+    let figs = figs?;
     for f in &figs {
         set.add(&format!("{prefix}{}", f.file), f.svg.as_bytes())?;
     }
@@ -553,9 +558,9 @@ pub fn write_outputs(
     let mut set = OutputSet::new(out)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(meta.workers.max(1)).build().map_err(|e| Failure::Run(e.to_string()))?;
     let bands: Vec<Bands> = pool.install(|| res.controllers.iter().map(Bands::of).collect());
-    let mut figs = write_controller(&mut set, "", res, &res.controllers[0], &bands[0])?;
+    let mut figs = pool.install(|| write_controller(&mut set, "", res, &res.controllers[0], &bands[0]))?;
     for (c, b) in res.controllers[1..].iter().zip(&bands[1..]) {
-        write_controller(&mut set, &format!("{}/", c.name), res, c, b)?;
+        pool.install(|| write_controller(&mut set, &format!("{}/", c.name), res, c, b))?;
     }
     if res.controllers.len() > 1 {
         let overlays = figures::compare_figures(&res.times, &res.controllers, &bands)?;

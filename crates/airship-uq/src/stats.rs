@@ -474,6 +474,9 @@ pub fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
     sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
+/// Order statistics this close to either end are found by keeping the extremes, not by selection.
+const ORDER_SMALL: usize = 24;
+
 /// [`quantile_sorted`] of unsorted data, by selection (`O(n)` per level, `values` reordered).
 pub fn quantile_select(values: &mut [f64], p: f64) -> f64 {
     if values.is_empty() {
@@ -489,7 +492,7 @@ pub fn quantile_select(values: &mut [f64], p: f64) -> f64 {
 /// `f64::total_cmp`. Near either end (the 2.5% and 97.5% quantiles of a few hundred values) a
 /// small sorted buffer of the extremes does it in one pass; elsewhere, selection.
 fn order_statistics(values: &mut [f64], r: usize) -> (f64, f64) {
-    const SMALL: usize = 24;
+    const SMALL: usize = ORDER_SMALL;
     let n = values.len();
     let r1 = (r + 1).min(n - 1);
     let extremes = |m: usize, flip: bool, values: &[f64]| -> Vec<f64> {
@@ -520,6 +523,40 @@ fn order_statistics(values: &mut [f64], r: usize) -> (f64, f64) {
     }
 }
 
+/// How many least and greatest values of `n` the quantile levels `ps` need, if each level's two
+/// order statistics lie among the [`ORDER_SMALL`] least or greatest; `None` if one does not.
+fn ends_only(n: usize, ps: &[f64]) -> Option<(usize, usize)> {
+    let (mut k_lo, mut k_hi) = (0, 0);
+    for &p in ps {
+        let r = ((n - 1) as f64 * p.clamp(0.0, 1.0)).floor() as usize;
+        let r1 = (r + 1).min(n - 1);
+        if r1 < ORDER_SMALL {
+            k_lo = k_lo.max(r1 + 1);
+        } else if n - r <= ORDER_SMALL {
+            k_hi = k_hi.max(n - r);
+        } else {
+            return None;
+        }
+    }
+    Some((k_lo, k_hi))
+}
+
+/// Keeps in `buf` the `k` least values seen (greatest if `greatest`), ordered from the extreme
+/// inwards, under `f64::total_cmp`.
+#[inline]
+fn keep_extreme(buf: &mut Vec<f64>, k: usize, x: f64, greatest: bool) {
+    if k == 0 {
+        return;
+    }
+    let before = |a: &f64, b: &f64| if greatest { b.total_cmp(a) } else { a.total_cmp(b) };
+    if buf.len() == k && before(&x, &buf[k - 1]).is_ge() {
+        return;
+    }
+    let at = buf.partition_point(|y| before(y, &x).is_le());
+    buf.insert(at, x);
+    buf.truncate(k);
+}
+
 /// Cells per group: the statistics are folded group by group, in parallel.
 pub const GROUP_CELLS: usize = 2048;
 
@@ -545,6 +582,31 @@ impl Group {
     fn quantile_table(&self, ps: &[f64]) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.width() * ps.len());
         match &self.sketch {
+            None if !self.exact.is_empty() && ends_only(self.exact.len() / self.width(), ps).is_some() => {
+                // every level near an end (the 2.5% and 97.5% quantiles of up to a few hundred
+                // values): one pass over the records keeps each cell's few least and greatest values
+                let n = self.exact.len() / self.width();
+                let (k_lo, k_hi) = ends_only(n, ps).expect("checked");
+                let w = self.width();
+                let mut ext: Vec<(Vec<f64>, Vec<f64>)> =
+                    (0..w).map(|_| (Vec::with_capacity(k_lo + 1), Vec::with_capacity(k_hi + 1))).collect();
+                for row in self.exact.chunks_exact(w) {
+                    for (e, &x) in ext.iter_mut().zip(row) {
+                        keep_extreme(&mut e.0, k_lo, x, false);
+                        keep_extreme(&mut e.1, k_hi, x, true);
+                    }
+                }
+                for (lo, hi) in &ext {
+                    // rank r from the bottom: lo[r] if r < k_lo, else hi[n - 1 - r] (hi is greatest first)
+                    let at = |r: usize| if r < lo.len() { lo[r] } else { hi[n - 1 - r] };
+                    out.extend(ps.iter().map(|&p| {
+                        let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
+                        let r = h.floor() as usize;
+                        let (a, b) = (at(r), at((r + 1).min(n - 1)));
+                        a + (h - r as f64) * (b - a)
+                    }));
+                }
+            }
             None => {
                 // gathered a few cells at a time, so each record's row is read once per block
                 const BLOCK: usize = 16;
@@ -1148,6 +1210,30 @@ mod tests {
             assert!(early.fold(6, &view(6..7)).is_err());
             if let QuantileMode::Sketch { .. } = mode {
                 assert!(matches!(whole.fold(n as u64, &view(0..1)), Err(UqError::BeyondHorizon { .. })));
+            }
+        }
+    }
+
+    /// The exact quantile table by extremes (levels near the ends) and by selection equals
+    /// numpy's linear quantiles of each cell's sorted values, bit for bit, with ties and zeros.
+    #[test]
+    fn exact_table_equals_sorted_values() {
+        for n in [1usize, 2, 5, 40, 100, 799] {
+            let mut st = TimeSeriesStats::new(3, 5, QuantileMode::Exact);
+            for r in 0..n {
+                let rec: Vec<f64> =
+                    (0..15).map(|c| if (r + c) % 9 == 0 { [0.0, -0.0][r % 2] } else { ((r * 31 + c * 17) % 23) as f64 - 11.0 }).collect();
+                assert!(st.push(&rec));
+            }
+            for ps in [&[0.025, 0.975][..], &[0.0, 0.01, 0.99, 1.0], &[0.025, 0.5, 0.975]] {
+                let table = st.quantile_table(ps);
+                for c in 0..15 {
+                    let mut v = st.values(c / 5, c % 5).unwrap();
+                    v.sort_by(f64::total_cmp);
+                    for (j, &p) in ps.iter().enumerate() {
+                        assert_eq!(table[c * ps.len() + j].to_bits(), quantile_sorted(&v, p).to_bits(), "n {n} cell {c} p {p}");
+                    }
+                }
             }
         }
     }
