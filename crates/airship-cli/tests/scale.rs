@@ -57,7 +57,7 @@ fn merged_shards_equal_the_single_run() {
 /// Issue 15: the quantile sketch (past the exact store's memory budget) is as reproducible as
 /// the exact store. A study of 1 100 realizations, enough for the sketch to compact (levels of
 /// 128 and 256 items), gives the same `stats.csv` bytes on 1 and 2 threads, in lanes of 1, 4 and
-/// 8, and merged from 2, 3 and 8 shards; and its quantiles are close to the exact ones of the
+/// 8, merged from 2, 3 and 8 shards, and interrupted then resumed; and its quantiles are close to the exact ones of the
 /// same realizations (a sanity check through each cell's std: the rank-error bound itself is
 /// tested against exact ranks in `airship_uq::sketch`).
 #[test]
@@ -88,6 +88,14 @@ fn the_sketch_is_the_same_bits_for_threads_lanes_and_shards() {
         ok(bin().arg("merge").arg(&parts).arg("--out").arg(&merged).arg("--quiet").output().unwrap());
         assert!(read(&merged.join("stats.csv")) == reference, "{k} shards merged");
     }
+    // interrupted in the middle of a span (after 608 of 1 100; the sketch's spans here are 256
+    // realizations) and resumed from the checkpoint: the same bits
+    let part = dir.join("resumed");
+    let o =
+        bin().arg("uq").arg(&scen).args(["--quiet", "--quantiles", "sketch", "--stop-after", "600", "--out"]).arg(&part).output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--quantiles", "sketch", "--resume", "--out"]).arg(&part).output().unwrap());
+    assert!(read(&part.join("stats.csv")) == reference, "resumed");
     // against the exact quantiles of the same realizations, every cell
     let exact = run("exact", "exact", &[]);
     let table = |b: &[u8]| -> (Vec<String>, Vec<Vec<f64>>) {
