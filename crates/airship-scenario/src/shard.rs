@@ -1,7 +1,7 @@
 //! Shard files: a part of a study (a contiguous range of realizations) that can be
 //! merged with the others into exactly the outputs of a single run.
 //!
-//! Layout: the magic line `AIRSHIP-SHARD-2\n`, a little-endian u64 header length, the
+//! Layout: the magic line `AIRSHIP-SHARD-3\n`, a little-endian u64 header length, the
 //! header (JSON: the manifest, including the whole scenario, and the realization range
 //! `start..end` it holds), then per controller the per-realization summaries and the
 //! mergeable statistics (binary, bit-exact), then a 32-byte trailer: the SHA-256 of every
@@ -16,7 +16,9 @@ use airship_uq::codec::{Reader, Writer};
 use serde_json::{Value, json};
 use sha2::Digest as _;
 
-const MAGIC: &[u8] = b"AIRSHIP-SHARD-2\n";
+const MAGIC: &[u8] = b"AIRSHIP-SHARD-3\n";
+/// The magic of format 2 (statistics format `TSS1`, whose sketch was not shard-independent).
+const MAGIC_V2: &[u8] = b"AIRSHIP-SHARD-2\n";
 /// The magic of the format before checksums (refused with a message saying so).
 const MAGIC_V1: &[u8] = b"AIRSHIP-SHARD-1\n";
 /// Bytes of the SHA-256 trailer.
@@ -55,7 +57,7 @@ pub struct Manifest {
 impl Manifest {
     fn to_json(&self) -> Value {
         json!({
-            "format": "airship-shard/2", "version": self.version, "scenario": self.scenario, "scenario_sha256": self.scenario_sha256,
+            "format": "airship-shard/3", "version": self.version, "scenario": self.scenario, "scenario_sha256": self.scenario_sha256,
             "seed": self.seed, "sampler": self.sampler, "rng": self.rng, "samples_from_sha256": self.samples_from_sha256,
             "n_total": self.n_total, "quantile_mode": self.quantile_mode, "controllers": self.controllers,
         })
@@ -198,6 +200,9 @@ pub fn decode(bytes: &[u8]) -> Result<Shard, String> {
     if bytes.starts_with(MAGIC_V1) {
         return Err("format airship-shard/1 (written before shards carried checksums): rerun the shard".into());
     }
+    if bytes.starts_with(MAGIC_V2) {
+        return Err("format airship-shard/2 (written before the statistics recorded their realization range and the sketch became shard-independent): rerun the shard with this version".into());
+    }
     if !bytes.starts_with(MAGIC) {
         return Err(format!("bad magic, expected {:?}", String::from_utf8_lossy(MAGIC)));
     }
@@ -294,4 +299,20 @@ pub fn merge(mut shards: Vec<(String, Shard)>) -> Result<(StudyResult, Manifest,
         res.append(s.result).map_err(|e| format!("{name}: {e}"))?;
     }
     Ok((res, first, wall))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Files of the earlier formats are refused with the reason, not read as damaged data.
+    #[test]
+    fn earlier_formats_are_named() {
+        for (magic, says) in [(MAGIC_V1, "airship-shard/1"), (MAGIC_V2, "airship-shard/2")] {
+            let mut bytes = magic.to_vec();
+            bytes.extend_from_slice(&[0u8; 64]);
+            let e = decode(&bytes).err().expect("refused");
+            assert!(e.contains(says) && e.contains("rerun"), "{e}");
+        }
+    }
 }
