@@ -157,7 +157,8 @@ pub fn samples_csv(c: &ControllerResult) -> String {
         "realization,temperature_K,pressure_Pa,rho_air_kg_m3,rho_he_kg_m3,status,final_x_m,final_y_m,final_z_m,wind_speed_m_s,wind_direction_deg,int_position_sq_m2_s,int_attitude_sq_rad2_s,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction\n",
     );
     for r in &c.summaries {
-        let status = if r.status.contains(',') { format!("\"{}\"", r.status.replace('"', "'")) } else { r.status.clone() };
+        let status = r.status.to_string();
+        let status = if status.contains(',') { format!("\"{}\"", status.replace('"', "'")) } else { status };
         let nums = [
             r.final_position_m[0],
             r.final_position_m[1],

@@ -10,7 +10,8 @@
 //! trailer is refused: a damaged or edited shard never becomes a result.
 
 use crate::Scenario;
-use crate::study::{ControllerResult, RealizationSummary, StudyResult};
+use crate::study::{ControllerResult, RealizationStatus, RealizationSummary, StudyResult};
+use airship_sim::DivergenceReason;
 use airship_uq::TimeSeriesStats;
 use airship_uq::codec::{Reader, Writer};
 use serde_json::{Value, json};
@@ -99,8 +100,7 @@ fn encode_summary(w: &mut Writer, s: &RealizationSummary) {
     for x in [s.temperature_k, s.pressure_pa, s.rho_air, s.rho_he, s.wind_speed_m_s, s.wind_direction_deg] {
         w.f64(x);
     }
-    w.u64(s.status.len() as u64);
-    w.bytes(s.status.as_bytes());
+    encode_status(w, &s.status);
     for x in s.final_position_m {
         w.f64(x);
     }
@@ -111,6 +111,56 @@ fn encode_summary(w: &mut Writer, s: &RealizationSummary) {
     }
 }
 
+/// A realization's status: a tag (0 ok, 1 diverged, 2 rejected, 3 plant refused), then its fields.
+fn encode_status(w: &mut Writer, s: &RealizationStatus) {
+    match s {
+        RealizationStatus::Ok => w.u64(0),
+        RealizationStatus::Diverged { t_s, reason } => {
+            w.u64(1);
+            w.f64(*t_s);
+            match reason {
+                DivergenceReason::NonFiniteState => w.u64(0),
+                DivergenceReason::AttitudeLeftSo3 { deviation } => {
+                    w.u64(1);
+                    w.f64(*deviation);
+                }
+                DivergenceReason::LeftEnvelope => w.u64(2),
+            }
+        }
+        RealizationStatus::Rejected => w.u64(2),
+        RealizationStatus::PlantRefused(why) => {
+            w.u64(3);
+            w.u64(why.len() as u64);
+            w.bytes(why.as_bytes());
+        }
+    }
+}
+
+fn decode_status(r: &mut Reader) -> Result<RealizationStatus, String> {
+    let e = |e: airship_uq::UqError| e.to_string();
+    Ok(match r.u64().map_err(e)? {
+        0 => RealizationStatus::Ok,
+        1 => {
+            let t_s = r.f64().map_err(e)?;
+            let reason = match r.u64().map_err(e)? {
+                0 => DivergenceReason::NonFiniteState,
+                1 => DivergenceReason::AttitudeLeftSo3 { deviation: r.f64().map_err(e)? },
+                2 => DivergenceReason::LeftEnvelope,
+                t => return Err(format!("unknown divergence reason {t}")),
+            };
+            RealizationStatus::Diverged { t_s, reason }
+        }
+        2 => RealizationStatus::Rejected,
+        3 => {
+            let n = r.len(1).map_err(e)?;
+            RealizationStatus::PlantRefused(
+                String::from_utf8(r.bytes(n).map_err(e)?.to_vec()).map_err(|_| "status is not UTF-8".to_string())?,
+            )
+        }
+        t => return Err(format!("unknown realization status {t}")),
+    })
+}
+
 fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
     let e = |e: airship_uq::UqError| e.to_string();
     let index = r.u64().map_err(e)? as usize;
@@ -118,8 +168,7 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
     for x in f.iter_mut() {
         *x = r.f64().map_err(e)?;
     }
-    let n = r.len(1).map_err(e)?;
-    let status = String::from_utf8(r.bytes(n).map_err(e)?.to_vec()).map_err(|_| "status is not UTF-8".to_string())?;
+    let status = decode_status(r)?;
     let mut p = [0.0; 3];
     for x in p.iter_mut() {
         *x = r.f64().map_err(e)?;
@@ -304,6 +353,39 @@ pub fn merge(mut shards: Vec<(String, Shard)>) -> Result<(StudyResult, Manifest,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every realization status survives a shard bit for bit, and reads as the text it had as a string.
+    #[test]
+    fn statuses_round_trip() {
+        let all = [
+            (RealizationStatus::Ok, "ok"),
+            (
+                RealizationStatus::Diverged { t_s: 12.34, reason: DivergenceReason::NonFiniteState },
+                "diverged at t = 12.34 s: non-finite state",
+            ),
+            (
+                RealizationStatus::Diverged { t_s: 0.5, reason: DivergenceReason::AttitudeLeftSo3 { deviation: 2.5e-3 } },
+                "diverged at t = 0.5 s: attitude matrix left SO(3): max |D^T D - I| = 2.500e-3 > 1e-6",
+            ),
+            (
+                RealizationStatus::Diverged { t_s: 3.0, reason: DivergenceReason::LeftEnvelope },
+                "diverged at t = 3 s: state left the plausible envelope",
+            ),
+            (RealizationStatus::Rejected, "rejected: non-finite or out-of-range output"),
+            (RealizationStatus::PlantRefused("helium heavier than air".into()), "rejected: helium heavier than air"),
+        ];
+        for (s, text) in all {
+            let mut w = Writer::default();
+            encode_status(&mut w, &s);
+            let mut r = Reader::new(&w.buf);
+            assert_eq!(decode_status(&mut r).unwrap(), s);
+            assert!(r.at_end());
+            assert_eq!(s.to_string(), text);
+        }
+        let mut w = Writer::default();
+        w.u64(9);
+        assert!(decode_status(&mut Reader::new(&w.buf)).unwrap_err().contains("unknown realization status 9"));
+    }
 
     /// Files of the earlier formats are refused with the reason, not read as damaged data.
     #[test]

@@ -13,7 +13,7 @@ use airship_math::{F64x4, F64x8, MAX_LANES, Real};
 use airship_plant::Atmosphere;
 use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::{WindField, WindSpec};
-use airship_sim::{Driver, LaneWinds, RunOutcome, RunReport, Sample, SantosCunhaLanes, run_in_wind, run_lanes_dispatch};
+use airship_sim::{DivergenceReason, Driver, LaneWinds, RunOutcome, RunReport, Sample, SantosCunhaLanes, run_in_wind, run_lanes_dispatch};
 use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use serde::Serialize;
@@ -39,7 +39,40 @@ pub const STAT_VARS: [&str; 14] = [
 ];
 
 /// Status of a realization whose outputs cannot enter the statistics.
-const REJECTED: &str = "rejected: non-finite or out-of-range output";
+/// What became of a realization (written in `samples.csv` and `summary.json` as its text).
+#[derive(Clone, Debug, PartialEq)]
+pub enum RealizationStatus {
+    /// Flew the whole horizon; its record entered the statistics (`ok`).
+    Ok,
+    /// Diverged; left out of the statistics (`diverged at t = T s: REASON`).
+    Diverged {
+        /// Time of detection, s.
+        t_s: f64,
+        /// What was detected.
+        reason: DivergenceReason,
+    },
+    /// Flew, but its record held a non-finite or out-of-range value; left out of the statistics.
+    Rejected,
+    /// Its plant could not be built from its inputs (the message says why); not flown.
+    PlantRefused(String),
+}
+
+impl std::fmt::Display for RealizationStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RealizationStatus::Ok => write!(f, "ok"),
+            RealizationStatus::Diverged { t_s, reason } => write!(f, "diverged at t = {t_s} s: {reason}"),
+            RealizationStatus::Rejected => write!(f, "rejected: non-finite or out-of-range output"),
+            RealizationStatus::PlantRefused(why) => write!(f, "rejected: {why}"),
+        }
+    }
+}
+
+impl Serialize for RealizationStatus {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
 
 /// One realization's inputs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -73,8 +106,8 @@ pub struct RealizationSummary {
     pub wind_speed_m_s: f64,
     /// Mean wind direction, deg.
     pub wind_direction_deg: f64,
-    /// `ok`, or why the realization was excluded from the statistics.
-    pub status: String,
+    /// Whether the realization entered the statistics, and if not, why.
+    pub status: RealizationStatus,
     /// Final position x, y, z in G, m.
     pub final_position_m: [f64; 3],
     /// `int_0^tf |r(t)|^2 dt` (trapezoid on the output grid), m^2 s (eq. 61).
@@ -98,7 +131,7 @@ pub struct RealizationSummary {
 impl RealizationSummary {
     /// True if included in the statistics.
     pub fn ok(&self) -> bool {
-        self.status == "ok"
+        self.status == RealizationStatus::Ok
     }
 }
 
@@ -489,7 +522,7 @@ impl Study {
                     let folded = pool.install(|| c.stats.fold(first_index as u64, &records)).expect("realizations in index order");
                     let rejected: Vec<usize> = (0..records.len()).filter(|&j| records[j].is_some() && !folded[j]).collect();
                     for j in rejected {
-                        flown[j][d].0.status = REJECTED.into();
+                        flown[j][d].0.status = RealizationStatus::Rejected;
                     }
                 }
                 for per_ctl in flown {
@@ -598,7 +631,7 @@ impl Study {
                 let base = RealizationSummary::base(input);
                 out[i].push(match (&plants[i], tallies[i].take(), &reports[i]) {
                     (Ok(_), Some(tally), Some(rep)) => tally.finish(rep, base, &cfg),
-                    (Err(e), ..) => (RealizationSummary { status: format!("rejected: {e}"), ..base }, Vec::new()),
+                    (Err(e), ..) => (RealizationSummary { status: RealizationStatus::PlantRefused(e.clone()), ..base }, Vec::new()),
                     _ => unreachable!("every built plant flies"),
                 });
             }
@@ -655,7 +688,7 @@ impl RealizationSummary {
             rho_he: atm.rho_helium_kg_m3(),
             wind_speed_m_s: input.wind_speed_m_s,
             wind_direction_deg: input.wind_direction_deg,
-            status: "ok".into(),
+            status: RealizationStatus::Ok,
             final_position_m: [f64::NAN; 3],
             int_position_sq: f64::NAN,
             int_attitude_sq: f64::NAN,
@@ -735,8 +768,8 @@ impl Tally {
 
     fn finish(self, rep: &RunReport, base: RealizationSummary, cfg: &airship_sim::SimConfig) -> (RealizationSummary, Vec<f64>) {
         let status = match rep.outcome {
-            RunOutcome::Completed => "ok".to_string(),
-            RunOutcome::Diverged { t_s, reason } => format!("diverged at t = {t_s} s: {reason}"),
+            RunOutcome::Completed => RealizationStatus::Ok,
+            RunOutcome::Diverged { t_s, reason } => RealizationStatus::Diverged { t_s, reason },
         };
         let h = cfg.output_interval_s();
         let n = self.r2.len().max(1) as f64;

@@ -53,8 +53,9 @@ fn regress_shard_merge_inputs_are_refused_without_a_panic() {
 /// `noncanonical-header-json`: a sealed shard whose header JSON is valid but not in the form the
 /// writer produces (the fuzzer's first round-trip property, equal lengths, was too strict). It
 /// is a shard: it decodes, and its canonical re-encoding decodes to the same manifest and range
-/// and re-encodes to itself. (Its statistics were re-encoded from the first statistics format,
-/// `TSS1`, to `TSS2`, which states the realizations covered, when that format changed.)
+/// and re-encodes to itself. (Re-encoded when the formats changed: its statistics from the first format,
+/// `TSS1`, to `TSS2`, which states the realizations covered, and its realization statuses from
+/// text to tags, in shard format 3.)
 #[test]
 fn regress_shard_decode_inputs_round_trip_through_the_canonical_form() {
     let cases = regressions("shard_decode");
