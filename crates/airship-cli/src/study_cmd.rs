@@ -6,6 +6,7 @@ use crate::plot::Figure;
 use crate::shard_io as shard;
 use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report};
 use airship_scenario::shard::Manifest;
+use airship_scenario::spec::UncertainInput;
 use airship_scenario::study::QuantileChoice;
 use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult, block_range};
 use airship_uq::ci::{Interval, mean_interval};
@@ -164,14 +165,16 @@ pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Value
 }
 
 /// Closed-form mean of the lift at t = 0 for independent uniform T and P:
-/// `V g E[P] E[1/T] / R_air`, `E[1/T] = ln(T2/T1)/(T2 - T1)`.
-pub fn lift_mean_closed_form(volume_m3: f64, g: f64, priors: &[(&str, Prior)]) -> Option<f64> {
+/// `V g E[P] E[1/T] / R_air`, `E[1/T] = ln(T2/T1)/(T2 - T1)`; `None` unless both temperature and
+/// pressure have uniform priors (a uniform wind prior is not a pressure: it once was taken for one).
+pub fn lift_mean_closed_form(volume_m3: f64, g: f64, priors: &[(UncertainInput, Prior)]) -> Option<f64> {
     let (mut t, mut p) = (None, None);
-    for (n, pr) in priors {
+    for (input, pr) in priors {
         if let Prior::Uniform { lo, hi } = pr {
-            match *n {
-                "temperature_k" => t = Some((hi / lo).ln() / (hi - lo)),
-                _ => p = Some(0.5 * (lo + hi)),
+            match input {
+                UncertainInput::TemperatureK => t = Some((hi / lo).ln() / (hi - lo)),
+                UncertainInput::PressurePa => p = Some(0.5 * (lo + hi)),
+                UncertainInput::WindSpeedMS | UncertainInput::WindDirectionDeg => {}
             }
         }
     }
@@ -276,18 +279,18 @@ fn quantile_label(m: QuantileMode) -> String {
 pub const MAX_THREADS: usize = 1024;
 
 /// Draws of a `--samples-from` file outside the support of the scenario's priors: one message each.
-fn outside_support(rows: &[airship_scenario::study::SampleRow], priors: &[(&str, Prior)]) -> Vec<String> {
+fn outside_support(rows: &[airship_scenario::study::SampleRow], priors: &[(UncertainInput, Prior)]) -> Vec<String> {
     let mut found = Vec::new();
     for (i, &(t, p, w)) in rows.iter().enumerate() {
         for (name, prior) in priors {
-            let x = match *name {
-                "temperature_k" => t,
-                "pressure_pa" => p,
-                "wind_speed_m_s" => match w {
+            let x = match name {
+                UncertainInput::TemperatureK => t,
+                UncertainInput::PressurePa => p,
+                UncertainInput::WindSpeedMS => match w {
                     Some((s, _)) => s,
                     None => continue,
                 },
-                _ => match w {
+                UncertainInput::WindDirectionDeg => match w {
                     Some((_, d)) => d,
                     None => continue,
                 },
@@ -578,7 +581,7 @@ pub fn write_outputs(
             c.summaries.iter().filter(|s| !s.ok()).map(move |s| json!({"controller": c.name, "realization": s.index, "status": s.status}))
         })
         .collect();
-    let priors_json: Vec<Value> = priors.iter().map(|(n, p)| json!({"input": n, "prior": p.describe()})).collect();
+    let priors_json: Vec<Value> = priors.iter().map(|(n, p)| json!({"input": n.key(), "prior": p.describe()})).collect();
     let headlines: Vec<Value> = res.controllers.iter().zip(&bands).map(|(c, b)| headline(res, c, b)).collect();
     let doc = json!({
         "scenario": scenario.name,
@@ -736,4 +739,31 @@ fn print_headline(doc: &Value, out: &Path) {
         );
     }
     outln!("  outputs in {} (report.html, stats.csv, convergence.csv, samples.csv, summary.json, fig*.svg)", out.display());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed form against a midpoint quadrature of `E[1/T]`, and only for the inputs it is
+    /// for: a uniform wind-speed prior beside a uniform temperature is not a pressure (it was
+    /// taken for one, which put a wind speed of a few m/s where 1e5 Pa belonged).
+    #[test]
+    fn lift_closed_form_only_for_temperature_and_pressure() {
+        let (t, p) = (Prior::Uniform { lo: 278.0, hi: 308.0 }, Prior::Uniform { lo: 95_000.0, hi: 105_000.0 });
+        let (v, g) = (12.0, 9.81);
+        let m = 100_000;
+        let inv_t: f64 = (0..m).map(|k| 1.0 / (278.0 + 30.0 * (k as f64 + 0.5) / m as f64)).sum::<f64>() / m as f64;
+        let expect = v * g * 100_000.0 * inv_t / airship_plant::R_AIR_J_KG_K;
+        let got = lift_mean_closed_form(v, g, &[(UncertainInput::TemperatureK, t), (UncertainInput::PressurePa, p)]).unwrap();
+        assert!(((got - expect) / expect).abs() < 1e-9, "{got} vs {expect}");
+        let wind = Prior::Uniform { lo: 0.0, hi: 5.0 };
+        assert_eq!(lift_mean_closed_form(v, g, &[(UncertainInput::TemperatureK, t), (UncertainInput::WindSpeedMS, wind)]), None);
+        let with_wind = lift_mean_closed_form(
+            v,
+            g,
+            &[(UncertainInput::TemperatureK, t), (UncertainInput::PressurePa, p), (UncertainInput::WindSpeedMS, wind)],
+        );
+        assert_eq!(with_wind, Some(got));
+    }
 }

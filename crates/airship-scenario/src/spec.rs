@@ -199,8 +199,43 @@ fn sim_err(file: &str, e: SimError) -> ScenarioError {
     ScenarioError::invalid(file, format!("simulation.{field}"), value, allowed)
 }
 
-/// The realized priors of a study: `(name, prior)` in design order.
-pub type Priors = Vec<(&'static str, Prior)>;
+/// An input a study can make uncertain (`uq.inputs.*`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UncertainInput {
+    /// Ambient temperature, K.
+    TemperatureK,
+    /// Ambient pressure, Pa.
+    PressurePa,
+    /// Mean wind speed, m/s.
+    WindSpeedMS,
+    /// Mean wind direction, deg.
+    WindDirectionDeg,
+}
+
+impl UncertainInput {
+    /// Its key under `uq.inputs` (and in `summary.json`).
+    pub fn key(self) -> &'static str {
+        match self {
+            UncertainInput::TemperatureK => "temperature_k",
+            UncertainInput::PressurePa => "pressure_pa",
+            UncertainInput::WindSpeedMS => "wind_speed_m_s",
+            UncertainInput::WindDirectionDeg => "wind_direction_deg",
+        }
+    }
+    /// A property of the wind (needs a `wind` block).
+    pub fn is_wind(self) -> bool {
+        matches!(self, UncertainInput::WindSpeedMS | UncertainInput::WindDirectionDeg)
+    }
+}
+
+impl std::fmt::Display for UncertainInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
+/// The realized priors of a study: `(input, prior)` in design order.
+pub type Priors = Vec<(UncertainInput, Prior)>;
 
 impl Scenario {
     /// Parses `text` (from `file`, for messages) and validates it.
@@ -326,23 +361,23 @@ impl Scenario {
         let mut out = Vec::new();
         let i = &uq.inputs;
         let inputs = [
-            ("temperature_k", &i.temperature_k),
-            ("pressure_pa", &i.pressure_pa),
-            ("wind_speed_m_s", &i.wind_speed_m_s),
-            ("wind_direction_deg", &i.wind_direction_deg),
+            (UncertainInput::TemperatureK, &i.temperature_k),
+            (UncertainInput::PressurePa, &i.pressure_pa),
+            (UncertainInput::WindSpeedMS, &i.wind_speed_m_s),
+            (UncertainInput::WindDirectionDeg, &i.wind_direction_deg),
         ];
-        for (name, k) in inputs {
+        for (input, k) in inputs {
             let Some(k) = k else { continue };
-            let field = format!("uq.inputs.{name}");
-            if name.starts_with("wind") && self.wind.is_none() {
+            let field = format!("uq.inputs.{input}");
+            if input.is_wind() && self.wind.is_none() {
                 return Err(ScenarioError::invalid(file, field, "given", "a wind input needs a top-level wind block"));
             }
             let p = Prior::from_knowledge(&field, k)
                 .map_err(|e| ScenarioError::invalid(file, field.clone(), format!("{k:?}"), e.to_string()))?;
-            let possible = match (name, p) {
-                ("wind_direction_deg", _) => true,
-                ("wind_speed_m_s", Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. }) => lo >= 0.0,
-                ("wind_speed_m_s", Prior::Normal { mean, std }) => mean - 8.0 * std >= 0.0,
+            let possible = match (input, p) {
+                (UncertainInput::WindDirectionDeg, _) => true,
+                (UncertainInput::WindSpeedMS, Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. }) => lo >= 0.0,
+                (UncertainInput::WindSpeedMS, Prior::Normal { mean, std }) => mean - 8.0 * std >= 0.0,
                 (_, Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. }) => lo > 0.0,
                 (_, Prior::Normal { mean, std }) => mean - 8.0 * std > 0.0,
             };
@@ -354,7 +389,7 @@ impl Scenario {
                     "a prior on physically possible values only: positive (support min > 0; >= 0 for a wind speed) or mean > 8 std",
                 ));
             }
-            out.push((name, p));
+            out.push((input, p));
         }
         Ok(out)
     }

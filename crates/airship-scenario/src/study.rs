@@ -6,6 +6,7 @@
 //! The plant of realization `i` uses the realized densities (helium mass, lift,
 //! restoring torque, added mass); every controller keeps its nominal model.
 
+use crate::spec::UncertainInput;
 use crate::{DriverSpec, Scenario, ScenarioError};
 use airship_control::SantosCunha;
 use airship_math::Vec3;
@@ -316,13 +317,13 @@ impl InputSource {
                 let u = &mut u[..priors.len()];
                 design.point(index, u);
                 let (mut t, mut p, (mut ws, mut wd)) = *base;
-                for ((name, prior), &ui) in priors.iter().zip(u.iter()) {
+                for ((input, prior), &ui) in priors.iter().zip(u.iter()) {
                     let x = prior.inverse_cdf(ui);
-                    match *name {
-                        "temperature_k" => t = x,
-                        "pressure_pa" => p = x,
-                        "wind_speed_m_s" => ws = x,
-                        _ => wd = x,
+                    match input {
+                        UncertainInput::TemperatureK => t = x,
+                        UncertainInput::PressurePa => p = x,
+                        UncertainInput::WindSpeedMS => ws = x,
+                        UncertainInput::WindDirectionDeg => wd = x,
                     }
                 }
                 RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s: ws, wind_direction_deg: wd }
