@@ -784,9 +784,8 @@ impl TimeSeriesStats {
         }
         let (lo, hi) = match (self.covered, other.covered) {
             (_, None) => return Ok(()),
-            (None, Some(c)) => {
+            (None, Some(_)) => {
                 *self = other;
-                let _ = c;
                 return Ok(());
             }
             (Some((a, b)), Some((c, d))) if b == c => (a, d),
