@@ -31,57 +31,65 @@ pub fn num(x: f64) -> String {
 /// angles in radians throughout the file).
 pub const TIMESERIES_HEADER: &str = "t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,roll_rad,pitch_rad,yaw_rad,roll_err_rad,pitch_err_rad,yaw_err_rad,thrust_cmd_n,torque_cmd_x_nm,torque_cmd_y_nm,torque_cmd_z_nm,lift_n,rotor_1_rad_s,rotor_2_rad_s,rotor_3_rad_s,rotor_4_rad_s,rotor_5_rad_s,rotor_6_rad_s";
 
-/// `timeseries.csv` text of a run, written in blocks of rows in parallel (on the caller's rayon
-/// pool) and joined in order.
-pub fn timeseries_csv(samples: &[Sample]) -> String {
+/// `header`, a newline, then rows `0..n_rows` written by `row(i, &mut text)` in blocks of 256
+/// rows in parallel (on the caller's rayon pool) and joined in order.
+fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String) + Sync) -> String {
     use rayon::prelude::*;
-    const ROWS: usize = 512;
-    let blocks: Vec<String> = samples.par_chunks(ROWS).map(timeseries_rows).collect();
-    let mut s = String::with_capacity(TIMESERIES_HEADER.len() + 1 + blocks.iter().map(String::len).sum::<usize>());
-    s.push_str(TIMESERIES_HEADER);
+    const ROWS: usize = 256;
+    let blocks: Vec<String> = (0..n_rows.div_ceil(ROWS))
+        .into_par_iter()
+        .map(|b| {
+            let mut s = String::new();
+            (b * ROWS..((b + 1) * ROWS).min(n_rows)).for_each(|i| row(i, &mut s));
+            s
+        })
+        .collect();
+    let mut s = String::with_capacity(header.len() + 1 + blocks.iter().map(String::len).sum::<usize>());
+    s.push_str(header);
     s.push('\n');
     blocks.iter().for_each(|b| s.push_str(b));
     s
 }
 
-/// The rows of `timeseries.csv` for `samples`.
-fn timeseries_rows(samples: &[Sample]) -> String {
-    let mut s = String::with_capacity(samples.len() * 400);
-    for x in samples {
-        let r = x.reference_g;
-        let c = x.control;
-        let a = x.attitude;
-        let cols = [
-            Some(x.t_s),
-            Some(x.position_g.x),
-            Some(x.position_g.y),
-            Some(x.position_g.z),
-            r.map(|r| r.x),
-            r.map(|r| r.y),
-            r.map(|r| r.z),
-            Some(a.roll_rad),
-            Some(a.pitch_rad),
-            Some(a.yaw_rad),
-            c.map(|c| c.attitude_error_rad.x),
-            c.map(|c| c.attitude_error_rad.y),
-            c.map(|c| c.attitude_error_rad.z),
-            c.map(|c| c.thrust_n),
-            c.map(|c| c.torque_b_nm.x),
-            c.map(|c| c.torque_b_nm.y),
-            c.map(|c| c.torque_b_nm.z),
-            Some(x.lift_n),
-        ];
-        for (k, v) in cols.into_iter().chain(x.rotor_speeds_rad_s.iter().map(|&w| Some(w))).enumerate() {
-            if k > 0 {
-                s.push(',');
-            }
-            if let Some(v) = v {
-                push_num(&mut s, v);
-            }
+/// `timeseries.csv` text of a run.
+pub fn timeseries_csv(samples: &[Sample]) -> String {
+    csv_in_parallel(TIMESERIES_HEADER, samples.len(), |i, s| timeseries_row(&samples[i], s))
+}
+
+/// One row of `timeseries.csv`.
+fn timeseries_row(x: &Sample, s: &mut String) {
+    let r = x.reference_g;
+    let c = x.control;
+    let a = x.attitude;
+    let cols = [
+        Some(x.t_s),
+        Some(x.position_g.x),
+        Some(x.position_g.y),
+        Some(x.position_g.z),
+        r.map(|r| r.x),
+        r.map(|r| r.y),
+        r.map(|r| r.z),
+        Some(a.roll_rad),
+        Some(a.pitch_rad),
+        Some(a.yaw_rad),
+        c.map(|c| c.attitude_error_rad.x),
+        c.map(|c| c.attitude_error_rad.y),
+        c.map(|c| c.attitude_error_rad.z),
+        c.map(|c| c.thrust_n),
+        c.map(|c| c.torque_b_nm.x),
+        c.map(|c| c.torque_b_nm.y),
+        c.map(|c| c.torque_b_nm.z),
+        Some(x.lift_n),
+    ];
+    for (k, v) in cols.into_iter().chain(x.rotor_speeds_rad_s.iter().map(|&w| Some(w))).enumerate() {
+        if k > 0 {
+            s.push(',');
         }
-        s.push('\n');
+        if let Some(v) = v {
+            push_num(s, v);
+        }
     }
-    s
+    s.push('\n');
 }
 
 /// The quantile levels of `stats.csv`.
@@ -106,40 +114,26 @@ impl Bands {
     }
 }
 
-/// `stats.csv` text: per time, mean, std (n-1), q025, q975, min, max of each variable. Rows
-/// are written in blocks in parallel (on the caller's rayon pool) and joined in order.
+/// `stats.csv` text: per time, mean, std (n-1), q025, q975, min, max of each variable.
 pub fn stats_csv(times: &[f64], c: &ControllerResult, bands: &Bands) -> String {
-    use rayon::prelude::*;
-    let mut s = String::from("t_s");
+    let mut header = String::from("t_s");
     for v in STAT_VARS {
         for k in ["mean", "std", "q025", "q975", "min", "max"] {
-            let _ = write!(s, ",{v}_{k}");
+            let _ = write!(header, ",{v}_{k}");
         }
     }
-    s.push('\n');
-    const ROWS: usize = 256;
-    let blocks: Vec<String> = (0..times.len().div_ceil(ROWS))
-        .into_par_iter()
-        .map(|b| {
-            let mut s = String::with_capacity(ROWS * STAT_VARS.len() * 6 * 20);
-            for ti in b * ROWS..((b + 1) * ROWS).min(times.len()) {
-                push_num(&mut s, times[ti]);
-                for vi in 0..STAT_VARS.len() {
-                    let m = c.stats.moments(ti, vi);
-                    let (q025, q975) = bands.at(ti, vi);
-                    for x in [m.mean(), m.std(), q025, q975, m.min, m.max] {
-                        s.push(',');
-                        push_num(&mut s, x);
-                    }
-                }
-                s.push('\n');
+    csv_in_parallel(&header, times.len(), |ti, s| {
+        push_num(s, times[ti]);
+        for vi in 0..STAT_VARS.len() {
+            let m = c.stats.moments(ti, vi);
+            let (q025, q975) = bands.at(ti, vi);
+            for x in [m.mean(), m.std(), q025, q975, m.min, m.max] {
+                s.push(',');
+                push_num(s, x);
             }
-            s
-        })
-        .collect();
-    s.reserve(blocks.iter().map(String::len).sum());
-    blocks.iter().for_each(|b| s.push_str(b));
-    s
+        }
+        s.push('\n');
+    })
 }
 
 /// `convergence.csv` text: n, delta_p, delta_a (eqs. 61-62) over the successful realizations in index order.

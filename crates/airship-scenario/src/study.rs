@@ -39,7 +39,6 @@ pub const STAT_VARS: [&str; 14] = [
     "lift_n",
 ];
 
-/// Status of a realization whose outputs cannot enter the statistics.
 /// What became of a realization (written in `samples.csv` and `summary.json` as its text).
 #[derive(Clone, Debug, PartialEq)]
 pub enum RealizationStatus {

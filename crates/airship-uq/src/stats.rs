@@ -492,30 +492,20 @@ pub fn quantile_select(values: &mut [f64], p: f64) -> f64 {
 /// `f64::total_cmp`. Near either end (the 2.5% and 97.5% quantiles of a few hundred values) a
 /// small sorted buffer of the extremes does it in one pass; elsewhere, selection.
 fn order_statistics(values: &mut [f64], r: usize) -> (f64, f64) {
-    const SMALL: usize = ORDER_SMALL;
     let n = values.len();
     let r1 = (r + 1).min(n - 1);
-    let extremes = |m: usize, flip: bool, values: &[f64]| -> Vec<f64> {
-        // the m least values (of -x if flip: the m greatest), sorted
-        let mut buf: Vec<f64> = Vec::with_capacity(m + 1);
-        for &x in values {
-            let x = if flip { -x } else { x };
-            if buf.len() == m && x.total_cmp(&buf[m - 1]).is_ge() {
-                continue;
-            }
-            let at = buf.partition_point(|y| y.total_cmp(&x).is_le());
-            buf.insert(at, x);
-            buf.truncate(m);
-        }
+    let extremes = |k: usize, greatest: bool| {
+        let mut buf = Vec::with_capacity(k + 1);
+        values.iter().for_each(|&x| keep_extreme(&mut buf, k, x, greatest));
         buf
     };
-    if r1 < SMALL {
-        let buf = extremes(r1 + 1, false, values);
+    if r1 < ORDER_SMALL {
+        let buf = extremes(r1 + 1, false);
         (buf[r], buf[r1])
-    } else if n - r <= SMALL {
-        // ranks counted from the top: r is the (n - 1 - r)-th greatest
-        let buf = extremes(n - r, true, values);
-        (-buf[n - 1 - r], -buf[n - 1 - r1])
+    } else if n - r <= ORDER_SMALL {
+        // greatest first: rank r is at n - 1 - r
+        let buf = extremes(n - r, true);
+        (buf[n - 1 - r], buf[n - 1 - r1])
     } else {
         let (_, &mut a, rest) = values.select_nth_unstable_by(r, f64::total_cmp);
         let b = rest.iter().copied().min_by(f64::total_cmp).unwrap_or(a);
