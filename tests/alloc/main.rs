@@ -1,8 +1,8 @@
 //! The paths studies fly allocate nothing per step: a counting global allocator sees zero
 //! allocations during whole 60 s paper flights (60 000 steps) whose observers store nothing —
 //! the scalar Santos–Cunha loop, the same law in SIMD lanes (four realizations at other
-//! temperatures and pressures, as a study batch flies them), the Hua law, and a flight in
-//! Dryden turbulence. Everything a run needs is built before counting starts.
+//! temperatures and pressures, as a study batch flies them), the Hua law alone and one per lane,
+//! and a flight in Dryden turbulence. Everything a run needs is built before counting starts.
 
 // The only unsafe code in the workspace: a counting allocator must implement the unsafe
 // `GlobalAlloc` trait; it forwards every call to the system allocator unchanged.
@@ -11,7 +11,7 @@
 use airship_math::F64x4;
 use airship_plant::{AirshipModel, AirshipState, Atmosphere, PlantKernel};
 use airship_sim::fixtures::paper_nominal;
-use airship_sim::{SantosCunhaLanes, initial_state, run, run_in_wind, run_lanes_dispatch};
+use airship_sim::{initial_state, run, run_in_wind, run_lanes_dispatch};
 use airship_system_tests::scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -92,7 +92,7 @@ fn a_lane_flight_allocates_nothing() {
         }
         _ => unreachable!("paper_uq flies Santos-Cunha"),
     };
-    let mut lanes = SantosCunhaLanes::<F64x4>::new(law);
+    let mut lanes = law.in_lanes::<F64x4>();
     let x0 = AirshipState::try_gather(&[initial_state(&driver, airship_math::Vec3::zeros()); 4]).unwrap();
     let mut seen = 0usize;
     let (n, reps) = allocations_during(|| {
@@ -118,6 +118,29 @@ fn a_hua_flight_allocates_nothing() {
     assert_eq!(rep.steps, 60_000);
     assert!(last_z > 4.5);
     assert_eq!(n, 0, "the Hua law allocated {n} times");
+}
+
+#[test]
+fn a_hua_lane_flight_allocates_nothing() {
+    let s = scenario("paper_nominal_hua");
+    let models: Vec<AirshipModel> = [(273.15, 78_400.0), (290.0, 90_000.0), (300.0, 95_000.0), (313.15, 101_325.0)]
+        .iter()
+        .map(|&(t, p)| s.plant_at(Atmosphere { temperature_k: t, pressure_pa: p }).unwrap())
+        .collect();
+    let refs: Vec<&AirshipModel> = models.iter().collect();
+    let kernel = PlantKernel::<F64x4>::gather(&refs).unwrap();
+    let reference = s.build_reference();
+    let cfg = s.sim_config().unwrap();
+    let mut lanes = airship_sim::LaneDriver::<F64x4>::new(|| s.build_driver(&s.driver));
+    assert!(matches!(lanes, airship_sim::LaneDriver::PerLane(_)));
+    let x0 = AirshipState::try_gather(&[s.initial_state(&s.build_driver(&s.driver)); 4]).unwrap();
+    let mut seen = 0usize;
+    let (n, reps) = allocations_during(|| {
+        lanes.fly(&kernel, &reference, &cfg, x0, None::<&mut airship_sim::LaneWinds>, |_, alive| seen += alive as usize)
+    });
+    assert!(reps.iter().all(|r| r.steps == 60_000), "{:?}", reps.iter().map(|r| &r.outcome).collect::<Vec<_>>());
+    assert!(seen > 0);
+    assert_eq!(n, 0, "the Hua lane loop allocated {n} times");
 }
 
 #[test]

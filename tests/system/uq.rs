@@ -127,7 +127,7 @@ fn wind_inputs_follow_their_priors() {
 /// Realizations flown in SIMD lanes (eight or four) give every realization's record and summary
 /// bit for bit as flown alone (the scalar path), with one lane diverging (an injected NaN): that lane
 /// is reported as diverged, at the same time, and the other three are untouched by it. Runs
-/// the Santos–Cunha and the Hua laws (the latter flies one by one) on the wind scenario, whose
+/// the Santos–Cunha law (in lanes) and the Hua law (one scalar law per lane) on the wind scenario, whose
 /// turbulence is per realization.
 #[test]
 fn realizations_in_lanes_equal_realizations_flown_alone() {

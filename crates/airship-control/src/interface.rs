@@ -73,9 +73,37 @@ pub trait Controller: Send {
     fn reset(&mut self);
     /// The rotor commands the controller would hold before its first sample (its t = 0 trim).
     fn initial_rotor_commands(&self) -> Vec6;
-    /// `Some` if this is the [`crate::SantosCunha`] law, which a closed loop may then inline
-    /// (the same operations, so the same bits, without the dynamic call). Default `None`.
-    fn as_santos_cunha(&self) -> Option<&crate::SantosCunha> {
-        None
+}
+
+/// What a sampled-data loop asks of whatever drives the rotors, for one realization
+/// (`T = f64`) or one per SIMD lane (`T = F64x4`, `F64x8`): a law generic over `T` carries
+/// out in each lane exactly the operations of its `f64` instance, so the lanes' bits are those
+/// of flying alone.
+pub trait LoopDriver<T: Real> {
+    /// Returns to the state at t = 0.
+    fn reset(&mut self);
+    /// Commands held before the first sample, rad/s.
+    fn initial_commands(&self) -> Vector6<T>;
+    /// Rotor commands at a control instant `t_s`, rad/s; a controller also writes its outputs
+    /// to `out` (in place: they are large for lanes), an open-loop schedule leaves it `None`.
+    fn sample(
+        &mut self,
+        t_s: f64,
+        measurement: &Measurement<T>,
+        reference: &ReferenceSample,
+        out: &mut Option<ControlOutput<T>>,
+    ) -> Vector6<T>;
+}
+
+/// Any [`Controller`] drives one realization.
+impl LoopDriver<f64> for dyn Controller {
+    fn reset(&mut self) {
+        Controller::reset(self);
+    }
+    fn initial_commands(&self) -> Vec6 {
+        self.initial_rotor_commands()
+    }
+    fn sample(&mut self, t_s: f64, m: &Measurement, r: &ReferenceSample, out: &mut Option<ControlOutput>) -> Vec6 {
+        out.insert(self.update(t_s, m, r)).rotor_commands_rad_s
     }
 }

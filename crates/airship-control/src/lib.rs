@@ -9,8 +9,9 @@
 //!   position law (eqs. 32-35), attitude-command generation (eqs. 39-42),
 //!   feedback-linearised saturated attitude law (eqs. 37-38).
 //! - [`allocation`]: minimum-norm allocation (eq. 44) and conversion to clamped rotor speeds.
-//! - [`Controller`]: the interface every law implements (the Hua–Hamel–Morin–Samson
-//!   family will too).
+//! - [`hua`], [`hua_airship`]: the Hua–Hamel–Morin–Samson family and its airship adaptation.
+//! - [`Controller`]: the interface every law implements; [`LoopDriver`]: what a closed loop
+//!   asks of a law, for one realization or one per SIMD lane.
 
 #![deny(missing_docs)]
 
@@ -24,7 +25,7 @@ pub mod santos_cunha;
 
 pub use allocation::MinNormAllocator;
 pub use error::ControlError;
-pub use interface::{ControlOutput, Controller, Measurement, ReferenceSample, SaturationFlags};
+pub use interface::{ControlOutput, Controller, LoopDriver, Measurement, ReferenceSample, SaturationFlags};
 pub use nominal::NominalAirship;
 pub use santos_cunha::{SantosCunha, SantosCunhaGains};
 

@@ -6,7 +6,7 @@
 //! gyroscopic feed-forward of eq. (38).
 
 use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
-use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
+use crate::{ControlError, ControlOutput, Controller, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
 use airship_math::{
     Real, Vec3, add_e3_scaled, attitude_from_euler123_sin_cos, clamp_box_flags, cross_e3_scaled, euler123_vector_of_error, mat3_mul_vec,
 };
@@ -154,9 +154,9 @@ pub fn signed_rotor_sum<T: Real>(w: &Vector6<T>) -> T {
 }
 
 /// The gains, bounds, nominal inertia and allocation pseudo-inverse of a [`SantosCunha`]
-/// controller as `T` (splatted once per run for lanes).
+/// controller as `T` (splatted once per controller for lanes).
 #[derive(Clone, Copy, Debug)]
-pub struct LawConstants<T: Real> {
+struct LawConstants<T: Real> {
     k1: Vector3<T>,
     k2: Vector3<T>,
     k3: Vector3<T>,
@@ -169,18 +169,41 @@ pub struct LawConstants<T: Real> {
     pinv: nalgebra::Matrix6x4<T>,
 }
 
-/// The Santos–Cunha controller: the whole hierarchy of sec. 3 behind [`Controller`].
+impl LawConstants<f64> {
+    fn splat<T: Real>(&self) -> LawConstants<T> {
+        let s = |v: &Vec3| v.map(T::splat);
+        LawConstants {
+            k1: s(&self.k1),
+            k2: s(&self.k2),
+            k3: s(&self.k3),
+            k4: s(&self.k4),
+            f_min: s(&self.f_min),
+            f_max: s(&self.f_max),
+            t_min: s(&self.t_min),
+            t_max: s(&self.t_max),
+            inertia: self.inertia.map(T::splat),
+            pinv: self.pinv.map(T::splat),
+        }
+    }
+}
+
+/// The Santos–Cunha controller: the whole hierarchy of sec. 3, for one realization
+/// (`SantosCunha<f64>`, also a [`Controller`]) or one per lane (`SantosCunha<F64x4>`, from
+/// [`SantosCunha::in_lanes`]; every lane shares the nominal model and the gains, each lane
+/// holds its own previous rotor commands for the feed-forward of eq. 38).
 #[derive(Clone, Debug)]
-pub struct SantosCunha {
+pub struct SantosCunha<T: Real = f64> {
     model: NominalAirship,
     gains: SantosCunhaGains,
     consts: LawConstants<f64>,
+    lanes: LawConstants<T>,
     trim: Vec6,
-    previous_commands: Vec6,
+    previous_commands: Vector6<T>,
+    /// The heading of the last sample, rad, and its `(sin, cos)`.
     heading_cache: (f64, (f64, f64)),
 }
 
-impl SantosCunha {
+impl SantosCunha<f64> {
     /// Builds the controller; validates the model and gains.
     pub fn try_new(model: NominalAirship, gains: SantosCunhaGains) -> Result<Self, ControlError> {
         model.validate()?;
@@ -203,9 +226,24 @@ impl SantosCunha {
             inertia: model.inertia_kg_m2,
             pinv: *allocator.pseudo_inverse(),
         };
-        Ok(SantosCunha { consts, model, gains, trim, previous_commands: trim, heading_cache: (0.0, (0.0, 1.0)) })
+        Ok(SantosCunha { lanes: consts, consts, model, gains, trim, previous_commands: trim, heading_cache: (0.0, (0.0, 1.0)) })
     }
 
+    /// The same law flying one realization per lane of `U`, every lane at its t = 0 state.
+    pub fn in_lanes<U: Real>(&self) -> SantosCunha<U> {
+        SantosCunha {
+            model: self.model.clone(),
+            gains: self.gains.clone(),
+            consts: self.consts,
+            lanes: self.consts.splat(),
+            trim: self.trim,
+            previous_commands: self.trim.map(U::splat),
+            heading_cache: (0.0, (0.0, 1.0)),
+        }
+    }
+}
+
+impl<T: Real> SantosCunha<T> {
     /// The nominal model.
     pub fn model(&self) -> &NominalAirship {
         &self.model
@@ -219,37 +257,23 @@ impl SantosCunha {
         self.trim
     }
 
-    /// The constants of [`SantosCunha::law`] as `T`.
-    pub fn constants<T: Real>(&self) -> LawConstants<T> {
-        let s = |v: &Vec3| v.map(T::splat);
-        let c = &self.consts;
-        LawConstants {
-            k1: s(&c.k1),
-            k2: s(&c.k2),
-            k3: s(&c.k3),
-            k4: s(&c.k4),
-            f_min: s(&c.f_min),
-            f_max: s(&c.f_max),
-            t_min: s(&c.t_min),
-            t_max: s(&c.t_max),
-            inertia: c.inertia.map(T::splat),
-            pinv: c.pinv.map(T::splat),
+    /// One control sample: the law at the measurement, then the held commands for the next.
+    #[inline(always)]
+    fn step(&mut self, m: &Measurement<T>, r: &ReferenceSample) -> ControlOutput<T> {
+        if r.heading_rad != self.heading_cache.0 {
+            self.heading_cache = (r.heading_rad, r.heading_rad.sin_cos());
         }
+        let out = self.law(self.heading_cache.1, m, r);
+        self.previous_commands = out.rotor_commands_rad_s;
+        out
     }
 
-    /// The whole hierarchy at one sample, for one realization or one per lane (every lane
-    /// shares the reference and the nominal model): position law (eqs. 32-35), attitude
+    /// The whole hierarchy at one sample, in every lane: position law (eqs. 32-35), attitude
     /// command (eqs. 39-42, heading given as `(sin, cos)`), attitude law (eqs. 37-38, with the
-    /// rotor commands `previous` held from the last sample) and allocation (eq. 44).
+    /// rotor commands held from the last sample) and allocation (eq. 44).
     #[inline(always)]
-    pub fn law<T: Real>(
-        &self,
-        c: &LawConstants<T>,
-        heading_sin_cos: (f64, f64),
-        previous: &Vector6<T>,
-        m: &Measurement<T>,
-        r: &ReferenceSample,
-    ) -> ControlOutput<T> {
+    fn law(&self, heading_sin_cos: (f64, f64), m: &Measurement<T>, r: &ReferenceSample) -> ControlOutput<T> {
+        let c = &self.lanes;
         let r_ref_g = Vector3::new(T::splat(r.position_g.x), T::splat(r.position_g.y), T::splat(r.position_g.z));
         // position law, eqs. (32)-(35)
         let gamma_p = position_law_gamma_g(&self.model, &c.k1, &c.k2, &r_ref_g, &m.position_g, &m.velocity_g);
@@ -267,7 +291,7 @@ impl SantosCunha {
             &m.attitude,
             &m.angular_velocity_b,
             &eps,
-            signed_rotor_sum(previous),
+            signed_rotor_sum(&self.previous_commands),
         );
         let (torque, torque_sat) = clamp_box_flags(&gamma_a, &c.t_min, &c.t_max);
         // allocation, eq. (44), and rotor speeds
@@ -284,30 +308,36 @@ impl SantosCunha {
     }
 }
 
+impl<T: Real> LoopDriver<T> for SantosCunha<T> {
+    #[inline(always)]
+    fn reset(&mut self) {
+        self.previous_commands = self.trim.map(T::splat);
+    }
+    #[inline(always)]
+    fn initial_commands(&self) -> Vector6<T> {
+        self.trim.map(T::splat)
+    }
+    #[inline(always)]
+    fn sample(&mut self, _t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
+        out.insert(self.step(m, r)).rotor_commands_rad_s
+    }
+}
+
 impl Controller for SantosCunha {
     fn name(&self) -> &str {
         "santos_cunha"
     }
 
     fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
-        if r.heading_rad != self.heading_cache.0 {
-            self.heading_cache = (r.heading_rad, r.heading_rad.sin_cos());
-        }
-        let out = self.law(&self.consts, self.heading_cache.1, &self.previous_commands, m, r);
-        self.previous_commands = out.rotor_commands_rad_s;
-        out
+        self.step(m, r)
     }
 
     fn reset(&mut self) {
-        self.previous_commands = self.trim;
+        LoopDriver::<f64>::reset(self);
     }
 
     fn initial_rotor_commands(&self) -> Vec6 {
         self.trim
-    }
-
-    fn as_santos_cunha(&self) -> Option<&SantosCunha> {
-        Some(self)
     }
 }
 

@@ -39,6 +39,12 @@ pub fn lanes_from_fn<T: Real>(mut f: impl FnMut(usize) -> f64) -> T {
     x
 }
 
+/// The lane mask of `T` whose lane `i` is `f(i)`.
+#[inline(always)]
+pub fn mask_from_fn<T: Real>(mut f: impl FnMut(usize) -> bool) -> T::SimdBool {
+    lanes_from_fn::<T>(|i| if f(i) { 1.0 } else { 0.0 }).simd_gt(T::zero())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -59,5 +65,13 @@ mod tests {
             assert_eq!(lane(v, i).to_bits(), s.to_bits(), "lane {i}");
         }
         assert_eq!(lane(2.5f64, 0), 2.5);
+    }
+
+    #[test]
+    fn masks_hold_their_lanes() {
+        use nalgebra::SimdBool;
+        let m = mask_from_fn::<F64x8>(|i| i % 3 == 1);
+        assert_eq!(m.bitmask(), 0b1001_0010);
+        assert!(mask_from_fn::<f64>(|_| true) && !mask_from_fn::<f64>(|_| false));
     }
 }

@@ -410,7 +410,7 @@ impl Scenario {
         let nominal = nominal_model(&self.plant, self.nominal_atmosphere);
         match d {
             DriverSpec::SantosCunha { gains } => {
-                Driver::Controller(Box::new(SantosCunha::try_new(nominal, gains.clone()).expect("validated")))
+                Driver::SantosCunha(Box::new(SantosCunha::try_new(nominal, gains.clone()).expect("validated")))
             }
             DriverSpec::Hua { config } => Driver::Controller(Box::new(
                 HuaAirship::try_new(nominal, config.clone(), self.simulation.control_period_s).expect("validated"),

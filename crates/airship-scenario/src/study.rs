@@ -8,13 +8,12 @@
 
 use crate::spec::UncertainInput;
 use crate::{DriverSpec, Scenario, ScenarioError};
-use airship_control::SantosCunha;
 use airship_math::Vec3;
 use airship_math::{F64x4, F64x8, MAX_LANES, Real};
 use airship_plant::Atmosphere;
 use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::{WindField, WindSpec};
-use airship_sim::{DivergenceReason, Driver, LaneWinds, RunOutcome, RunReport, Sample, SantosCunhaLanes, run_in_wind, run_lanes_dispatch};
+use airship_sim::{DivergenceReason, Driver, LaneDriver, LaneWinds, RunOutcome, RunReport, Sample, run_in_wind};
 use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use serde::Serialize;
@@ -556,9 +555,10 @@ impl Study {
         self.realize_batch(std::slice::from_ref(input)).pop().expect("one realization")
     }
 
-    /// [`Study::realize`] for several realizations: the Santos–Cunha law flies them in SIMD lanes,
-    /// [`MAX_LANES`] at a time (bit-identical to one at a time, see `airship_math::lanes`); other
-    /// drivers, and realizations whose plant cannot be built, fly one by one.
+    /// [`Study::realize`] for several realizations, flown in SIMD lanes [`MAX_LANES`] at a time
+    /// (bit-identical to one at a time, see `airship_math::lanes`): the plants in lanes, the
+    /// Santos–Cunha law in lanes, any other controller one scalar law per lane
+    /// ([`airship_sim::PerLane`]). A realization whose plant cannot be built is reported, not flown.
     pub fn realize_batch(&self, inputs: &[RealizationInput]) -> Vec<Vec<(RealizationSummary, Vec<f64>)>> {
         if inputs.len() > MAX_LANES {
             return inputs.chunks(MAX_LANES).flat_map(|c| self.realize_batch(c)).collect();
@@ -578,10 +578,10 @@ impl Study {
         let ok: Vec<usize> = (0..inputs.len()).filter(|&i| plants[i].is_ok()).collect();
         let models: Vec<&AirshipModel> = ok.iter().map(|&i| plants[i].as_ref().expect("ok")).collect();
         // eight lanes for five or more realizations, four for two to four, none for one
-        let (k8, k4) = match ok.len() {
-            5.. => (PlantKernel::<F64x8>::gather(&models), None),
-            2..=4 => (None, PlantKernel::<F64x4>::gather(&models)),
-            _ => (None, None),
+        let kernel = match ok.len() {
+            5.. => PlantKernel::<F64x8>::gather(&models).map(|k| LaneKernel::Eight(Box::new(k))),
+            2..=4 => PlantKernel::<F64x4>::gather(&models).map(|k| LaneKernel::Four(Box::new(k))),
+            _ => None,
         };
         for (_, spec) in &self.drivers {
             let mut tallies: Vec<Option<Tally>> = inputs.iter().map(|_| None).collect();
@@ -594,21 +594,14 @@ impl Study {
                 x0
             };
             let mut winds: Vec<WindField> = ok.iter().filter_map(|&i| self.wind_field(&inputs[i], &cfg)).collect();
-            let lanes_law = match spec {
-                DriverSpec::SantosCunha { gains } if k8.is_some() || k4.is_some() => Some(
-                    SantosCunha::try_new(airship_sim::nominal_model(&self.scenario.plant, self.scenario.nominal_atmosphere), gains.clone())
-                        .expect("validated"),
-                ),
-                _ => None,
-            };
-            match lanes_law {
-                Some(law) => {
+            match &kernel {
+                Some(kernel) => {
                     let driver = self.scenario.build_driver(spec);
                     let x0s: Vec<AirshipState> = ok.iter().map(|&i| x0(i, &driver)).collect();
-                    let flown = match (&k8, &k4) {
-                        (Some(k), _) => fly_in_lanes(k, law, &reference, &cfg, &x0s, &mut winds),
-                        (_, Some(k)) => fly_in_lanes(k, law, &reference, &cfg, &x0s, &mut winds),
-                        _ => unreachable!("a lane kernel was built"),
+                    let make = || self.scenario.build_driver(spec);
+                    let flown = match kernel {
+                        LaneKernel::Eight(k) => fly_in_lanes(k, make, &reference, &cfg, &x0s, &mut winds),
+                        LaneKernel::Four(k) => fly_in_lanes(k, make, &reference, &cfg, &x0s, &mut winds),
                     };
                     for (&i, (tally, rep)) in ok.iter().zip(flown) {
                         tallies[i] = Some(tally);
@@ -652,21 +645,28 @@ impl Study {
     }
 }
 
+/// The plants of a lane batch.
+enum LaneKernel {
+    Eight(Box<PlantKernel<F64x8>>),
+    Four(Box<PlantKernel<F64x4>>),
+}
+
 /// Flies the realizations `x0s` (with their plants in `kernel`'s lanes and their winds, if any)
-/// under the Santos–Cunha law in SIMD lanes: one tally and report per realization.
+/// in SIMD lanes, each under a driver `make` builds ([`LaneDriver`]): one tally and report per
+/// realization.
 fn fly_in_lanes<T: Real>(
     kernel: &PlantKernel<T>,
-    law: SantosCunha,
+    make: impl FnMut() -> Driver,
     reference: &airship_sim::Reference,
     cfg: &airship_sim::SimConfig,
     x0s: &[AirshipState],
     winds: &mut [WindField],
 ) -> Vec<(Tally, RunReport)> {
     let mut t: Vec<Tally> = x0s.iter().map(|_| Tally::new(cfg)).collect();
-    let mut driver = SantosCunhaLanes::<T>::new(law);
+    let mut driver = LaneDriver::<T>::new(make);
     let mut wind = LaneWinds::try_new(winds);
     let x0 = AirshipState::try_gather(x0s).expect("a lane batch holds 1..=MAX_LANES realizations");
-    let reps = run_lanes_dispatch(kernel, &mut driver, reference, cfg, x0, wind.as_mut(), |s, alive| {
+    let reps = driver.fly(kernel, reference, cfg, x0, wind.as_mut(), |s, alive| {
         for (l, tally) in t.iter_mut().enumerate() {
             if alive & (1 << l) != 0 {
                 tally.observe(&s.lane(l));

@@ -7,10 +7,10 @@
 //! more for the last sample, though that command is never applied.
 
 use crate::{Reference, RotorSchedule};
-use airship_control::{ControlOutput, Controller, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
-use airship_math::{EulerAngles123, MAX_LANES as LANES, Mat3, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn};
+use airship_control::{ControlOutput, Controller, LoopDriver, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
+use airship_math::{EulerAngles123, MAX_LANES as LANES, Mat3, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn, mask_from_fn};
 use airship_plant::{AirshipModel, AirshipState, PlantKernel, clamp_rotor_commands, rk4_step};
-use nalgebra::{SimdBool, Vector3, Vector6};
+use nalgebra::{Matrix3, SimdBool, Vector3, Vector6};
 
 /// Timing of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,9 +106,11 @@ impl SimConfig {
     }
 }
 
-/// What drives the rotors.
+/// What drives the rotors of one flight.
 pub enum Driver {
-    /// A feedback controller.
+    /// The Santos–Cunha law, called directly (inlined into the loop).
+    SantosCunha(Box<SantosCunha>),
+    /// Any other feedback controller, called through [`Controller`].
     Controller(Box<dyn Controller>),
     /// An open-loop schedule.
     OpenLoop(RotorSchedule),
@@ -117,8 +119,141 @@ pub enum Driver {
 impl Driver {
     fn initial_commands(&self) -> Vec6 {
         match self {
+            Driver::SantosCunha(c) => c.hover_trim(),
             Driver::Controller(c) => c.initial_rotor_commands(),
             Driver::OpenLoop(s) => s.commands_at(0.0),
+        }
+    }
+}
+
+impl<T: Real> LoopDriver<T> for RotorSchedule {
+    fn reset(&mut self) {}
+    fn initial_commands(&self) -> Vector6<T> {
+        self.commands_at(0.0).map(T::splat)
+    }
+    fn sample(&mut self, t_s: f64, _: &Measurement<T>, _: &ReferenceSample, _: &mut Option<ControlOutput<T>>) -> Vector6<T> {
+        self.commands_at(t_s).map(T::splat)
+    }
+}
+
+/// Any driver flies one realization: a match per control sample (a flight matches once, in
+/// [`run_in_wind`], and calls the law itself).
+impl LoopDriver<f64> for Driver {
+    fn reset(&mut self) {
+        match self {
+            Driver::SantosCunha(c) => LoopDriver::<f64>::reset(c.as_mut()),
+            Driver::Controller(c) => c.reset(),
+            Driver::OpenLoop(_) => {}
+        }
+    }
+    fn initial_commands(&self) -> Vec6 {
+        Driver::initial_commands(self)
+    }
+    fn sample(&mut self, t_s: f64, m: &Measurement, r: &ReferenceSample, out: &mut Option<ControlOutput>) -> Vec6 {
+        match self {
+            Driver::SantosCunha(c) => c.sample(t_s, m, r, out),
+            Driver::Controller(c) => c.as_mut().sample(t_s, m, r, out),
+            Driver::OpenLoop(s) => LoopDriver::<f64>::sample(s, t_s, m, r, out),
+        }
+    }
+}
+
+/// Scalar drivers, one per lane: lane `i` is measured, commanded by `drivers[i]` and written
+/// back, so each lane runs exactly the operations of its flight alone while the plant around
+/// them flies in SIMD lanes. For laws without a lane-generic form (the Hua family).
+pub struct PerLane {
+    drivers: Vec<Driver>,
+}
+
+impl<T: Real> LoopDriver<T> for PerLane {
+    fn reset(&mut self) {
+        self.drivers.iter_mut().for_each(LoopDriver::<f64>::reset);
+    }
+    fn initial_commands(&self) -> Vector6<T> {
+        let w: [Vec6; LANES] = std::array::from_fn(|i| self.drivers[i.min(T::LANES - 1)].initial_commands());
+        Vector6::from_fn(|r, _| lanes_from_fn(|i| w[i][r]))
+    }
+    fn sample(&mut self, t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
+        let mut w = [Vec6::zeros(); LANES];
+        let mut o = [None; LANES];
+        for (i, d) in self.drivers.iter_mut().enumerate().take(T::LANES) {
+            let mi = Measurement {
+                position_g: m.position_g.map(|a| lane(a, i)),
+                velocity_g: m.velocity_g.map(|a| lane(a, i)),
+                attitude: m.attitude.map(|a| lane(a, i)),
+                angular_velocity_b: m.angular_velocity_b.map(|a| lane(a, i)),
+            };
+            w[i] = d.sample(t_s, &mi, r, &mut o[i]);
+        }
+        *out = gather_outputs::<T>(&o);
+        Vector6::from_fn(|k, _| lanes_from_fn(|i| w[i][k]))
+    }
+}
+
+/// The lane output of per-lane outputs (`None` unless every lane has one).
+fn gather_outputs<T: Real>(o: &[Option<ControlOutput>; LANES]) -> Option<ControlOutput<T>> {
+    if o[..T::LANES].iter().any(Option::is_none) {
+        return None;
+    }
+    let first = o[0].as_ref()?;
+    let o: [&ControlOutput; LANES] = std::array::from_fn(|i| o[i].as_ref().unwrap_or(first));
+    let v = |f: &dyn Fn(&ControlOutput) -> Vec3| Vector3::from_fn(|r, _| lanes_from_fn(|i| f(o[i])[r]));
+    let flag = |f: &dyn Fn(&ControlOutput) -> bool| mask_from_fn::<T>(|i| f(o[i]));
+    Some(ControlOutput {
+        rotor_commands_rad_s: Vector6::from_fn(|r, _| lanes_from_fn(|i| o[i].rotor_commands_rad_s[r])),
+        thrust_n: lanes_from_fn(|i| o[i].thrust_n),
+        torque_b_nm: v(&|c| c.torque_b_nm),
+        attitude_command: Matrix3::from_fn(|r, k| lanes_from_fn(|i| o[i].attitude_command[(r, k)])),
+        attitude_error_rad: v(&|c| c.attitude_error_rad),
+        saturation: SaturationFlags {
+            force: std::array::from_fn(|a| flag(&|c| c.saturation.force[a])),
+            torque: std::array::from_fn(|a| flag(&|c| c.saturation.torque[a])),
+            rotor: flag(&|c| c.saturation.rotor),
+        },
+    })
+}
+
+/// What drives the rotors of one realization per lane of `T`: the Santos–Cunha law in lanes,
+/// any other controller one per lane ([`PerLane`]), or an open-loop schedule.
+pub enum LaneDriver<T: Real> {
+    /// [`SantosCunha::in_lanes`].
+    SantosCunha(Box<SantosCunha<T>>),
+    /// One scalar driver per lane.
+    PerLane(PerLane),
+    /// The same schedule in every lane.
+    OpenLoop(RotorSchedule),
+}
+
+impl<T: Real> LaneDriver<T> {
+    /// The driver of `T::LANES` realizations whose drivers `make()` builds, all from the same
+    /// specification: called once for the Santos–Cunha law and open-loop schedules (the same in
+    /// every lane), once per lane for any other controller (each lane keeps its own state).
+    pub fn new(mut make: impl FnMut() -> Driver) -> Self {
+        match make() {
+            Driver::SantosCunha(sc) => LaneDriver::SantosCunha(Box::new(sc.in_lanes())),
+            Driver::OpenLoop(s) => LaneDriver::OpenLoop(s),
+            first @ Driver::Controller(_) => {
+                let mut drivers = vec![first];
+                drivers.extend((1..T::LANES).map(|_| make()));
+                LaneDriver::PerLane(PerLane { drivers })
+            }
+        }
+    }
+
+    /// Flies the lanes: [`run_lanes_dispatch`] with the driver's own type (one match per run).
+    pub fn fly<W: WindSource<T>>(
+        &mut self,
+        plant: &PlantKernel<T>,
+        reference: &Reference,
+        cfg: &SimConfig,
+        x0: AirshipState<T>,
+        wind: Option<&mut W>,
+        observe: impl FnMut(&Sample<T>, u64),
+    ) -> [RunReport; LANES] {
+        match self {
+            LaneDriver::SantosCunha(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
+            LaneDriver::PerLane(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
+            LaneDriver::OpenLoop(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
         }
     }
 }
@@ -271,76 +406,10 @@ pub const DIVERGED_POSITION_M: f64 = 1.0e5;
 /// Angular rate (any body component, rad/s) beyond which a run is declared diverged.
 pub const DIVERGED_RATE_RAD_S: f64 = 1.0e3;
 
-/// What the loop asks of whatever drives the rotors, for one realization (`T = f64`) or one
-/// per lane. [`Driver`] is the `f64` one; [`SantosCunhaLanes`] flies the Santos–Cunha law in lanes.
-pub trait LoopDriver<T: Real> {
-    /// Returns to the state at t = 0.
-    fn reset(&mut self);
-    /// Commands held before the first sample.
-    fn initial_commands(&self) -> Vector6<T>;
-    /// Rotor commands at a control instant; a controller also writes its outputs to `out`
-    /// (in place: they are large for lanes), an open-loop schedule leaves it `None`.
-    fn sample(&mut self, t_s: f64, x: &AirshipState<T>, reference: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T>;
-}
-
-impl LoopDriver<f64> for Driver {
-    fn reset(&mut self) {
-        if let Driver::Controller(c) = self {
-            c.reset();
-        }
-    }
-    fn initial_commands(&self) -> Vec6 {
-        Driver::initial_commands(self)
-    }
-    fn sample(&mut self, t_s: f64, x: &AirshipState, r: &ReferenceSample, out: &mut Option<ControlOutput>) -> Vec6 {
-        match self {
-            Driver::Controller(c) => out.insert(c.update(t_s, &measure(x), r)).rotor_commands_rad_s,
-            Driver::OpenLoop(s) => s.commands_at(t_s),
-        }
-    }
-}
-
 /// Perfect state feedback (both papers).
+#[inline(always)]
 fn measure<T: Real>(x: &AirshipState<T>) -> Measurement<T> {
     Measurement { position_g: x.position_g, velocity_g: x.velocity_g, attitude: x.attitude, angular_velocity_b: x.angular_velocity_b }
-}
-
-/// The Santos–Cunha controller flying one realization per lane: the law of
-/// [`SantosCunha::law`] with each lane's held rotor commands.
-pub struct SantosCunhaLanes<T: Real> {
-    law: SantosCunha,
-    consts: airship_control::santos_cunha::LawConstants<T>,
-    previous: Vector6<T>,
-    heading: (f64, (f64, f64)),
-}
-
-impl<T: Real> SantosCunhaLanes<T> {
-    /// The controller `law` in every lane.
-    pub fn new(law: SantosCunha) -> Self {
-        let previous = law.hover_trim().map(T::splat);
-        SantosCunhaLanes { consts: law.constants(), law, previous, heading: (0.0, (0.0, 1.0)) }
-    }
-}
-
-impl<T: Real> LoopDriver<T> for SantosCunhaLanes<T> {
-    #[inline(always)]
-    fn reset(&mut self) {
-        self.previous = self.law.hover_trim().map(T::splat);
-    }
-    #[inline(always)]
-    fn initial_commands(&self) -> Vector6<T> {
-        self.law.hover_trim().map(T::splat)
-    }
-    #[inline(always)]
-    fn sample(&mut self, _t_s: f64, x: &AirshipState<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
-        // the same heading cache as `SantosCunha::update`
-        if r.heading_rad != self.heading.0 {
-            self.heading = (r.heading_rad, r.heading_rad.sin_cos());
-        }
-        let o = out.insert(self.law.law(&self.consts, self.heading.1, &self.previous, &measure(x), r));
-        self.previous = o.rotor_commands_rad_s;
-        o.rotor_commands_rad_s
-    }
 }
 
 /// A wind source for the loop: one field, or one per lane.
@@ -391,10 +460,10 @@ pub fn run(
 /// Runs the loop in a wind field: the wind is sampled at each control instant (advancing its
 /// turbulence by one control period) and held with the commands over the period's RK4 steps.
 ///
-/// The loop is [`run_lanes_dispatch`]'s (compiled for the CPU). A boxed [`SantosCunha`] law
-/// (found by `Controller::as_santos_cunha`) is not called through the box: a copy of it is
-/// inlined into the loop, which gives the same bits and leaves the boxed controller untouched
-/// (its held commands are those of its last `update` or `reset`).
+/// The loop is [`run_lanes_dispatch`]'s (compiled for the CPU), called with the driver's own
+/// type: the Santos–Cunha law is inlined into it, any other controller called through
+/// [`Controller::update`] (the same bits either way, tested). The driver's state advances:
+/// after the run it holds the commands of its last sample.
 pub fn run_in_wind(
     plant: &AirshipModel,
     driver: &mut Driver,
@@ -404,14 +473,12 @@ pub fn run_in_wind(
     wind: Option<&mut crate::wind::WindField>,
     mut observe: impl FnMut(&Sample),
 ) -> RunReport {
-    if let Driver::Controller(c) = driver
-        && let Some(sc) = c.as_santos_cunha()
-    {
-        let mut inlined = SantosCunhaLanes::<f64>::new(sc.clone());
-        let [rep, ..] = run_lanes_dispatch(plant.kernel(), &mut inlined, reference, cfg, x0, wind, |s, _| observe(s));
-        return rep;
-    }
-    let [rep, ..] = run_lanes_dispatch(plant.kernel(), driver, reference, cfg, x0, wind, |s, _| observe(s));
+    let k = plant.kernel();
+    let [rep, ..] = match driver {
+        Driver::SantosCunha(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
+        Driver::Controller(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
+        Driver::OpenLoop(c) => run_lanes_dispatch(k, c, reference, cfg, x0, wind, |s, _| observe(s)),
+    };
     rep
 }
 
@@ -421,7 +488,7 @@ pub fn run_in_wind(
 /// reported (its [`RunReport`]) and left out of later samples, the others go on. Reports
 /// beyond `T::LANES` are copies of lane 0.
 #[inline(always)]
-pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -453,7 +520,7 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
                 wind_g = w.sample(t, cfg.control_period_s);
             }
             let r = reference.sample(t);
-            hold = driver.sample(t, &x, &r, &mut control);
+            hold = driver.sample(t, &measure(&x), &r, &mut control);
             if let (Some(o), false) = (&control, last) {
                 control_samples += 1;
                 let s = &o.saturation;
@@ -547,7 +614,7 @@ pub fn run_lanes<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
 /// on the scalar loop's critical path; AVX2 measured slower there), else the build's baseline.
 /// Only the speed differs: Rust never contracts `a * b + c` into an FMA, so every build carries
 /// out the same IEEE operations and gives the same bits.
-pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -582,7 +649,7 @@ macro_rules! run_lanes_with_features {
     ($name:ident, $features:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        fn $name<T: Real, D: LoopDriver<T>, W: WindSource<T>>(
+        fn $name<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
             plant: &PlantKernel<T>,
             driver: &mut D,
             reference: &Reference,

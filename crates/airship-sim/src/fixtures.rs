@@ -17,7 +17,7 @@ pub fn paper_reference() -> Reference {
 /// The Santos–Cunha controller with Table 2 gains and the nominal model (20 degC, 101 325 Pa).
 pub fn paper_driver() -> Driver {
     let nominal = nominal_model(&AirshipParams::paper(), Atmosphere::NOMINAL);
-    Driver::Controller(Box::new(SantosCunha::try_new(nominal, SantosCunhaGains::paper()).expect("Table 2 is valid")))
+    Driver::SantosCunha(Box::new(SantosCunha::try_new(nominal, SantosCunhaGains::paper()).expect("Table 2 is valid")))
 }
 
 /// The true plant (Table 1) at `atm`.

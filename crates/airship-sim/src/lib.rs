@@ -20,9 +20,10 @@ pub mod reference;
 pub mod vtol;
 pub mod wind;
 
+pub use airship_control::LoopDriver;
 pub use closed_loop::{
-    DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneWinds, LoopDriver, RunOutcome, RunReport, SO3_TOLERANCE,
-    Sample, SantosCunhaLanes, SimConfig, SimError, WindSource, divergence_of, initial_state, preferred_lanes, run, run_in_wind, run_lanes,
+    DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneDriver, LaneWinds, PerLane, RunOutcome, RunReport,
+    SO3_TOLERANCE, Sample, SimConfig, SimError, WindSource, divergence_of, initial_state, preferred_lanes, run, run_in_wind, run_lanes,
     run_lanes_dispatch,
 };
 pub use metrics::{FlightSummary, summarize};

@@ -119,8 +119,8 @@ impl airship_control::Controller for Opaque {
 fn inlined_santos_cunha_equals_the_dynamic_call() {
     let (plant, mut driver, reference, _) = paper_nominal();
     let cfg = SimConfig::try_new(12.0, 0.001, 1, 0.01).unwrap();
-    let Driver::Controller(c) = &driver else { panic!("the paper driver is a controller") };
-    let sc = c.as_santos_cunha().expect("the paper driver is the Santos–Cunha law").clone();
+    let Driver::SantosCunha(sc) = &driver else { panic!("the paper driver is the Santos–Cunha law") };
+    let sc = sc.as_ref().clone();
     let mut opaque = Driver::Controller(Box::new(Opaque(sc)));
     let x0 = initial_state(&driver, nalgebra::Vector3::zeros());
     let (mut a, mut b) = (Vec::new(), Vec::new());
