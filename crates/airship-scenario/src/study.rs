@@ -123,7 +123,8 @@ pub struct RealizationSummary {
     pub max_thrust_cmd_n: f64,
     /// Largest `|rbar - r|` over the last quarter of the flight (the final hold), m.
     pub max_error_last_quarter_m: f64,
-    /// Fractions of control samples with a force, torque or rotor saturation active.
+    /// Fractions of the applied control samples with some force axis, some torque axis, or
+    /// some rotor command clamped (a sample counts once per channel however many axes clamp).
     pub saturation_fraction: [f64; 3],
 }
 
@@ -784,15 +785,7 @@ impl Tally {
             max_inclination_deg: self.incl.to_degrees(),
             max_thrust_cmd_n: self.fmax,
             max_error_last_quarter_m: self.elate,
-            saturation_fraction: {
-                let n = rep.control_samples.max(1) as f64;
-                let c = &rep.saturation_counts;
-                [
-                    (c[0] + c[1] + c[2]).min(rep.control_samples) as f64 / n,
-                    (c[3] + c[4] + c[5]).min(rep.control_samples) as f64 / n,
-                    c[6] as f64 / n,
-                ]
-            },
+            saturation_fraction: rep.saturation_counts.channel_fractions(rep.control_samples),
             ..base
         };
         (summary, self.record)

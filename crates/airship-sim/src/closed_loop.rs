@@ -390,10 +390,53 @@ pub struct RunReport {
     pub steps: usize,
     /// Control samples whose commands were applied.
     pub control_samples: usize,
-    /// Per saturation (force x, y, z; torque x, y, z; rotor), the number of applied control samples where it was active.
-    pub saturation_counts: [usize; 7],
+    /// How many applied control samples had each saturation active.
+    pub saturation_counts: SaturationCounts,
     /// Final state.
     pub final_state: AirshipState,
+}
+
+/// The number of applied control samples at which each command was clamped: per axis, and per
+/// channel with *any* axis clamped (a sample with two force axes clamped counts once there).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SaturationCounts {
+    /// The force command clamped on G axis x, y, z (eqs. 34-35).
+    pub force_axis: [usize; 3],
+    /// The torque command clamped on B axis x, y, z (eq. 37).
+    pub torque_axis: [usize; 3],
+    /// Some force axis clamped.
+    pub force: usize,
+    /// Some torque axis clamped.
+    pub torque: usize,
+    /// Some rotor command clamped (allocation infeasible).
+    pub rotor: usize,
+}
+
+impl SaturationCounts {
+    /// Adds one sample's flags (`B` a lane mask) to the counts of lane `l`, for the lanes in `alive`.
+    #[inline(always)]
+    fn add<B: SimdBool>(counts: &mut [SaturationCounts], flags: &SaturationFlags<B>, alive: u64) {
+        let f = flags.force.map(|b| b.bitmask() & alive);
+        let t = flags.torque.map(|b| b.bitmask() & alive);
+        let (f_any, t_any, r) = (f[0] | f[1] | f[2], t[0] | t[1] | t[2], flags.rotor.bitmask() & alive);
+        let bit = |m: u64, l: usize| ((m >> l) & 1) as usize;
+        for (l, c) in counts.iter_mut().enumerate() {
+            for a in 0..3 {
+                c.force_axis[a] += bit(f[a], l);
+                c.torque_axis[a] += bit(t[a], l);
+            }
+            c.force += bit(f_any, l);
+            c.torque += bit(t_any, l);
+            c.rotor += bit(r, l);
+        }
+    }
+
+    /// The fractions of `control_samples` (zero samples give zero fractions): per channel
+    /// `[force, torque, rotor]`, the fraction of samples with some axis clamped.
+    pub fn channel_fractions(&self, control_samples: usize) -> [f64; 3] {
+        let n = control_samples.max(1) as f64;
+        [self.force as f64 / n, self.torque as f64 / n, self.rotor as f64 / n]
+    }
 }
 
 /// Initial state of the spec: at rest at `position_g`, level, rotors at the driver's initial commands.
@@ -505,10 +548,15 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     let mut x = x0;
     let mut hold = driver.initial_commands();
     let mut control: Option<ControlOutput<T>> = None;
-    let mut sat = [[0usize; 7]; LANES];
+    let mut sat = [SaturationCounts::default(); LANES];
     let mut control_samples = 0;
-    let blank =
-        || RunReport { outcome: RunOutcome::Completed, steps: 0, control_samples: 0, saturation_counts: [0; 7], final_state: x0.lane(0) };
+    let blank = || RunReport {
+        outcome: RunOutcome::Completed,
+        steps: 0,
+        control_samples: 0,
+        saturation_counts: SaturationCounts::default(),
+        final_state: x0.lane(0),
+    };
     let mut reports: [RunReport; LANES] = std::array::from_fn(|_| blank());
     let mut wind_g = Vector3::zeros();
     let mut k = 0;
@@ -523,13 +571,7 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
             hold = driver.sample(t, &measure(&x), &r, &mut control);
             if let (Some(o), false) = (&control, last) {
                 control_samples += 1;
-                let s = &o.saturation;
-                for (i, f) in s.force.iter().chain(s.torque.iter()).chain(std::iter::once(&s.rotor)).enumerate() {
-                    let m = f.bitmask() & alive;
-                    for (l, c) in sat.iter_mut().enumerate().take(lanes) {
-                        c[i] += ((m >> l) & 1) as usize;
-                    }
-                }
+                SaturationCounts::add(&mut sat[..lanes], &o.saturation, alive);
             }
         }
         if k % cfg.output_stride == 0 {

@@ -121,9 +121,9 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
     let n = report.control_samples.max(1) as f64;
     let c = &report.saturation_counts;
     let saturation = has_ctl.then(|| SaturationFractions {
-        force: [c[0] as f64 / n, c[1] as f64 / n, c[2] as f64 / n],
-        torque: [c[3] as f64 / n, c[4] as f64 / n, c[5] as f64 / n],
-        rotor: c[6] as f64 / n,
+        force: c.force_axis.map(|k| k as f64 / n),
+        torque: c.torque_axis.map(|k| k as f64 / n),
+        rotor: c.rotor as f64 / n,
     });
     let final_err = samples.last().and_then(|s| s.reference_g.map(|r| (r - s.position_g).norm()));
     let outcome = match &report.outcome {

@@ -164,3 +164,33 @@ fn an_attitude_off_so3_is_its_own_divergence_reason() {
     let text = DivergenceReason::AttitudeLeftSo3 { deviation: 0.25 }.to_string();
     assert!(text.contains("SO(3)") && text.contains("2.500e-1"), "{text}");
 }
+
+/// The saturation counts against the samples: with an output at every control instant, the
+/// loop's per-channel count is the number of applied samples whose flags have *some* axis set
+/// (counted from the samples here), no more (a sample with two axes clamped counts once), and
+/// the per-axis counts are each axis's own. A 30 m step of the reference saturates the force on
+/// several axes at once, so the sum over the axes exceeds the channel count.
+#[test]
+fn saturation_counts_count_samples_not_axes() {
+    let plant = AirshipModel::new(&AirshipParams::paper(), Atmosphere::NOMINAL).unwrap();
+    let mut d = driver();
+    let cfg = SimConfig::try_new(6.0, 0.001, 1, 0.001).unwrap();
+    let r = Reference::Point { position_g: Vec3::new(30.0, -30.0, 20.0), heading_rad: 0.0 };
+    let x0 = initial_state(&d, Vec3::zeros());
+    let mut flags = Vec::new();
+    let rep = run(&plant, &mut d, &r, &cfg, x0, |s| flags.push(s.control.unwrap().saturation));
+    flags.pop(); // the last sample's command is never applied
+    assert_eq!(flags.len(), rep.control_samples);
+    let c = rep.saturation_counts;
+    let any = |f: &dyn Fn(&airship_control::SaturationFlags) -> bool| flags.iter().filter(|s| f(s)).count();
+    assert_eq!(c.force, any(&|s| s.force.iter().any(|&b| b)));
+    assert_eq!(c.torque, any(&|s| s.torque.iter().any(|&b| b)));
+    assert_eq!(c.rotor, any(&|s| s.rotor));
+    for a in 0..3 {
+        assert_eq!(c.force_axis[a], any(&|s| s.force[a]));
+        assert_eq!(c.torque_axis[a], any(&|s| s.torque[a]));
+    }
+    assert!(c.force_axis.iter().sum::<usize>() > c.force, "{c:?}: the step should clamp several axes at once");
+    let fr = c.channel_fractions(rep.control_samples);
+    assert!(fr.iter().all(|x| (0.0..=1.0).contains(x)), "{fr:?}");
+}
