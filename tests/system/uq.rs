@@ -2,7 +2,7 @@
 //! lift mean, variance reduction of LHS and Sobol' over plain MC.
 
 use airship_scenario::Scenario;
-use airship_scenario::study::{STAT_VARS, Study, StudyOptions, StudyResult};
+use airship_scenario::study::{StatVar, Study, StudyOptions, StudyResult};
 use airship_system_tests::scenario;
 use airship_uq::SamplerKind;
 
@@ -19,7 +19,7 @@ fn bits(r: &StudyResult) -> Vec<u64> {
     let c = &r.controllers[0];
     let mut v = Vec::new();
     for t in 0..r.times.len() {
-        for k in 0..STAT_VARS.len() {
+        for k in 0..StatVar::COUNT {
             let m = c.stats.moments(t, k);
             v.extend([m.mean(), m.std(), m.min, m.max].map(f64::to_bits));
             v.extend(c.stats.quantiles(t, k, &[0.025, 0.975]).into_iter().map(f64::to_bits));
@@ -61,7 +61,7 @@ fn lift_mean_closed_form() -> f64 {
 }
 
 fn lift_t0(r: &StudyResult) -> Vec<f64> {
-    let v = STAT_VARS.iter().position(|n| *n == "lift_n").unwrap();
+    let v = StatVar::Lift.index();
     r.controllers[0].stats.values(0, v).unwrap()
 }
 
@@ -163,4 +163,47 @@ fn an_unvalidated_scenario_is_refused_by_the_study() {
     s.plant.torque_coeff_nm_per_rad2_s2 = 0.0;
     let e = Study::new(&s, "edited", &StudyOptions::default()).err().expect("refused");
     assert!(e.to_string().contains("plant.torque_coeff_nm_per_rad2_s2"), "{e}");
+}
+
+/// A realization's record holds each [`StatVar`] where its index says: flown alone at the
+/// study's nominal input, the record equals the flight's own samples read field by field
+/// (the mapping written out here, independently of the study's tally).
+#[test]
+fn the_record_holds_each_stat_var_at_its_index() {
+    let s = short(scenario("paper_uq"), 2.0);
+    let study = Study::new(&s, "test", &StudyOptions { samples: Some(1), ..Default::default() }).unwrap();
+    let input = &study.inputs()[0];
+    let (_, record) = study.realize(input).pop().unwrap();
+    let atm = airship_plant::Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
+    let plant = s.plant_at(atm).unwrap();
+    let mut driver = s.build_driver(&s.driver);
+    let x0 = s.initial_state(&driver);
+    let mut samples = Vec::new();
+    airship_sim::run(&plant, &mut driver, &s.build_reference(), &s.sim_config().unwrap(), x0, |x| samples.push(*x));
+    assert_eq!(record.len(), samples.len() * StatVar::COUNT);
+    let names: std::collections::HashSet<&str> = StatVar::ALL.iter().map(|v| v.name()).collect();
+    assert_eq!(names.len(), StatVar::COUNT);
+    for (t, x) in samples.iter().enumerate() {
+        let c = x.control.unwrap();
+        for (i, v) in StatVar::ALL.into_iter().enumerate() {
+            assert_eq!(v.index(), i);
+            let expected = match v {
+                StatVar::X => x.position_g.x,
+                StatVar::Y => x.position_g.y,
+                StatVar::Z => x.position_g.z,
+                StatVar::Roll => x.attitude.roll_rad,
+                StatVar::Pitch => x.attitude.pitch_rad,
+                StatVar::Yaw => x.attitude.yaw_rad,
+                StatVar::RollErr => c.attitude_error_rad.x,
+                StatVar::PitchErr => c.attitude_error_rad.y,
+                StatVar::YawErr => c.attitude_error_rad.z,
+                StatVar::ThrustCmd => c.thrust_n,
+                StatVar::TorqueCmdX => c.torque_b_nm.x,
+                StatVar::TorqueCmdY => c.torque_b_nm.y,
+                StatVar::TorqueCmdZ => c.torque_b_nm.z,
+                StatVar::Lift => x.lift_n,
+            };
+            assert_eq!(record[t * StatVar::COUNT + v.index()].to_bits(), expected.to_bits(), "{} at sample {t}", v.name());
+        }
+    }
 }

@@ -3,7 +3,7 @@
 use crate::output::Bands;
 use crate::plot::{Band, Figure, GREY, PALETTE, Panel, Series, figure};
 use airship_math::euler123_from_attitude;
-use airship_scenario::study::{ControllerResult, STAT_VARS};
+use airship_scenario::study::{ControllerResult, StatVar};
 use airship_sim::Sample;
 use anyhow::Result;
 
@@ -102,10 +102,6 @@ fn fig(file: &str, caption: &str, svg: String) -> Figure {
     Figure { file: file.into(), caption: caption.into(), svg }
 }
 
-fn var(name: &str) -> usize {
-    STAT_VARS.iter().position(|v| *v == name).expect("known variable")
-}
-
 /// Per output time of variable `name` (scaled by `k`): mean, 2.5% and 97.5% quantiles, min, max.
 struct Envelope {
     mean: Vec<(f64, f64)>,
@@ -115,8 +111,8 @@ struct Envelope {
     max: Vec<(f64, f64)>,
 }
 
-fn envelope(times: &[f64], c: &ControllerResult, bands: &Bands, name: &str, k: f64) -> Envelope {
-    let v = var(name);
+fn envelope(times: &[f64], c: &ControllerResult, bands: &Bands, var: StatVar, k: f64) -> Envelope {
+    let v = var.index();
     let mut e = Envelope { mean: Vec::new(), lo: Vec::new(), hi: Vec::new(), min: Vec::new(), max: Vec::new() };
     for (ti, &t) in times.iter().enumerate() {
         let m = c.stats.moments(ti, v);
@@ -131,8 +127,8 @@ fn envelope(times: &[f64], c: &ControllerResult, bands: &Bands, name: &str, k: f
 }
 
 /// A panel of mean, 95% band and min/max envelope of one variable (scaled by `k`).
-fn stat_panel(times: &[f64], c: &ControllerResult, bands: &Bands, name: &str, label: &str, k: f64, color: usize) -> Panel {
-    let e = envelope(times, c, bands, name, k);
+fn stat_panel(times: &[f64], c: &ControllerResult, bands: &Bands, var: StatVar, label: &str, k: f64, color: usize) -> Panel {
+    let e = envelope(times, c, bands, var, k);
     Panel {
         y_label: label.into(),
         bands: vec![Band {
@@ -149,10 +145,10 @@ fn stat_panel(times: &[f64], c: &ControllerResult, bands: &Bands, name: &str, la
 }
 
 /// A panel overlaying every controller's mean and 95% band of one variable.
-fn overlay_panel(times: &[f64], cs: &[ControllerResult], bands: &[Bands], name: &str, label: &str, k: f64) -> Panel {
+fn overlay_panel(times: &[f64], cs: &[ControllerResult], bands: &[Bands], var: StatVar, label: &str, k: f64) -> Panel {
     let mut p = Panel { y_label: label.into(), ..Default::default() };
     for (i, (c, b)) in cs.iter().zip(bands).enumerate() {
-        let e = envelope(times, c, b, name, k);
+        let e = envelope(times, c, b, var, k);
         let color = i % PALETTE.len();
         p.bands.push(Band {
             label: format!("{}: 95% band", c.name),
@@ -195,7 +191,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, bands: &Bands, dp: &[f
     let pos: Vec<Panel> = ["x", "y", "z"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, bands, &format!("{a}_m"), &format!("position {a} [m]"), 1.0, i))
+        .map(|(i, a)| stat_panel(times, c, bands, StatVar::POSITION[i], &format!("position {a} [m]"), 1.0, i))
         .collect();
     out.push(fig(
         "fig11_position.svg",
@@ -205,7 +201,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, bands: &Bands, dp: &[f
     let att: Vec<Panel> = ["roll", "pitch", "yaw"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, bands, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG, i))
+        .map(|(i, a)| stat_panel(times, c, bands, StatVar::ATTITUDE_ERROR[i], &format!("{a} error [deg]"), DEG, i))
         .collect();
     out.push(fig(
         "fig12_attitude_error.svg",
@@ -215,7 +211,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, bands: &Bands, dp: &[f
     let tq: Vec<Panel> = ["x", "y", "z"]
         .iter()
         .enumerate()
-        .map(|(i, a)| stat_panel(times, c, bands, &format!("torque_cmd_{a}_nm"), &format!("torque about body {a} [N m]"), 1.0, i))
+        .map(|(i, a)| stat_panel(times, c, bands, StatVar::TORQUE_CMD[i], &format!("torque about body {a} [N m]"), 1.0, i))
         .collect();
     out.push(fig(
         "fig13_torque.svg",
@@ -228,7 +224,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, bands: &Bands, dp: &[f
         figure(
             "Force magnitude command statistics (Santos–Cunha Fig. 14)",
             "time [s]",
-            &[stat_panel(times, c, bands, "thrust_cmd_n", "thrust command [N]", 1.0, 0)],
+            &[stat_panel(times, c, bands, StatVar::ThrustCmd, "thrust command [N]", 1.0, 0)],
         )?,
     ));
     out.push(fig(
@@ -237,7 +233,7 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, bands: &Bands, dp: &[f
         figure(
             "Aerostatic lift statistics (Santos–Cunha Fig. 15)",
             "time [s]",
-            &[stat_panel(times, c, bands, "lift_n", "lift [N]", 1.0, 2)],
+            &[stat_panel(times, c, bands, StatVar::Lift, "lift [N]", 1.0, 2)],
         )?,
     ));
     Ok(out)
@@ -247,13 +243,17 @@ pub fn study_figures(times: &[f64], c: &ControllerResult, bands: &Bands, dp: &[f
 /// same axes, on the same realizations).
 pub fn compare_figures(times: &[f64], cs: &[ControllerResult], bands: &[Bands]) -> Result<Vec<Figure>> {
     let names = cs.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(" and ");
-    let pos: Vec<Panel> =
-        ["x", "y", "z"].iter().map(|a| overlay_panel(times, cs, bands, &format!("{a}_m"), &format!("position {a} [m]"), 1.0)).collect();
+    let pos: Vec<Panel> = ["x", "y", "z"]
+        .iter()
+        .zip(StatVar::POSITION)
+        .map(|(a, v)| overlay_panel(times, cs, bands, v, &format!("position {a} [m]"), 1.0))
+        .collect();
     let att: Vec<Panel> = ["roll", "pitch", "yaw"]
         .iter()
-        .map(|a| overlay_panel(times, cs, bands, &format!("{a}_err_rad"), &format!("{a} error [deg]"), DEG))
+        .zip(StatVar::ATTITUDE_ERROR)
+        .map(|(a, v)| overlay_panel(times, cs, bands, v, &format!("{a} error [deg]"), DEG))
         .collect();
-    let thrust = [overlay_panel(times, cs, bands, "thrust_cmd_n", "thrust command [N]", 1.0)];
+    let thrust = [overlay_panel(times, cs, bands, StatVar::ThrustCmd, "thrust command [N]", 1.0)];
     Ok(vec![
         fig(
             "figc_position.svg",

@@ -1,7 +1,7 @@
 //! CSV writers for the spec's output files. Numbers are written with Rust's shortest
 //! round-trip representation, so reading them back gives the same bits.
 
-use airship_scenario::study::{ControllerResult, STAT_VARS};
+use airship_scenario::study::{ControllerResult, StatVar};
 use airship_sim::Sample;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -117,14 +117,14 @@ impl Bands {
 /// `stats.csv` text: per time, mean, std (n-1), q025, q975, min, max of each variable.
 pub fn stats_csv(times: &[f64], c: &ControllerResult, bands: &Bands) -> String {
     let mut header = String::from("t_s");
-    for v in STAT_VARS {
+    for v in StatVar::ALL {
         for k in ["mean", "std", "q025", "q975", "min", "max"] {
-            let _ = write!(header, ",{v}_{k}");
+            let _ = write!(header, ",{}_{k}", v.name());
         }
     }
     csv_in_parallel(&header, times.len(), |ti, s| {
         push_num(s, times[ti]);
-        for vi in 0..STAT_VARS.len() {
+        for vi in 0..StatVar::COUNT {
             let m = c.stats.moments(ti, vi);
             let (q025, q975) = bands.at(ti, vi);
             for x in [m.mean(), m.std(), q025, q975, m.min, m.max] {

@@ -8,7 +8,7 @@ use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report};
 use airship_scenario::shard::Manifest;
 use airship_scenario::spec::UncertainInput;
 use airship_scenario::study::QuantileChoice;
-use airship_scenario::study::{ControllerResult, STAT_VARS, Study, StudyOptions, StudyResult, block_range};
+use airship_scenario::study::{ControllerResult, StatVar, Study, StudyOptions, StudyResult, block_range};
 use airship_uq::ci::{Interval, mean_interval};
 use airship_uq::convergence::{running_rms, settled_at};
 use airship_uq::{Prior, QuantileMode, RNG_ALGORITHM, SamplerKind};
@@ -81,13 +81,9 @@ fn check_not_another_study(out: &Path, this: &StudyIdentity, force: bool) -> Res
     )))
 }
 
-fn var(name: &str) -> usize {
-    STAT_VARS.iter().position(|v| *v == name).expect("known")
-}
-
-/// Largest over time of `f(cell)` for variable `name`.
-fn max_over_time(res: &StudyResult, c: &ControllerResult, name: &str, f: impl Fn(&ControllerResult, usize, usize) -> f64) -> f64 {
-    (0..res.times.len()).map(|t| f(c, t, var(name))).fold(f64::NEG_INFINITY, f64::max)
+/// Largest over time of `f(cell)` for variable `var`.
+fn max_over_time(res: &StudyResult, c: &ControllerResult, var: StatVar, f: impl Fn(&ControllerResult, usize, usize) -> f64) -> f64 {
+    (0..res.times.len()).map(|t| f(c, t, var.index())).fold(f64::NEG_INFINITY, f64::max)
 }
 
 fn envelope(c: &ControllerResult, t: usize, v: usize) -> f64 {
@@ -112,25 +108,22 @@ fn interval_json(i: &Interval) -> Value {
 pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Value {
     let (dp, da) = convergence(c);
     let deg = 180.0 / std::f64::consts::PI;
-    let lm = c.stats.moments(0, var("lift_n"));
-    let lift_ci = (lm.count >= 2).then(|| {
-        let h = 1.959963984540054 * lm.std() / (lm.count as f64).sqrt();
-        Interval { estimate: lm.mean(), lo: lm.mean() - h, hi: lm.mean() + h, level: 0.95 }
-    });
+    let lm = c.stats.moments(0, StatVar::Lift.index());
+    let lift_ci = (lm.count >= 2).then(|| airship_uq::ci::mean_interval_of(lm.mean(), lm.std(), lm.count, 0.95));
     let over =
-        |names: [&str; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| names.map(|a| k * max_over_time(res, c, a, f));
-    let pos_band = over(["x_m", "y_m", "z_m"], 1.0, &|_, t, v| {
+        |vars: [StatVar; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| vars.map(|v| k * max_over_time(res, c, v, f));
+    let pos_band = over(StatVar::POSITION, 1.0, &|_, t, v| {
         let (lo, hi) = bands.at(t, v);
         hi - lo
     });
-    let pos_env = over(["x_m", "y_m", "z_m"], 1.0, &envelope);
-    let att_env = over(["roll_err_rad", "pitch_err_rad", "yaw_err_rad"], deg, &envelope);
-    let att_std = over(["roll_err_rad", "pitch_err_rad", "yaw_err_rad"], deg, &|c, t, v| c.stats.moments(t, v).std());
-    let torque = over(["torque_cmd_x_nm", "torque_cmd_y_nm", "torque_cmd_z_nm"], 1.0, &|c, t, v| {
+    let pos_env = over(StatVar::POSITION, 1.0, &envelope);
+    let att_env = over(StatVar::ATTITUDE_ERROR, deg, &envelope);
+    let att_std = over(StatVar::ATTITUDE_ERROR, deg, &|c, t, v| c.stats.moments(t, v).std());
+    let torque = over(StatVar::TORQUE_CMD, 1.0, &|c, t, v| {
         let m = c.stats.moments(t, v);
         m.max.abs().max(m.min.abs())
     });
-    let tv = var("thrust_cmd_n");
+    let tv = StatVar::ThrustCmd.index();
     let thrust_lo = (0..res.times.len()).map(|t| c.stats.moments(t, tv).min).fold(f64::INFINITY, f64::min);
     let thrust_hi = (0..res.times.len()).map(|t| c.stats.moments(t, tv).max).fold(f64::NEG_INFINITY, f64::max);
     let ok: Vec<_> = c.summaries.iter().filter(|s| s.ok()).collect();
@@ -153,10 +146,10 @@ pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Value
         "position_envelope_max_m": pos_env,
         "attitude_error_envelope_max_deg": att_env,
         "attitude_error_std_max_deg": att_std,
-        "thrust_cmd_envelope_max_n": max_over_time(res, c, "thrust_cmd_n", envelope),
+        "thrust_cmd_envelope_max_n": max_over_time(res, c, StatVar::ThrustCmd, envelope),
         "thrust_cmd_range_n": [thrust_lo, thrust_hi],
         "torque_cmd_max_abs_nm": torque,
-        "lift_envelope_n": max_over_time(res, c, "lift_n", envelope),
+        "lift_envelope_n": max_over_time(res, c, StatVar::Lift, envelope),
         "lift_t0_mean_n": lift_ci.as_ref().map(interval_json),
         "delta_p_final": dp.last(),
         "delta_a_final": da.last(),

@@ -18,25 +18,93 @@ use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use serde::Serialize;
 
-/// The per-time variables of `stats.csv`, in order (the spec's "Output files" variables, each
-/// name ending in its unit: ground-frame position m, Euler 1-2-3 angles and errors rad, thrust N,
-/// body-frame torque N m, lift N).
-pub const STAT_VARS: [&str; 14] = [
-    "x_m",
-    "y_m",
-    "z_m",
-    "roll_rad",
-    "pitch_rad",
-    "yaw_rad",
-    "roll_err_rad",
-    "pitch_err_rad",
-    "yaw_err_rad",
-    "thrust_cmd_n",
-    "torque_cmd_x_nm",
-    "torque_cmd_y_nm",
-    "torque_cmd_z_nm",
-    "lift_n",
-];
+/// The per-time variables of `stats.csv`, in order (the spec's "Output files" variables): each
+/// name ends in its unit: ground-frame position m, Euler 1-2-3 angles and errors rad, thrust N,
+/// body-frame torque N m, lift N. A realization's record holds them at `t * StatVar::COUNT + v`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StatVar {
+    /// Position x in G, m.
+    X,
+    /// Position y in G, m.
+    Y,
+    /// Position z in G, m.
+    Z,
+    /// Euler 1-2-3 roll of D, rad.
+    Roll,
+    /// Euler 1-2-3 pitch of D, rad.
+    Pitch,
+    /// Euler 1-2-3 yaw of D, rad.
+    Yaw,
+    /// Roll of the attitude error `D Dbar^T`, rad.
+    RollErr,
+    /// Pitch of the attitude error, rad.
+    PitchErr,
+    /// Yaw of the attitude error, rad.
+    YawErr,
+    /// Thrust command, N.
+    ThrustCmd,
+    /// Torque command about body x, N m.
+    TorqueCmdX,
+    /// Torque command about body y, N m.
+    TorqueCmdY,
+    /// Torque command about body z, N m.
+    TorqueCmdZ,
+    /// Buoyancy, N.
+    Lift,
+}
+
+impl StatVar {
+    /// Every variable, in record order.
+    pub const ALL: [StatVar; 14] = [
+        StatVar::X,
+        StatVar::Y,
+        StatVar::Z,
+        StatVar::Roll,
+        StatVar::Pitch,
+        StatVar::Yaw,
+        StatVar::RollErr,
+        StatVar::PitchErr,
+        StatVar::YawErr,
+        StatVar::ThrustCmd,
+        StatVar::TorqueCmdX,
+        StatVar::TorqueCmdY,
+        StatVar::TorqueCmdZ,
+        StatVar::Lift,
+    ];
+    /// The number of variables.
+    pub const COUNT: usize = Self::ALL.len();
+    /// The position of each ground axis x, y, z.
+    pub const POSITION: [StatVar; 3] = [StatVar::X, StatVar::Y, StatVar::Z];
+    /// The attitude error about each axis (roll, pitch, yaw).
+    pub const ATTITUDE_ERROR: [StatVar; 3] = [StatVar::RollErr, StatVar::PitchErr, StatVar::YawErr];
+    /// The torque command about each body axis.
+    pub const TORQUE_CMD: [StatVar; 3] = [StatVar::TorqueCmdX, StatVar::TorqueCmdY, StatVar::TorqueCmdZ];
+
+    /// Its place in a record (and its column block in `stats.csv`).
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Its name in `stats.csv` (with its unit).
+    pub const fn name(self) -> &'static str {
+        match self {
+            StatVar::X => "x_m",
+            StatVar::Y => "y_m",
+            StatVar::Z => "z_m",
+            StatVar::Roll => "roll_rad",
+            StatVar::Pitch => "pitch_rad",
+            StatVar::Yaw => "yaw_rad",
+            StatVar::RollErr => "roll_err_rad",
+            StatVar::PitchErr => "pitch_err_rad",
+            StatVar::YawErr => "yaw_err_rad",
+            StatVar::ThrustCmd => "thrust_cmd_n",
+            StatVar::TorqueCmdX => "torque_cmd_x_nm",
+            StatVar::TorqueCmdY => "torque_cmd_y_nm",
+            StatVar::TorqueCmdZ => "torque_cmd_z_nm",
+            StatVar::Lift => "lift_n",
+        }
+    }
+}
 
 /// What became of a realization (written in `samples.csv` and `summary.json` as its text).
 #[derive(Clone, Debug, PartialEq)]
@@ -380,7 +448,7 @@ impl Study {
             drivers.push((name, d.clone()));
         }
         let cfg = scenario.sim_config().expect("validated");
-        let cells = cfg.n_samples() * STAT_VARS.len();
+        let cells = cfg.n_samples() * StatVar::COUNT;
         let mode = match opts.quantiles {
             Some(QuantileChoice::Exact) => QuantileMode::Exact,
             Some(QuantileChoice::Sketch) => QuantileMode::Sketch { k: airship_uq::stats::DEFAULT_SKETCH_K, horizon: inputs.len() as u64 },
@@ -469,7 +537,7 @@ impl Study {
         let range = range.unwrap_or(0..self.len());
         let cfg = self.scenario.sim_config().expect("validated");
         let times: Vec<f64> = (0..cfg.n_samples()).map(|i| cfg.sample_time_s(i)).collect();
-        let nv = STAT_VARS.len();
+        let nv = StatVar::COUNT;
         let mut controllers: Vec<ControllerResult> = self
             .drivers
             .iter()
@@ -551,7 +619,7 @@ impl Study {
     }
 
     /// Flies every controller on one realization: `(summary, record)` each, where
-    /// `record[t * 14 + v]` holds [`STAT_VARS`] at output time `t`.
+    /// `record[t * StatVar::COUNT + v.index()]` holds [`StatVar`] `v` at output time `t`.
     pub fn realize(&self, input: &RealizationInput) -> Vec<(RealizationSummary, Vec<f64>)> {
         self.realize_batch(std::slice::from_ref(input)).pop().expect("one realization")
     }
@@ -722,7 +790,7 @@ impl Tally {
     fn new(cfg: &airship_sim::SimConfig) -> Self {
         let n = cfg.n_samples();
         Tally {
-            record: Vec::with_capacity(n * STAT_VARS.len()),
+            record: Vec::with_capacity(n * StatVar::COUNT),
             r2: Vec::with_capacity(n),
             a2: Vec::with_capacity(n),
             e2: 0.0,

@@ -32,7 +32,13 @@ pub fn mean_interval(xs: &[f64], level: f64) -> Interval {
     let n = xs.len() as f64;
     let mean = xs.iter().sum::<f64>() / n;
     let s = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-    let h = z(level) * s / n.sqrt();
+    mean_interval_of(mean, s, xs.len() as u64, level)
+}
+
+/// The same CLT interval from a sample's mean, standard deviation `s` (n - 1) and size `n`
+/// (for statistics folded elsewhere, e.g. a `Moments`).
+pub fn mean_interval_of(mean: f64, s: f64, n: u64, level: f64) -> Interval {
+    let h = z(level) * s / (n as f64).sqrt();
     Interval { estimate: mean, lo: mean - h, hi: mean + h, level }
 }
 
@@ -75,6 +81,18 @@ mod tests {
         assert!((j.lo - 0.025f64.powf(1.0 / 20.0)).abs() < 1e-9 && j.hi == 1.0);
         let m = clopper_pearson(7, 20, 0.95);
         assert!(m.lo < 0.35 && 0.35 < m.hi);
+    }
+
+    /// The 95% half-width is the normal quantile 1.959963984540054 (to 15 digits) times the
+    /// standard error, from a sample or from its moments alike.
+    #[test]
+    fn the_clt_half_width_is_z_times_the_standard_error() {
+        let i = mean_interval_of(3.0, 2.0, 25, 0.95);
+        assert!((i.hi - 3.0 - 1.959963984540054 * 2.0 / 5.0).abs() < 1e-14 && (3.0 - i.lo - (i.hi - 3.0)).abs() < 1e-15);
+        let xs = [1.0, 4.0, 2.5, 7.0, -1.0];
+        let m = xs.iter().sum::<f64>() / 5.0;
+        let s = (xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / 4.0).sqrt();
+        assert_eq!(mean_interval(&xs, 0.9), mean_interval_of(m, s, 5, 0.9));
     }
 
     /// Coverage check: over 400 replicates of n = 200 uniforms, the 95% intervals on the
