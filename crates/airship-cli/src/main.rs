@@ -19,6 +19,7 @@ mod progress;
 mod report;
 mod shard_io;
 mod study_cmd;
+mod summary;
 mod vtol_cmd;
 
 use airship_scenario::{AnyScenario, Scenario, ScenarioError, builtin};

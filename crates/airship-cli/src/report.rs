@@ -1,34 +1,37 @@
 //! `report.html`: one self-contained page a reviewer reads without the code.
 
 use crate::plot::Figure;
+use crate::summary::{IntervalDoc, StudySummary};
 use airship_scenario::Scenario;
-use serde_json::Value;
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-fn fmt(v: &Value, digits: usize) -> String {
-    v.as_f64().map_or_else(|| if v.is_null() { "–".into() } else { esc(&v.to_string()) }, |x| format!("{x:.digits$}"))
+/// A number with `digits` decimals, a dash when there is none.
+fn fmt(v: impl Into<Option<f64>>, digits: usize) -> String {
+    v.into().map_or_else(|| "–".into(), |x| format!("{x:.digits$}"))
+}
+
+/// `estimate [lo, hi]`, dashes when there is no interval.
+fn ci(v: Option<&IntervalDoc>) -> String {
+    format!("{} [{}, {}]", fmt(v.map(|i| i.estimate), 4), fmt(v.map(|i| i.ci_lo), 4), fmt(v.map(|i| i.ci_hi), 4))
 }
 
 /// The study report: scenario, priors, headline table against the paper, convergence, figures, provenance.
-pub fn study_report(s: &Scenario, doc: &Value, figs: &[Figure]) -> String {
-    let c = &doc["controllers"][0];
+pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String {
     let mut h = String::new();
     h.push_str("<!doctype html><html><head><meta charset=\"utf-8\"><title>");
     h.push_str(&esc(&s.name));
     h.push_str(" — uncertainty study</title><style>body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:980px;margin:2em auto;color:#222;line-height:1.45}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:left}th{background:#f3f3f3}figure{margin:1.5em 0}figcaption{color:#555;font-size:90%}code{background:#f5f5f5;padding:1px 4px}.ok{color:#0a7d32}.note{color:#8a5a00}</style></head><body>");
     h.push_str(&format!("<h1>{}</h1><p>{}</p>", esc(&s.name), esc(&s.description)));
     h.push_str("<h2>Uncertain inputs</h2><table><tr><th>input</th><th>maximum-entropy prior</th></tr>");
-    for p in doc["priors"].as_array().into_iter().flatten() {
-        h.push_str(&format!(
-            "<tr><td>{}</td><td>{}</td></tr>",
-            esc(p["input"].as_str().unwrap_or("")),
-            esc(p["prior"].as_str().unwrap_or(""))
-        ));
+    for p in &doc.priors {
+        h.push_str(&format!("<tr><td>{}</td><td>{}</td></tr>", esc(&p.input), esc(&p.prior)));
     }
     h.push_str("</table><p>The plant flies with the realized air and helium densities (helium mass, lift, restoring torque, added mass); the controller keeps its nominal model (20 °C, 101 325 Pa).</p>");
+    let c = doc.controllers.first();
+    let lift = c.and_then(|c| c.lift_t0_mean_n.as_ref());
     h.push_str(&format!(
         "<h2>Headline figures against the paper (sec. 5)</h2><table><tr><th>quantity</th><th>paper</th><th>this study</th></tr>\
 <tr><td>spread of r1, r2 (max over t of max−min)</td><td>less than 5 cm</td><td>{} m, {} m</td></tr>\
@@ -38,58 +41,56 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[Figure]) -> String {
 <tr><td>largest |torque command| (x, y, z)</td><td>inside bounds with margin</td><td>{}, {}, {} N m</td></tr>\
 <tr><td>convergence of δp, δa (within 1% of final)</td><td>after about 50 realizations</td><td>n = {} and {}</td></tr>\
 <tr><td>lift at t = 0: mean and 95% CI</td><td>—</td><td>{} N [{}, {}]; closed form {} N</td></tr></table>",
-        fmt(&c["position_envelope_max_m"][0], 4),
-        fmt(&c["position_envelope_max_m"][1], 4),
-        fmt(&c["position_envelope_max_m"][2], 4),
-        fmt(&c["attitude_error_envelope_max_deg"][0], 4),
-        fmt(&c["attitude_error_envelope_max_deg"][1], 4),
-        fmt(&c["attitude_error_envelope_max_deg"][2], 4),
-        fmt(&c["thrust_cmd_envelope_max_n"], 3),
-        fmt(&c["lift_envelope_n"], 3),
-        fmt(&c["torque_cmd_max_abs_nm"][0], 3),
-        fmt(&c["torque_cmd_max_abs_nm"][1], 3),
-        fmt(&c["torque_cmd_max_abs_nm"][2], 4),
-        fmt(&c["converged_within_1pct_at_n"]["delta_p"], 0),
-        fmt(&c["converged_within_1pct_at_n"]["delta_a"], 0),
-        fmt(&c["lift_t0_mean_n"]["estimate"], 4),
-        fmt(&c["lift_t0_mean_n"]["ci_lo"], 4),
-        fmt(&c["lift_t0_mean_n"]["ci_hi"], 4),
-        fmt(&doc["lift_t0_mean_closed_form_n"], 4),
+        fmt(c.map(|c| c.position_envelope_max_m[0]), 4),
+        fmt(c.map(|c| c.position_envelope_max_m[1]), 4),
+        fmt(c.map(|c| c.position_envelope_max_m[2]), 4),
+        fmt(c.map(|c| c.attitude_error_envelope_max_deg[0]), 4),
+        fmt(c.map(|c| c.attitude_error_envelope_max_deg[1]), 4),
+        fmt(c.map(|c| c.attitude_error_envelope_max_deg[2]), 4),
+        fmt(c.map(|c| c.thrust_cmd_envelope_max_n), 3),
+        fmt(c.map(|c| c.lift_envelope_n), 3),
+        fmt(c.map(|c| c.torque_cmd_max_abs_nm[0]), 3),
+        fmt(c.map(|c| c.torque_cmd_max_abs_nm[1]), 3),
+        fmt(c.map(|c| c.torque_cmd_max_abs_nm[2]), 4),
+        fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_p).map(|n| n as f64), 0),
+        fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_a).map(|n| n as f64), 0),
+        fmt(lift.map(|i| i.estimate), 4),
+        fmt(lift.map(|i| i.ci_lo), 4),
+        fmt(lift.map(|i| i.ci_hi), 4),
+        fmt(doc.lift_t0_mean_closed_form_n, 4),
     ));
-    let failed = doc["failed"].as_u64().unwrap_or(0);
+    let failed = doc.failed;
     h.push_str(&format!(
         "<p class=\"{}\">{} realizations completed, {} failed (failed realizations are listed in <code>summary.json</code> and excluded from every statistic).</p>",
         if failed == 0 { "ok" } else { "note" },
-        doc["completed"], failed
+        doc.completed, failed
     ));
     h.push_str("<h2>Per controller</h2><table><tr><th>controller</th><th>RMS tracking error [m]</th><th>max error over the last quarter [m]</th><th>P(last-quarter error &lt; 0.5 m), Clopper–Pearson 95%</th><th>saturation time: force / torque / rotor</th></tr>");
-    for c in doc["controllers"].as_array().into_iter().flatten() {
-        let ci = |v: &Value| format!("{} [{}, {}]", fmt(&v["estimate"], 4), fmt(&v["ci_lo"], 4), fmt(&v["ci_hi"], 4));
+    for c in &doc.controllers {
         h.push_str(&format!(
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} / {} / {}</td></tr>",
-            esc(c["name"].as_str().unwrap_or("")),
-            ci(&c["rms_tracking_error_m"]),
-            ci(&c["max_error_last_quarter_m"]),
-            ci(&c["p_error_last_quarter_below_0_5m"]),
-            fmt(&c["saturation_fraction_force"]["estimate"], 4),
-            fmt(&c["saturation_fraction_torque"]["estimate"], 4),
-            fmt(&c["saturation_fraction_rotor"]["estimate"], 4)
+            esc(&c.name),
+            ci(c.rms_tracking_error_m.as_ref()),
+            ci(c.max_error_last_quarter_m.as_ref()),
+            ci(Some(&c.p_error_last_quarter_below_0_5m)),
+            fmt(c.saturation_fraction_force.map(|i| i.estimate), 4),
+            fmt(c.saturation_fraction_torque.map(|i| i.estimate), 4),
+            fmt(c.saturation_fraction_rotor.map(|i| i.estimate), 4)
         ));
     }
-    h.push_str(&format!("</table><p>Intervals: {}.</p>", esc(doc["intervals"].as_str().unwrap_or(""))));
-    if let Some(p) = doc["paired_differences"].as_array().filter(|a| !a.is_empty()) {
+    h.push_str(&format!("</table><p>Intervals: {}.</p>", esc(doc.intervals)));
+    if !doc.paired_differences.is_empty() {
         h.push_str("<h2>Controller comparison (same realizations, paired)</h2><table><tr><th>difference</th><th>RMS tracking error [m]</th><th>max tracking error [m]</th><th>max inclination [deg]</th><th>max thrust [N]</th><th>last-quarter error [m]</th></tr>");
-        for d in p {
-            let cell = |k: &str| format!("{} [{}, {}]", fmt(&d[k]["estimate"], 4), fmt(&d[k]["ci_lo"], 4), fmt(&d[k]["ci_hi"], 4));
+        for d in &doc.paired_differences {
             h.push_str(&format!(
                 "<tr><td>{} − {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                esc(d["controller"].as_str().unwrap_or("")),
-                esc(d["minus"].as_str().unwrap_or("")),
-                cell("rms_tracking_error_m"),
-                cell("max_tracking_error_m"),
-                cell("max_inclination_deg"),
-                cell("max_thrust_cmd_n"),
-                cell("max_error_last_quarter_m")
+                esc(&d.controller),
+                esc(&d.minus),
+                ci(d.rms_tracking_error_m.as_ref()),
+                ci(d.max_tracking_error_m.as_ref()),
+                ci(d.max_inclination_deg.as_ref()),
+                ci(d.max_thrust_cmd_n.as_ref()),
+                ci(d.max_error_last_quarter_m.as_ref())
             ));
         }
         h.push_str("</table>");
@@ -101,8 +102,8 @@ pub fn study_report(s: &Scenario, doc: &Value, figs: &[Figure]) -> String {
     }
     h.push_str(&format!(
         "<h2>Provenance</h2><table><tr><td>tool</td><td>airship {}</td></tr><tr><td>scenario</td><td>{} (<code>{}</code>)</td></tr><tr><td>scenario SHA-256</td><td><code>{}</code></td></tr><tr><td>sampler, seed</td><td>{}, {}</td></tr><tr><td>random streams</td><td>{}</td></tr><tr><td>quantiles</td><td>{}</td></tr><tr><td>threads, wall time</td><td>{}, {:.2} s (results do not depend on the thread count)</td></tr></table>",
-        esc(doc["version"].as_str().unwrap_or("")), esc(&s.name), esc(doc["scenario_file"].as_str().unwrap_or("")), esc(doc["scenario_sha256"].as_str().unwrap_or("")),
-        esc(doc["sampler"].as_str().unwrap_or("")), doc["seed"], esc(doc["rng"].as_str().unwrap_or("")), esc(doc["quantiles"].as_str().unwrap_or("")), esc(doc["threads"].as_str().unwrap_or("")), doc["wall_time_s"].as_f64().unwrap_or(0.0)
+        esc(doc.version), esc(&s.name), esc(&doc.scenario_file), esc(&doc.scenario_sha256),
+        esc(&doc.sampler), doc.seed, esc(doc.rng), esc(&doc.quantiles), esc(&doc.threads), doc.wall_time_s
     ));
     h.push_str("</body></html>\n");
     h

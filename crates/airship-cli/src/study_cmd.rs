@@ -4,15 +4,16 @@ use crate::atomic::OutputSet;
 use crate::output::Bands;
 use crate::plot::Figure;
 use crate::shard_io as shard;
+use crate::summary::{ControllerHeadline, FailureDoc, IntervalDoc, PairedDifferences, PriorDoc, Settled, StudySummary};
 use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report};
 use airship_scenario::shard::Manifest;
 use airship_scenario::spec::UncertainInput;
 use airship_scenario::study::QuantileChoice;
 use airship_scenario::study::{ControllerResult, StatVar, Study, StudyOptions, StudyResult, block_range};
-use airship_uq::ci::{Interval, mean_interval};
+use airship_uq::ci::mean_interval;
 use airship_uq::convergence::{running_rms, settled_at};
 use airship_uq::{Prior, QuantileMode, RNG_ALGORITHM, SamplerKind};
-use serde_json::{Value, json};
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -100,12 +101,8 @@ pub fn convergence(c: &ControllerResult) -> (Vec<f64>, Vec<f64>) {
     )
 }
 
-fn interval_json(i: &Interval) -> Value {
-    json!({"estimate": i.estimate, "ci_lo": i.lo, "ci_hi": i.hi, "level": i.level})
-}
-
 /// Headline figures of one controller.
-pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Value {
+pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> ControllerHeadline {
     let (dp, da) = convergence(c);
     let deg = 180.0 / std::f64::consts::PI;
     let lm = c.stats.moments(0, StatVar::Lift.index());
@@ -131,30 +128,30 @@ pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Value
     let p_hold = airship_uq::ci::clopper_pearson(within, ok.len() as u64, 0.95);
     let mean_of = |f: &dyn Fn(&airship_scenario::study::RealizationSummary) -> f64| {
         let v: Vec<f64> = ok.iter().map(|s| f(s)).collect();
-        if v.len() >= 2 { interval_json(&mean_interval(&v, 0.95)) } else { Value::Null }
+        (v.len() >= 2).then(|| mean_interval(&v, 0.95).into())
     };
-    json!({
-        "name": c.name,
-        "realizations_ok": ok.len(),
-        "rms_tracking_error_m": mean_of(&|s| s.rms_tracking_error_m),
-        "max_error_last_quarter_m": mean_of(&|s| s.max_error_last_quarter_m),
-        "saturation_fraction_force": mean_of(&|s| s.saturation_fraction[0]),
-        "saturation_fraction_torque": mean_of(&|s| s.saturation_fraction[1]),
-        "saturation_fraction_rotor": mean_of(&|s| s.saturation_fraction[2]),
-        "p_error_last_quarter_below_0_5m": interval_json(&p_hold),
-        "position_band95_max_m": pos_band,
-        "position_envelope_max_m": pos_env,
-        "attitude_error_envelope_max_deg": att_env,
-        "attitude_error_std_max_deg": att_std,
-        "thrust_cmd_envelope_max_n": max_over_time(res, c, StatVar::ThrustCmd, envelope),
-        "thrust_cmd_range_n": [thrust_lo, thrust_hi],
-        "torque_cmd_max_abs_nm": torque,
-        "lift_envelope_n": max_over_time(res, c, StatVar::Lift, envelope),
-        "lift_t0_mean_n": lift_ci.as_ref().map(interval_json),
-        "delta_p_final": dp.last(),
-        "delta_a_final": da.last(),
-        "converged_within_1pct_at_n": {"delta_p": settled_at(&dp, 0.01), "delta_a": settled_at(&da, 0.01)},
-    })
+    ControllerHeadline {
+        name: c.name.clone(),
+        realizations_ok: ok.len(),
+        rms_tracking_error_m: mean_of(&|s| s.rms_tracking_error_m),
+        max_error_last_quarter_m: mean_of(&|s| s.max_error_last_quarter_m),
+        saturation_fraction_force: mean_of(&|s| s.saturation_fraction[0]),
+        saturation_fraction_torque: mean_of(&|s| s.saturation_fraction[1]),
+        saturation_fraction_rotor: mean_of(&|s| s.saturation_fraction[2]),
+        p_error_last_quarter_below_0_5m: p_hold.into(),
+        position_band95_max_m: pos_band,
+        position_envelope_max_m: pos_env,
+        attitude_error_envelope_max_deg: att_env,
+        attitude_error_std_max_deg: att_std,
+        thrust_cmd_envelope_max_n: max_over_time(res, c, StatVar::ThrustCmd, envelope),
+        thrust_cmd_range_n: [thrust_lo, thrust_hi],
+        torque_cmd_max_abs_nm: torque,
+        lift_envelope_n: max_over_time(res, c, StatVar::Lift, envelope),
+        lift_t0_mean_n: lift_ci.map(IntervalDoc::from),
+        delta_p_final: dp.last().copied(),
+        delta_a_final: da.last().copied(),
+        converged_within_1pct_at_n: Settled { delta_p: settled_at(&dp, 0.01), delta_a: settled_at(&da, 0.01) },
+    }
 }
 
 /// Closed-form mean of the lift at t = 0 for independent uniform T and P:
@@ -175,7 +172,7 @@ pub fn lift_mean_closed_form(volume_m3: f64, g: f64, priors: &[(UncertainInput, 
 }
 
 /// Paired differences (controller j minus the primary) of per-realization metrics, on the realizations ok for both.
-pub fn paired(res: &StudyResult) -> Vec<Value> {
+pub fn paired(res: &StudyResult) -> Vec<PairedDifferences> {
     let base = &res.controllers[0];
     res.controllers[1..]
         .iter()
@@ -183,16 +180,17 @@ pub fn paired(res: &StudyResult) -> Vec<Value> {
             let metric = |f: &dyn Fn(&airship_scenario::study::RealizationSummary) -> f64| {
                 let d: Vec<f64> =
                     base.summaries.iter().zip(&c.summaries).filter(|(a, b)| a.ok() && b.ok()).map(|(a, b)| f(b) - f(a)).collect();
-                if d.len() >= 2 { interval_json(&mean_interval(&d, 0.95)) } else { Value::Null }
+                (d.len() >= 2).then(|| mean_interval(&d, 0.95).into())
             };
-            json!({
-                "controller": c.name, "minus": base.name,
-                "rms_tracking_error_m": metric(&|s| s.rms_tracking_error_m),
-                "max_tracking_error_m": metric(&|s| s.max_tracking_error_m),
-                "max_inclination_deg": metric(&|s| s.max_inclination_deg),
-                "max_thrust_cmd_n": metric(&|s| s.max_thrust_cmd_n),
-                "max_error_last_quarter_m": metric(&|s| s.max_error_last_quarter_m),
-            })
+            PairedDifferences {
+                controller: c.name.clone(),
+                minus: base.name.clone(),
+                rms_tracking_error_m: metric(&|s| s.rms_tracking_error_m),
+                max_tracking_error_m: metric(&|s| s.max_tracking_error_m),
+                max_inclination_deg: metric(&|s| s.max_inclination_deg),
+                max_thrust_cmd_n: metric(&|s| s.max_thrust_cmd_n),
+                max_error_last_quarter_m: metric(&|s| s.max_error_last_quarter_m),
+            }
         })
         .collect()
 }
@@ -567,37 +565,39 @@ pub fn write_outputs(
     }
     let priors = scenario.priors(&meta.file)?;
     let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, &priors).filter(|_| res.sampler != "file");
-    let failures: Vec<Value> = res
+    let failures: Vec<FailureDoc> = res
         .controllers
         .iter()
         .flat_map(|c| {
-            c.summaries.iter().filter(|s| !s.ok()).map(move |s| json!({"controller": c.name, "realization": s.index, "status": s.status}))
+            c.summaries.iter().filter(|s| !s.ok()).map(move |s| FailureDoc {
+                controller: c.name.clone(),
+                realization: s.index,
+                status: s.status.clone(),
+            })
         })
         .collect();
-    let priors_json: Vec<Value> = priors.iter().map(|(n, p)| json!({"input": n.key(), "prior": p.describe()})).collect();
-    let headlines: Vec<Value> = res.controllers.iter().zip(&bands).map(|(c, b)| headline(res, c, b)).collect();
-    let doc = json!({
-        "scenario": scenario.name,
-        "scenario_file": meta.file,
-        "scenario_sha256": scenario.hash(),
-        "version": LONG_VERSION,
-        "seed": res.seed,
-        "sampler": res.sampler,
-        "rng": RNG_ALGORITHM,
-        "priors": priors_json,
-        "requested": res.n_total,
-        "completed": res.completed,
-        "failed": failures.len(),
-        "failures": failures,
-        "threads": meta.threads,
-        "quantiles": meta.quantiles,
-        "intervals": interval_note(&res.sampler),
-        "warnings": meta.warnings,
-        "wall_time_s": meta.wall_time_s,
-        "lift_t0_mean_closed_form_n": closed,
-        "controllers": headlines,
-        "paired_differences": paired(res),
-    });
+    let doc = StudySummary {
+        scenario: scenario.name.clone(),
+        scenario_file: meta.file.clone(),
+        scenario_sha256: scenario.hash(),
+        version: LONG_VERSION,
+        seed: res.seed,
+        sampler: res.sampler.clone(),
+        rng: RNG_ALGORITHM,
+        priors: priors.iter().map(|(n, p)| PriorDoc { input: n.key().into(), prior: p.describe() }).collect(),
+        requested: res.n_total,
+        completed: res.completed,
+        failed: failures.len(),
+        failures,
+        threads: meta.threads.clone(),
+        quantiles: meta.quantiles.clone(),
+        intervals: interval_note(&res.sampler),
+        warnings: meta.warnings.clone(),
+        wall_time_s: meta.wall_time_s,
+        lift_t0_mean_closed_form_n: closed,
+        controllers: res.controllers.iter().zip(&bands).map(|(c, b)| headline(res, c, b)).collect(),
+        paired_differences: paired(res),
+    };
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     set.add("summary.json", text.as_bytes())?;
     set.add("report.html", report::study_report(scenario, &doc, &figs).as_bytes())?;
@@ -660,75 +660,68 @@ pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path, force: bool) -> Result<(),
     write_outputs(cli, out, &scenario, &res, &meta)
 }
 
-fn print_headline(doc: &Value, out: &Path) {
-    let f = |v: &Value| v.as_f64().map_or("-".into(), |x| format!("{x:.4}"));
+fn print_headline(doc: &StudySummary, out: &Path) {
+    let f = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.4}"));
+    let n = |v: Option<usize>| v.map_or("null".into(), |x| x.to_string());
     outln!(
         "{} — {} realizations ({} failed), sampler {}, seed {}, {:.2} s on {} threads",
-        doc["scenario"].as_str().unwrap_or(""),
-        doc["completed"],
-        doc["failed"],
-        doc["sampler"].as_str().unwrap_or(""),
-        doc["seed"],
-        doc["wall_time_s"].as_f64().unwrap_or(0.0),
-        doc["threads"].as_str().unwrap_or("")
+        doc.scenario,
+        doc.completed,
+        doc.failed,
+        doc.sampler,
+        doc.seed,
+        doc.wall_time_s,
+        doc.threads
     );
-    let controllers = doc["controllers"].as_array().cloned().unwrap_or_default();
-    for c in &controllers {
-        if controllers.len() > 1 {
-            outln!("controller {} ({} realizations ok):", c["name"].as_str().unwrap_or(""), c["realizations_ok"]);
+    for c in &doc.controllers {
+        if doc.controllers.len() > 1 {
+            outln!("controller {} ({} realizations ok):", c.name, c.realizations_ok);
         }
-        outln!(
-            "  position spread (max over t of max-min):  x {} m   y {} m   z {} m",
-            f(&c["position_envelope_max_m"][0]),
-            f(&c["position_envelope_max_m"][1]),
-            f(&c["position_envelope_max_m"][2])
-        );
-        outln!(
-            "  attitude error spread (max-min):          roll {} deg   pitch {} deg   yaw {} deg",
-            f(&c["attitude_error_envelope_max_deg"][0]),
-            f(&c["attitude_error_envelope_max_deg"][1]),
-            f(&c["attitude_error_envelope_max_deg"][2])
-        );
+        let [x, y, z] = c.position_envelope_max_m.map(Some);
+        outln!("  position spread (max over t of max-min):  x {} m   y {} m   z {} m", f(x), f(y), f(z));
+        let [r, p, w] = c.attitude_error_envelope_max_deg.map(Some);
+        outln!("  attitude error spread (max-min):          roll {} deg   pitch {} deg   yaw {} deg", f(r), f(p), f(w));
         outln!(
             "  thrust command range {}..{} N, spread {} N; lift spread {} N",
-            f(&c["thrust_cmd_range_n"][0]),
-            f(&c["thrust_cmd_range_n"][1]),
-            f(&c["thrust_cmd_envelope_max_n"]),
-            f(&c["lift_envelope_n"])
+            f(Some(c.thrust_cmd_range_n[0])),
+            f(Some(c.thrust_cmd_range_n[1])),
+            f(Some(c.thrust_cmd_envelope_max_n)),
+            f(Some(c.lift_envelope_n))
         );
+        let p = &c.p_error_last_quarter_below_0_5m;
         outln!(
             "  RMS tracking error {} m; P(last-quarter error < 0.5 m) {} [{}, {}]",
-            f(&c["rms_tracking_error_m"]["estimate"]),
-            f(&c["p_error_last_quarter_below_0_5m"]["estimate"]),
-            f(&c["p_error_last_quarter_below_0_5m"]["ci_lo"]),
-            f(&c["p_error_last_quarter_below_0_5m"]["ci_hi"])
+            f(c.rms_tracking_error_m.map(|i| i.estimate)),
+            f(Some(p.estimate)),
+            f(Some(p.ci_lo)),
+            f(Some(p.ci_hi))
         );
-        if let Some(l) = c["lift_t0_mean_n"].as_object() {
+        if let Some(l) = &c.lift_t0_mean_n {
             outln!(
                 "  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N",
-                f(&l["estimate"]),
-                f(&l["ci_lo"]),
-                f(&l["ci_hi"]),
-                f(&doc["lift_t0_mean_closed_form_n"])
+                f(Some(l.estimate)),
+                f(Some(l.ci_lo)),
+                f(Some(l.ci_hi)),
+                f(doc.lift_t0_mean_closed_form_n)
             );
         }
         outln!(
             "  convergence: delta_p {} , delta_a {}; within 1% of final from n = {} / {}",
-            f(&c["delta_p_final"]),
-            f(&c["delta_a_final"]),
-            c["converged_within_1pct_at_n"]["delta_p"],
-            c["converged_within_1pct_at_n"]["delta_a"]
+            f(c.delta_p_final),
+            f(c.delta_a_final),
+            n(c.converged_within_1pct_at_n.delta_p),
+            n(c.converged_within_1pct_at_n.delta_a)
         );
     }
-    for d in doc["paired_differences"].as_array().into_iter().flatten() {
-        let k = &d["rms_tracking_error_m"];
+    for d in &doc.paired_differences {
+        let k = d.rms_tracking_error_m;
         outln!(
             "  paired: RMS tracking error of {} minus {}: {} m [{}, {}]",
-            d["controller"].as_str().unwrap_or(""),
-            d["minus"].as_str().unwrap_or(""),
-            f(&k["estimate"]),
-            f(&k["ci_lo"]),
-            f(&k["ci_hi"])
+            d.controller,
+            d.minus,
+            f(k.map(|i| i.estimate)),
+            f(k.map(|i| i.ci_lo)),
+            f(k.map(|i| i.ci_hi))
         );
     }
     outln!("  outputs in {} (report.html, stats.csv, convergence.csv, samples.csv, summary.json, fig*.svg)", out.display());
