@@ -14,14 +14,15 @@ fn deps_of(package: &str) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-/// math <- plant, control, uq (which never import each other) <- sim <- scenario <- cli.
+/// math <- model <- plant, control (model also under control); uq on its own; plant, control and uq never import each other <- sim <- scenario <- cli.
 #[test]
 fn dependencies_point_one_way() {
     let forbidden: &[(&str, &[&str])] = &[
-        ("airship-math", &["airship-plant", "airship-control", "airship-uq", "airship-sim", "serde ", "rand "]),
+        ("airship-math", &["airship-model", "airship-plant", "airship-control", "airship-uq", "airship-sim", "serde ", "rand "]),
+        ("airship-model", &["airship-plant", "airship-control", "airship-uq", "airship-sim", "airship-scenario", "serde ", "rand "]),
         ("airship-plant", &["airship-control", "airship-uq", "airship-sim", "airship-scenario"]),
         ("airship-control", &["airship-plant", "airship-uq", "airship-sim", "airship-scenario"]),
-        ("airship-uq", &["airship-math", "airship-plant", "airship-control", "airship-sim", "airship-scenario"]),
+        ("airship-uq", &["airship-math", "airship-model", "airship-plant", "airship-control", "airship-sim", "airship-scenario"]),
         ("airship-sim", &["airship-uq", "airship-scenario"]),
     ];
     for (pkg, bad) in forbidden {

@@ -1,13 +1,12 @@
 //! Controller benchmarks: one Santos–Cunha sample.
 
-use airship_control::{Controller, Mat4x6, Measurement, NominalAirship, ReferenceSample, SantosCunha, SantosCunhaGains};
+use airship_control::{Controller, Measurement, NominalAirship, ReferenceSample, SantosCunha, SantosCunhaGains};
 use airship_math::{Mat3, Vec3, attitude_from_euler123};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 fn nominal() -> NominalAirship {
     let (l, k) = (1.0, 3.0811e-7 / 1.2838e-5);
-    let h = 3f64.sqrt() / 2.0;
     NominalAirship {
         gravity_m_s2: 9.81,
         mass_kg: 10.273994926524441,
@@ -17,32 +16,7 @@ fn nominal() -> NominalAirship {
         rotor_inertia_kg_m2: 0.001,
         thrust_coeff_n_per_rad2_s2: 1.2838e-5,
         rotor_speed_max_rad_s: 906.66,
-        allocation: Mat4x6::from_row_slice(&[
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            l / 2.0,
-            -l / 2.0,
-            -l,
-            -l / 2.0,
-            l / 2.0,
-            l,
-            -h,
-            -h,
-            0.0,
-            h,
-            h,
-            0.0,
-            k,
-            -k,
-            k,
-            -k,
-            k,
-            -k,
-        ]),
+        allocation: airship_model::allocation_matrix(l, k),
     }
 }
 

@@ -3,9 +3,9 @@
 /// A controller that cannot be built from its configuration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ControlError {
-    /// `Gamma Gamma^T` is singular: the allocation matrix has rank < 4.
-    #[error("the allocation matrix Gamma has rank < 4: Gamma Gamma^T is not invertible")]
-    RankDeficientAllocation,
+    /// The allocation matrix cannot allocate.
+    #[error(transparent)]
+    Allocation(#[from] airship_model::AllocationError),
     /// A gain or bound outside its allowed range.
     #[error("{field} = {value} is out of range: {allowed}")]
     OutOfRange {

@@ -236,6 +236,14 @@ impl Mul<f64> for HuaInternal {
     }
 }
 
+/// The internal state steps by the RK4 of `airship-model` (its derivative is the same type).
+impl airship_model::OdeState for HuaInternal {
+    type Deriv = HuaInternal;
+    fn add_scaled(&self, k: &HuaInternal, h: f64) -> Self {
+        *self + *k * h
+    }
+}
+
 /// The state the law sees, in the paper's frames.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HuaState {

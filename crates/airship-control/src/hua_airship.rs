@@ -18,9 +18,10 @@
 
 use crate::allocation::{MinNormAllocator, rotor_commands};
 use crate::hua::{FrameAdapter, GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, hua_command, internal_derivative};
-use crate::santos_cunha::{attitude_command, signed_rotor_sum};
+use crate::santos_cunha::{attitude_command, gyroscopic_feedforward_b, restoring_feedforward_b, signed_rotor_sum};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{Vec3, clamp_box_flags, euler123_from_attitude, skew};
+use airship_math::{Vec3, clamp_box_flags, euler123_from_attitude};
+use airship_model::rk4_step;
 use serde::{Deserialize, Serialize};
 
 /// Which of Hua et al.'s laws flies the airship (all behind the same inner loop and allocation).
@@ -115,11 +116,7 @@ impl HuaAirship {
             });
         }
         let allocator = MinNormAllocator::try_new(&model.allocation)?;
-        let (trim, _) = rotor_commands(
-            &allocator.allocate(model.hover_thrust_n(), &Vec3::zeros()),
-            model.thrust_coeff_n_per_rad2_s2,
-            model.rotor_speed_max_rad_s,
-        );
+        let trim = model.hover_trim()?;
         let mode = match &cfg.law {
             HuaAirshipLaw::Position => HuaMode::Position { integral: cfg.integral },
             HuaAirshipLaw::Velocity => HuaMode::Velocity,
@@ -195,10 +192,9 @@ impl Controller for HuaAirship {
         let thrust = (self.model.mass_kg * c.u).clamp(0.0, self.cfg.thrust_max_n);
         let thrust_sat = thrust != self.model.mass_kg * c.u;
         // eq. (37) back in the airship body frame, plus restoring-torque and gyroscopic feed-forward
-        let up_b = m.attitude.column(2).into_owned();
-        let w = m.angular_velocity_b;
-        let gamma = a.vec(&c.torque) - skew(&Vec3::z()) * up_b * (self.model.cb_offset_m * self.model.buoyancy_n)
-            + w.cross(&Vec3::z()) * (self.model.rotor_inertia_kg_m2 * signed_rotor_sum(&self.previous_commands));
+        let gamma = a.vec(&c.torque)
+            + restoring_feedforward_b(&self.model, &m.attitude)
+            + gyroscopic_feedforward_b(&self.model, &m.angular_velocity_b, signed_rotor_sum(&self.previous_commands));
         let tmax = Vec3::from(self.cfg.torque_max_nm);
         let (torque, torque_sat) = clamp_box_flags(&gamma, &(-tmax), &tmax);
         let f = self.allocator.allocate(thrust, &torque);
@@ -212,12 +208,7 @@ impl Controller for HuaAirship {
             let (st, rr) = at(tau);
             internal_derivative(g, mode, est, &st, &rr, y, u)
         };
-        let i0 = self.internal;
-        let k1 = f0(0.0, &i0);
-        let k2 = f0(h / 2.0, &(i0 + k1 * (h / 2.0)));
-        let k3 = f0(h / 2.0, &(i0 + k2 * (h / 2.0)));
-        let k4 = f0(h, &(i0 + k3 * h));
-        self.internal = i0 + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        self.internal = rk4_step(&self.internal, 0.0, h, f0);
         // the attitude whose z_B points along the commanded force, for logs (eps columns)
         let force_g = a.vec(&(-c.terms.gamma));
         let d_cmd = attitude_command(&force_g, r.heading_rad.sin_cos());

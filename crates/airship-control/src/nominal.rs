@@ -1,6 +1,6 @@
 //! The controller's own nominal model of the vehicle.
 
-use crate::{ControlError, Mat4x6};
+use crate::{ControlError, Mat4x6, Vec6};
 use airship_math::{Mat3, Vec3};
 
 /// The vehicle as the controller believes it to be (Santos–Cunha sec. 5: the laws keep
@@ -31,6 +31,12 @@ impl NominalAirship {
     /// Hover thrust `m g - F^b`, N (the feed-forward of eq. 33).
     pub fn hover_thrust_n(&self) -> f64 {
         self.mass_kg * self.gravity_m_s2 - self.buoyancy_n
+    }
+
+    /// Hover-trim rotor speeds of this model, rad/s: eq. (44) applied to `(m g - F^b, 0)`,
+    /// then `omega_i = sqrt(f_i / k_f)` clamped.
+    pub fn hover_trim(&self) -> Result<Vec6, ControlError> {
+        Ok(airship_model::hover_trim(&self.allocation, self.hover_thrust_n(), self.thrust_coeff_n_per_rad2_s2, self.rotor_speed_max_rad_s)?)
     }
 
     /// Checks the model's ranges.

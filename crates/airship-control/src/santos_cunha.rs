@@ -138,13 +138,28 @@ pub fn attitude_law_gamma_b<T: Real>(
     eps: &Vector3<T>,
     rotor_momentum_sum_rad_s: T,
 ) -> Vector3<T> {
+    restoring_feedforward_b(model, attitude)
+        + omega_b.cross(&mat3_mul_vec(j, omega_b))
+        + gyroscopic_feedforward_b(model, omega_b, rotor_momentum_sum_rad_s)
+        - mat3_mul_vec(j, &k3.component_mul(eps))
+        - mat3_mul_vec(j, &k4.component_mul(omega_b))
+}
+
+/// The first term of eq. (38), which cancels the nominal restoring torque (eq. 9):
+/// `-d F^b [e3 x] D e3`, N m in B (`D = D^{B/G}`).
+#[inline(always)]
+pub fn restoring_feedforward_b<T: Real>(model: &NominalAirship, attitude: &Matrix3<T>) -> Vector3<T> {
     let up_b = attitude.column(2).into_owned();
     // -[e3 x] D e3 = (D e3) x e3; the products with e3's zeros are skipped (same bits)
     cross_e3_scaled(&up_b, T::splat(model.cb_offset_m * model.buoyancy_n))
-        + omega_b.cross(&mat3_mul_vec(j, omega_b))
-        + cross_e3_scaled(omega_b, T::splat(model.rotor_inertia_kg_m2) * rotor_momentum_sum_rad_s)
-        - mat3_mul_vec(j, &k3.component_mul(eps))
-        - mat3_mul_vec(j, &k4.component_mul(omega_b))
+}
+
+/// The third term of eq. (38), which cancels the rotors' gyroscopic torque (eq. 16):
+/// `J_r (Omega x e3) sum_i (-1)^i omegabar_i`, N m in B, with the signed sum of the rotor
+/// commands held from the last sample.
+#[inline(always)]
+pub fn gyroscopic_feedforward_b<T: Real>(model: &NominalAirship, omega_b: &Vector3<T>, rotor_momentum_sum_rad_s: T) -> Vector3<T> {
+    cross_e3_scaled(omega_b, T::splat(model.rotor_inertia_kg_m2) * rotor_momentum_sum_rad_s)
 }
 
 /// Sum `sum_i (-1)^i omega_i` (i = 1..6) of eq. (16).
@@ -209,11 +224,7 @@ impl SantosCunha<f64> {
         model.validate()?;
         gains.validate()?;
         let allocator = MinNormAllocator::try_new(&model.allocation)?;
-        let (trim, _) = rotor_commands(
-            &allocator.allocate(model.hover_thrust_n(), &Vec3::zeros()),
-            model.thrust_coeff_n_per_rad2_s2,
-            model.rotor_speed_max_rad_s,
-        );
+        let trim = model.hover_trim()?;
         let consts = LawConstants {
             k1: Vec3::from(gains.k1_per_s2),
             k2: Vec3::from(gains.k2_per_s),

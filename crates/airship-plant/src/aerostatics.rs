@@ -3,11 +3,7 @@
 use airship_math::{Real, Vec3, e3_cross_scaled};
 use nalgebra::{Matrix3, Vector3};
 
-/// Buoyancy magnitude `F^b = V g rho_air`, N (eq. 7); the force is `F^b e3` in G (z up).
-#[inline]
-pub fn buoyancy_n(volume_m3: f64, gravity_m_s2: f64, rho_air_kg_m3: f64) -> f64 {
-    volume_m3 * gravity_m_s2 * rho_air_kg_m3
-}
+pub use airship_model::buoyancy_n;
 
 /// Restoring torque in body frame, eq. (9): `T^b_b = d [e3 x] D e3 F^b`, N m.
 /// `d` is the CB offset above the CM along `+z_B`; `D = D^{B/G}`.

@@ -295,7 +295,7 @@ impl AirshipModel {
         }
         let rho_air = atmosphere.rho_air_kg_m3();
         let rho_he = atmosphere.rho_helium_kg_m3();
-        let mass_kg = params.empty_mass_kg + rho_he * params.volume_m3;
+        let mass_kg = airship_model::translational_mass_kg(params.empty_mass_kg, rho_he, params.volume_m3);
         let inertia = Mat3::from_diagonal(&Vec3::from(params.inertia_kg_m2));
         let added_mass = SpheroidAddedMass::new(params.semi_major_axis_m, params.semi_minor_axis_m, rho_air, params.added_mass_rotational)
             .matrix_at_cm(params.cb_offset_m);

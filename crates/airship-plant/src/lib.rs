@@ -4,8 +4,9 @@
 //! section 2, with the errata fixed as docs/model.md lists:
 //! rotor first-order lag, the allocation matrix, aerostatic lift and restoring torque,
 //! gravity, gyroscopic rotor momentum and the full 6x6 added mass of the oblate
-//! spheroid, densities from the ideal-gas law; and a fixed-step RK4 integrator that
-//! keeps the attitude on SO(3).
+//! spheroid, densities from the ideal-gas law; the state steps by the RK4 of `airship-model`
+//! (projected back onto SO(3)). Gamma, the mass and the buoyancy formulas come from
+//! `airship-model`, which the controllers' nominal models share.
 //!
 //! This crate knows nothing of controllers, references, scenarios or files: it maps
 //! (state, rotor speed commands) to a state derivative. Frames and sign conventions
@@ -15,21 +16,18 @@
 
 pub mod added_mass;
 pub mod aerostatics;
-pub mod allocation;
 pub mod atmosphere;
 pub mod dynamics;
 pub mod error;
-pub mod integrator;
 pub mod params;
 pub mod rotor;
 pub mod vtol;
 
 pub use added_mass::{AddedMassModel, SpheroidAddedMass};
-pub use allocation::allocation_matrix;
+pub use airship_model::{OdeState, allocation_matrix, rk4_step, translational_mass_kg};
 pub use atmosphere::{Atmosphere, R_AIR_J_KG_K, R_HELIUM_J_KG_K};
 pub use dynamics::{AirshipModel, AirshipState, AirshipStateDot, PlantKernel, RotorVector, clamp_rotor_commands, hull_drag_force_b};
 pub use error::PlantError;
-pub use integrator::{OdeState, rk4_step};
 pub use params::{AirshipParams, HullDrag};
 
 /// 6-vector (rotor quantities, or a [force; torque] wrench).

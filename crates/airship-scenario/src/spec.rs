@@ -6,7 +6,7 @@ use airship_control::{ControlError, SantosCunha, SantosCunhaGains};
 use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, PlantError};
 use airship_sim::wind::WindSpec;
-use airship_sim::{Driver, Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, hover_trim, nominal_model};
+use airship_sim::{Driver, Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, nominal_model};
 use airship_uq::{Knowledge, Prior, SamplerKind};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -308,7 +308,7 @@ impl Scenario {
     fn validate_driver(&self, file: &str, prefix: &str, d: &DriverSpec) -> Result<(), ScenarioError> {
         // a singular allocation comes from the plant, not the controller: name the plant field
         let control_err = |file: &str, prefix: &str, e: ControlError| match e {
-            ControlError::RankDeficientAllocation => {
+            ControlError::Allocation(airship_control::AllocationError::RankDeficient) => {
                 let (field, value) = ("plant.torque_coeff_nm_per_rad2_s2", self.plant.torque_coeff_nm_per_rad2_s2);
                 let why = "the allocation matrix Gamma (eq. 6) has rank < 4, so the rotors cannot make every force and torque the controller commands";
                 if value == 0.0 {
@@ -415,7 +415,9 @@ impl Scenario {
             DriverSpec::Hua { config } => Driver::Controller(Box::new(
                 HuaAirship::try_new(nominal, config.clone(), self.simulation.control_period_s).expect("validated"),
             )),
-            DriverSpec::OpenLoop { steps } => Driver::OpenLoop(RotorSchedule { base_rad_s: hover_trim(&nominal), steps: steps.clone() }),
+            DriverSpec::OpenLoop { steps } => {
+                Driver::OpenLoop(RotorSchedule { base_rad_s: nominal.hover_trim().expect("validated"), steps: steps.clone() })
+            }
         }
     }
 

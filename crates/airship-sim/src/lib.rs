@@ -27,6 +27,6 @@ pub use closed_loop::{
     run_in_wind, run_lanes, run_lanes_dispatch,
 };
 pub use metrics::{FlightSummary, summarize};
-pub use nominal::{hover_trim, nominal_model};
+pub use nominal::nominal_model;
 pub use open_loop::{RotorSchedule, RotorStep};
 pub use reference::{Reference, Waypoint, WaypointPath};

@@ -1,16 +1,16 @@
 //! The bridge from the plant's parameter set to a controller's nominal model.
 
-use airship_control::allocation::rotor_commands;
-use airship_control::{MinNormAllocator, NominalAirship, Vec6};
+use airship_control::NominalAirship;
 use airship_math::{Mat3, Vec3};
 use airship_plant::{AirshipParams, Atmosphere, allocation_matrix};
 
 /// The controller's nominal model for parameters `p` at the *believed* conditions `atm`
-/// (the paper: 20 degC, 101 325 Pa, whatever the true conditions).
+/// (the paper: 20 degC, 101 325 Pa, whatever the true conditions): the same formulas as the
+/// plant's (`airship-model`), at the believed densities.
 pub fn nominal_model(p: &AirshipParams, atm: Atmosphere) -> NominalAirship {
     NominalAirship {
         gravity_m_s2: p.gravity_m_s2,
-        mass_kg: p.empty_mass_kg + atm.rho_helium_kg_m3() * p.volume_m3,
+        mass_kg: airship_plant::translational_mass_kg(p.empty_mass_kg, atm.rho_helium_kg_m3(), p.volume_m3),
         buoyancy_n: airship_plant::aerostatics::buoyancy_n(p.volume_m3, p.gravity_m_s2, atm.rho_air_kg_m3()),
         cb_offset_m: p.cb_offset_m,
         inertia_kg_m2: Mat3::from_diagonal(&Vec3::from(p.inertia_kg_m2)),
@@ -19,12 +19,4 @@ pub fn nominal_model(p: &AirshipParams, atm: Atmosphere) -> NominalAirship {
         rotor_speed_max_rad_s: p.rotor_speed_max_rad_s,
         allocation: allocation_matrix(p.arm_length_m, p.torque_coeff_nm_per_rad2_s2 / p.thrust_coeff_n_per_rad2_s2),
     }
-}
-
-/// Hover-trim rotor speeds of the nominal model: eq. (44) applied to `(m g - F^b, 0)`,
-/// then `omega_i = sqrt(f_i / k_f)` (spec "Initial state").
-pub fn hover_trim(model: &NominalAirship) -> Vec6 {
-    let alloc = MinNormAllocator::try_new(&model.allocation).expect("Gamma of a hexarotor has rank 4");
-    let f = alloc.allocate(model.hover_thrust_n(), &Vec3::zeros());
-    rotor_commands(&f, model.thrust_coeff_n_per_rad2_s2, model.rotor_speed_max_rad_s).0
 }

@@ -5,13 +5,12 @@ use airship_math::{Mat3, Vec3, attitude_from_euler123};
 use airship_plant::rotor::rotor_step_response;
 use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, RotorVector, rk4_step};
 
+/// The shared hover trim (`airship-model`, the controllers' too) at the true plant's mass and
+/// buoyancy: the tests below check that it is an equilibrium of the plant's own dynamics.
 fn hover_trim(model: &AirshipModel) -> RotorVector {
-    // minimum-norm allocation (eq. 44) of F = m g - F^b, T = 0, computed independently here
-    let g = model.allocation();
-    let pinv = g.transpose() * (g * g.transpose()).try_inverse().unwrap();
-    let f = model.mass_kg() * model.params().gravity_m_s2 - model.buoyancy_n();
-    let fi = pinv * nalgebra::Vector4::new(f, 0.0, 0.0, 0.0);
-    fi.map(|x| (x / model.params().thrust_coeff_n_per_rad2_s2).sqrt())
+    let p = model.params();
+    let hover_thrust = model.mass_kg() * p.gravity_m_s2 - model.buoyancy_n();
+    airship_model::hover_trim(model.allocation(), hover_thrust, p.thrust_coeff_n_per_rad2_s2, p.rotor_speed_max_rad_s).unwrap()
 }
 
 #[test]

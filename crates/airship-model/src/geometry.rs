@@ -11,7 +11,7 @@ use crate::Mat4x6;
 ///
 /// # Example
 /// ```
-/// let g = airship_plant::allocation_matrix(1.0, 0.024);
+/// let g = airship_model::allocation_matrix(1.0, 0.024);
 /// // equal thrusts: pure lift, no torque
 /// let f = nalgebra::Vector6::repeat(2.0);
 /// approx::assert_relative_eq!(g * f, nalgebra::Vector4::new(12.0, 0.0, 0.0, 0.0), epsilon = 1e-12);
@@ -20,32 +20,14 @@ pub fn allocation_matrix(arm_length_m: f64, torque_to_thrust_m: f64) -> Mat4x6 {
     let l = arm_length_m;
     let k = torque_to_thrust_m;
     let h = 3f64.sqrt() / 2.0 * l;
-    Mat4x6::from_row_slice(&[
-        1.0,
-        1.0,
-        1.0,
-        1.0,
-        1.0,
-        1.0, //
-        l / 2.0,
-        -l / 2.0,
-        -l,
-        -l / 2.0,
-        l / 2.0,
-        l, //
-        -h,
-        -h,
-        0.0,
-        h,
-        h,
-        0.0, //
-        k,
-        -k,
-        k,
-        -k,
-        k,
-        -k,
-    ])
+    #[rustfmt::skip]
+    let gamma = Mat4x6::new(
+        1.0,      1.0,      1.0, 1.0,      1.0,     1.0,
+        l / 2.0, -l / 2.0, -l,  -l / 2.0,  l / 2.0, l,
+        -h,      -h,       0.0,  h,        h,       0.0,
+        k,       -k,       k,   -k,        k,       -k,
+    );
+    gamma
 }
 
 #[cfg(test)]

@@ -1,8 +1,17 @@
-//! Minimum-norm control allocation (Santos–Cunha eq. 44) and rotor speed commands.
+//! Minimum-norm control allocation (Santos–Cunha eq. 44), rotor speed commands, and the
+//! hover trim they give.
 
-use crate::{ControlError, Mat4x6};
+use crate::{Mat4x6, Vec6};
 use airship_math::Real;
 use nalgebra::{Vector3, Vector6};
+
+/// An allocation matrix that cannot allocate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum AllocationError {
+    /// `Gamma Gamma^T` is singular: the allocation matrix has rank < 4.
+    #[error("the allocation matrix Gamma has rank < 4: Gamma Gamma^T is not invertible")]
+    RankDeficient,
+}
 
 /// `fbar = Gamma^T (Gamma Gamma^T)^{-1} [Fbar; Tbar]` (eq. 44), the rotor thrusts of least
 /// Euclidean norm that produce the commanded wrench. The pseudo-inverse is computed once.
@@ -16,7 +25,7 @@ impl MinNormAllocator {
     ///
     /// # Example
     /// ```
-    /// use airship_control::MinNormAllocator;
+    /// use airship_model::MinNormAllocator;
     /// let k = 3.0811e-7 / 1.2838e-5;
     /// let gamma = nalgebra::Matrix4x6::from_row_slice(&[
     ///     1.0, 1.0, 1.0, 1.0, 1.0, 1.0,
@@ -26,9 +35,9 @@ impl MinNormAllocator {
     /// let a = MinNormAllocator::try_new(&gamma).unwrap();
     /// approx::assert_relative_eq!(gamma * a.pseudo_inverse(), nalgebra::Matrix4::identity(), epsilon = 1e-12);
     /// ```
-    pub fn try_new(gamma: &Mat4x6) -> Result<Self, ControlError> {
+    pub fn try_new(gamma: &Mat4x6) -> Result<Self, AllocationError> {
         let ggt = gamma * gamma.transpose();
-        let inv = ggt.try_inverse().ok_or(ControlError::RankDeficientAllocation)?;
+        let inv = ggt.try_inverse().ok_or(AllocationError::RankDeficient)?;
         Ok(MinNormAllocator { pinv: gamma.transpose() * inv })
     }
 
@@ -70,42 +79,34 @@ pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_
     (w, clamped)
 }
 
+/// Hover-trim rotor speeds, rad/s: eq. (44) applied to the wrench `(hover_thrust_n, 0)` with
+/// the allocation matrix `gamma`, then `omega_i = sqrt(f_i / k_f)` clamped to
+/// `[0, omegabar_max]`. For the plant, `hover_thrust_n = m g - F^b` at the true densities; for
+/// a controller, at its beliefs.
+pub fn hover_trim(gamma: &Mat4x6, hover_thrust_n: f64, thrust_coeff: f64, speed_max_rad_s: f64) -> Result<Vec6, AllocationError> {
+    let f = MinNormAllocator::try_new(gamma)?.allocate(hover_thrust_n, &Vector3::zeros());
+    Ok(rotor_commands(&f, thrust_coeff, speed_max_rad_s).0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Vec6;
     use airship_math::Vec3;
     use approx::assert_relative_eq;
 
     fn gamma() -> Mat4x6 {
-        let (l, k) = (1.0, 3.0811e-7 / 1.2838e-5);
-        let h = 3f64.sqrt() / 2.0;
-        Mat4x6::from_row_slice(&[
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            l / 2.0,
-            -l / 2.0,
-            -l,
-            -l / 2.0,
-            l / 2.0,
-            l,
-            -h,
-            -h,
-            0.0,
-            h,
-            h,
-            0.0,
-            k,
-            -k,
-            k,
-            -k,
-            k,
-            -k,
-        ])
+        crate::allocation_matrix(1.0, 3.0811e-7 / 1.2838e-5)
+    }
+
+    /// The trim of a symmetric hexarotor: six equal thrusts of a sixth of the hover thrust
+    /// (no torque), so equal speeds `sqrt(F / (6 k_f))`; rank-deficient geometry is refused.
+    #[test]
+    fn hover_trim_is_six_equal_speeds() {
+        let w = hover_trim(&gamma(), 38.149, 1.2838e-5, 906.66).unwrap();
+        for wi in w.iter() {
+            assert_relative_eq!(*wi, (38.149f64 / 6.0 / 1.2838e-5).sqrt(), epsilon = 1e-9);
+        }
+        assert_eq!(hover_trim(&Mat4x6::zeros(), 38.0, 1e-5, 900.0), Err(AllocationError::RankDeficient));
     }
 
     #[test]
