@@ -270,7 +270,7 @@ pub struct HuaReference {
     pub j: Vec3,
 }
 
-/// Time derivative of `satbar_M(a)` (eq. 28) along `adot`.
+/// Time derivative of the ball saturation `sat_M(a)` (eqs. 17, 28) along `adot`.
 fn sat_dot(a: &Vec3, adot: &Vec3, m: f64) -> Vec3 {
     let n = a.norm();
     if n <= m { *adot } else { (adot - a * (a.dot(adot) / (n * n))) * (m / n) }
@@ -331,13 +331,7 @@ pub fn gamma_terms(
                 let y = xt + internal.z;
                 let ydot = ve + internal.zdot;
                 // zdddot: differentiate eq. (17)
-                let z = &internal.z;
-                let zn = z.norm();
-                let sat_d = if zn <= g.delta_m {
-                    internal.zdot
-                } else {
-                    (internal.zdot - z * (z.dot(&internal.zdot) / (zn * zn))) * (g.delta_m / zn)
-                };
+                let sat_d = sat_dot(&internal.z, &internal.zdot, g.delta_m);
                 let zddd = -zdd * (2.0 * g.kz) - (internal.zdot - sat_d) * (g.kz * g.kz) + hy_dot(&g.hz(), &xt, &ve) * g.kz;
                 gamma += y * h.value(y.norm_squared()) + zdd;
                 gamma_dot += hy_dot(&h, &y, &ydot) + zddd;

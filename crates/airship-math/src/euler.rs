@@ -23,6 +23,14 @@ impl<T: Real> EulerAngles123<T> {
     }
 }
 
+impl EulerAngles123 {
+    /// The inclination of `z_B` from the vertical `e3`, rad in `[0, pi]`: `acos(cos(phi) cos(theta))`
+    /// (the (3,3) entry of eq. 42's `D`, `e3 . D^T e3`; the heading does not enter).
+    pub fn inclination_rad(&self) -> f64 {
+        (self.roll_rad.cos() * self.pitch_rad.cos()).clamp(-1.0, 1.0).acos()
+    }
+}
+
 /// Attitude matrix from Euler 1-2-3 angles, Santos–Cunha eq. (42):
 /// `D = R3(psi) R2(theta) R1(phi)` with passive elementary rotations.
 ///
@@ -92,6 +100,18 @@ pub fn euler123_vector_of_error<T: Real>(a: &Matrix3<T>, b: &Matrix3<T>) -> Vect
 
 #[cfg(test)]
 mod tests {
+
+    /// The inclination is the angle between z_B (in G: `D^T e3`) and e3, for any heading.
+    #[test]
+    fn inclination_is_the_angle_of_z_b_from_the_vertical() {
+        for &(r, p, y) in &[(0.0, 0.0, 1.0), (0.3, -0.2, 2.5), (-1.2, 0.9, -0.4), (3.0, 0.1, 0.0)] {
+            let d = attitude_from_euler123(r, p, y);
+            let z_b = d.transpose() * crate::Vec3::z();
+            let angle = z_b.dot(&crate::Vec3::z()).clamp(-1.0, 1.0).acos();
+            let e = EulerAngles123 { roll_rad: r, pitch_rad: p, yaw_rad: y };
+            assert!((e.inclination_rad() - angle).abs() < 1e-12, "{r} {p} {y}");
+        }
+    }
     use super::*;
     use crate::Vec3;
     use approx::assert_relative_eq;

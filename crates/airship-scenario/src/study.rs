@@ -128,7 +128,7 @@ impl std::fmt::Display for RealizationStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             RealizationStatus::Ok => write!(f, "ok"),
-            RealizationStatus::Diverged { t_s, reason } => write!(f, "diverged at t = {t_s} s: {reason}"),
+            RealizationStatus::Diverged { t_s, reason } => RunOutcome::Diverged { t_s: *t_s, reason: *reason }.fmt(f),
             RealizationStatus::Rejected => write!(f, "rejected: non-finite or out-of-range output"),
             RealizationStatus::PlantRefused(why) => write!(f, "rejected: {why}"),
         }
@@ -830,7 +830,7 @@ impl Tally {
         if s.t_s >= self.t_late - 1e-9 {
             self.elate = self.elate.max(e);
         }
-        self.incl = self.incl.max((a.x.cos() * a.y.cos()).clamp(-1.0, 1.0).acos());
+        self.incl = self.incl.max(s.attitude.inclination_rad());
         self.fmax = self.fmax.max(c.thrust_n);
         self.last = s.position_g;
     }

@@ -334,6 +334,16 @@ pub enum RunOutcome {
     },
 }
 
+impl std::fmt::Display for RunOutcome {
+    /// `completed`, or `diverged at t = T s: REASON` (the text of summaries and `samples.csv`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunOutcome::Completed => write!(f, "completed"),
+            RunOutcome::Diverged { t_s, reason } => write!(f, "diverged at t = {t_s} s: {reason}"),
+        }
+    }
+}
+
 /// Why a run was declared diverged (checked at every output sample, in this order).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DivergenceReason {

@@ -1,6 +1,6 @@
 //! Summary figures of one flight (issue "Santos–Cunha flight control system", item 3).
 
-use crate::{Reference, RunOutcome, RunReport, Sample};
+use crate::{Reference, RunReport, Sample};
 use serde::Serialize;
 
 /// Tracking figures of one axis around one ramp of the reference.
@@ -100,11 +100,7 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
             });
         }
     }
-    let max_incl = samples
-        .iter()
-        .map(|s| (s.attitude.roll_rad.cos() * s.attitude.pitch_rad.cos()).clamp(-1.0, 1.0).acos())
-        .fold(0.0, f64::max)
-        .to_degrees();
+    let max_incl = samples.iter().map(|s| s.attitude.inclination_rad()).fold(0.0, f64::max).to_degrees();
     let controls: Vec<_> = samples.iter().filter_map(|s| s.control).collect();
     let has_ctl = !controls.is_empty();
     let thrust_min = controls.iter().map(|c| c.thrust_n).reduce(f64::min);
@@ -126,10 +122,7 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
         rotor: c.rotor as f64 / n,
     });
     let final_err = samples.last().and_then(|s| s.reference_g.map(|r| (r - s.position_g).norm()));
-    let outcome = match &report.outcome {
-        RunOutcome::Completed => "completed".to_string(),
-        RunOutcome::Diverged { t_s, reason } => format!("diverged at t = {t_s} s: {reason}"),
-    };
+    let outcome = report.outcome.to_string();
     FlightSummary {
         outcome,
         ramps: out,
