@@ -10,7 +10,7 @@ fn paper_nominal_from_file_meets_the_papers_claims() {
     let (samples, sum) = fly(&s, s.atmosphere);
     assert_eq!(samples.len(), 6001);
     let DriverSpec::SantosCunha { gains } = &s.driver else { panic!("controller") };
-    // hover thrust = m g - V g rho_air with the spec's constants, computed here from scratch
+    // hover thrust = m g - V g rho_air with Table 1's constants, computed here from scratch
     let rho_air = 101325.0 / (286.9 * 293.15);
     let rho_he = 101325.0 / (2077.0 * 293.15);
     let hover = (9.392 + rho_he * 5.3) * 9.81 - 5.3 * 9.81 * rho_air;

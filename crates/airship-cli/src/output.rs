@@ -1,4 +1,4 @@
-//! CSV writers for the spec's output files. Numbers are written with Rust's shortest
+//! CSV writers for the output files (docs/model.md, docs/user-guide.md). Numbers are written with Rust's shortest
 //! round-trip representation, so reading them back gives the same bits.
 
 use airship_scenario::study::{ControllerResult, StatVar};
@@ -27,7 +27,7 @@ pub fn num(x: f64) -> String {
     s
 }
 
-/// Header of `timeseries.csv` (the spec's "Output files" columns, each name ending in its unit;
+/// Header of `timeseries.csv` (the columns of docs/user-guide.md, each name ending in its unit;
 /// angles in radians throughout the file).
 pub const TIMESERIES_HEADER: &str = "t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,roll_rad,pitch_rad,yaw_rad,roll_err_rad,pitch_err_rad,yaw_err_rad,thrust_cmd_n,torque_cmd_x_nm,torque_cmd_y_nm,torque_cmd_z_nm,lift_n,rotor_1_rad_s,rotor_2_rad_s,rotor_3_rad_s,rotor_4_rad_s,rotor_5_rad_s,rotor_6_rad_s";
 
@@ -145,7 +145,7 @@ pub fn convergence_csv(dp: &[f64], da: &[f64]) -> String {
     s
 }
 
-/// `samples.csv` text: the spec's columns, then this tool's per-realization inputs and metrics.
+/// `samples.csv` text: the paper's columns, then this tool's per-realization inputs and metrics.
 pub fn samples_csv(c: &ControllerResult) -> String {
     let mut s = String::from(
         "realization,temperature_K,pressure_Pa,rho_air_kg_m3,rho_he_kg_m3,status,final_x_m,final_y_m,final_z_m,wind_speed_m_s,wind_direction_deg,int_position_sq_m2_s,int_attitude_sq_rad2_s,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction\n",

@@ -83,7 +83,7 @@ impl SantosCunhaGains {
     }
 }
 
-/// Position law before saturation, eq. (33) with the spec's erratum (`rbar - r`, not `rdot - r`):
+/// Position law before saturation, eq. (33) with erratum 2 of docs/model.md (`rbar - r`, not `rdot - r`):
 /// `gamma_p = (m g - F^b) e3 + m K1 (rbar - r) - m K2 v`, N, in G.
 #[inline(always)]
 pub fn position_law_gamma_g<T: Real>(

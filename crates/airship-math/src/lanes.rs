@@ -10,7 +10,7 @@
 
 use nalgebra::SimdRealField;
 
-/// A scalar for the equations of motion and the control laws: `f64`, or [`F64x4`].
+/// A scalar for the equations of motion and the control laws: `f64`, [`F64x4`] or [`F64x8`].
 pub trait Real: SimdRealField<Element = f64, SimdBool: std::fmt::Debug + PartialEq> + Copy {}
 impl<T: SimdRealField<Element = f64, SimdBool: std::fmt::Debug + PartialEq> + Copy> Real for T {}
 

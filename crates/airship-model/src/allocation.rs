@@ -60,7 +60,7 @@ pub fn allocate_min_norm<T: Real>(pinv: &nalgebra::Matrix6x4<T>, thrust_n: T, to
 }
 
 /// Rotor speed commands from thrusts: `fbar_i` clamped at `>= 0`, then
-/// `omegabar_i = sqrt(fbar_i / k_f)` clamped to `[0, omegabar_max]` (spec "allocation").
+/// `omegabar_i = sqrt(fbar_i / k_f)` clamped to `[0, omegabar_max]` (docs/model.md, the Santos–Cunha table).
 /// Returns the commands and whether any clamp was active.
 #[inline(always)]
 pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_max_rad_s: f64) -> (Vector6<T>, T::SimdBool) {

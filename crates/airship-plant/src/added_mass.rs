@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum AddedMassModel {
-    /// Santos–Cunha eq. (25), as printed (the default; the spec's choice).
+    /// Santos–Cunha eq. (25), as printed (the default; docs/model.md, "Rotational added inertia").
     #[default]
     PaperEq25,
     /// Lamb's classical added moment of inertia of a spheroid about an equatorial axis.
@@ -139,7 +139,7 @@ mod tests {
         assert_relative_eq!(m.m_check_kg, vol * RHO * al / (2.0 - al), max_relative = 1e-14);
         assert_relative_eq!(m.m3_check_kg, vol * RHO * be / (2.0 - be), max_relative = 1e-14);
         assert_relative_eq!(m.j_check_kg_m2, 4.0 * PI / 15.0 * a * a * b * RHO * (a * a + b * b) * (be - al) / 2.0, max_relative = 1e-14);
-        // the spec's figures
+        // the figures of docs/model.md ("Rotational added inertia")
         assert!((m.j_check_kg_m2 - 0.5175).abs() < 1e-4);
         let lamb = SpheroidAddedMass::new(a, b, RHO, AddedMassModel::Lamb);
         assert!((lamb.j_check_kg_m2 - 0.390).abs() < 1e-3);

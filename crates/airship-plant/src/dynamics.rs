@@ -1,5 +1,5 @@
 //! The airship's state, its derivative, and the six-DOF equations of motion
-//! (Santos–Cunha eqs. 4-30 with the spec's errata).
+//! (Santos–Cunha eqs. 4-30 with the errata of docs/model.md).
 //!
 //! Unknowns of each right-hand-side evaluation: the inertial acceleration in body
 //! components `a_b = D vdot_g` and `Omegadot_b`. With `v_b = D v_g` and
@@ -11,7 +11,7 @@
 //! ```
 //!
 //! with `p = M11 v_b + M12 Omega`, `q = M21 v_b + M22 Omega`, `h_r = J_r sum_i (-1)^i omega_i`
-//! (eq. 16; the spec's erratum: eq. 17 prints `omegadot_i` inside the cross product) and
+//! (eq. 16; erratum 1 of docs/model.md: eq. 17 prints `omegadot_i` inside the cross product) and
 //! `hdot_r = J_r sum_i (-1)^i omegadot_i`. The 6x6 matrix is constant for given densities,
 //! so its inverse is computed once in [`AirshipModel::new`].
 
@@ -28,7 +28,7 @@ use std::ops::{Add, Mul};
 /// Six rotor quantities (speeds in rad/s, thrusts in N), rotor 1 first.
 pub type RotorVector = Vec6;
 
-/// The airship's state (spec "Frames and state"); `T = F64x4` holds four realizations in lanes.
+/// The airship's state (docs/model.md, "Frames and state"); `T = F64x4` holds four realizations in lanes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AirshipState<T: Real = f64> {
     /// Position of the CM in G, m.

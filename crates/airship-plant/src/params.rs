@@ -67,7 +67,7 @@ impl HullDrag {
 }
 
 impl AirshipParams {
-    /// Table 1 of the paper (spec "Table 1 (plant)").
+    /// Table 1 of the paper (docs/model.md lists its use).
     pub fn paper() -> Self {
         AirshipParams {
             gravity_m_s2: 9.81,

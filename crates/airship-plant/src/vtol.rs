@@ -1,5 +1,5 @@
 //! The ducted-fan VTOL of Hua, Hamel, Morin & Samson (2009), eq. (35) with the aerodynamic
-//! model of appendix A.11 and the spec's reading of its lever arm
+//! model of appendix A.11 and the reading of its lever arm in docs/reproduction.md
 //! (docs/reproduction.md).
 //!
 //! Frames: inertial NED (z down), body with the thrust along `-k_B`; `R` active (body -> I).
@@ -32,7 +32,7 @@ pub struct VtolParams {
     pub inertia_kg_m2: [f64; 3],
     /// Fin lever L, m.
     pub fin_lever_m: f64,
-    /// Signed position of the centre of pressure P along k_B, m (spec: -0.05, i.e. 5 cm above G in NED).
+    /// Signed position of the centre of pressure P along k_B, m (default -0.05, i.e. 5 cm above G in NED; docs/reproduction.md).
     pub cp_offset_m: f64,
     /// k1e, k2e, k3e, k4e of A.11.
     pub aero_k: [f64; 4],
@@ -47,7 +47,7 @@ pub struct VtolParams {
 }
 
 impl VtolParams {
-    /// The true plant of the spec: m* = 3.2 kg, g* = 9.81, J* = diag(0.13, 0.13, 0.04), L = 0.2 m.
+    /// The true plant of the reproduction (docs/reproduction.md): m* = 3.2 kg, g* = 9.81, J* = diag(0.13, 0.13, 0.04), L = 0.2 m.
     pub fn paper_true() -> Self {
         VtolParams {
             mass_kg: 3.2,

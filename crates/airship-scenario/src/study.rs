@@ -18,7 +18,7 @@ use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use serde::Serialize;
 
-/// The per-time variables of `stats.csv`, in order (the spec's "Output files" variables): each
+/// The per-time variables of `stats.csv`, in order (docs/model.md, "Timing, holds and output files"): each
 /// name ends in its unit: ground-frame position m, Euler 1-2-3 angles and errors rad, thrust N,
 /// body-frame torque N m, lift N. A realization's record holds them at `t * StatVar::COUNT + v`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

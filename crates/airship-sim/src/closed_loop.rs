@@ -1,7 +1,7 @@
 //! The sampled-data loop: driver sampled every control period, rotor commands held
 //! (zero-order hold) over `substeps` RK4 steps of the plant.
 //!
-//! Timing convention (spec "Output files"): step `k` starts at `t_k = k dt`. At a
+//! Timing convention (docs/model.md, "Timing, holds and output files"): step `k` starts at `t_k = k dt`. At a
 //! control instant the driver is evaluated from the state at `t_k`; an output sample
 //! at `t_k` holds that state and those commands. At `t_f` the driver is evaluated once
 //! more for the last sample, though that command is never applied.
@@ -258,7 +258,7 @@ impl<T: Real> LaneDriver<T> {
     }
 }
 
-/// One output sample (spec `timeseries.csv` row); `T = F64x4` holds four realizations in lanes.
+/// One output sample (a `timeseries.csv` row); `T = F64x4` holds four realizations in lanes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample<T: Real = f64> {
     /// Time, s.
@@ -449,7 +449,7 @@ impl SaturationCounts {
     }
 }
 
-/// Initial state of the spec: at rest at `position_g`, level, rotors at the driver's initial commands.
+/// The initial state (docs/model.md, "Frames and state"): at rest at `position_g`, level, rotors at the driver's initial commands.
 pub fn initial_state(driver: &Driver, position_g: Vec3) -> AirshipState {
     AirshipState::at_rest(position_g, driver.initial_commands())
 }

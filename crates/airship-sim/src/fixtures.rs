@@ -1,4 +1,4 @@
-//! The spec's paper-nominal flight built in code (docs/model.md),
+//! The paper-nominal flight built in code (docs/model.md),
 //! shared by the tests and the benchmarks of this crate. The JSON twin is
 //! `scenarios/paper_nominal.json` (checked equal in `airship-system-tests`).
 
@@ -7,7 +7,7 @@ use airship_control::{SantosCunha, SantosCunhaGains};
 use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipParams, Atmosphere};
 
-/// The spec's waypoints: up 5 m, then +x 5 m, then +y 5 m, at 0.5 m/s, heading 0.
+/// The paper's waypoints (docs/reproduction.md): up 5 m, then +x 5 m, then +y 5 m, at 0.5 m/s, heading 0.
 pub fn paper_reference() -> Reference {
     let wps: Vec<Waypoint> =
         [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]].iter().map(|p| Waypoint { position_m: *p, hold_s: 0.0 }).collect();

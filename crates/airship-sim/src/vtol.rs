@@ -1,6 +1,6 @@
 //! The Hua–Hamel–Morin–Samson controller flying the paper's ducted-fan VTOL (sec. 5):
 //! the sampled-data loop with the controller's continuous states (eq. 17 integrator,
-//! observer) integrated by the same RK4 stages as the plant (spec "Hold conventions").
+//! observer) integrated by the same RK4 stages as the plant (docs/model.md, "Timing, holds and output files").
 
 use airship_control::hua::{
     GammaEstimate, HuaCommand, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, hua_command, internal_derivative,
@@ -44,7 +44,7 @@ pub enum VtolWind {
         /// `(t_s, wind m/s in I)`, in time order.
         steps: Vec<(f64, [f64; 3])>,
     },
-    /// The spec's sim. 2 profile: zero before `t0_s`, then
+    /// The sim. 2 profile of docs/reproduction.md: zero before `t0_s`, then
     /// `(6 + 4 sin(2 pi t/25) + 2 sin(2 pi t/7), 3 sin(2 pi t/40), 0)`.
     Sim2 {
         /// Onset, s.

@@ -1,5 +1,5 @@
 //! The Hua–Hamel–Morin–Samson controller on the paper's ducted-fan VTOL (sec. 5), with the
-//! spec's plant and wind (docs/reproduction.md); issue 5 acceptance.
+//! reproduction's plant and wind (docs/reproduction.md); issue 5 acceptance.
 
 use airship_control::hua::{GammaEstimate, HuaGains, HuaMode, gamma_estimate, gamma_terms};
 use airship_math::{Mat3, Vec3};
@@ -172,7 +172,7 @@ fn calm_run_on(params: VtolParams, mode: HuaMode, unidirectional: bool, referenc
 }
 
 /// Every law of the paper stabilises its own objective on the VTOL (calm air, the model errors
-/// of the spec, gammahat_e = g e3): Prop. 1 the thrust direction, Prop. 2 the velocity up to the
+/// of docs/reproduction.md, gammahat_e = g e3): Prop. 1 the thrust direction, Prop. 2 the velocity up to the
 /// bias the model error causes, Prop. 3 the velocity exactly (its integral absorbs the bias),
 /// Prop. 4 (bidirectional thrust) and Prop. 5 (unidirectional) the position.
 #[test]

@@ -29,7 +29,7 @@ fn hover_trim_is_an_equilibrium() {
     for v in all {
         assert!(v.abs() < 1e-9, "derivative component {v}");
     }
-    // and the trim thrust is the spec's m g - V g rho_air = 38.149 N
+    // and the trim thrust is m g - V g rho_air = 38.149 N of docs/model.md (erratum 5)
     assert!((model.control_wrench(&w)[0] - 38.14943).abs() < 1e-4);
 }
 
