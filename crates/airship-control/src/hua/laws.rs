@@ -1,0 +1,256 @@
+//! The laws: `gamma` and its derivative per mode (Remark 1 of eqs. 16, 21, 29), the outer law
+//! (Props. 2, 4, 5 with the robustification of eq. 25), Prop. 1, the inner loop (eq. 37), and
+//! one whole sample.
+
+use super::observer::gamma_estimate;
+use super::{GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState};
+use airship_math::{BoundedH, Mat3, MuTau, Vec3, ball_saturate};
+
+/// Time derivative of the ball saturation `sat_M(a)` (eqs. 17, 28) along `adot`.
+fn sat_dot(a: &Vec3, adot: &Vec3, m: f64) -> Vec3 {
+    let n = a.norm();
+    if n <= m { *adot } else { (adot - a * (a.dot(adot) / (n * n))) * (m / n) }
+}
+
+/// `d/dt [h(|y|^2) y] = 2 h'(|y|^2) (y . ydot) y + h(|y|^2) ydot`.
+fn hy_dot(h: &BoundedH, y: &Vec3, ydot: &Vec3) -> Vec3 {
+    let s = y.norm_squared();
+    y * (2.0 * h.derivative(s) * y.dot(ydot)) + ydot * h.value(s)
+}
+
+/// `zddot` of eq. (17): `-2 k_z zdot - k_z^2 (z - sat_Delta z) + k_z h_z(|xt|^2) xt`.
+pub fn integrator_zddot(g: &HuaGains, z: &Vec3, zdot: &Vec3, x_tilde: &Vec3) -> Vec3 {
+    -zdot * (2.0 * g.kz) - (z - ball_saturate(z, g.delta_m)) * (g.kz * g.kz) + x_tilde * (g.kz * g.hz().value(x_tilde.norm_squared()))
+}
+
+/// `gamma`, `gammadot` (in I) and the velocity error `nu` (in B) of a mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GammaTerms {
+    /// gamma, m/s^2.
+    pub gamma: Vec3,
+    /// gammadot, m/s^3.
+    pub gamma_dot: Vec3,
+    /// `vtilde` or `vbar` (eq. 20), m/s, in B.
+    pub nu: Vec3,
+}
+
+/// Builds `gamma` (Remark 1 form of eqs. 16, 21, 29: `gamma_d + satbar_M(gammahat_e - gamma_d) - xddot_r + h(|y|^2) y + zddot`)
+/// and its analytic derivative for position / velocity modes. `gamma_hat`, `gamma_hat_dot`
+/// are the estimate of gamma_e and its derivative.
+pub fn gamma_terms(
+    g: &HuaGains,
+    mode: &HuaMode,
+    s: &HuaState,
+    r: &HuaReference,
+    internal: &HuaInternal,
+    gamma_hat: &Vec3,
+    gamma_hat_dot: &Vec3,
+) -> GammaTerms {
+    let gd = Vec3::from(g.gamma_d);
+    let a = gamma_hat - gd;
+    let mut gamma = gd + ball_saturate(&a, g.sat_m) - r.a;
+    let mut gamma_dot = sat_dot(&a, gamma_hat_dot, g.sat_m) - r.j;
+    let ve = s.xdot - r.v; // xdot - xdot_r, in I
+    let mut nu_i = ve;
+    let h = g.h();
+    match mode {
+        HuaMode::ThrustDirection { .. } | HuaMode::Velocity => {}
+        HuaMode::VelocityIntegral => {
+            let y = internal.i_v;
+            gamma += y * h.value(y.norm_squared());
+            gamma_dot += hy_dot(&h, &y, &ve);
+        }
+        HuaMode::Position { integral } => {
+            let xt = s.x - r.x;
+            if *integral {
+                let zdd = integrator_zddot(g, &internal.z, &internal.zdot, &xt);
+                let y = xt + internal.z;
+                let ydot = ve + internal.zdot;
+                // zdddot: differentiate eq. (17)
+                let sat_d = sat_dot(&internal.z, &internal.zdot, g.delta_m);
+                let zddd = -zdd * (2.0 * g.kz) - (internal.zdot - sat_d) * (g.kz * g.kz) + hy_dot(&g.hz(), &xt, &ve) * g.kz;
+                gamma += y * h.value(y.norm_squared()) + zdd;
+                gamma_dot += hy_dot(&h, &y, &ydot) + zddd;
+                nu_i = ve + internal.zdot;
+            } else {
+                gamma += xt * h.value(xt.norm_squared());
+                gamma_dot += hy_dot(&h, &xt, &ve);
+            }
+        }
+    }
+    GammaTerms { gamma, gamma_dot, nu: s.r.transpose() * nu_i }
+}
+
+/// The outer law: `(u, omega_1, omega_2)` from gamma, gammadot (I), nu (B) and R.
+/// `unidirectional` selects Prop. 5 (eq. 23), else eqs. (11)/(22); both with the
+/// robustification of eq. (25): the terms in `1/(|gamma| + gammabar_3)` are multiplied by
+/// `mu_tau(|gamma| + gammabar_3)` and those in `1/|gamma|^2` by `mu_tau(|gamma|)`.
+pub fn outer_law(g: &HuaGains, unidirectional: bool, t: &GammaTerms, r: &Mat3) -> (f64, f64, f64) {
+    let mu = MuTau { tau: g.tau };
+    let gb = r.transpose() * t.gamma;
+    let ng = t.gamma.norm();
+    let den = ng + gb.z;
+    let mu1 = mu.value(den);
+    let (c1, c2) = if den > 0.0 { (mu1 / den, mu1 / (den * den)) } else { (0.0, 0.0) };
+    let ig2 = if ng > 0.0 { mu.value(ng) / (ng * ng) } else { 0.0 };
+    let e1 = t.gamma.dot(&(r.column(0).into_owned().cross(&t.gamma_dot)));
+    let e2 = t.gamma.dot(&(r.column(1).into_owned().cross(&t.gamma_dot)));
+    let nu = &t.nu;
+    if unidirectional {
+        let u = ng + ng * g.k1 * g.sigma().value(nu.z);
+        let w1 = -ng * g.k2 * (nu.y - nu.z * gb.y * c1) - g.k3 * ng * gb.y * c2 - ig2 * e1;
+        let w2 = ng * g.k2 * (nu.x - nu.z * gb.x * c1) + g.k3 * ng * gb.x * c2 - ig2 * e2;
+        (u, w1, w2)
+    } else {
+        let u = gb.z + ng * g.k1 * nu.z;
+        let w1 = -ng * g.k2 * nu.y - g.k3 * ng * gb.y * c2 - ig2 * e1;
+        let w2 = ng * g.k2 * nu.x + g.k3 * ng * gb.x * c2 - ig2 * e2;
+        (u, w1, w2)
+    }
+}
+
+/// Prop. 1, eq. (7) with the robustification factor `mu_tau(1 + gammabar_3)`: angular
+/// velocity that aligns the thrust direction with the unit vector `gamma` (I), moving at `gammadot`.
+pub fn thrust_direction_law(k: f64, tau: f64, gamma: &Vec3, gamma_dot: &Vec3, r: &Mat3) -> (f64, f64) {
+    let gb = r.transpose() * gamma;
+    let den = 1.0 + gb.z;
+    let c = if den > 0.0 { MuTau { tau }.value(den) / (den * den) } else { 0.0 };
+    let e1 = gamma.dot(&(r.column(0).into_owned().cross(gamma_dot)));
+    let e2 = gamma.dot(&(r.column(1).into_owned().cross(gamma_dot)));
+    (-k * gb.y * c - e1, k * gb.x * c - e2)
+}
+
+/// Inner angular-velocity loop, eq. (37): `Gamma = S(omega) J omega_d - J K_omega (omega - omega_d)`, N m in B.
+pub fn inner_loop_torque(j: &Mat3, k_omega: &Vec3, omega: &Vec3, omega_d: &Vec3) -> Vec3 {
+    omega.cross(&(j * omega_d)) - j * k_omega.component_mul(&(omega - omega_d))
+}
+
+/// What the outer and inner loops command at one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HuaCommand {
+    /// Thrust acceleration u, m/s^2.
+    pub u: f64,
+    /// Desired angular velocity omega_d (omega_d3 as given), rad/s, in B.
+    pub omega_d: Vec3,
+    /// Torque of eq. (37), N m, in B.
+    pub torque: Vec3,
+    /// gamma and friends at this sample.
+    pub terms: GammaTerms,
+    /// gammahat_e used.
+    pub gamma_hat: Vec3,
+}
+
+/// One sample of a whole Hua controller: `gamma` terms, outer law, inner loop (nominal `J`).
+pub fn hua_command(
+    g: &HuaGains,
+    mode: &HuaMode,
+    est: &GammaEstimate,
+    unidirectional: bool,
+    j: &Mat3,
+    omega_d3: f64,
+    s: &HuaState,
+    r: &HuaReference,
+    i: &HuaInternal,
+) -> HuaCommand {
+    let (gh, ghd) = gamma_estimate(est, s, i);
+    let (terms, u, w1, w2) = match mode {
+        HuaMode::ThrustDirection { direction, k, thrust_accel_m_s2 } => {
+            let dir = Vec3::from(*direction).normalize();
+            let (w1, w2) = thrust_direction_law(*k, g.tau, &dir, &Vec3::zeros(), &s.r);
+            (GammaTerms { gamma: dir, gamma_dot: Vec3::zeros(), nu: Vec3::zeros() }, *thrust_accel_m_s2, w1, w2)
+        }
+        _ => {
+            let t = gamma_terms(g, mode, s, r, i, &gh, &ghd);
+            let (u, w1, w2) = outer_law(g, unidirectional, &t, &s.r);
+            (t, u, w1, w2)
+        }
+    };
+    let omega_d = Vec3::new(w1, w2, omega_d3);
+    let torque = inner_loop_torque(j, &Vec3::from(g.k_omega), &s.omega, &omega_d);
+    HuaCommand { u, omega_d, torque, terms, gamma_hat: gh }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Remark 1's form `gamma = gamma_d + satbar_M(gammahat_e - gamma_d) - xddot_r` with a
+    /// non-zero `gamma_d` and a bound `M` that is active (`|gammahat_e - gamma_d| > M`): the value
+    /// against the formula written out here, and `gammadot` against a central difference along a
+    /// moving estimate (both saturated and, for small M, inside the ball).
+    #[test]
+    fn gamma_with_a_nonzero_gamma_d_and_an_active_bound() {
+        let g = HuaGains { gamma_d: [0.5, 0.0, 1.0], sat_m: 1.0, ..HuaGains::paper() };
+        let s = HuaState { x: Vec3::zeros(), xdot: Vec3::new(0.1, 0.0, -0.2), r: Mat3::identity(), omega: Vec3::zeros() };
+        let r = HuaReference { x: Vec3::zeros(), v: Vec3::zeros(), a: Vec3::new(0.05, 0.0, 0.0), j: Vec3::zeros() };
+        let est = |t: f64| Vec3::new(0.2 * t.sin(), 0.1, 3.7 + 0.3 * t);
+        let est_dot = |t: f64| Vec3::new(0.2 * t.cos(), 0.0, 0.3);
+        let at = |t: f64| gamma_terms(&g, &HuaMode::Velocity, &s, &r, &HuaInternal::default(), &est(t), &est_dot(t));
+        for t in [0.0, 0.7, 2.0] {
+            let d = est(t) - Vec3::from(g.gamma_d);
+            assert!(d.norm() > g.sat_m, "the bound is active");
+            let expected = Vec3::from(g.gamma_d) + d * (g.sat_m / d.norm()) - r.a;
+            assert!((at(t).gamma - expected).norm() < 1e-15);
+            let h = 1e-6;
+            let fd = (at(t + h).gamma - at(t - h).gamma) / (2.0 * h);
+            assert!((fd - at(t).gamma_dot).norm() < 1e-8, "{fd} vs {}", at(t).gamma_dot);
+        }
+        // inside the ball the estimate passes unchanged: gamma = gammahat_e - xddot_r
+        let wide = HuaGains { sat_m: 10.0, ..g.clone() };
+        let t = gamma_terms(&wide, &HuaMode::Velocity, &s, &r, &HuaInternal::default(), &est(0.3), &est_dot(0.3));
+        assert!((t.gamma - (est(0.3) - r.a)).norm() < 1e-15);
+    }
+
+    /// The laws' singular points (Hua et al. sec. 3.2, eq. 25): as `|gamma| -> 0` (no thrust
+    /// direction defined) and where `gamma` points against the thrust axis (`|gamma| + gammabar_3
+    /// = 0`, the singularity of eq. 11), the robustified law stays finite: the factors
+    /// `mu_tau(s)/s^2 -> pi/(2 tau^2)` are bounded, so `u` and the angular velocities go to zero
+    /// with `|gamma|` instead of blowing up; `gamma = 0` itself gives exactly zero.
+    #[test]
+    fn outer_law_is_finite_at_its_singular_points() {
+        let g = HuaGains::paper();
+        let r = airship_math::attitude_from_euler123(0.2, -0.1, 0.4).transpose();
+        let dir = Vec3::new(0.3, -0.5, 0.8).normalize();
+        for unidirectional in [true, false] {
+            let at = |gamma: Vec3| {
+                outer_law(
+                    &g,
+                    unidirectional,
+                    &GammaTerms { gamma, gamma_dot: Vec3::new(0.4, 0.1, -0.2), nu: Vec3::new(0.3, -0.2, 0.1) },
+                    &r,
+                )
+            };
+            assert_eq!(at(Vec3::zeros()), (0.0, 0.0, 0.0));
+            let mut last = f64::INFINITY;
+            for k in 1..=12 {
+                let eps = 10f64.powi(-k);
+                let (u, w1, w2) = at(dir * eps);
+                assert!(u.is_finite() && w1.is_finite() && w2.is_finite());
+                let size = u.abs().max(w1.abs()).max(w2.abs());
+                // bounded by a multiple of |gamma|: no 1/|gamma| growth
+                assert!(size <= 100.0 * eps * (1.0 + g.k1 + g.k2 + g.k3 + 1.0 / (g.tau * g.tau)), "{eps}: {size}");
+                assert!(size <= last * 1.01 + 1e-300);
+                last = size;
+            }
+            // gamma along minus the thrust axis z_B (in I: R e3): |gamma| + gammabar_3 = 0
+            let against = -(r * Vec3::z()) * 3.0;
+            let (u, w1, w2) = at(against);
+            assert!(u.is_finite() && w1.is_finite() && w2.is_finite(), "{u} {w1} {w2}");
+            let (u2, ..) = at(against + Vec3::new(1e-9, 0.0, 0.0));
+            assert!((u2 - u).abs() < 1e-6, "continuous through the singular direction: {u} vs {u2}");
+        }
+        // Prop. 1 (thrust direction only) at the anti-aligned direction: finite too
+        let (w1, w2) = thrust_direction_law(g.k3, g.tau, &-(r * Vec3::z()), &Vec3::new(0.1, 0.2, 0.3), &r);
+        assert!(w1.is_finite() && w2.is_finite());
+    }
+
+    #[test]
+    fn outer_law_at_hover_gives_hover_thrust_and_no_rotation() {
+        let g = HuaGains::paper();
+        let t = GammaTerms { gamma: Vec3::new(0.0, 0.0, 9.8), gamma_dot: Vec3::zeros(), nu: Vec3::zeros() };
+        for uni in [false, true] {
+            let (u, w1, w2) = outer_law(&g, uni, &t, &Mat3::identity());
+            assert!((u - 9.8).abs() < 1e-12 && w1 == 0.0 && w2 == 0.0);
+        }
+    }
+}
