@@ -8,12 +8,11 @@
 
 use crate::spec::UncertainInput;
 use crate::{DriverSpec, Scenario, ScenarioError};
-use airship_math::Vec3;
 use airship_math::{F64x4, F64x8, MAX_LANES, Real};
 use airship_plant::Atmosphere;
 use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::{WindField, WindSpec};
-use airship_sim::{DivergenceReason, Driver, LaneDriver, LaneWinds, RunOutcome, RunReport, Sample, run_in_wind};
+use airship_sim::{DivergenceReason, Driver, FlightMetrics, LaneDriver, LaneWinds, RunOutcome, RunReport, Sample, run_in_wind};
 use airship_uq::convergence::trapezoid;
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use serde::Serialize;
@@ -771,36 +770,16 @@ impl RealizationSummary {
     }
 }
 
-/// What one realization's samples add up to: the statistics record and the running
-/// figures of its summary.
+/// What one realization's samples add up to: the statistics record (the [`StatVar`]s at each
+/// output time) and the flight's running metrics.
 struct Tally {
     record: Vec<f64>,
-    r2: Vec<f64>,
-    a2: Vec<f64>,
-    e2: f64,
-    emax: f64,
-    incl: f64,
-    fmax: f64,
-    elate: f64,
-    t_late: f64,
-    last: Vec3,
+    metrics: FlightMetrics,
 }
 
 impl Tally {
     fn new(cfg: &airship_sim::SimConfig) -> Self {
-        let n = cfg.n_samples();
-        Tally {
-            record: Vec::with_capacity(n * StatVar::COUNT),
-            r2: Vec::with_capacity(n),
-            a2: Vec::with_capacity(n),
-            e2: 0.0,
-            emax: 0.0,
-            incl: 0.0,
-            fmax: f64::NEG_INFINITY,
-            elate: 0.0,
-            t_late: 0.75 * cfg.t_final_s(),
-            last: Vec3::zeros(),
-        }
+        Tally { record: Vec::with_capacity(cfg.n_samples() * StatVar::COUNT), metrics: FlightMetrics::new(cfg) }
     }
 
     fn observe(&mut self, s: &Sample) {
@@ -822,17 +801,7 @@ impl Tally {
             c.torque_b_nm.z,
             s.lift_n,
         ]);
-        self.r2.push(s.position_g.norm_squared());
-        self.a2.push(a.norm_squared());
-        let e = (s.reference_g.expect("controller") - s.position_g).norm();
-        self.e2 += e * e;
-        self.emax = self.emax.max(e);
-        if s.t_s >= self.t_late - 1e-9 {
-            self.elate = self.elate.max(e);
-        }
-        self.incl = self.incl.max(s.attitude.inclination_rad());
-        self.fmax = self.fmax.max(c.thrust_n);
-        self.last = s.position_g;
+        self.metrics.observe(s);
     }
 
     fn finish(self, rep: &RunReport, base: RealizationSummary, cfg: &airship_sim::SimConfig) -> (RealizationSummary, Vec<f64>) {
@@ -841,18 +810,18 @@ impl Tally {
             RunOutcome::Diverged { t_s, reason } => RealizationStatus::Diverged { t_s, reason },
         };
         let h = cfg.output_interval_s();
-        let n = self.r2.len().max(1) as f64;
-        let last = self.last;
+        let m = &self.metrics;
+        let last = m.final_position_g();
         let summary = RealizationSummary {
             status,
             final_position_m: [last.x, last.y, last.z],
-            int_position_sq: trapezoid(self.r2.iter().copied(), h),
-            int_attitude_sq: trapezoid(self.a2.iter().copied(), h),
-            rms_tracking_error_m: (self.e2 / n).sqrt(),
-            max_tracking_error_m: self.emax,
-            max_inclination_deg: self.incl.to_degrees(),
-            max_thrust_cmd_n: self.fmax,
-            max_error_last_quarter_m: self.elate,
+            int_position_sq: trapezoid(m.position_sq_m2().iter().copied(), h),
+            int_attitude_sq: trapezoid(m.attitude_sq_rad2().iter().copied(), h),
+            rms_tracking_error_m: m.rms_tracking_error_m(),
+            max_tracking_error_m: m.max_tracking_error_m(),
+            max_inclination_deg: m.max_inclination_deg(),
+            max_thrust_cmd_n: m.max_thrust_cmd_n(),
+            max_error_last_quarter_m: m.max_error_last_quarter_m(),
             saturation_fraction: rep.saturation_counts.channel_fractions(rep.control_samples),
             ..base
         };

@@ -26,7 +26,7 @@ pub use closed_loop::{
     SO3_TOLERANCE, Sample, SaturationCounts, SimConfig, SimError, WindSource, divergence_of, initial_state, preferred_lanes, run,
     run_in_wind, run_lanes, run_lanes_dispatch,
 };
-pub use metrics::{FlightSummary, summarize};
+pub use metrics::{FlightMetrics, FlightSummary, summarize};
 pub use nominal::nominal_model;
 pub use open_loop::{RotorSchedule, RotorStep};
 pub use reference::{Reference, Waypoint, WaypointPath};

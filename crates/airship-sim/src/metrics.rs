@@ -1,6 +1,8 @@
-//! Summary figures of one flight (issue "Santos–Cunha flight control system", item 3).
+//! Figures of one flight: the running metrics a study keeps per realization
+//! ([`FlightMetrics`]), and the summary of a single flight ([`summarize`]).
 
-use crate::{Reference, RunReport, Sample};
+use crate::{Reference, RunReport, Sample, SimConfig};
+use airship_math::Vec3;
 use serde::Serialize;
 
 /// Tracking figures of one axis around one ramp of the reference.
@@ -57,6 +59,107 @@ pub struct FlightSummary {
     pub wall_time_s: f64,
 }
 
+/// The running figures of one flight, fed its output samples in order (a study's
+/// realization keeps one; nothing in it depends on the samples being stored).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlightMetrics {
+    /// `|r|^2` at each sample, m^2 (integrated for the convergence metric delta_p, eq. 61).
+    position_sq_m2: Vec<f64>,
+    /// `|eps|^2` of the Euler 1-2-3 attitude at each sample, rad^2 (for delta_a, eq. 62).
+    attitude_sq_rad2: Vec<f64>,
+    /// Sum over samples of `|rbar - r|^2`, m^2.
+    tracking_error_sq_sum_m2: f64,
+    /// Largest `|rbar - r|`, m.
+    tracking_error_max_m: f64,
+    /// Largest `|rbar - r|` from `late_from_s` on, m.
+    tracking_error_late_max_m: f64,
+    /// Start of the last quarter of the flight, s.
+    late_from_s: f64,
+    /// Largest inclination of z_B from the vertical, rad.
+    inclination_max_rad: f64,
+    /// Largest thrust command, N (-inf before the first sample with a controller).
+    thrust_cmd_max_n: f64,
+    /// Position at the last sample, m, G.
+    last_position_g: Vec3,
+}
+
+impl FlightMetrics {
+    /// Empty, for a flight of `cfg`'s timing.
+    pub fn new(cfg: &SimConfig) -> Self {
+        Self::with_horizon(cfg.t_final_s(), cfg.n_samples())
+    }
+
+    /// Empty, for a flight to `t_final_s` with room for `n` samples.
+    pub fn with_horizon(t_final_s: f64, n: usize) -> Self {
+        FlightMetrics {
+            position_sq_m2: Vec::with_capacity(n),
+            attitude_sq_rad2: Vec::with_capacity(n),
+            tracking_error_sq_sum_m2: 0.0,
+            tracking_error_max_m: 0.0,
+            tracking_error_late_max_m: 0.0,
+            late_from_s: 0.75 * t_final_s,
+            inclination_max_rad: 0.0,
+            thrust_cmd_max_n: f64::NEG_INFINITY,
+            last_position_g: Vec3::zeros(),
+        }
+    }
+
+    /// Adds one output sample (a sample without a reference, as in open loop, adds no
+    /// tracking error; one without a controller no thrust).
+    #[inline]
+    pub fn observe(&mut self, s: &Sample) {
+        let a = s.attitude.as_vector();
+        self.position_sq_m2.push(s.position_g.norm_squared());
+        self.attitude_sq_rad2.push(a.norm_squared());
+        if let Some(r) = s.reference_g {
+            let e = (r - s.position_g).norm();
+            self.tracking_error_sq_sum_m2 += e * e;
+            self.tracking_error_max_m = self.tracking_error_max_m.max(e);
+            if s.t_s >= self.late_from_s - 1e-9 {
+                self.tracking_error_late_max_m = self.tracking_error_late_max_m.max(e);
+            }
+        }
+        self.inclination_max_rad = self.inclination_max_rad.max(s.attitude.inclination_rad());
+        if let Some(c) = &s.control {
+            self.thrust_cmd_max_n = self.thrust_cmd_max_n.max(c.thrust_n);
+        }
+        self.last_position_g = s.position_g;
+    }
+
+    /// `|r|^2` per sample, m^2.
+    pub fn position_sq_m2(&self) -> &[f64] {
+        &self.position_sq_m2
+    }
+    /// `|eps|^2` per sample, rad^2.
+    pub fn attitude_sq_rad2(&self) -> &[f64] {
+        &self.attitude_sq_rad2
+    }
+    /// RMS of `|rbar - r|` over the samples, m.
+    pub fn rms_tracking_error_m(&self) -> f64 {
+        (self.tracking_error_sq_sum_m2 / self.position_sq_m2.len().max(1) as f64).sqrt()
+    }
+    /// Largest `|rbar - r|`, m.
+    pub fn max_tracking_error_m(&self) -> f64 {
+        self.tracking_error_max_m
+    }
+    /// Largest `|rbar - r|` over the last quarter of the flight (the final hold), m.
+    pub fn max_error_last_quarter_m(&self) -> f64 {
+        self.tracking_error_late_max_m
+    }
+    /// Largest inclination of z_B from the vertical, deg.
+    pub fn max_inclination_deg(&self) -> f64 {
+        self.inclination_max_rad.to_degrees()
+    }
+    /// Largest thrust command, N.
+    pub fn max_thrust_cmd_n(&self) -> f64 {
+        self.thrust_cmd_max_n
+    }
+    /// Position at the last sample, m, G.
+    pub fn final_position_g(&self) -> Vec3 {
+        self.last_position_g
+    }
+}
+
 const AXES: [&str; 3] = ["x", "y", "z"];
 const SETTLE_BAND_M: f64 = 0.05;
 
@@ -100,7 +203,9 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
             });
         }
     }
-    let max_incl = samples.iter().map(|s| s.attitude.inclination_rad()).fold(0.0, f64::max).to_degrees();
+    let mut metrics = FlightMetrics::with_horizon(t_f, samples.len());
+    samples.iter().for_each(|s| metrics.observe(s));
+    let max_incl = metrics.max_inclination_deg();
     let controls: Vec<_> = samples.iter().filter_map(|s| s.control).collect();
     let has_ctl = !controls.is_empty();
     let thrust_min = controls.iter().map(|c| c.thrust_n).reduce(f64::min);
@@ -134,5 +239,43 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
         final_position_error_m: final_err,
         steps: report.steps,
         wall_time_s: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use airship_math::EulerAngles123;
+
+    fn sample(t_s: f64, x: f64, roll_rad: f64) -> Sample {
+        Sample {
+            t_s,
+            position_g: Vec3::new(x, 0.0, 0.0),
+            velocity_g: Vec3::zeros(),
+            reference_g: Some(Vec3::new(1.0, 0.0, 0.0)),
+            attitude: EulerAngles123 { roll_rad, pitch_rad: 0.0, yaw_rad: 0.5 },
+            control: None,
+            lift_n: 0.0,
+            rotor_speeds_rad_s: nalgebra::Vector6::zeros(),
+            wind_g: Vec3::zeros(),
+        }
+    }
+
+    /// Four samples over 0..3 s toward a reference at x = 1: errors 1, 0.5, 0.25, 0 (RMS
+    /// sqrt(1.3125 / 4)), the last quarter from 2.25 s holds only the last error (0), the
+    /// inclination is the largest roll (the heading does not enter).
+    #[test]
+    fn running_figures_of_a_short_flight() {
+        let mut m = FlightMetrics::with_horizon(3.0, 4);
+        for (i, (x, roll)) in [(0.0, 0.1), (0.5, -0.3), (0.75, 0.2), (1.0, 0.0)].into_iter().enumerate() {
+            m.observe(&sample(i as f64, x, roll));
+        }
+        assert!((m.rms_tracking_error_m() - (1.3125f64 / 4.0).sqrt()).abs() < 1e-15);
+        assert_eq!(m.max_tracking_error_m(), 1.0);
+        assert_eq!(m.max_error_last_quarter_m(), 0.0);
+        assert!((m.max_inclination_deg() - 0.3f64.to_degrees()).abs() < 1e-12);
+        assert_eq!(m.position_sq_m2(), &[0.0, 0.25, 0.5625, 1.0]);
+        assert_eq!(m.final_position_g(), Vec3::new(1.0, 0.0, 0.0));
+        assert_eq!(m.max_thrust_cmd_n(), f64::NEG_INFINITY, "no controller, no thrust");
     }
 }
