@@ -13,7 +13,7 @@ fn sim1(integral: bool, eta: f64, delta: f64, est: GammaEstimate) -> Vec<VtolSam
     let cfg = SimConfig::try_new(120.0, 0.001, 1, 0.01).unwrap();
     let x0 =
         VtolState { position_i: Vec3::new(8.0, 5.0, -8.0), velocity_i: Vec3::zeros(), rotation: Mat3::identity(), omega_b: Vec3::zeros() };
-    let gains = HuaGains { h_eta: eta, delta_m: delta, ..HuaGains::paper() };
+    let gains = HuaGains { h_eta_m_s2: eta, delta_m: delta, ..HuaGains::paper() };
     let ctl = HuaVtolController {
         gains,
         mode: HuaMode::Position { integral },
@@ -79,7 +79,7 @@ fn sim1_eta_6_without_estimate_diverges_in_the_8_m_s_wind() {
 
 fn sim2_controller() -> HuaVtolController {
     HuaVtolController {
-        gains: HuaGains { h_eta: 6.0, delta_m: 1.0, ..HuaGains::paper() },
+        gains: HuaGains { h_eta_m_s2: 6.0, delta_m: 1.0, ..HuaGains::paper() },
         mode: HuaMode::Position { integral: true },
         estimate: GammaEstimate::Observer { bandwidth_rad_s: 5.0 },
         unidirectional: true,

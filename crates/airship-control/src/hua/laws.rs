@@ -20,7 +20,8 @@ fn hy_dot(h: &BoundedH, y: &Vec3, ydot: &Vec3) -> Vec3 {
 
 /// `zddot` of eq. (17): `-2 k_z zdot - k_z^2 (z - sat_Delta z) + k_z h_z(|xt|^2) xt`.
 pub fn integrator_zddot(g: &HuaGains, z: &Vec3, zdot: &Vec3, x_tilde: &Vec3) -> Vec3 {
-    -zdot * (2.0 * g.kz) - (z - ball_saturate(z, g.delta_m)) * (g.kz * g.kz) + x_tilde * (g.kz * g.hz().value(x_tilde.norm_squared()))
+    -zdot * (2.0 * g.kz_per_s) - (z - ball_saturate(z, g.delta_m)) * (g.kz_per_s * g.kz_per_s)
+        + x_tilde * (g.kz_per_s * g.hz().value(x_tilde.norm_squared()))
 }
 
 /// `gamma`, `gammadot` (in I) and the velocity error `nu` (in B) of a mode.
@@ -46,10 +47,10 @@ pub fn gamma_terms(
     gamma_hat: &Vec3,
     gamma_hat_dot: &Vec3,
 ) -> GammaTerms {
-    let gd = Vec3::from(g.gamma_d);
+    let gd = Vec3::from(g.gamma_d_m_s2);
     let a = gamma_hat - gd;
-    let mut gamma = gd + ball_saturate(&a, g.sat_m) - r.a;
-    let mut gamma_dot = sat_dot(&a, gamma_hat_dot, g.sat_m) - r.j;
+    let mut gamma = gd + ball_saturate(&a, g.sat_radius_m_s2) - r.a;
+    let mut gamma_dot = sat_dot(&a, gamma_hat_dot, g.sat_radius_m_s2) - r.j;
     let ve = s.xdot - r.v; // xdot - xdot_r, in I
     let mut nu_i = ve;
     let h = g.h();
@@ -68,7 +69,8 @@ pub fn gamma_terms(
                 let ydot = ve + internal.zdot;
                 // zdddot: differentiate eq. (17)
                 let sat_d = sat_dot(&internal.z, &internal.zdot, g.delta_m);
-                let zddd = -zdd * (2.0 * g.kz) - (internal.zdot - sat_d) * (g.kz * g.kz) + hy_dot(&g.hz(), &xt, &ve) * g.kz;
+                let zddd = -zdd * (2.0 * g.kz_per_s) - (internal.zdot - sat_d) * (g.kz_per_s * g.kz_per_s)
+                    + hy_dot(&g.hz(), &xt, &ve) * g.kz_per_s;
                 gamma += y * h.value(y.norm_squared()) + zdd;
                 gamma_dot += hy_dot(&h, &y, &ydot) + zddd;
                 nu_i = ve + internal.zdot;
@@ -86,7 +88,7 @@ pub fn gamma_terms(
 /// robustification of eq. (25): the terms in `1/(|gamma| + gammabar_3)` are multiplied by
 /// `mu_tau(|gamma| + gammabar_3)` and those in `1/|gamma|^2` by `mu_tau(|gamma|)`.
 pub fn outer_law(g: &HuaGains, unidirectional: bool, t: &GammaTerms, r: &Mat3) -> (f64, f64, f64) {
-    let mu = MuTau { tau: g.tau };
+    let mu = MuTau { tau: g.tau_m_s2 };
     let gb = r.transpose() * t.gamma;
     let ng = t.gamma.norm();
     let den = ng + gb.z;
@@ -97,14 +99,14 @@ pub fn outer_law(g: &HuaGains, unidirectional: bool, t: &GammaTerms, r: &Mat3) -
     let e2 = t.gamma.dot(&(r.column(1).into_owned().cross(&t.gamma_dot)));
     let nu = &t.nu;
     if unidirectional {
-        let u = ng + ng * g.k1 * g.sigma().value(nu.z);
-        let w1 = -ng * g.k2 * (nu.y - nu.z * gb.y * c1) - g.k3 * ng * gb.y * c2 - ig2 * e1;
-        let w2 = ng * g.k2 * (nu.x - nu.z * gb.x * c1) + g.k3 * ng * gb.x * c2 - ig2 * e2;
+        let u = ng + ng * g.k1_s_per_m * g.sigma().value(nu.z);
+        let w1 = -ng * g.k2_s2_per_m2 * (nu.y - nu.z * gb.y * c1) - g.k3_per_s * ng * gb.y * c2 - ig2 * e1;
+        let w2 = ng * g.k2_s2_per_m2 * (nu.x - nu.z * gb.x * c1) + g.k3_per_s * ng * gb.x * c2 - ig2 * e2;
         (u, w1, w2)
     } else {
-        let u = gb.z + ng * g.k1 * nu.z;
-        let w1 = -ng * g.k2 * nu.y - g.k3 * ng * gb.y * c2 - ig2 * e1;
-        let w2 = ng * g.k2 * nu.x + g.k3 * ng * gb.x * c2 - ig2 * e2;
+        let u = gb.z + ng * g.k1_s_per_m * nu.z;
+        let w1 = -ng * g.k2_s2_per_m2 * nu.y - g.k3_per_s * ng * gb.y * c2 - ig2 * e1;
+        let w2 = ng * g.k2_s2_per_m2 * nu.x + g.k3_per_s * ng * gb.x * c2 - ig2 * e2;
         (u, w1, w2)
     }
 }
@@ -156,7 +158,7 @@ pub fn hua_command(
     let (terms, u, w1, w2) = match mode {
         HuaMode::ThrustDirection { direction, k, thrust_accel_m_s2 } => {
             let dir = Vec3::from(*direction).normalize();
-            let (w1, w2) = thrust_direction_law(*k, g.tau, &dir, &Vec3::zeros(), &s.r);
+            let (w1, w2) = thrust_direction_law(*k, g.tau_m_s2, &dir, &Vec3::zeros(), &s.r);
             (GammaTerms { gamma: dir, gamma_dot: Vec3::zeros(), nu: Vec3::zeros() }, *thrust_accel_m_s2, w1, w2)
         }
         _ => {
@@ -166,7 +168,7 @@ pub fn hua_command(
         }
     };
     let omega_d = Vec3::new(w1, w2, omega_d3);
-    let torque = inner_loop_torque(j, &Vec3::from(g.k_omega), &s.omega, &omega_d);
+    let torque = inner_loop_torque(j, &Vec3::from(g.k_omega_per_s), &s.omega, &omega_d);
     HuaCommand { u, omega_d, torque, terms, gamma_hat: gh }
 }
 
@@ -180,23 +182,23 @@ mod tests {
     /// moving estimate (both saturated and, for small M, inside the ball).
     #[test]
     fn gamma_with_a_nonzero_gamma_d_and_an_active_bound() {
-        let g = HuaGains { gamma_d: [0.5, 0.0, 1.0], sat_m: 1.0, ..HuaGains::paper() };
+        let g = HuaGains { gamma_d_m_s2: [0.5, 0.0, 1.0], sat_radius_m_s2: 1.0, ..HuaGains::paper() };
         let s = HuaState { x: Vec3::zeros(), xdot: Vec3::new(0.1, 0.0, -0.2), r: Mat3::identity(), omega: Vec3::zeros() };
         let r = HuaReference { x: Vec3::zeros(), v: Vec3::zeros(), a: Vec3::new(0.05, 0.0, 0.0), j: Vec3::zeros() };
         let est = |t: f64| Vec3::new(0.2 * t.sin(), 0.1, 3.7 + 0.3 * t);
         let est_dot = |t: f64| Vec3::new(0.2 * t.cos(), 0.0, 0.3);
         let at = |t: f64| gamma_terms(&g, &HuaMode::Velocity, &s, &r, &HuaInternal::default(), &est(t), &est_dot(t));
         for t in [0.0, 0.7, 2.0] {
-            let d = est(t) - Vec3::from(g.gamma_d);
-            assert!(d.norm() > g.sat_m, "the bound is active");
-            let expected = Vec3::from(g.gamma_d) + d * (g.sat_m / d.norm()) - r.a;
+            let d = est(t) - Vec3::from(g.gamma_d_m_s2);
+            assert!(d.norm() > g.sat_radius_m_s2, "the bound is active");
+            let expected = Vec3::from(g.gamma_d_m_s2) + d * (g.sat_radius_m_s2 / d.norm()) - r.a;
             assert!((at(t).gamma - expected).norm() < 1e-15);
             let h = 1e-6;
             let fd = (at(t + h).gamma - at(t - h).gamma) / (2.0 * h);
             assert!((fd - at(t).gamma_dot).norm() < 1e-8, "{fd} vs {}", at(t).gamma_dot);
         }
         // inside the ball the estimate passes unchanged: gamma = gammahat_e - xddot_r
-        let wide = HuaGains { sat_m: 10.0, ..g.clone() };
+        let wide = HuaGains { sat_radius_m_s2: 10.0, ..g.clone() };
         let t = gamma_terms(&wide, &HuaMode::Velocity, &s, &r, &HuaInternal::default(), &est(0.3), &est_dot(0.3));
         assert!((t.gamma - (est(0.3) - r.a)).norm() < 1e-15);
     }
@@ -228,7 +230,10 @@ mod tests {
                 assert!(u.is_finite() && w1.is_finite() && w2.is_finite());
                 let size = u.abs().max(w1.abs()).max(w2.abs());
                 // bounded by a multiple of |gamma|: no 1/|gamma| growth
-                assert!(size <= 100.0 * eps * (1.0 + g.k1 + g.k2 + g.k3 + 1.0 / (g.tau * g.tau)), "{eps}: {size}");
+                assert!(
+                    size <= 100.0 * eps * (1.0 + g.k1_s_per_m + g.k2_s2_per_m2 + g.k3_per_s + 1.0 / (g.tau_m_s2 * g.tau_m_s2)),
+                    "{eps}: {size}"
+                );
                 assert!(size <= last * 1.01 + 1e-300);
                 last = size;
             }
@@ -240,7 +245,7 @@ mod tests {
             assert!((u2 - u).abs() < 1e-6, "continuous through the singular direction: {u} vs {u2}");
         }
         // Prop. 1 (thrust direction only) at the anti-aligned direction: finite too
-        let (w1, w2) = thrust_direction_law(g.k3, g.tau, &-(r * Vec3::z()), &Vec3::new(0.1, 0.2, 0.3), &r);
+        let (w1, w2) = thrust_direction_law(g.k3_per_s, g.tau_m_s2, &-(r * Vec3::z()), &Vec3::new(0.1, 0.2, 0.3), &r);
         assert!(w1.is_finite() && w2.is_finite());
     }
 
