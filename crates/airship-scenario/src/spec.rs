@@ -429,7 +429,7 @@ impl Scenario {
                 Reference::Point { position_g: Vec3::from(*position_m), heading_rad: *heading_rad }
             }
             Some(ReferenceSpec::Waypoints { start_m, speed_m_s, waypoints, heading_rad }) => {
-                Reference::Waypoints(WaypointPath::new(Vec3::from(*start_m), waypoints, *speed_m_s, *heading_rad))
+                Reference::Waypoints(WaypointPath::try_new(Vec3::from(*start_m), waypoints, *speed_m_s, *heading_rad).expect("validated"))
             }
             Some(ReferenceSpec::Velocity { start_m, velocity_m_s, heading_rad }) => {
                 Reference::Velocity { start_g: Vec3::from(*start_m), velocity_g: Vec3::from(*velocity_m_s), heading_rad: *heading_rad }

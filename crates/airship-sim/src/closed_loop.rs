@@ -23,13 +23,13 @@ pub struct SimConfig {
     output_stride: usize,
 }
 
-/// An impossible timing.
+/// A timing or a reference path outside its range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     /// A timing field outside its range.
     #[error("{field} = {value} is out of range: {allowed}")]
     OutOfRange {
-        /// JSON key of the field.
+        /// The field (its JSON key).
         field: &'static str,
         /// Offending value.
         value: f64,

@@ -11,7 +11,7 @@ use airship_plant::{AirshipModel, AirshipParams, Atmosphere};
 pub fn paper_reference() -> Reference {
     let wps: Vec<Waypoint> =
         [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]].iter().map(|p| Waypoint { position_m: *p, hold_s: 0.0 }).collect();
-    Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0))
+    Reference::Waypoints(WaypointPath::try_new(Vec3::zeros(), &wps, 0.5, 0.0).expect("the paper path is valid"))
 }
 
 /// The Santos–Cunha controller with Table 2 gains and the nominal model (20 degC, 101 325 Pa).

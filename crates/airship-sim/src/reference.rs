@@ -35,8 +35,32 @@ pub struct WaypointPath {
 }
 
 impl WaypointPath {
-    /// Builds the path from `start_g` through `waypoints`. `speed_m_s > 0`.
-    pub fn new(start_g: Vec3, waypoints: &[Waypoint], speed_m_s: f64, heading_rad: f64) -> Self {
+    /// Builds the path from `start_g` (m, G) through `waypoints` at `speed_m_s`, heading
+    /// `heading_rad`; refuses a speed that is not a finite number > 0, a non-finite start,
+    /// waypoint or heading, and a hold that is not a finite number >= 0 (naming the field).
+    pub fn try_new(start_g: Vec3, waypoints: &[Waypoint], speed_m_s: f64, heading_rad: f64) -> Result<Self, crate::SimError> {
+        let err = |field, value, allowed| Err(crate::SimError::OutOfRange { field, value, allowed });
+        if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
+            return err("speed_m_s", speed_m_s, "a finite number > 0");
+        }
+        if let Some(x) = start_g.iter().find(|x| !x.is_finite()) {
+            return err("start_m", *x, "finite numbers");
+        }
+        if !heading_rad.is_finite() {
+            return err("heading_rad", heading_rad, "a finite number");
+        }
+        for w in waypoints {
+            if let Some(x) = w.position_m.iter().find(|x| !x.is_finite()) {
+                return err("waypoints[].position_m", *x, "finite numbers");
+            }
+            if !(w.hold_s.is_finite() && w.hold_s >= 0.0) {
+                return err("waypoints[].hold_s", w.hold_s, "a finite number >= 0");
+            }
+        }
+        Ok(Self::checked(start_g, waypoints, speed_m_s, heading_rad))
+    }
+
+    fn checked(start_g: Vec3, waypoints: &[Waypoint], speed_m_s: f64, heading_rad: f64) -> Self {
         let mut segments = Vec::with_capacity(waypoints.len());
         let (mut t, mut p) = (0.0, start_g);
         for w in waypoints {
@@ -121,13 +145,31 @@ impl Reference {
 
 #[cfg(test)]
 mod tests {
+
+    /// What would make the path NaN is refused, with the field named.
+    #[test]
+    fn a_path_that_cannot_be_flown_is_refused() {
+        let wp = |p: [f64; 3], hold_s: f64| Waypoint { position_m: p, hold_s };
+        let ok = [wp([0.0, 0.0, 5.0], 1.0)];
+        let field = |r: Result<WaypointPath, crate::SimError>| match r {
+            Err(crate::SimError::OutOfRange { field, .. }) => field,
+            Ok(_) => "accepted",
+        };
+        assert_eq!(field(WaypointPath::try_new(Vec3::zeros(), &ok, 0.0, 0.0)), "speed_m_s");
+        assert_eq!(field(WaypointPath::try_new(Vec3::zeros(), &ok, f64::NAN, 0.0)), "speed_m_s");
+        assert_eq!(field(WaypointPath::try_new(Vec3::new(f64::INFINITY, 0.0, 0.0), &ok, 0.5, 0.0)), "start_m");
+        assert_eq!(field(WaypointPath::try_new(Vec3::zeros(), &ok, 0.5, f64::NAN)), "heading_rad");
+        assert_eq!(field(WaypointPath::try_new(Vec3::zeros(), &[wp([0.0, f64::NAN, 1.0], 0.0)], 0.5, 0.0)), "waypoints[].position_m");
+        assert_eq!(field(WaypointPath::try_new(Vec3::zeros(), &[wp([0.0, 0.0, 1.0], -1.0)], 0.5, 0.0)), "waypoints[].hold_s");
+        assert_eq!(field(WaypointPath::try_new(Vec3::zeros(), &ok, 0.5, 0.0)), "accepted");
+    }
     use super::*;
 
     #[test]
     fn paper_path_timing() {
         let wps: Vec<Waypoint> =
             [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0], [5.0, 5.0, 5.0]].iter().map(|p| Waypoint { position_m: *p, hold_s: 0.0 }).collect();
-        let r = Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0));
+        let r = Reference::Waypoints(WaypointPath::try_new(Vec3::zeros(), &wps, 0.5, 0.0).unwrap());
         assert_eq!(r.sample(0.0).position_g, Vec3::zeros());
         assert!((r.sample(5.0).position_g - Vec3::new(0.0, 0.0, 2.5)).norm() < 1e-12);
         assert!((r.sample(15.0).position_g - Vec3::new(2.5, 0.0, 5.0)).norm() < 1e-12);

@@ -33,9 +33,20 @@ pub struct ExactSum {
 const FRAC_BITS: i32 = 96;
 
 impl ExactSum {
-    /// Adds `x` (rounded to a multiple of 2^-96, ties away from zero). Requires `|x| < 2^100`.
+    /// Adds `x` (rounded to a multiple of 2^-96, ties away from zero) if it is finite and
+    /// `|x| < 2^100`; returns false and changes nothing otherwise.
+    pub fn add(&mut self, x: f64) -> bool {
+        let ok = x.is_finite() && x.abs() < 2f64.powi(100);
+        if ok {
+            self.add_unchecked(x);
+        }
+        ok
+    }
+
+    /// [`ExactSum::add`] for a value the caller has checked: finite, `|x| < 2^100` (else the
+    /// sum's limbs are indexed out of range).
     #[inline]
-    pub fn add(&mut self, x: f64) {
+    pub(crate) fn add_unchecked(&mut self, x: f64) {
         if x == 0.0 {
             return;
         }
@@ -164,7 +175,7 @@ impl ExactSum {
         let mag = if neg { self.negated() } else { self.limbs };
         let hi = approx(&mag, neg);
         let mut rest = *self;
-        rest.add(-hi);
+        rest.add_unchecked(-hi);
         let rneg = rest.limbs[3] >> 63 == 1;
         let rmag = if rneg { rest.negated() } else { rest.limbs };
         (hi, approx(&rmag, rneg))
@@ -269,8 +280,8 @@ fn fold_moments_split(moments: &mut [Moments], rows: &[&[f64]]) {
                 m.count += block.len() as u64;
                 (m.min, m.max) = (lo[c], hi[c]);
                 for k in 0..3 {
-                    m.sum.add(sx[k][c]);
-                    m.sum_sq.add(sq[k][c]);
+                    m.sum.add_unchecked(sx[k][c]);
+                    m.sum_sq.add_unchecked(sq[k][c]);
                 }
             } else {
                 m.push_admissible_many(block.iter().map(|r| r[c]));
@@ -357,12 +368,12 @@ impl Moments {
             hi = hi.max(x);
             match small_quanta(x) {
                 Some(q) => s1 += q,
-                None => self.sum.add(x),
+                None => self.sum.add_unchecked(x),
             }
             let sq = x * x;
             match small_quanta(sq) {
                 Some(q) => s2 += q,
-                None => self.sum_sq.add(sq),
+                None => self.sum_sq.add_unchecked(sq),
             }
             k += 1;
             if k % FLUSH == 0 {
@@ -381,8 +392,8 @@ impl Moments {
     fn push_admissible(&mut self, x: f64) {
         debug_assert!(admissible(x));
         self.count += 1;
-        self.sum.add(x);
-        self.sum_sq.add(x * x);
+        self.sum.add_unchecked(x);
+        self.sum_sq.add_unchecked(x * x);
         self.min = self.min.min(x);
         self.max = self.max.max(x);
     }
@@ -967,13 +978,13 @@ mod tests {
     fn exact_sum_is_order_independent() {
         let xs: Vec<f64> = (0..1000).map(|i| ((i as f64) * 0.7311).sin() * 10f64.powi(i % 9 - 4)).collect();
         let mut a = ExactSum::default();
-        xs.iter().for_each(|&x| a.add(x));
+        xs.iter().for_each(|&x| a.add_unchecked(x));
         let mut b = ExactSum::default();
-        xs.iter().rev().for_each(|&x| b.add(x));
+        xs.iter().rev().for_each(|&x| b.add_unchecked(x));
         let mut c1 = ExactSum::default();
         let mut c2 = ExactSum::default();
-        xs[..333].iter().for_each(|&x| c1.add(x));
-        xs[333..].iter().for_each(|&x| c2.add(x));
+        xs[..333].iter().for_each(|&x| c1.add_unchecked(x));
+        xs[333..].iter().for_each(|&x| c2.add_unchecked(x));
         c1.merge(&c2);
         assert_eq!(a, b);
         assert_eq!(a, c1);
@@ -988,9 +999,9 @@ mod tests {
         let mut full = ExactSum::default();
         for i in 0..5000u64 {
             let x = (((i * 2654435761) % 1000) as f64 - 500.0) * 2f64.powi((i % 140) as i32 - 100);
-            fast.add(x);
+            fast.add_unchecked(x);
             let mut mag = ExactSum::default();
-            mag.add(x.abs());
+            mag.add_unchecked(x.abs());
             if x < 0.0 {
                 full.sub_mag(&mag.limbs)
             } else {
@@ -1096,11 +1107,14 @@ mod tests {
     #[test]
     fn exact_sum_handles_signs_and_cancellation() {
         let mut s = ExactSum::default();
-        s.add(1e20);
-        s.add(1.0);
-        s.add(-1e20);
+        assert!(s.add(1e20) && s.add(1.0) && s.add(-1e20));
         assert_eq!(s.to_f64(), 1.0);
-        s.add(-3.5);
+        assert!(s.add(-3.5));
+        assert_eq!(s.to_f64(), -2.5);
+        // outside the exact range: refused, the sum unchanged (it once indexed past its limbs)
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 2f64.powi(100), -1e300] {
+            assert!(!s.add(bad), "{bad}");
+        }
         assert_eq!(s.to_f64(), -2.5);
     }
 

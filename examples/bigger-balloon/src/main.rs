@@ -44,7 +44,7 @@ fn main() {
     let plant = AirshipModel::new(&big, atm).expect("valid vehicle");
     let mut driver = Driver::SantosCunha(Box::new(SantosCunha::try_new(m1, gains).expect("valid gains")));
     let wps: Vec<Waypoint> = [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0]].iter().map(|p| Waypoint { position_m: *p, hold_s: 0.0 }).collect();
-    let reference = Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &wps, 0.5, 0.0));
+    let reference = Reference::Waypoints(WaypointPath::try_new(Vec3::zeros(), &wps, 0.5, 0.0).expect("a valid path"));
     let cfg = SimConfig::try_new(60.0, 0.001, 1, 0.01).expect("valid");
     let x0 = initial_state(&driver, Vec3::zeros());
     let mut samples = Vec::new();

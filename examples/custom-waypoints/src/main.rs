@@ -14,7 +14,7 @@ fn main() {
     let mut driver = Driver::Controller(Box::new(controller));
     let corners = [[0.0, 0.0, 3.0], [4.0, 0.0, 3.0], [4.0, 4.0, 3.0], [0.0, 4.0, 3.0], [0.0, 0.0, 3.0]];
     let waypoints: Vec<Waypoint> = corners.iter().map(|p| Waypoint { position_m: *p, hold_s: 5.0 }).collect();
-    let reference = Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &waypoints, 0.4, 30f64.to_radians()));
+    let reference = Reference::Waypoints(WaypointPath::try_new(Vec3::zeros(), &waypoints, 0.4, 30f64.to_radians()).expect("a valid path"));
     let cfg = SimConfig::try_new(100.0, 0.001, 1, 0.01).expect("valid timing");
     let x0 = initial_state(&driver, Vec3::zeros());
     let mut samples = Vec::new();

@@ -27,7 +27,7 @@ fn long_ramp_steady_state_error_is_v_k2_over_k1() {
     for axis in 0..3 {
         let mut end = [0.0; 3];
         end[axis] = 30.0;
-        let r = Reference::Waypoints(WaypointPath::new(Vec3::zeros(), &[Waypoint { position_m: end, hold_s: 0.0 }], 0.5, 0.0));
+        let r = Reference::Waypoints(WaypointPath::try_new(Vec3::zeros(), &[Waypoint { position_m: end, hold_s: 0.0 }], 0.5, 0.0).unwrap());
         let (s, rep) = fly(&r, &cfg);
         assert_eq!(rep.outcome, airship_sim::RunOutcome::Completed);
         let last = s.last().unwrap();
