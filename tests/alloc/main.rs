@@ -151,7 +151,7 @@ fn a_flight_in_turbulence_allocates_nothing() {
     let reference = s.build_reference();
     let cfg = s.sim_config().unwrap();
     let x0 = s.initial_state(&driver);
-    let mut wind = airship_sim::wind::WindField::new(s.wind.as_ref().unwrap(), 0, cfg.control_period_s());
+    let mut wind = airship_sim::wind::WindField::try_new(s.wind.as_ref().unwrap(), 0, cfg.control_period_s()).unwrap();
     let (n, rep) = allocations_during(|| run_in_wind(&plant, &mut driver, &reference, &cfg, x0, Some(&mut wind), |_| {}));
     assert_eq!(rep.steps, 60_000);
     assert_eq!(n, 0, "the wind path allocated {n} times");

@@ -12,7 +12,7 @@ fn fly(s: &Scenario) -> (Vec<Sample>, airship_plant::AirshipState) {
     let mut driver = s.build_driver(&s.driver);
     let reference = s.build_reference();
     let x0 = s.initial_state(&driver);
-    let mut wind = s.wind.as_ref().map(|w| WindField::new(w, 0, cfg.control_period_s()));
+    let mut wind = s.wind.as_ref().map(|w| WindField::try_new(w, 0, cfg.control_period_s()).unwrap());
     let mut out = Vec::new();
     let rep = run_in_wind(&plant, &mut driver, &reference, &cfg, x0, wind.as_mut(), |x| out.push(*x));
     assert_eq!(rep.outcome, RunOutcome::Completed);

@@ -358,7 +358,12 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     let x0 = scenario.initial_state(&driver);
     let mut samples: Vec<Sample> = Vec::with_capacity(cfg.n_samples());
     let start = Instant::now();
-    let mut wind = scenario.wind.as_ref().map(|w| airship_sim::wind::WindField::new(w, 0, cfg.control_period_s()));
+    let mut wind = scenario
+        .wind
+        .as_ref()
+        .map(|w| airship_sim::wind::WindField::try_new(w, 0, cfg.control_period_s()))
+        .transpose()
+        .map_err(|e| Failure::Input(format!("wind.{e}")))?;
     let report = airship_sim::run_in_wind(&plant, &mut driver, &reference, &cfg, x0, wind.as_mut(), |s| samples.push(*s));
     let wall = start.elapsed().as_secs_f64();
     let mut summary = summarize(&samples, &reference, &report);

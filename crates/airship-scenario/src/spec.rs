@@ -457,39 +457,7 @@ impl Scenario {
 }
 
 fn validate_wind(file: &str, w: &WindSpec) -> Result<(), ScenarioError> {
-    let bad = |f: String, v: String, a: &str| Err(ScenarioError::invalid(file, f, v, a));
-    if !(w.mean_speed_m_s.is_finite() && w.mean_speed_m_s >= 0.0) {
-        return bad("wind.mean_speed_m_s".into(), w.mean_speed_m_s.to_string(), "a finite number >= 0");
-    }
-    if !w.direction_deg.is_finite() {
-        return bad("wind.direction_deg".into(), w.direction_deg.to_string(), "a finite number");
-    }
-    for (i, r) in w.ramps.iter().enumerate() {
-        if r.t1_s.partial_cmp(&r.t0_s) != Some(std::cmp::Ordering::Greater) {
-            return bad(format!("wind.ramps[{i}].t1_s"), r.t1_s.to_string(), "> t0_s");
-        }
-    }
-    for (i, s) in w.sinusoids.iter().enumerate() {
-        if !(s.period_s.is_finite() && s.period_s > 0.0) {
-            return bad(format!("wind.sinusoids[{i}].period_s"), s.period_s.to_string(), "a finite number > 0");
-        }
-    }
-    if let Some(d) = &w.dryden {
-        for i in 0..3 {
-            if !(d.sigma_m_s[i].is_finite() && d.sigma_m_s[i] >= 0.0) {
-                return bad(format!("wind.dryden.sigma_m_s[{i}]"), d.sigma_m_s[i].to_string(), "a finite number >= 0");
-            }
-            if !(d.length_m[i].is_finite() && d.length_m[i] > 0.0) {
-                return bad(format!("wind.dryden.length_m[{i}]"), d.length_m[i].to_string(), "a finite number > 0");
-            }
-        }
-        if let Some(v) = d.airspeed_m_s
-            && !(v.is_finite() && v > 0.0)
-        {
-            return bad("wind.dryden.airspeed_m_s".into(), v.to_string(), "a finite number > 0");
-        }
-    }
-    Ok(())
+    w.check().map_err(|e| ScenarioError::invalid(file, format!("wind.{}", e.field), e.value.to_string(), e.allowed))
 }
 
 fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError> {

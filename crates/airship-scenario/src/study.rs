@@ -708,7 +708,7 @@ impl Study {
     fn wind_field(&self, input: &RealizationInput, cfg: &airship_sim::SimConfig) -> Option<WindField> {
         self.scenario.wind.as_ref().map(|w| {
             let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
-            WindField::new(&spec, input.index as u64, cfg.control_period_s())
+            WindField::try_new(&spec, input.index as u64, cfg.control_period_s()).expect("validated")
         })
     }
 }

@@ -171,6 +171,77 @@ impl Dryden {
     }
 }
 
+/// A wind specification (or a sampling step) outside its range: the field, relative to the
+/// specification (e.g. `ramps[0].t1_s`), its value and the allowed range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field} = {value} is out of range: {allowed}")]
+pub struct WindError {
+    /// The field, relative to the wind specification.
+    pub field: String,
+    /// The offending value.
+    pub value: f64,
+    /// The allowed range, in words.
+    pub allowed: &'static str,
+}
+
+impl WindSpec {
+    /// Checks every field's range (a field that would make the wind NaN or the turbulence
+    /// filter unstable is refused).
+    pub fn check(&self) -> Result<(), WindError> {
+        let bad = |field: String, value: f64, allowed: &'static str| Err(WindError { field, value, allowed });
+        let finite3 = |field: String, v: &[f64; 3]| match v.iter().find(|x| !x.is_finite()) {
+            Some(x) => Err(WindError { field, value: *x, allowed: "finite numbers" }),
+            None => Ok(()),
+        };
+        if !(self.mean_speed_m_s.is_finite() && self.mean_speed_m_s >= 0.0) {
+            return bad("mean_speed_m_s".into(), self.mean_speed_m_s, "a finite number >= 0");
+        }
+        if !self.direction_deg.is_finite() {
+            return bad("direction_deg".into(), self.direction_deg, "a finite number");
+        }
+        for (i, st) in self.steps.iter().enumerate() {
+            if !st.t_s.is_finite() {
+                return bad(format!("steps[{i}].t_s"), st.t_s, "a finite number");
+            }
+            finite3(format!("steps[{i}].delta_m_s"), &st.delta_m_s)?;
+        }
+        for (i, r) in self.ramps.iter().enumerate() {
+            if !r.t0_s.is_finite() {
+                return bad(format!("ramps[{i}].t0_s"), r.t0_s, "a finite number");
+            }
+            if !(r.t1_s.is_finite() && r.t1_s > r.t0_s) {
+                return bad(format!("ramps[{i}].t1_s"), r.t1_s, "> t0_s");
+            }
+            finite3(format!("ramps[{i}].delta_m_s"), &r.delta_m_s)?;
+        }
+        for (i, w) in self.sinusoids.iter().enumerate() {
+            if !(w.period_s.is_finite() && w.period_s > 0.0) {
+                return bad(format!("sinusoids[{i}].period_s"), w.period_s, "a finite number > 0");
+            }
+            if !w.phase_rad.is_finite() {
+                return bad(format!("sinusoids[{i}].phase_rad"), w.phase_rad, "a finite number");
+            }
+            finite3(format!("sinusoids[{i}].amplitude_m_s"), &w.amplitude_m_s)?;
+        }
+        if let Some(d) = &self.dryden {
+            for i in 0..3 {
+                if !(d.sigma_m_s[i].is_finite() && d.sigma_m_s[i] >= 0.0) {
+                    return bad(format!("dryden.sigma_m_s[{i}]"), d.sigma_m_s[i], "a finite number >= 0");
+                }
+                if !(d.length_m[i].is_finite() && d.length_m[i] > 0.0) {
+                    return bad(format!("dryden.length_m[{i}]"), d.length_m[i], "a finite number > 0");
+                }
+            }
+            if let Some(v) = d.airspeed_m_s
+                && !(v.is_finite() && v > 0.0)
+            {
+                return bad("dryden.airspeed_m_s".into(), v, "a finite number > 0");
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A wind field being played: deterministic components plus the turbulence state.
 #[derive(Clone, Debug)]
 pub struct WindField {
@@ -183,9 +254,19 @@ pub struct WindField {
 }
 
 impl WindField {
-    /// A field from its spec; the turbulence (if any) is seeded with `dryden.seed` mixed with `stream`
-    /// (a realization index), and starts from its stationary distribution.
-    pub fn new(spec: &WindSpec, stream: u64, dt: f64) -> Self {
+    /// A field from its spec, sampled every `dt` s; the turbulence (if any) is seeded with
+    /// `dryden.seed` mixed with `stream` (a realization index), and starts from its stationary
+    /// distribution. Refuses a spec outside its ranges ([`WindSpec::check`]) and a step that is
+    /// not a finite number > 0 (field `dt_s`; a zero step would warm the filter up forever).
+    pub fn try_new(spec: &WindSpec, stream: u64, dt: f64) -> Result<Self, WindError> {
+        spec.check()?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(WindError { field: "dt_s".into(), value: dt, allowed: "a finite number > 0" });
+        }
+        Ok(Self::checked(spec, stream, dt))
+    }
+
+    fn checked(spec: &WindSpec, stream: u64, dt: f64) -> Self {
         let mean = spec.mean_g();
         let a = spec.direction_deg.to_radians();
         let along = Vec3::new(a.cos(), a.sin(), 0.0);
@@ -231,13 +312,36 @@ impl WindField {
 
 #[cfg(test)]
 mod tests {
+
+    /// A zero sampling step (which would warm the turbulence filter up forever) and fields that
+    /// would make the wind NaN are refused, the field named.
+    #[test]
+    fn a_wind_that_cannot_be_played_is_refused() {
+        let spec: WindSpec = serde_json::from_str(
+            r#"{"mean_speed_m_s": 3.0, "direction_deg": 10.0, "dryden": {"sigma_m_s": [1.0, 1.0, 0.5], "length_m": [50.0, 50.0, 20.0], "seed": 1}}"#,
+        )
+        .unwrap();
+        assert!(WindField::try_new(&spec, 0, 0.01).is_ok());
+        let field = |spec: &WindSpec, dt: f64| WindField::try_new(spec, 0, dt).err().map(|e| e.field);
+        assert_eq!(field(&spec, 0.0).as_deref(), Some("dt_s"));
+        assert_eq!(field(&spec, f64::NAN).as_deref(), Some("dt_s"));
+        let mut s = spec.clone();
+        s.dryden.as_mut().unwrap().length_m[2] = 0.0;
+        assert_eq!(field(&s, 0.01).as_deref(), Some("dryden.length_m[2]"));
+        let mut s = spec.clone();
+        s.ramps.push(WindRamp { t0_s: 5.0, t1_s: 5.0, delta_m_s: [1.0, 0.0, 0.0] });
+        assert_eq!(field(&s, 0.01).as_deref(), Some("ramps[0].t1_s"));
+        let mut s = spec;
+        s.sinusoids.push(WindSinusoid { amplitude_m_s: [f64::INFINITY, 0.0, 0.0], period_s: 7.0, phase_rad: 0.0 });
+        assert_eq!(field(&s, 0.01).as_deref(), Some("sinusoids[0].amplitude_m_s"));
+    }
     use super::*;
 
     /// Library input the CLI never gives: no field, or more fields than lanes, is refused.
     #[test]
     fn lane_winds_hold_one_to_max_lanes_fields() {
         let spec = WindSpec { mean_speed_m_s: 1.0, direction_deg: 0.0, steps: vec![], ramps: vec![], sinusoids: vec![], dryden: None };
-        let mut fields: Vec<WindField> = (0..9).map(|i| WindField::new(&spec, i, 0.01)).collect();
+        let mut fields: Vec<WindField> = (0..9).map(|i| WindField::try_new(&spec, i, 0.01).unwrap()).collect();
         assert!(crate::LaneWinds::try_new(&mut fields[..0]).is_none());
         assert!(crate::LaneWinds::try_new(&mut fields[..]).is_none());
         assert!(crate::LaneWinds::try_new(&mut fields[..8]).is_some());
@@ -253,7 +357,7 @@ mod tests {
             sinusoids: vec![WindSinusoid { amplitude_m_s: [0.0, 0.5, 0.0], period_s: 8.0, phase_rad: 0.0 }],
             dryden: None,
         };
-        let mut f = WindField::new(&spec, 0, 0.01);
+        let mut f = WindField::try_new(&spec, 0, 0.01).unwrap();
         let w = f.sample(12.0, 0.01);
         let expect = Vec3::new(1.0, 2.0 + 0.5 * (2.0 * std::f64::consts::PI * 12.0 / 8.0).sin(), 2.0);
         assert!((w - expect).norm() < 1e-12, "{w:?}");

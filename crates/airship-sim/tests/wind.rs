@@ -14,7 +14,7 @@ fn dryden_field(sigma: [f64; 3], length: [f64; 3], v: f64, seed: u64) -> WindFie
         sinusoids: vec![],
         dryden: Some(DrydenSpec { sigma_m_s: sigma, length_m: length, airspeed_m_s: Some(v), seed }),
     };
-    WindField::new(&spec, 0, 0.05)
+    WindField::try_new(&spec, 0, 0.05).unwrap()
 }
 
 /// Averaged periodogram (Bartlett) of `x` sampled at `dt`: one-sided PSD in (m/s)^2 per rad/s at
