@@ -108,10 +108,10 @@ fn a_lane_flight_allocates_nothing() {
 #[test]
 fn a_hua_flight_allocates_nothing() {
     let s = scenario("paper_nominal_hua");
-    let plant = s.plant_at(s.atmosphere).unwrap();
-    let mut driver = s.build_driver(&s.driver);
-    let reference = s.build_reference();
-    let cfg = s.sim_config().unwrap();
+    let plant = s.plant().unwrap();
+    let mut driver = s.driver();
+    let reference = s.reference().clone();
+    let cfg = s.sim_config();
     let x0 = s.initial_state(&driver);
     let mut last_z = 0.0;
     let (n, rep) = allocations_during(|| run_in_wind(&plant, &mut driver, &reference, &cfg, x0, None, |x| last_z = x.position_g.z));
@@ -129,11 +129,11 @@ fn a_hua_lane_flight_allocates_nothing() {
         .collect();
     let refs: Vec<&AirshipModel> = models.iter().collect();
     let kernel = PlantKernel::<F64x4>::gather(&refs).unwrap();
-    let reference = s.build_reference();
-    let cfg = s.sim_config().unwrap();
-    let mut lanes = airship_sim::LaneDriver::<F64x4>::new(|| s.build_driver(&s.driver));
+    let reference = s.reference().clone();
+    let cfg = s.sim_config();
+    let mut lanes = airship_sim::LaneDriver::<F64x4>::new(|| s.driver());
     assert!(matches!(lanes, airship_sim::LaneDriver::PerLane(_)));
-    let x0 = AirshipState::try_gather(&[s.initial_state(&s.build_driver(&s.driver)); 4]).unwrap();
+    let x0 = AirshipState::try_gather(&[s.initial_state(&s.driver()); 4]).unwrap();
     let mut seen = 0usize;
     let (n, reps) = allocations_during(|| {
         lanes.fly(&kernel, &reference, &cfg, x0, None::<&mut airship_sim::LaneWinds>, |_, alive| seen += alive as usize)
@@ -146,10 +146,10 @@ fn a_hua_lane_flight_allocates_nothing() {
 #[test]
 fn a_flight_in_turbulence_allocates_nothing() {
     let s = scenario("paper_nominal_wind");
-    let plant = s.plant_at(s.atmosphere).unwrap();
-    let mut driver = s.build_driver(&s.driver);
-    let reference = s.build_reference();
-    let cfg = s.sim_config().unwrap();
+    let plant = s.plant().unwrap();
+    let mut driver = s.driver();
+    let reference = s.reference().clone();
+    let cfg = s.sim_config();
     let x0 = s.initial_state(&driver);
     let mut wind = airship_sim::wind::WindField::try_new(s.wind.as_ref().unwrap(), 0, cfg.control_period_s()).unwrap();
     let (n, rep) = allocations_during(|| run_in_wind(&plant, &mut driver, &reference, &cfg, x0, Some(&mut wind), |_| {}));

@@ -2,7 +2,7 @@
 
 use airship_scenario::DriverSpec;
 use airship_sim::{RunOutcome, run, summarize};
-use airship_system_tests::scenario;
+use airship_system_tests::{raw, scenario, valid};
 
 #[test]
 fn paper_nominal_from_file_meets_the_papers_claims() {
@@ -30,16 +30,16 @@ fn paper_nominal_from_file_meets_the_papers_claims() {
     assert!(sum.final_position_error_m.unwrap() < 0.01);
 }
 
-fn fly(s: &airship_scenario::Scenario, atm: airship_plant::Atmosphere) -> (Vec<airship_sim::Sample>, airship_sim::FlightSummary) {
-    let cfg = s.sim_config().unwrap();
+fn fly(s: &airship_scenario::ValidatedScenario, atm: airship_plant::Atmosphere) -> (Vec<airship_sim::Sample>, airship_sim::FlightSummary) {
+    let cfg = s.sim_config();
     let plant = s.plant_at(atm).unwrap();
-    let mut driver = s.build_driver(&s.driver);
-    let reference = s.build_reference();
+    let mut driver = s.driver();
+    let reference = s.reference();
     let x0 = s.initial_state(&driver);
     let mut samples = Vec::new();
-    let rep = run(&plant, &mut driver, &reference, &cfg, x0, |x| samples.push(*x));
+    let rep = run(&plant, &mut driver, reference, &cfg, x0, |x| samples.push(*x));
     assert_eq!(rep.outcome, RunOutcome::Completed);
-    let sum = summarize(&samples, &reference, &rep);
+    let sum = summarize(&samples, reference, &rep);
     (samples, sum)
 }
 
@@ -49,8 +49,9 @@ fn fly(s: &airship_scenario::Scenario, atm: airship_plant::Atmosphere) -> (Vec<a
 fn hua_law_flies_the_paper_waypoints() {
     // the last flat part held for 90 s instead of 30, so that the slow integrator mode
     // (lambda_0 = 0.35 1/s) reaches its steady state
-    let mut s = scenario("paper_nominal_hua");
+    let mut s = raw("paper_nominal_hua");
     s.simulation.t_final_s = 120.0;
+    let s = valid(s);
     let (samples, sum) = fly(&s, s.atmosphere);
     let DriverSpec::Hua { config } = &s.driver else { panic!("hua") };
     assert!(sum.max_inclination_deg < 12.0, "{}", sum.max_inclination_deg);
@@ -80,22 +81,23 @@ fn lift_error_offset_closed_form_and_its_removal_by_the_integrator() {
     let (s1, _) = fly(&sc, atm);
     let ez = s1.last().unwrap().reference_g.unwrap().z - s1.last().unwrap().position_g.z;
     assert!(((ez - offset) / offset).abs() < 0.01, "Santos–Cunha offset {ez} m vs closed form {offset} m");
-    let mut hua = scenario("paper_nominal_hua");
+    let mut hua = raw("paper_nominal_hua");
     hua.simulation.t_final_s = 120.0;
+    let hua = valid(hua);
     let (s2, _) = fly(&hua, atm);
     let e = (s2.last().unwrap().reference_g.unwrap() - s2.last().unwrap().position_g).norm();
     assert!(e < 1e-3, "Hua residual {e} m");
 }
 
 /// Flies a scenario (its own atmosphere) and returns its samples.
-fn fly_samples(s: &airship_scenario::Scenario) -> Vec<airship_sim::Sample> {
-    let plant = s.plant_at(s.atmosphere).unwrap();
-    let mut driver = s.build_driver(&s.driver);
-    let reference = s.build_reference();
-    let cfg = s.sim_config().unwrap();
+fn fly_samples(s: &airship_scenario::ValidatedScenario) -> Vec<airship_sim::Sample> {
+    let plant = s.plant().unwrap();
+    let mut driver = s.driver();
+    let reference = s.reference();
+    let cfg = s.sim_config();
     let mut samples = Vec::new();
     let x0 = s.initial_state(&driver);
-    let rep = run(&plant, &mut driver, &reference, &cfg, x0, |x| samples.push(*x));
+    let rep = run(&plant, &mut driver, reference, &cfg, x0, |x| samples.push(*x));
     assert_eq!(rep.outcome, RunOutcome::Completed, "{}", s.name);
     samples
 }
@@ -114,9 +116,10 @@ fn hua_props_1_to_3_reach_their_objectives_on_the_airship() {
     let s = scenario("paper_velocity_integral_hua");
     let target = airship_math::Vec3::new(0.3, 0.0, 0.2);
     let with_integral = (velocity_at_end(&fly_samples(&s)) - target).norm();
-    let mut plain = s.clone();
+    let mut plain = s.clone().into_scenario();
     let DriverSpec::Hua { config } = &mut plain.driver else { panic!("a Hua driver") };
     config.law = airship_control::hua_airship::HuaAirshipLaw::Velocity;
+    let plain = valid(plain);
     let without = (velocity_at_end(&fly_samples(&plain)) - target).norm();
     assert!(with_integral < 1e-3, "Prop. 3: velocity error {with_integral}");
     assert!(without > 0.1, "Prop. 2 on the same scenario keeps an error: {without}");

@@ -1,18 +1,19 @@
 //! The Monte Carlo study (issue 4 acceptance): reproducibility, replay, the closed-form
 //! lift mean, variance reduction of LHS and Sobol' over plain MC.
 
-use airship_scenario::Scenario;
+use airship_scenario::ValidatedScenario;
 use airship_scenario::study::{StatVar, Study, StudyOptions, StudyResult};
-use airship_system_tests::scenario;
+use airship_system_tests::{raw, valid};
 use airship_uq::SamplerKind;
 
-fn short(mut s: Scenario, t_final_s: f64) -> Scenario {
+fn short(name: &str, t_final_s: f64) -> ValidatedScenario {
+    let mut s = raw(name);
     s.simulation.t_final_s = t_final_s;
-    s
+    valid(s)
 }
 
-fn run(s: &Scenario, opts: &StudyOptions) -> StudyResult {
-    Study::new(s, "test", opts).unwrap().run(None, |_, _| {}, || false)
+fn run(s: &ValidatedScenario, opts: &StudyOptions) -> StudyResult {
+    Study::new(s, opts).unwrap().run(None, |_, _| {}, || false)
 }
 
 fn bits(r: &StudyResult) -> Vec<u64> {
@@ -30,7 +31,7 @@ fn bits(r: &StudyResult) -> Vec<u64> {
 
 #[test]
 fn stats_are_bit_identical_for_one_and_two_threads() {
-    let s = short(scenario("paper_uq"), 12.0);
+    let s = short("paper_uq", 12.0);
     let one = run(&s, &StudyOptions { samples: Some(9), threads: 1, ..Default::default() });
     let two = run(&s, &StudyOptions { samples: Some(9), threads: 2, ..Default::default() });
     assert_eq!(one.completed, 9);
@@ -44,9 +45,9 @@ fn stats_are_bit_identical_for_one_and_two_threads() {
 
 #[test]
 fn replaying_the_realized_inputs_reproduces_the_stats() {
-    let s = short(scenario("paper_uq"), 12.0);
+    let s = short("paper_uq", 12.0);
     let opts = StudyOptions { samples: Some(6), threads: 2, ..Default::default() };
-    let study = Study::new(&s, "test", &opts).unwrap();
+    let study = Study::new(&s, &opts).unwrap();
     let list: Vec<airship_scenario::study::SampleRow> = study.inputs().iter().map(|i| (i.temperature_k, i.pressure_pa, None)).collect();
     let first = study.run(None, |_, _| {}, || false);
     let replay = run(&s, &StudyOptions { samples_from: Some(list), threads: 1, ..Default::default() });
@@ -67,7 +68,7 @@ fn lift_t0(r: &StudyResult) -> Vec<f64> {
 
 #[test]
 fn lift_mean_matches_closed_form_within_three_standard_errors() {
-    let s = short(scenario("paper_uq"), 0.01);
+    let s = short("paper_uq", 0.01);
     let r = run(&s, &StudyOptions { samples: Some(1000), threads: 2, ..Default::default() });
     let lift = lift_t0(&r);
     assert_eq!(lift.len(), 1000);
@@ -80,7 +81,7 @@ fn lift_mean_matches_closed_form_within_three_standard_errors() {
 
 #[test]
 fn lhs_and_sobol_beat_plain_monte_carlo_on_the_lift_mean() {
-    let s = short(scenario("paper_uq"), 0.01);
+    let s = short("paper_uq", 0.01);
     let exact = lift_mean_closed_form();
     let rmse = |kind: SamplerKind| {
         let se: f64 = (0..20u64)
@@ -109,8 +110,8 @@ fn lhs_and_sobol_beat_plain_monte_carlo_on_the_lift_mean() {
 /// 10 ms flight), and every realization flies in its own wind.
 #[test]
 fn wind_inputs_follow_their_priors() {
-    let s = short(scenario("paper_uq_wind"), 0.01);
-    let study = Study::new(&s, "test", &StudyOptions { samples: Some(400), threads: 2, ..Default::default() }).unwrap();
+    let s = short("paper_uq_wind", 0.01);
+    let study = Study::new(&s, &StudyOptions { samples: Some(400), threads: 2, ..Default::default() }).unwrap();
     let speeds: Vec<f64> = study.inputs().iter().map(|i| i.wind_speed_m_s).collect();
     let dirs: Vec<f64> = study.inputs().iter().map(|i| i.wind_direction_deg).collect();
     for (v, mean, half) in [(&speeds, 2.0, 2.0), (&dirs, 180.0, 180.0)] {
@@ -132,8 +133,8 @@ fn wind_inputs_follow_their_priors() {
 #[test]
 fn realizations_in_lanes_equal_realizations_flown_alone() {
     for name in ["paper_uq", "paper_uq_compare", "paper_uq_wind"] {
-        let s = short(scenario(name), 8.0);
-        let study = Study::new(&s, "test", &StudyOptions { samples: Some(8), inject_faults: vec![5], ..Default::default() }).unwrap();
+        let s = short(name, 8.0);
+        let study = Study::new(&s, &StudyOptions { samples: Some(8), inject_faults: vec![5], ..Default::default() }).unwrap();
         // eight lanes, four lanes, and partial batches of both (padding lanes repeat the last)
         for range in [0..8, 0..4, 4..8, 2..5, 1..7] {
             let inputs = &study.inputs()[range];
@@ -151,17 +152,18 @@ fn realizations_in_lanes_equal_realizations_flown_alone() {
     }
 }
 
-/// A scenario built or edited in Rust without `validate` is checked by `Study::new` (it reached
-/// `expect("validated")` before): an error naming the field, not a panic.
+/// A scenario edited in Rust reaches a study only through `validate` again (a study takes a
+/// `ValidatedScenario`; it reached `expect("validated")` before): an error naming the file and
+/// the field, not a panic.
 #[test]
-fn an_unvalidated_scenario_is_refused_by_the_study() {
-    let mut s = scenario("paper_uq");
+fn an_edited_scenario_is_checked_before_it_can_be_studied() {
+    let mut s = raw("paper_uq");
     s.simulation.t_final_s = -1.0;
-    let e = Study::new(&s, "edited", &StudyOptions::default()).err().expect("refused");
-    assert!(e.to_string().contains("simulation.t_final_s"), "{e}");
-    let mut s = scenario("paper_uq");
+    let e = s.validate("edited.json").expect_err("refused");
+    assert!(e.to_string().contains("edited.json") && e.to_string().contains("simulation.t_final_s"), "{e}");
+    let mut s = raw("paper_uq");
     s.plant.torque_coeff_nm_per_rad2_s2 = 0.0;
-    let e = Study::new(&s, "edited", &StudyOptions::default()).err().expect("refused");
+    let e = s.validate("edited.json").expect_err("refused");
     assert!(e.to_string().contains("plant.torque_coeff_nm_per_rad2_s2"), "{e}");
 }
 
@@ -170,16 +172,16 @@ fn an_unvalidated_scenario_is_refused_by_the_study() {
 /// (the mapping written out here, independently of the study's tally).
 #[test]
 fn the_record_holds_each_stat_var_at_its_index() {
-    let s = short(scenario("paper_uq"), 2.0);
-    let study = Study::new(&s, "test", &StudyOptions { samples: Some(1), ..Default::default() }).unwrap();
+    let s = short("paper_uq", 2.0);
+    let study = Study::new(&s, &StudyOptions { samples: Some(1), ..Default::default() }).unwrap();
     let input = &study.inputs()[0];
     let (_, record) = study.realize(input).pop().unwrap();
     let atm = airship_plant::Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
     let plant = s.plant_at(atm).unwrap();
-    let mut driver = s.build_driver(&s.driver);
+    let mut driver = s.driver();
     let x0 = s.initial_state(&driver);
     let mut samples = Vec::new();
-    airship_sim::run(&plant, &mut driver, &s.build_reference(), &s.sim_config().unwrap(), x0, |x| samples.push(*x));
+    airship_sim::run(&plant, &mut driver, s.reference(), &s.sim_config(), x0, |x| samples.push(*x));
     assert_eq!(record.len(), samples.len() * StatVar::COUNT);
     let names: std::collections::HashSet<&str> = StatVar::ALL.iter().map(|v| v.name()).collect();
     assert_eq!(names.len(), StatVar::COUNT);
@@ -206,4 +208,18 @@ fn the_record_holds_each_stat_var_at_its_index() {
             assert_eq!(record[t * StatVar::COUNT + v.index()].to_bits(), expected.to_bits(), "{} at sample {t}", v.name());
         }
     }
+}
+
+/// A realization whose given wind cannot be built (a negative mean speed in a replayed list)
+/// is reported as refused, naming the wind, and the others fly (it reached
+/// `expect("validated")` before).
+#[test]
+fn a_realization_with_an_impossible_wind_is_refused_not_a_panic() {
+    let s = short("paper_uq_wind", 0.05);
+    let rows = vec![(293.15, 101_325.0, Some((2.0, 0.0))), (293.15, 101_325.0, Some((-1.0, 0.0))), (293.15, 101_325.0, None)];
+    let r = run(&s, &StudyOptions { samples_from: Some(rows), threads: 1, ..Default::default() });
+    let st: Vec<String> = r.controllers[0].summaries.iter().map(|x| x.status.to_string()).collect();
+    assert_eq!(st[0], "ok");
+    assert!(st[1].starts_with("rejected: wind") && st[1].contains("mean_speed_m_s"), "{}", st[1]);
+    assert_eq!(st[2], "ok");
 }

@@ -1,20 +1,20 @@
 //! Wind on the airship end to end (issue 9 acceptance).
 
 use airship_math::Vec3;
-use airship_scenario::Scenario;
+use airship_scenario::ValidatedScenario;
 use airship_sim::wind::{WindField, WindSpec};
 use airship_sim::{RunOutcome, Sample, run, run_in_wind};
-use airship_system_tests::scenario;
+use airship_system_tests::{raw, scenario, valid};
 
-fn fly(s: &Scenario) -> (Vec<Sample>, airship_plant::AirshipState) {
-    let cfg = s.sim_config().unwrap();
-    let plant = s.plant_at(s.atmosphere).unwrap();
-    let mut driver = s.build_driver(&s.driver);
-    let reference = s.build_reference();
+fn fly(s: &ValidatedScenario) -> (Vec<Sample>, airship_plant::AirshipState) {
+    let cfg = s.sim_config();
+    let plant = s.plant().unwrap();
+    let mut driver = s.driver();
+    let reference = s.reference();
     let x0 = s.initial_state(&driver);
     let mut wind = s.wind.as_ref().map(|w| WindField::try_new(w, 0, cfg.control_period_s()).unwrap());
     let mut out = Vec::new();
-    let rep = run_in_wind(&plant, &mut driver, &reference, &cfg, x0, wind.as_mut(), |x| out.push(*x));
+    let rep = run_in_wind(&plant, &mut driver, reference, &cfg, x0, wind.as_mut(), |x| out.push(*x));
     assert_eq!(rep.outcome, RunOutcome::Completed);
     (out, rep.final_state)
 }
@@ -44,27 +44,28 @@ fn bits(s: &[Sample]) -> Vec<u64> {
 #[test]
 fn zero_wind_is_the_windless_model_to_the_last_bit() {
     let still = scenario("paper_nominal");
-    let mut calm = still.clone();
+    let mut calm = still.clone().into_scenario();
     calm.wind = Some(WindSpec { mean_speed_m_s: 0.0, direction_deg: 30.0, steps: vec![], ramps: vec![], sinusoids: vec![], dryden: None });
+    let calm = valid(calm);
     let (a, _) = fly(&still);
     let (b, _) = fly(&calm);
     // and the windless path of the closed loop itself
-    let cfg = still.sim_config().unwrap();
-    let plant = still.plant_at(still.atmosphere).unwrap();
-    let mut d = still.build_driver(&still.driver);
+    let cfg = still.sim_config();
+    let plant = still.plant().unwrap();
+    let mut d = still.driver();
     let x0 = still.initial_state(&d);
     let mut c = Vec::new();
-    run(&plant, &mut d, &still.build_reference(), &cfg, x0, |x| c.push(*x));
+    run(&plant, &mut d, still.reference(), &cfg, x0, |x| c.push(*x));
     assert!(bits(&a) == bits(&b), "a zero wind changed the flight");
     assert!(bits(&a) == bits(&c));
 }
 
-fn steady_hold(name: &str, t_f: f64) -> Scenario {
-    let mut s = scenario(name);
+fn steady_hold(name: &str, t_f: f64) -> ValidatedScenario {
+    let mut s = raw(name);
     s.wind.as_mut().unwrap().dryden = None;
     s.reference = Some(airship_scenario::ReferenceSpec::Point { position_m: [0.0, 0.0, 5.0], heading_rad: 0.0 });
     s.simulation.t_final_s = t_f;
-    s
+    valid(s)
 }
 
 /// Holding a point in a steady 2 m/s wind: at the steady state the horizontal thrust balances
@@ -74,7 +75,7 @@ fn steady_hold(name: &str, t_f: f64) -> Scenario {
 fn steady_wind_drag_balance_and_integral_action() {
     let s = steady_hold("paper_nominal_wind", 120.0);
     let (samples, x) = fly(&s);
-    let plant = s.plant_at(s.atmosphere).unwrap();
+    let plant = s.plant().unwrap();
     let w = Vec3::new(2.0, 0.0, 0.0);
     // closed-form drag at the final attitude (typed in, not the plant's function)
     let rho = 101325.0 / (286.9 * 293.15);

@@ -22,7 +22,7 @@ mod study_cmd;
 mod summary;
 mod vtol_cmd;
 
-use airship_scenario::{AnyScenario, Scenario, ScenarioError, builtin};
+use airship_scenario::{AnyScenario, AnyValidated, ScenarioError, ValidatedScenario, builtin};
 use airship_sim::{Sample, summarize};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -205,7 +205,7 @@ impl From<anyhow::Error> for Failure {
 }
 
 /// Loads any scenario (airship or VTOL) from a path, or a built-in by name.
-pub fn load_any(arg: &str) -> Result<(AnyScenario, String), Failure> {
+pub fn load_any(arg: &str) -> Result<(AnyValidated, String), Failure> {
     let p = Path::new(arg);
     if p.exists() || arg.ends_with(".json") {
         Ok((AnyScenario::from_file(p)?, arg.to_string()))
@@ -215,10 +215,10 @@ pub fn load_any(arg: &str) -> Result<(AnyScenario, String), Failure> {
 }
 
 /// Loads an airship scenario from a path, or a built-in by name.
-pub fn load_scenario(arg: &str) -> Result<(Scenario, String), Failure> {
+pub fn load_scenario(arg: &str) -> Result<(ValidatedScenario, String), Failure> {
     match load_any(arg)? {
-        (AnyScenario::Airship(s), f) => Ok((*s, f)),
-        (AnyScenario::Vtol(_), f) => {
+        (AnyValidated::Airship(s), f) => Ok((*s, f)),
+        (AnyValidated::Vtol(_), f) => {
             Err(Failure::Input(format!("{f}: a VTOL scenario: `airship simulate` runs it; `airship uq` needs an airship scenario")))
         }
     }
@@ -283,8 +283,8 @@ fn main() -> ExitCode {
             let mut rows = Vec::new();
             for (name, text) in builtin::BUILTINS {
                 let (kind, desc) = match AnyScenario::from_json(name, text) {
-                    Ok(AnyScenario::Airship(s)) => (if s.uq.is_some() { "study" } else { "flight" }, s.description),
-                    Ok(AnyScenario::Vtol(s)) => ("vtol flight", s.description),
+                    Ok(AnyValidated::Airship(s)) => (if s.uq.is_some() { "study" } else { "flight" }, s.description.clone()),
+                    Ok(AnyValidated::Vtol(s)) => ("vtol flight", s.description.clone()),
                     Err(e) => ("invalid", e.to_string()),
                 };
                 rows.push((name, kind, desc));
@@ -324,7 +324,7 @@ fn main() -> ExitCode {
             if bad.is_empty() { Ok(()) } else { Err(Failure::Input(bad.join("\n"))) }
         }
         Command::Schema => {
-            out!("{}", airship_scenario::spec::schema_json());
+            out!("{}", airship_scenario::schema_json());
             Ok(())
         }
     };
@@ -348,13 +348,13 @@ fn main() -> ExitCode {
 
 fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     let scenario = match load_any(arg)? {
-        (AnyScenario::Vtol(v), _) => return vtol_cmd::simulate(cli, &v, out),
-        (AnyScenario::Airship(s), _) => *s,
+        (AnyValidated::Vtol(v), _) => return vtol_cmd::simulate(cli, &v, out),
+        (AnyValidated::Airship(s), _) => *s,
     };
-    let cfg = scenario.sim_config().map_err(|e| Failure::Input(e.to_string()))?;
-    let plant = scenario.plant_at(scenario.atmosphere).map_err(|e| Failure::Input(e.to_string()))?;
-    let mut driver = scenario.build_driver(&scenario.driver);
-    let reference = scenario.build_reference();
+    let cfg = scenario.sim_config();
+    let plant = scenario.plant().map_err(|e| Failure::Input(format!("{}: plant at the scenario's atmosphere: {e}", scenario.file())))?;
+    let mut driver = scenario.driver();
+    let reference = scenario.reference();
     let x0 = scenario.initial_state(&driver);
     let mut samples: Vec<Sample> = Vec::with_capacity(cfg.n_samples());
     let start = Instant::now();
@@ -364,9 +364,9 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
         .map(|w| airship_sim::wind::WindField::try_new(w, 0, cfg.control_period_s()))
         .transpose()
         .map_err(|e| Failure::Input(format!("wind.{e}")))?;
-    let report = airship_sim::run_in_wind(&plant, &mut driver, &reference, &cfg, x0, wind.as_mut(), |s| samples.push(*s));
+    let report = airship_sim::run_in_wind(&plant, &mut driver, reference, &cfg, x0, wind.as_mut(), |s| samples.push(*s));
     let wall = start.elapsed().as_secs_f64();
-    let mut summary = summarize(&samples, &reference, &report);
+    let mut summary = summarize(&samples, reference, &report);
     summary.wall_time_s = wall;
     let mut set = atomic::OutputSet::new(out)?;
     let tmax = match &scenario.driver {

@@ -321,8 +321,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     };
     let mut warnings = Vec::new();
     if let (Some(rows), Some(p)) = (&samples_from, &o.samples_from) {
-        let priors = scenario.priors(&file)?;
-        for w in outside_support(rows, &priors) {
+        for w in outside_support(rows, scenario.priors()) {
             warnings.push(format!("{}: {w}", p.display()));
         }
     }
@@ -342,7 +341,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         inject_faults: o.inject_faults.clone(),
         quantiles: o.quantiles,
     };
-    let study = Study::new(&scenario, &file, &opts)?;
+    let study = Study::new(&scenario, &opts)?;
     let n = study.len();
     if study.sampler() == "sobol" && !n.is_power_of_two() {
         warnings.push(format!(
@@ -364,7 +363,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     }
     let manifest = Manifest {
         version: LONG_VERSION.to_string(),
-        scenario: serde_json::to_value(&scenario).map_err(|e| Failure::Run(e.to_string()))?,
+        scenario: serde_json::to_value(scenario.scenario()).map_err(|e| Failure::Run(e.to_string()))?,
         scenario_sha256: scenario.hash(),
         seed: study.seed(),
         sampler: study.sampler().to_string(),
@@ -545,7 +544,7 @@ pub fn interval_note(sampler: &str) -> &'static str {
 pub fn write_outputs(
     cli: &Cli,
     out: &Path,
-    scenario: &airship_scenario::Scenario,
+    scenario: &airship_scenario::ValidatedScenario,
     res: &StudyResult,
     meta: &RunMeta,
 ) -> Result<(), Failure> {
@@ -563,8 +562,8 @@ pub fn write_outputs(
         }
         figs.extend(overlays);
     }
-    let priors = scenario.priors(&meta.file)?;
-    let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, &priors).filter(|_| res.sampler != "file");
+    let priors = scenario.priors();
+    let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, priors).filter(|_| res.sampler != "file");
     let failures: Vec<FailureDoc> = res
         .controllers
         .iter()

@@ -3,7 +3,7 @@
 use crate::output::{TIMESERIES_HEADER, num};
 use crate::plot::{GREY, PALETTE, Panel, Series, figure};
 use crate::{Cli, Failure, LONG_VERSION};
-use airship_scenario::VtolScenario;
+use airship_scenario::ValidatedVtol;
 use airship_sim::RunOutcome;
 use airship_sim::vtol::{VtolSample, run_vtol};
 use anyhow::anyhow;
@@ -122,12 +122,12 @@ fn spiral_svg(samples: &[VtolSample]) -> anyhow::Result<String> {
 }
 
 /// Runs and writes a VTOL scenario.
-pub fn simulate(cli: &Cli, s: &VtolScenario, out: &Path) -> Result<(), Failure> {
-    let cfg = s.sim_config().map_err(|e| Failure::Input(e.to_string()))?;
+pub fn simulate(cli: &Cli, s: &ValidatedVtol, out: &Path) -> Result<(), Failure> {
+    let cfg = s.sim_config();
     let plant = s.plant_model();
     let mut samples = Vec::with_capacity(cfg.n_samples());
     let start = Instant::now();
-    let rep = run_vtol(&plant, &s.controller, &s.reference, &s.wind, &cfg, s.initial_state(), |x| samples.push(*x));
+    let rep = run_vtol(plant, &s.controller, &s.reference, &s.wind, &cfg, s.initial_state(), |x| samples.push(*x));
     let wall = start.elapsed().as_secs_f64();
     let mut set = crate::atomic::OutputSet::new(out)?;
     set.add("timeseries.csv", timeseries(&samples).as_bytes())?;

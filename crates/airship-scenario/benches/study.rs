@@ -10,8 +10,9 @@ fn benches(c: &mut Criterion) {
     // `cargo xtask bench --quick` (CI) sets this: a tenth of the realizations, to catch breakage fast.
     let quick = std::env::var_os("AIRSHIP_BENCH_QUICK").is_some();
     let s = builtin::load("paper_uq").unwrap();
-    let mut half_t = s.clone();
+    let mut half_t = s.clone().into_scenario();
     half_t.simulation.t_final_s = 30.0;
+    let half_t = half_t.validate("<paper_uq, t_f = 30 s>").unwrap();
     let mut g = c.benchmark_group("study");
     g.sample_size(10);
     for (name, scen, n, threads) in [
@@ -25,7 +26,7 @@ fn benches(c: &mut Criterion) {
         } else {
             (name.to_string(), n)
         };
-        let study = Study::new(scen, "bench", &StudyOptions { samples: Some(n), threads, ..Default::default() }).unwrap();
+        let study = Study::new(scen, &StudyOptions { samples: Some(n), threads, ..Default::default() }).unwrap();
         g.bench_function(&name, |b| b.iter(|| study.run(None, |_, _| {}, || false)));
     }
     g.finish();

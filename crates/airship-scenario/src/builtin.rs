@@ -1,6 +1,6 @@
 //! Built-in scenarios, embedded in the binary from `scenarios/`.
 
-use crate::{AnyScenario, Scenario, ScenarioError};
+use crate::{AnyScenario, AnyValidated, ScenarioError, ValidatedScenario};
 
 /// `(name, JSON text)` of every built-in scenario.
 pub const BUILTINS: &[(&str, &str)] = &[
@@ -30,10 +30,10 @@ pub fn text(name: &str) -> Result<&'static str, ScenarioError> {
 }
 
 /// A built-in airship scenario, parsed and validated.
-pub fn load(name: &str) -> Result<Scenario, ScenarioError> {
+pub fn load(name: &str) -> Result<ValidatedScenario, ScenarioError> {
     match load_any(name)? {
-        AnyScenario::Airship(s) => Ok(*s),
-        AnyScenario::Vtol(_) => Err(ScenarioError::invalid(
+        AnyValidated::Airship(s) => Ok(*s),
+        AnyValidated::Vtol(_) => Err(ScenarioError::invalid(
             &format!("<built-in {name}>"),
             "vehicle",
             "vtol",
@@ -43,7 +43,7 @@ pub fn load(name: &str) -> Result<Scenario, ScenarioError> {
 }
 
 /// Any built-in, parsed and validated.
-pub fn load_any(name: &str) -> Result<AnyScenario, ScenarioError> {
+pub fn load_any(name: &str) -> Result<AnyValidated, ScenarioError> {
     AnyScenario::from_json(&format!("<built-in {name}>"), text(name)?)
 }
 
@@ -55,8 +55,8 @@ mod tests {
     fn every_builtin_loads() {
         for (name, _) in BUILTINS {
             let n = match load_any(name).unwrap() {
-                AnyScenario::Airship(s) => s.name,
-                AnyScenario::Vtol(s) => s.name,
+                AnyValidated::Airship(s) => s.name.clone(),
+                AnyValidated::Vtol(s) => s.name.clone(),
             };
             assert_eq!(&n, name);
         }

@@ -10,13 +10,28 @@
 
 #![deny(missing_docs)]
 
+pub mod any;
 pub mod builtin;
 pub mod error;
 pub mod shard;
 pub mod spec;
 pub mod study;
+pub mod validated;
 pub mod vtol;
 
+pub use any::{AnyScenario, AnyValidated, schema_json};
 pub use error::ScenarioError;
 pub use spec::{DriverSpec, ReferenceSpec, Scenario, SimulationSpec, UqInputs, UqSpec};
-pub use vtol::{AnyScenario, VtolScenario};
+pub use validated::{Priors, ValidatedDriver, ValidatedScenario};
+pub use vtol::{ValidatedVtol, VtolScenario};
+
+/// SHA-256 of a value's canonical JSON (serde's field order, defaults filled in), hex.
+pub(crate) fn sha256_of_json<T: serde::Serialize>(value: &T) -> String {
+    use sha2::Digest;
+    // serialising these plain structs cannot fail (no maps with non-string keys); if it ever
+    // did, the error text is no 64-digit hash, so it cannot pass for one
+    match serde_json::to_string(value) {
+        Ok(canon) => sha2::Sha256::digest(canon.as_bytes()).iter().map(|b| format!("{b:02x}")).collect(),
+        Err(e) => format!("unhashable: {e}"),
+    }
+}

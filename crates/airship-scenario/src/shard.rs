@@ -9,8 +9,8 @@
 //! the indices `start..end` (in order, once per controller), or which has bytes after the
 //! trailer is refused: a damaged or edited shard never becomes a result.
 
-use crate::Scenario;
 use crate::study::{ControllerResult, RealizationStatus, RealizationSummary, StudyResult};
+use crate::{Scenario, ValidatedScenario};
 use airship_sim::DivergenceReason;
 use airship_uq::TimeSeriesStats;
 use airship_uq::codec::{Reader, Writer};
@@ -90,7 +90,7 @@ impl Manifest {
         d
     }
     /// The scenario it describes.
-    pub fn scenario(&self) -> Result<Scenario, String> {
+    pub fn scenario(&self) -> Result<ValidatedScenario, String> {
         Scenario::from_json("<shard manifest>", &self.scenario.to_string()).map_err(|e| e.to_string())
     }
 }
@@ -128,7 +128,7 @@ fn encode_status(w: &mut Writer, s: &RealizationStatus) {
             }
         }
         RealizationStatus::Rejected => w.u64(2),
-        RealizationStatus::PlantRefused(why) => {
+        RealizationStatus::InputsRefused(why) => {
             w.u64(3);
             w.u64(why.len() as u64);
             w.bytes(why.as_bytes());
@@ -153,7 +153,7 @@ fn decode_status(r: &mut Reader) -> Result<RealizationStatus, String> {
         2 => RealizationStatus::Rejected,
         3 => {
             let n = r.len(1).map_err(e)?;
-            RealizationStatus::PlantRefused(
+            RealizationStatus::InputsRefused(
                 String::from_utf8(r.bytes(n).map_err(e)?.to_vec()).map_err(|_| "status is not UTF-8".to_string())?,
             )
         }
@@ -372,7 +372,7 @@ mod tests {
                 "diverged at t = 3 s: state left the plausible envelope",
             ),
             (RealizationStatus::Rejected, "rejected: non-finite or out-of-range output"),
-            (RealizationStatus::PlantRefused("helium heavier than air".into()), "rejected: helium heavier than air"),
+            (RealizationStatus::InputsRefused("helium heavier than air".into()), "rejected: helium heavier than air"),
         ];
         for (s, text) in all {
             let mut w = Writer::default();

@@ -1,12 +1,13 @@
 //! The scenario types (the JSON format) and their validation.
 
 use crate::ScenarioError;
+use crate::validated::{BuiltDriver, Priors, ValidatedDriver, ValidatedScenario};
 use airship_control::hua_airship::{HuaAirship, HuaAirshipConfig};
 use airship_control::{ControlError, SantosCunha, SantosCunhaGains};
 use airship_math::Vec3;
-use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, PlantError};
+use airship_plant::{AirshipParams, Atmosphere, PlantError};
 use airship_sim::wind::WindSpec;
-use airship_sim::{Driver, Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, nominal_model};
+use airship_sim::{Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, nominal_model};
 use airship_uq::{Knowledge, Prior, SamplerKind};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -195,8 +196,11 @@ fn control_err(file: &str, prefix: &str, e: ControlError) -> ScenarioError {
     }
 }
 fn sim_err(file: &str, e: SimError) -> ScenarioError {
+    sim_err_in(file, "simulation.", e)
+}
+fn sim_err_in(file: &str, prefix: &str, e: SimError) -> ScenarioError {
     let SimError::OutOfRange { field, value, allowed } = e;
-    ScenarioError::invalid(file, format!("simulation.{field}"), value, allowed)
+    ScenarioError::invalid(file, format!("{prefix}{field}"), value, allowed)
 }
 
 /// An input a study can make uncertain (`uq.inputs.*`).
@@ -234,26 +238,23 @@ impl std::fmt::Display for UncertainInput {
     }
 }
 
-/// The realized priors of a study: `(input, prior)` in design order.
-pub type Priors = Vec<(UncertainInput, Prior)>;
-
 impl Scenario {
     /// Parses `text` (from `file`, for messages) and validates it.
-    pub fn from_json(file: &str, text: &str) -> Result<Scenario, ScenarioError> {
+    pub fn from_json(file: &str, text: &str) -> Result<ValidatedScenario, ScenarioError> {
         let s: Scenario = parse(file, text)?;
-        s.validate(file)?;
-        Ok(s)
+        s.validate(file)
     }
 
     /// Reads and validates a scenario file.
-    pub fn from_file(path: &std::path::Path) -> Result<Scenario, ScenarioError> {
+    pub fn from_file(path: &std::path::Path) -> Result<ValidatedScenario, ScenarioError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
         Self::from_json(&file, &text)
     }
 
-    /// Checks every physical range; the first violation is returned.
-    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+    /// Checks every physical range and builds what a run needs; the first violation is
+    /// returned (naming `file` and the field). The only way to something runnable.
+    pub fn validate(self, file: &str) -> Result<ValidatedScenario, ScenarioError> {
         self.plant.validate().map_err(|e| plant_err(file, "plant.", e))?;
         for (key, atm) in [("atmosphere", &self.atmosphere), ("nominal_atmosphere", &self.nominal_atmosphere)] {
             for (f, v) in [("temperature_k", atm.temperature_k), ("pressure_pa", atm.pressure_pa)] {
@@ -262,18 +263,19 @@ impl Scenario {
                 }
             }
         }
-        self.sim_config().map_err(|e| sim_err(file, e))?;
+        let config = self.sim_config().map_err(|e| sim_err(file, e))?;
         if let Some(w) = &self.wind {
             validate_wind(file, w)?;
         }
-        self.validate_driver(file, "driver.", &self.driver)?;
-        match (&self.driver, &self.reference) {
+        let mut drivers = vec![self.build_driver(file, "driver.", &self.driver)?];
+        let reference = match (&self.driver, &self.reference) {
             (DriverSpec::SantosCunha { .. } | DriverSpec::Hua { .. }, None) => {
                 return Err(ScenarioError::invalid(file, "reference", "null", "a reference trajectory is required with a controller"));
             }
-            (_, Some(r)) => validate_reference(file, r)?,
-            _ => {}
-        }
+            (_, Some(r)) => build_reference(file, r)?,
+            (_, None) => Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 },
+        };
+        let mut priors = Vec::new();
         if let Some(uq) = &self.uq {
             if matches!(self.driver, DriverSpec::OpenLoop { .. }) {
                 return Err(ScenarioError::invalid(
@@ -289,7 +291,7 @@ impl Scenario {
             if uq.chunk == 0 {
                 return Err(ScenarioError::invalid(file, "uq.chunk", 0, "an integer >= 1"));
             }
-            self.priors(file)?;
+            priors = self.priors(file)?;
             for (i, d) in uq.compare.iter().enumerate() {
                 if matches!(d, DriverSpec::OpenLoop { .. }) {
                     return Err(ScenarioError::invalid(
@@ -299,13 +301,20 @@ impl Scenario {
                         "a controller (santos_cunha or hua)",
                     ));
                 }
-                self.validate_driver(file, &format!("uq.compare[{i}]."), d)?;
+                let mut built = self.build_driver(file, &format!("uq.compare[{i}]."), d)?;
+                let same = drivers.iter().filter(|n| n.name.starts_with(&built.name)).count();
+                if same > 0 {
+                    built.name = format!("{}#{}", built.name, same + 1);
+                }
+                drivers.push(built);
             }
         }
-        Ok(())
+        Ok(ValidatedScenario::new(self, file, config, reference, drivers, priors))
     }
 
-    fn validate_driver(&self, file: &str, prefix: &str, d: &DriverSpec) -> Result<(), ScenarioError> {
+    /// Checks a driver and builds it with the controller's nominal model (`prefix`: its field
+    /// path, for messages).
+    fn build_driver(&self, file: &str, prefix: &str, d: &DriverSpec) -> Result<ValidatedDriver, ScenarioError> {
         // a singular allocation comes from the plant, not the controller: name the plant field
         let control_err = |file: &str, prefix: &str, e: ControlError| match e {
             ControlError::Allocation(airship_control::AllocationError::RankDeficient) => {
@@ -324,16 +333,16 @@ impl Scenario {
             }
             other => control_err(file, prefix, other),
         };
-        match d {
+        let nominal = nominal_model(&self.plant, self.nominal_atmosphere);
+        let built = match d {
             DriverSpec::SantosCunha { gains } => {
                 gains.validate().map_err(|e| control_err(file, &format!("{prefix}gains."), e))?;
-                SantosCunha::try_new(nominal_model(&self.plant, self.nominal_atmosphere), gains.clone())
-                    .map_err(|e| control_err(file, prefix, e))?;
+                BuiltDriver::SantosCunha(Box::new(SantosCunha::try_new(nominal, gains.clone()).map_err(|e| control_err(file, prefix, e))?))
             }
-            DriverSpec::Hua { config } => {
-                HuaAirship::try_new(nominal_model(&self.plant, self.nominal_atmosphere), config.clone(), self.simulation.control_period_s)
-                    .map_err(|e| control_err(file, &format!("{prefix}config."), e))?;
-            }
+            DriverSpec::Hua { config } => BuiltDriver::Hua(Box::new(
+                HuaAirship::try_new(nominal, config.clone(), self.simulation.control_period_s)
+                    .map_err(|e| control_err(file, &format!("{prefix}config."), e))?,
+            )),
             DriverSpec::OpenLoop { steps } => {
                 for (i, s) in steps.iter().enumerate() {
                     let p = format!("{prefix}steps[{i}]");
@@ -350,13 +359,15 @@ impl Scenario {
                         return Err(ScenarioError::invalid(file, format!("{p}.end_s"), s.end_s, "finite and > start_s"));
                     }
                 }
+                let base_rad_s = nominal.hover_trim().map_err(|e| control_err(file, prefix, e))?;
+                BuiltDriver::OpenLoop(RotorSchedule { base_rad_s, steps: steps.clone() })
             }
-        }
-        Ok(())
+        };
+        Ok(ValidatedDriver::new(driver_name(d), d.clone(), built))
     }
 
     /// The study's priors, in design order (temperature first, then pressure).
-    pub fn priors(&self, file: &str) -> Result<Priors, ScenarioError> {
+    fn priors(&self, file: &str) -> Result<Priors, ScenarioError> {
         let Some(uq) = &self.uq else { return Ok(Vec::new()) };
         let mut out = Vec::new();
         let i = &uq.inputs;
@@ -395,64 +406,23 @@ impl Scenario {
     }
 
     /// The timing.
-    pub fn sim_config(&self) -> Result<SimConfig, SimError> {
+    fn sim_config(&self) -> Result<SimConfig, SimError> {
         let s = &self.simulation;
         SimConfig::try_new(s.t_final_s, s.control_period_s, s.substeps, s.output_interval_s)
     }
 
-    /// The true plant at conditions `atm`.
-    pub fn plant_at(&self, atm: Atmosphere) -> Result<AirshipModel, PlantError> {
-        AirshipModel::new(&self.plant, atm)
-    }
-
-    /// Builds a driver from its spec, with the controller's nominal model.
-    pub fn build_driver(&self, d: &DriverSpec) -> Driver {
-        let nominal = nominal_model(&self.plant, self.nominal_atmosphere);
-        match d {
-            DriverSpec::SantosCunha { gains } => {
-                Driver::SantosCunha(Box::new(SantosCunha::try_new(nominal, gains.clone()).expect("validated")))
-            }
-            DriverSpec::Hua { config } => Driver::Controller(Box::new(
-                HuaAirship::try_new(nominal, config.clone(), self.simulation.control_period_s).expect("validated"),
-            )),
-            DriverSpec::OpenLoop { steps } => {
-                Driver::OpenLoop(RotorSchedule { base_rad_s: nominal.hover_trim().expect("validated"), steps: steps.clone() })
-            }
-        }
-    }
-
-    /// The reference (a point at the origin if none is given).
-    pub fn build_reference(&self) -> Reference {
-        match &self.reference {
-            None => Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 },
-            Some(ReferenceSpec::Point { position_m, heading_rad }) => {
-                Reference::Point { position_g: Vec3::from(*position_m), heading_rad: *heading_rad }
-            }
-            Some(ReferenceSpec::Waypoints { start_m, speed_m_s, waypoints, heading_rad }) => {
-                Reference::Waypoints(WaypointPath::try_new(Vec3::from(*start_m), waypoints, *speed_m_s, *heading_rad).expect("validated"))
-            }
-            Some(ReferenceSpec::Velocity { start_m, velocity_m_s, heading_rad }) => {
-                Reference::Velocity { start_g: Vec3::from(*start_m), velocity_g: Vec3::from(*velocity_m_s), heading_rad: *heading_rad }
-            }
-        }
-    }
-
-    /// Initial state: at rest at the reference's start, level, rotors at the driver's trim.
-    pub fn initial_state(&self, driver: &Driver) -> AirshipState {
-        let p = match &self.reference {
-            Some(ReferenceSpec::Point { position_m, .. }) => Vec3::from(*position_m),
-            Some(ReferenceSpec::Waypoints { start_m, .. } | ReferenceSpec::Velocity { start_m, .. }) => Vec3::from(*start_m),
-            None => Vec3::zeros(),
-        };
-        airship_sim::initial_state(driver, p)
-    }
-
     /// SHA-256 of the scenario's canonical JSON (after defaults), hex.
     pub fn hash(&self) -> String {
-        use sha2::Digest;
-        let canon = serde_json::to_string(self).expect("serialisable");
-        let d = sha2::Sha256::digest(canon.as_bytes());
-        d.iter().map(|b| format!("{b:02x}")).collect()
+        crate::sha256_of_json(self)
+    }
+}
+
+/// The name a study gives a driver (`santos_cunha`, `hua`, `open_loop`).
+fn driver_name(d: &DriverSpec) -> String {
+    match d {
+        DriverSpec::SantosCunha { .. } => "santos_cunha".into(),
+        DriverSpec::Hua { .. } => "hua".into(),
+        DriverSpec::OpenLoop { .. } => "open_loop".into(),
     }
 }
 
@@ -460,7 +430,8 @@ fn validate_wind(file: &str, w: &WindSpec) -> Result<(), ScenarioError> {
     w.check().map_err(|e| ScenarioError::invalid(file, format!("wind.{}", e.field), e.value.to_string(), e.allowed))
 }
 
-fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError> {
+/// Checks the reference and builds it.
+fn build_reference(file: &str, r: &ReferenceSpec) -> Result<Reference, ScenarioError> {
     let finite3 = |field: String, v: &[f64; 3]| {
         if v.iter().all(|x| x.is_finite()) {
             Ok(())
@@ -498,7 +469,18 @@ fn validate_reference(file: &str, r: &ReferenceSpec) -> Result<(), ScenarioError
             }
         }
     }
-    Ok(())
+    Ok(match r {
+        ReferenceSpec::Point { position_m, heading_rad } => {
+            Reference::Point { position_g: Vec3::from(*position_m), heading_rad: *heading_rad }
+        }
+        ReferenceSpec::Waypoints { start_m, speed_m_s, waypoints, heading_rad } => Reference::Waypoints(
+            WaypointPath::try_new(Vec3::from(*start_m), waypoints, *speed_m_s, *heading_rad)
+                .map_err(|e| sim_err_in(file, "reference.", e))?,
+        ),
+        ReferenceSpec::Velocity { start_m, velocity_m_s, heading_rad } => {
+            Reference::Velocity { start_g: Vec3::from(*start_m), velocity_g: Vec3::from(*velocity_m_s), heading_rad: *heading_rad }
+        }
+    })
 }
 
 /// Deserialises with the field path and position of the first error.
@@ -523,11 +505,6 @@ fn strip_position(msg: &str) -> String {
         Some(i) => msg[..i].to_string(),
         None => msg.to_string(),
     }
-}
-
-/// The JSON Schema of the scenario format (airship or VTOL), pretty-printed.
-pub fn schema_json() -> String {
-    serde_json::to_string_pretty(&schemars::schema_for!(crate::vtol::AnyScenario)).expect("schema serialises") + "\n"
 }
 
 impl From<PlantError> for ScenarioError {

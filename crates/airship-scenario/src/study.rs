@@ -7,7 +7,7 @@
 //! restoring torque, added mass); every controller keeps its nominal model.
 
 use crate::spec::UncertainInput;
-use crate::{DriverSpec, Scenario, ScenarioError};
+use crate::{ScenarioError, ValidatedScenario};
 use airship_math::{F64x4, F64x8, MAX_LANES, Real};
 use airship_plant::Atmosphere;
 use airship_plant::{AirshipModel, AirshipState, PlantKernel};
@@ -119,8 +119,8 @@ pub enum RealizationStatus {
     },
     /// Flew, but its record held a non-finite or out-of-range value; left out of the statistics.
     Rejected,
-    /// Its plant could not be built from its inputs (the message says why); not flown.
-    PlantRefused(String),
+    /// Its plant or its wind could not be built from its inputs (the message says why); not flown.
+    InputsRefused(String),
 }
 
 impl std::fmt::Display for RealizationStatus {
@@ -129,7 +129,7 @@ impl std::fmt::Display for RealizationStatus {
             RealizationStatus::Ok => write!(f, "ok"),
             RealizationStatus::Diverged { t_s, reason } => RunOutcome::Diverged { t_s: *t_s, reason: *reason }.fmt(f),
             RealizationStatus::Rejected => write!(f, "rejected: non-finite or out-of-range output"),
-            RealizationStatus::PlantRefused(why) => write!(f, "rejected: {why}"),
+            RealizationStatus::InputsRefused(why) => write!(f, "rejected: {why}"),
         }
     }
 }
@@ -359,7 +359,7 @@ pub const MAX_SAMPLES: usize = 1 << 48;
 enum InputSource {
     /// Drawn from the design and the priors; the rest from `base` (temperature K, pressure Pa,
     /// (wind speed m/s, wind direction deg)).
-    Design { design: Design, priors: crate::spec::Priors, base: (f64, f64, (f64, f64)) },
+    Design { design: Design, priors: crate::Priors, base: (f64, f64, (f64, f64)) },
     /// Given rows; the wind, when a row has none, from `wind_nominal`.
     List { rows: Vec<SampleRow>, wind_nominal: (f64, f64) },
 }
@@ -400,9 +400,8 @@ impl InputSource {
 
 /// A study ready to run: the scenario, its realization inputs, its drivers.
 pub struct Study {
-    scenario: Scenario,
+    scenario: ValidatedScenario,
     inputs: InputSource,
-    drivers: Vec<(String, DriverSpec)>,
     sampler: String,
     seed: u64,
     mode: QuantileMode,
@@ -413,12 +412,12 @@ pub struct Study {
 }
 
 impl Study {
-    /// Prepares the study of `scenario` (which must have a `uq` block).
-    pub fn new(scenario: &Scenario, file: &str, opts: &StudyOptions) -> Result<Study, ScenarioError> {
-        // a scenario built in Rust may not have been through `from_json`: everything below relies on it
-        scenario.validate(file)?;
+    /// Prepares the study of `scenario` (which must have a `uq` block); errors name the
+    /// scenario's file or the option.
+    pub fn new(scenario: &ValidatedScenario, opts: &StudyOptions) -> Result<Study, ScenarioError> {
+        let file = scenario.file();
         let uq = scenario.uq.as_ref().ok_or_else(|| ScenarioError::invalid(file, "uq", "null", "a uq block is needed for a study"))?;
-        let priors = scenario.priors(file)?;
+        let priors = scenario.priors();
         let seed = opts.seed.unwrap_or(uq.seed);
         let wind_nominal = scenario.wind.as_ref().map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
         let (inputs, sampler) = if let Some(list) = &opts.samples_from {
@@ -437,16 +436,8 @@ impl Study {
             let base = (scenario.atmosphere.temperature_k, scenario.atmosphere.pressure_pa, wind_nominal);
             (InputSource::Design { design, priors: priors.clone(), base }, kind.name().to_string())
         };
-        let mut drivers = vec![(driver_name(&scenario.driver), scenario.driver.clone())];
-        for d in &uq.compare {
-            let mut name = driver_name(d);
-            let same = drivers.iter().filter(|(n, _)| n.starts_with(&name)).count();
-            if same > 0 {
-                name = format!("{name}#{}", same + 1);
-            }
-            drivers.push((name, d.clone()));
-        }
-        let cfg = scenario.sim_config().expect("validated");
+        let drivers = scenario.drivers();
+        let cfg = scenario.sim_config();
         let cells = cfg.n_samples() * StatVar::COUNT;
         let mode = match opts.quantiles {
             Some(QuantileChoice::Exact) => QuantileMode::Exact,
@@ -463,7 +454,6 @@ impl Study {
         Ok(Study {
             scenario: scenario.clone(),
             inputs,
-            drivers,
             sampler,
             seed,
             mode,
@@ -493,7 +483,7 @@ impl Study {
         self.len() == 0
     }
     /// The scenario.
-    pub fn scenario(&self) -> &Scenario {
+    pub fn scenario(&self) -> &ValidatedScenario {
         &self.scenario
     }
     /// Design name (`mc`, `lhs`, `sobol`, `file`).
@@ -506,7 +496,7 @@ impl Study {
     }
     /// Controller names, primary first.
     pub fn controller_names(&self) -> Vec<String> {
-        self.drivers.iter().map(|(n, _)| n.clone()).collect()
+        self.scenario.drivers().iter().map(|d| d.name().to_string()).collect()
     }
     /// Worker threads.
     pub fn threads(&self) -> usize {
@@ -534,14 +524,15 @@ impl Study {
         mut checkpoint: impl FnMut(&StudyResult),
     ) -> StudyResult {
         let range = range.unwrap_or(0..self.len());
-        let cfg = self.scenario.sim_config().expect("validated");
+        let cfg = self.scenario.sim_config();
         let times: Vec<f64> = (0..cfg.n_samples()).map(|i| cfg.sample_time_s(i)).collect();
         let nv = StatVar::COUNT;
         let mut controllers: Vec<ControllerResult> = self
-            .drivers
+            .scenario
+            .drivers()
             .iter()
-            .map(|(name, _)| ControllerResult {
-                name: name.clone(),
+            .map(|d| ControllerResult {
+                name: d.name().to_string(),
                 stats: {
                     let mut st = TimeSeriesStats::new(times.len(), nv, self.mode);
                     st.reserve(range.len());
@@ -634,24 +625,21 @@ impl Study {
         if inputs.is_empty() {
             return Vec::new();
         }
-        let cfg = self.scenario.sim_config().expect("validated");
-        let reference = self.scenario.build_reference();
-        let plants: Vec<Result<AirshipModel, String>> = inputs
-            .iter()
-            .map(|i| {
-                self.scenario.plant_at(Atmosphere { temperature_k: i.temperature_k, pressure_pa: i.pressure_pa }).map_err(|e| e.to_string())
-            })
-            .collect();
-        let mut out: Vec<Vec<(RealizationSummary, Vec<f64>)>> = inputs.iter().map(|_| Vec::with_capacity(self.drivers.len())).collect();
-        let ok: Vec<usize> = (0..inputs.len()).filter(|&i| plants[i].is_ok()).collect();
-        let models: Vec<&AirshipModel> = ok.iter().map(|&i| plants[i].as_ref().expect("ok")).collect();
+        let cfg = self.scenario.sim_config();
+        let reference = self.scenario.reference();
+        let worlds: Vec<Result<(AirshipModel, Option<WindField>), String>> = inputs.iter().map(|i| self.world(i, &cfg)).collect();
+        let mut out: Vec<Vec<(RealizationSummary, Vec<f64>)>> =
+            inputs.iter().map(|_| Vec::with_capacity(self.scenario.drivers().len())).collect();
+        let ok: Vec<usize> = (0..inputs.len()).filter(|&i| worlds[i].is_ok()).collect();
+        let built: Vec<&(AirshipModel, Option<WindField>)> = worlds.iter().filter_map(|w| w.as_ref().ok()).collect();
+        let models: Vec<&AirshipModel> = built.iter().map(|(m, _)| m).collect();
         // eight lanes for five or more realizations, four for two to four, none for one
         let kernel = match ok.len() {
             5.. => PlantKernel::<F64x8>::gather(&models).map(|k| LaneKernel::Eight(Box::new(k))),
             2..=4 => PlantKernel::<F64x4>::gather(&models).map(|k| LaneKernel::Four(Box::new(k))),
             _ => None,
         };
-        for (_, spec) in &self.drivers {
+        for spec in self.scenario.drivers() {
             let mut tallies: Vec<Option<Tally>> = inputs.iter().map(|_| None).collect();
             let mut reports: Vec<Option<RunReport>> = inputs.iter().map(|_| None).collect();
             let x0 = |i: usize, driver: &Driver| {
@@ -661,15 +649,15 @@ impl Study {
                 }
                 x0
             };
-            let mut winds: Vec<WindField> = ok.iter().filter_map(|&i| self.wind_field(&inputs[i], &cfg)).collect();
+            let mut winds: Vec<WindField> = built.iter().filter_map(|(_, w)| w.clone()).collect();
             match &kernel {
                 Some(kernel) => {
-                    let driver = self.scenario.build_driver(spec);
+                    let driver = spec.build();
                     let x0s: Vec<AirshipState> = ok.iter().map(|&i| x0(i, &driver)).collect();
-                    let make = || self.scenario.build_driver(spec);
+                    let make = || spec.build();
                     let flown = match kernel {
-                        LaneKernel::Eight(k) => fly_in_lanes(k, make, &reference, &cfg, &x0s, &mut winds),
-                        LaneKernel::Four(k) => fly_in_lanes(k, make, &reference, &cfg, &x0s, &mut winds),
+                        LaneKernel::Eight(k) => fly_in_lanes(k, make, reference, &cfg, &x0s, &mut winds),
+                        LaneKernel::Four(k) => fly_in_lanes(k, make, reference, &cfg, &x0s, &mut winds),
                     };
                     for (&i, (tally, rep)) in ok.iter().zip(flown) {
                         tallies[i] = Some(tally);
@@ -678,11 +666,11 @@ impl Study {
                 }
                 None => {
                     for (j, &i) in ok.iter().enumerate() {
-                        let mut driver = self.scenario.build_driver(spec);
+                        let mut driver = spec.build();
                         let x = x0(i, &driver);
                         let mut tally = Tally::new(&cfg);
                         let wind = winds.get_mut(j);
-                        let rep = run_in_wind(models[j], &mut driver, &reference, &cfg, x, wind, |s| tally.observe(s));
+                        let rep = run_in_wind(models[j], &mut driver, reference, &cfg, x, wind, |s| tally.observe(s));
                         tallies[i] = Some(tally);
                         reports[i] = Some(rep);
                     }
@@ -690,9 +678,9 @@ impl Study {
             }
             for (i, input) in inputs.iter().enumerate() {
                 let base = RealizationSummary::base(input);
-                out[i].push(match (&plants[i], tallies[i].take(), &reports[i]) {
+                out[i].push(match (&worlds[i], tallies[i].take(), &reports[i]) {
                     (Ok(_), Some(tally), Some(rep)) => tally.finish(rep, base, &cfg),
-                    (Err(e), ..) => (RealizationSummary { status: RealizationStatus::PlantRefused(e.clone()), ..base }, Vec::new()),
+                    (Err(e), ..) => (RealizationSummary { status: RealizationStatus::InputsRefused(e.clone()), ..base }, Vec::new()),
                     _ => unreachable!("every built plant flies"),
                 });
             }
@@ -705,11 +693,18 @@ impl Study {
         self.lanes
     }
 
-    fn wind_field(&self, input: &RealizationInput, cfg: &airship_sim::SimConfig) -> Option<WindField> {
-        self.scenario.wind.as_ref().map(|w| {
-            let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
-            WindField::try_new(&spec, input.index as u64, cfg.control_period_s()).expect("validated")
-        })
+    /// The true plant and wind of a realization, or why they cannot be built from its inputs.
+    fn world(&self, input: &RealizationInput, cfg: &airship_sim::SimConfig) -> Result<(AirshipModel, Option<WindField>), String> {
+        let atm = Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
+        let plant = self.scenario.plant_at(atm).map_err(|e| e.to_string())?;
+        let wind = match &self.scenario.wind {
+            None => None,
+            Some(w) => {
+                let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
+                Some(WindField::try_new(&spec, input.index as u64, cfg.control_period_s()).map_err(|e| format!("wind: {e}"))?)
+            }
+        };
+        Ok((plant, wind))
     }
 }
 
@@ -826,13 +821,5 @@ impl Tally {
             ..base
         };
         (summary, self.record)
-    }
-}
-
-fn driver_name(d: &DriverSpec) -> String {
-    match d {
-        DriverSpec::SantosCunha { .. } => "santos_cunha".into(),
-        DriverSpec::Hua { .. } => "hua".into(),
-        DriverSpec::OpenLoop { .. } => "open_loop".into(),
     }
 }

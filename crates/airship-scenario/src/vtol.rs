@@ -48,14 +48,14 @@ pub struct VtolScenario {
 
 impl VtolScenario {
     /// Parses and validates.
-    pub fn from_json(file: &str, text: &str) -> Result<Self, ScenarioError> {
+    pub fn from_json(file: &str, text: &str) -> Result<ValidatedVtol, ScenarioError> {
         let s: VtolScenario = crate::spec::parse(file, text)?;
-        s.validate(file)?;
-        Ok(s)
+        s.validate(file)
     }
 
-    /// Checks ranges.
-    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+    /// Checks ranges and builds the plant and the timing: the only way to a runnable VTOL
+    /// scenario.
+    pub fn validate(self, file: &str) -> Result<ValidatedVtol, ScenarioError> {
         let plant = |prefix: &str, e: PlantError| match e {
             PlantError::OutOfRange { field, value, allowed } => ScenarioError::invalid(file, format!("{prefix}{field}"), value, allowed),
             other => ScenarioError::invalid(file, prefix.trim_end_matches('.'), "", other.to_string()),
@@ -81,21 +81,14 @@ impl VtolScenario {
                 "three finite numbers",
             ));
         }
-        self.sim_config().map_err(|airship_sim::SimError::OutOfRange { field, value, allowed }| {
-            ScenarioError::invalid(file, format!("simulation.{field}"), value, allowed)
-        })?;
-        Ok(())
-    }
-
-    /// Timing.
-    pub fn sim_config(&self) -> Result<SimConfig, airship_sim::SimError> {
         let s = &self.simulation;
-        SimConfig::try_new(s.t_final_s, s.control_period_s, s.substeps, s.output_interval_s)
-    }
-
-    /// The true plant.
-    pub fn plant_model(&self) -> VtolModel {
-        VtolModel::new(&self.plant).expect("validated")
+        let config = SimConfig::try_new(s.t_final_s, s.control_period_s, s.substeps, s.output_interval_s).map_err(
+            |airship_sim::SimError::OutOfRange { field, value, allowed }| {
+                ScenarioError::invalid(file, format!("simulation.{field}"), value, allowed)
+            },
+        )?;
+        let model = VtolModel::new(&self.plant).map_err(|e| plant("plant.", e))?;
+        Ok(ValidatedVtol { scenario: self, config, model })
     }
 
     /// Initial state: at rest, level.
@@ -110,37 +103,37 @@ impl VtolScenario {
 
     /// SHA-256 of the canonical JSON.
     pub fn hash(&self) -> String {
-        use sha2::Digest;
-        sha2::Sha256::digest(serde_json::to_string(self).expect("serialisable").as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+        crate::sha256_of_json(self)
     }
 }
 
-/// Any scenario file: the airship (default) or the VTOL (`"vehicle": "vtol"`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(untagged)]
-pub enum AnyScenario {
-    /// A hexa-rotor airship scenario.
-    Airship(Box<crate::Scenario>),
-    /// A ducted-fan VTOL scenario.
-    Vtol(Box<VtolScenario>),
+/// A validated VTOL scenario with its plant and timing built. Reads as the [`VtolScenario`]
+/// (`Deref`).
+#[derive(Clone, Debug)]
+pub struct ValidatedVtol {
+    scenario: VtolScenario,
+    config: SimConfig,
+    model: VtolModel,
 }
 
-impl AnyScenario {
-    /// Parses either kind, deciding by the top-level `vehicle` key (absent or `"airship"`: airship).
-    pub fn from_json(file: &str, text: &str) -> Result<Self, ScenarioError> {
-        let is_vtol =
-            serde_json::from_str::<serde_json::Value>(text).ok().is_some_and(|v| v.get("vehicle").and_then(|x| x.as_str()) == Some("vtol"));
-        if is_vtol {
-            Ok(AnyScenario::Vtol(Box::new(VtolScenario::from_json(file, text)?)))
-        } else {
-            Ok(AnyScenario::Airship(Box::new(crate::Scenario::from_json(file, text)?)))
-        }
+impl ValidatedVtol {
+    /// The timing.
+    pub fn sim_config(&self) -> SimConfig {
+        self.config
     }
+    /// The true plant.
+    pub fn plant_model(&self) -> &VtolModel {
+        &self.model
+    }
+    /// The scenario back, to edit and validate again.
+    pub fn into_scenario(self) -> VtolScenario {
+        self.scenario
+    }
+}
 
-    /// Reads a file.
-    pub fn from_file(path: &std::path::Path) -> Result<Self, ScenarioError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
-        Self::from_json(&file, &text)
+impl std::ops::Deref for ValidatedVtol {
+    type Target = VtolScenario;
+    fn deref(&self) -> &VtolScenario {
+        &self.scenario
     }
 }

@@ -13,7 +13,7 @@ fn root() -> std::path::PathBuf {
 #[test]
 fn shipped_schema_is_current() {
     let shipped = std::fs::read_to_string(root().join("schemas/scenario.schema.json")).expect(STALE);
-    assert!(shipped == airship_scenario::spec::schema_json(), "{STALE}");
+    assert!(shipped == airship_scenario::schema_json(), "{STALE}");
 }
 
 fn resolve<'a>(root: &'a Value, s: &'a Value) -> &'a Value {
@@ -118,7 +118,7 @@ fn validate(root: &Value, s: &Value, v: &Value, path: &str) -> Vec<String> {
 
 #[test]
 fn every_shipped_scenario_validates_against_the_schema() {
-    let schema: Value = serde_json::from_str(&airship_scenario::spec::schema_json()).unwrap();
+    let schema: Value = serde_json::from_str(&airship_scenario::schema_json()).unwrap();
     let mut n = 0;
     for e in std::fs::read_dir(root().join("scenarios")).unwrap() {
         let p = e.unwrap().path();
@@ -138,7 +138,7 @@ fn every_shipped_scenario_validates_against_the_schema() {
 /// The validator is not vacuous: it rejects what the loader rejects structurally.
 #[test]
 fn schema_rejects_unknown_fields_and_wrong_types() {
-    let schema: Value = serde_json::from_str(&airship_scenario::spec::schema_json()).unwrap();
+    let schema: Value = serde_json::from_str(&airship_scenario::schema_json()).unwrap();
     let mut v: Value = serde_json::from_str(include_str!("../../../scenarios/paper_uq.json")).unwrap();
     v["plant"]["mass_kg"] = 1.0.into();
     v["simulation"]["t_final_s"] = "sixty".into();
