@@ -17,7 +17,10 @@
 //!   discrete-time implementation; the VTOL reproduction integrates them with the plant instead).
 
 use crate::allocation::{MinNormAllocator, rotor_commands};
-use crate::hua::{FrameAdapter, GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, hua_command, internal_derivative};
+use crate::hua::{
+    FrameAdapter, GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, Integrator, ThrustSign, hua_command,
+    internal_derivative,
+};
 use crate::santos_cunha::{attitude_command, gyroscopic_feedforward_b, restoring_feedforward_b, signed_rotor_sum};
 use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
 use airship_math::{Vec3, clamp_box_flags, euler123_from_attitude};
@@ -29,8 +32,8 @@ use serde::{Deserialize, Serialize};
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum HuaAirshipLaw {
-    /// Prop. 4/5 (eqs. 17-23): track the reference position (the bounded integrator if
-    /// `integral`).
+    /// Prop. 4/5 (eqs. 17-23): track the reference position (with the bounded integrator if
+    /// `integrator` is `"bounded"`).
     #[default]
     Position,
     /// Prop. 2 (eq. 11): track the reference velocity (the position is not controlled).
@@ -63,8 +66,10 @@ impl HuaAirshipLaw {
 pub struct HuaAirshipConfig {
     /// Gains (see `docs/reproduction.md` for the A.10 tuning used).
     pub gains: HuaGains,
-    /// Use the bounded integrator (eq. 17).
-    pub integral: bool,
+    /// The bounded integrator of eq. (17), `"bounded"` or `"off"` (older files: `integral`
+    /// true/false).
+    #[serde(alias = "integral")]
+    pub integrator: Integrator,
     /// gammahat_e (NED): a constant or the observer.
     pub estimate: GammaEstimate,
     /// Heading-hold gain k_psi, 1/s.
@@ -118,7 +123,7 @@ impl HuaAirship {
         let allocator = MinNormAllocator::try_new(&model.allocation)?;
         let trim = model.hover_trim()?;
         let mode = match &cfg.law {
-            HuaAirshipLaw::Position => HuaMode::Position { integral: cfg.integral },
+            HuaAirshipLaw::Position => HuaMode::Position { integrator: cfg.integrator },
             HuaAirshipLaw::Velocity => HuaMode::Velocity,
             HuaAirshipLaw::VelocityIntegral => HuaMode::VelocityIntegral,
             HuaAirshipLaw::ThrustDirection { direction_g, gain_per_s, thrust_n } => {
@@ -182,7 +187,7 @@ impl Controller for HuaAirship {
             &self.cfg.gains,
             &self.mode,
             &self.cfg.estimate,
-            true,
+            ThrustSign::Unidirectional,
             &self.model.inertia_kg_m2,
             self.cfg.heading_gain_per_s * dpsi,
             &s,

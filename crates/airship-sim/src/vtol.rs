@@ -3,7 +3,7 @@
 //! observer) integrated by the same RK4 stages as the plant (docs/model.md, "Timing, holds and output files").
 
 use airship_control::hua::{
-    GammaEstimate, HuaCommand, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, hua_command, internal_derivative,
+    GammaEstimate, HuaCommand, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, ThrustSign, hua_command, internal_derivative,
 };
 use airship_math::{EulerAngles123, Mat3, Vec3, euler123_from_attitude};
 use airship_plant::vtol::{VtolModel, VtolParams, VtolState, VtolStateDot};
@@ -23,8 +23,10 @@ pub struct HuaVtolController {
     pub mode: HuaMode,
     /// gammahat_e.
     pub estimate: GammaEstimate,
-    /// Prop. 5 (thrust >= 0) instead of eq. (22).
-    pub unidirectional: bool,
+    /// `"unidirectional"` (Prop. 5, thrust >= 0) or `"bidirectional"` (eq. 22); older files:
+    /// `unidirectional` true/false.
+    #[serde(alias = "unidirectional")]
+    pub thrust: ThrustSign,
     /// omega_d3, rad/s (the paper: 0).
     #[serde(default)]
     pub omega_d3_rad_s: f64,
@@ -228,7 +230,7 @@ pub fn run_vtol(
                 &ctl.gains,
                 &ctl.mode,
                 &ctl.estimate,
-                ctl.unidirectional,
+                ctl.thrust,
                 &j_nom,
                 ctl.omega_d3_rad_s,
                 &hua_state(&s.x),

@@ -1,13 +1,13 @@
 //! The Hua–Hamel–Morin–Samson controller on the paper's ducted-fan VTOL (sec. 5), with the
 //! reproduction's plant and wind (docs/reproduction.md); issue 5 acceptance.
 
-use airship_control::hua::{GammaEstimate, HuaGains, HuaMode, gamma_estimate, gamma_terms};
+use airship_control::hua::{GammaEstimate, HuaGains, HuaMode, Integrator, ThrustSign, gamma_estimate, gamma_terms};
 use airship_math::{Mat3, Vec3};
 use airship_plant::vtol::{VtolModel, VtolParams, VtolState};
 use airship_sim::SimConfig;
 use airship_sim::vtol::{HuaVtolController, VtolReference, VtolSample, VtolWind, hua_state, propagate, run_vtol};
 
-fn sim1(integral: bool, eta: f64, delta: f64, est: GammaEstimate) -> Vec<VtolSample> {
+fn sim1(integrator: Integrator, eta: f64, delta: f64, est: GammaEstimate) -> Vec<VtolSample> {
     let plant = VtolModel::new(&VtolParams::paper_true()).unwrap();
     let wind = VtolWind::Steps { steps: vec![(30.0, [4.0, 0.0, 0.0]), (70.0, [8.0, 0.0, 0.0])] };
     let cfg = SimConfig::try_new(120.0, 0.001, 1, 0.01).unwrap();
@@ -16,9 +16,9 @@ fn sim1(integral: bool, eta: f64, delta: f64, est: GammaEstimate) -> Vec<VtolSam
     let gains = HuaGains { h_eta_m_s2: eta, delta_m: delta, ..HuaGains::paper() };
     let ctl = HuaVtolController {
         gains,
-        mode: HuaMode::Position { integral },
+        mode: HuaMode::Position { integrator },
         estimate: est,
-        unidirectional: true,
+        thrust: ThrustSign::Unidirectional,
         omega_d3_rad_s: 0.0,
         nominal: VtolParams::paper_nominal(),
     };
@@ -42,7 +42,7 @@ fn max_err(s: &[VtolSample], t0: f64, t1: f64) -> f64 {
 
 #[test]
 fn sim1_without_integral_settles_with_an_offset_in_each_wind_phase() {
-    let s = sim1(false, 12.0, 8.0, gravity());
+    let s = sim1(Integrator::Off, 12.0, 8.0, gravity());
     for (t_settled, t_end) in [(25.0, 29.99), (65.0, 69.99), (115.0, 119.99)] {
         let (a, b) = (err_at(&s, t_settled), err_at(&s, t_end));
         assert!(b > 0.3, "no offset at {t_end}: {b}");
@@ -53,7 +53,7 @@ fn sim1_without_integral_settles_with_an_offset_in_each_wind_phase() {
 #[test]
 fn sim1_with_integral_returns_to_the_point_after_each_wind_step() {
     // eta = 12, Delta = 8: back within 5 cm 30 s after each of the first two steps...
-    let s = sim1(true, 12.0, 8.0, gravity());
+    let s = sim1(Integrator::Bounded, 12.0, 8.0, gravity());
     assert!(max_err(&s, 25.0, 30.0) < 0.05);
     assert!(max_err(&s, 60.0, 70.0) < 0.05);
     // ...but in the 8 m/s phase the apparent-acceleration error |c| (about 6.6 m/s^2 plus the
@@ -61,10 +61,10 @@ fn sim1_with_integral_returns_to_the_point_after_each_wind_step() {
     let residual = max_err(&s, 100.0, 120.0);
     assert!(residual > 0.1, "{residual}");
     // Delta = 9 removes it
-    let s9 = sim1(true, 12.0, 9.0, gravity());
+    let s9 = sim1(Integrator::Bounded, 12.0, 9.0, gravity());
     assert!(max_err(&s9, 100.0, 120.0) < 0.05);
     // with the on-line estimate (eta = 6, Delta = 1) every phase returns within 5 cm in 30 s
-    let so = sim1(true, 6.0, 1.0, GammaEstimate::Observer { bandwidth_rad_s: 5.0 });
+    let so = sim1(Integrator::Bounded, 6.0, 1.0, GammaEstimate::Observer { bandwidth_rad_s: 5.0 });
     for (t0, t1) in [(25.0, 30.0), (60.0, 70.0), (100.0, 120.0)] {
         assert!(max_err(&so, t0, t1) < 0.05, "observer, [{t0}, {t1}]: {}", max_err(&so, t0, t1));
     }
@@ -72,7 +72,7 @@ fn sim1_with_integral_returns_to_the_point_after_each_wind_step() {
 
 #[test]
 fn sim1_eta_6_without_estimate_diverges_in_the_8_m_s_wind() {
-    let s = sim1(true, 6.0, 1.0, gravity());
+    let s = sim1(Integrator::Bounded, 6.0, 1.0, gravity());
     let (e100, e120) = (err_at(&s, 100.0), err_at(&s, 119.99));
     assert!(e120 > 10.0 && e120 > e100 + 5.0, "{e100} -> {e120}");
 }
@@ -80,9 +80,9 @@ fn sim1_eta_6_without_estimate_diverges_in_the_8_m_s_wind() {
 fn sim2_controller() -> HuaVtolController {
     HuaVtolController {
         gains: HuaGains { h_eta_m_s2: 6.0, delta_m: 1.0, ..HuaGains::paper() },
-        mode: HuaMode::Position { integral: true },
+        mode: HuaMode::Position { integrator: Integrator::Bounded },
         estimate: GammaEstimate::Observer { bandwidth_rad_s: 5.0 },
-        unidirectional: true,
+        thrust: ThrustSign::Unidirectional,
         omega_d3_rad_s: 0.0,
         nominal: VtolParams::paper_nominal(),
     }
@@ -149,17 +149,17 @@ fn analytic_gammadot_matches_finite_difference() {
     assert!(checked >= 20);
 }
 
-fn calm_run(mode: HuaMode, unidirectional: bool, reference: VtolReference, t_f: f64) -> Vec<VtolSample> {
-    calm_run_on(VtolParams::paper_true(), mode, unidirectional, reference, t_f)
+fn calm_run(mode: HuaMode, thrust: ThrustSign, reference: VtolReference, t_f: f64) -> Vec<VtolSample> {
+    calm_run_on(VtolParams::paper_true(), mode, thrust, reference, t_f)
 }
 
-fn calm_run_on(params: VtolParams, mode: HuaMode, unidirectional: bool, reference: VtolReference, t_f: f64) -> Vec<VtolSample> {
+fn calm_run_on(params: VtolParams, mode: HuaMode, thrust: ThrustSign, reference: VtolReference, t_f: f64) -> Vec<VtolSample> {
     let plant = VtolModel::new(&params).unwrap();
     let ctl = HuaVtolController {
         gains: HuaGains::paper(),
         mode,
         estimate: gravity(),
-        unidirectional,
+        thrust,
         omega_d3_rad_s: 0.0,
         nominal: VtolParams::paper_nominal(),
     };
@@ -185,7 +185,7 @@ fn every_law_reaches_its_objective() {
     let s = calm_run_on(
         no_aero,
         HuaMode::ThrustDirection { direction: dir.into(), k: 4.0, thrust_accel_m_s2: 9.8 },
-        true,
+        ThrustSign::Unidirectional,
         VtolReference::Point { position_m: [0.0; 3] },
         10.0,
     );
@@ -198,16 +198,17 @@ fn every_law_reaches_its_objective() {
         let x = s.last().unwrap();
         (x.state.velocity_i - Vec3::new(0.0, 0.0, -1.0)).norm()
     };
-    let p2 = calm_run(HuaMode::Velocity, true, climb.clone(), 40.0);
-    let p3 = calm_run(HuaMode::VelocityIntegral, true, climb, 40.0);
+    let p2 = calm_run(HuaMode::Velocity, ThrustSign::Unidirectional, climb.clone(), 40.0);
+    let p3 = calm_run(HuaMode::VelocityIntegral, ThrustSign::Unidirectional, climb, 40.0);
     assert!(verr(&p2) > 0.05, "Prop. 2 should keep the bias of the mass error: {}", verr(&p2));
     assert!(verr(&p3) < 1e-3, "Prop. 3 velocity error {}", verr(&p3));
     // Prop. 4 (u may be negative) and Prop. 5 (u >= 0), with the integrator: back to the point
-    for uni in [false, true] {
-        let s = calm_run(HuaMode::Position { integral: true }, uni, VtolReference::Point { position_m: [0.0; 3] }, 60.0);
+    for thrust in [ThrustSign::Bidirectional, ThrustSign::Unidirectional] {
+        let s =
+            calm_run(HuaMode::Position { integrator: Integrator::Bounded }, thrust, VtolReference::Point { position_m: [0.0; 3] }, 60.0);
         let e = s.last().unwrap().position_i.norm();
-        assert!(e < 1e-3, "position law (unidirectional {uni}): {e}");
-        if uni {
+        assert!(e < 1e-3, "position law ({thrust:?}): {e}");
+        if thrust == ThrustSign::Unidirectional {
             assert!(s.iter().all(|x| x.command.u >= 0.0));
         }
     }

@@ -36,8 +36,10 @@ pub struct HuaGains {
     pub hz_eta_m_s: f64,
     /// Radius Delta of `sat_Delta` in eq. (17), m.
     pub delta_m: f64,
-    /// `sigma` shape of Prop. 5.
-    pub sigma_tanh: bool,
+    /// `sigma` shape of Prop. 5: `"tanh"` or `"algebraic"` (older files: `sigma_tanh` true/false).
+    #[serde(alias = "sigma_tanh", with = "super::choice::sigma_kind")]
+    #[cfg_attr(feature = "schema", schemars(with = "super::choice::sigma_kind::SigmaName"))]
+    pub sigma: SigmaKind,
     /// `alpha` of `sigma`, in (0, 1].
     pub sigma_alpha: f64,
     /// `gamma_d` of eqs. (29)-(30), m/s^2, in I.
@@ -69,7 +71,7 @@ impl HuaGains {
             hz_beta_per_s: 0.8,
             hz_eta_m_s: 0.8,
             delta_m: 8.0,
-            sigma_tanh: true,
+            sigma: SigmaKind::Tanh,
             sigma_alpha: 0.9,
             gamma_d_m_s2: [0.0; 3],
             sat_radius_m_s2: 50.0,
@@ -114,11 +116,7 @@ impl HuaGains {
         BoundedH { beta: self.hz_beta_per_s, eta: self.hz_eta_m_s }
     }
     pub(crate) fn sigma(&self) -> SmoothSigma {
-        SmoothSigma {
-            kind: if self.sigma_tanh { SigmaKind::Tanh } else { SigmaKind::Algebraic },
-            alpha: self.sigma_alpha,
-            k1: self.k1_s_per_m,
-        }
+        SmoothSigma { kind: self.sigma, alpha: self.sigma_alpha, k1: self.k1_s_per_m }
     }
 }
 
@@ -132,6 +130,7 @@ mod tests {
     fn old_keys_load_as_aliases() {
         let new = serde_json::to_value(HuaGains::paper()).unwrap();
         assert!(new.get("k1_s_per_m").is_some() && new.get("k1").is_none());
+        assert_eq!(new["sigma"], "tanh");
         let old = r#"{"k1": 0.24, "k2": 0.08, "k3": 12.8, "h_beta": 1.28, "h_eta": 12.0, "kz": 0.8, "hz_beta": 0.8,
             "hz_eta": 0.8, "delta_m": 8.0, "sigma_tanh": true, "sigma_alpha": 0.9, "gamma_d": [0.0, 0.0, 0.0],
             "sat_m": 50.0, "tau": 1.0, "k_omega": [20.0, 20.0, 20.0]}"#;

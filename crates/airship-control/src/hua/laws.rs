@@ -3,7 +3,7 @@
 //! one whole sample.
 
 use super::observer::gamma_estimate;
-use super::{GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState};
+use super::{GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, Integrator, ThrustSign};
 use airship_math::{BoundedH, Mat3, MuTau, Vec3, ball_saturate};
 
 /// Time derivative of the ball saturation `sat_M(a)` (eqs. 17, 28) along `adot`.
@@ -61,9 +61,9 @@ pub fn gamma_terms(
             gamma += y * h.value(y.norm_squared());
             gamma_dot += hy_dot(&h, &y, &ve);
         }
-        HuaMode::Position { integral } => {
+        HuaMode::Position { integrator } => {
             let xt = s.x - r.x;
-            if *integral {
+            if *integrator == Integrator::Bounded {
                 let zdd = integrator_zddot(g, &internal.z, &internal.zdot, &xt);
                 let y = xt + internal.z;
                 let ydot = ve + internal.zdot;
@@ -84,10 +84,10 @@ pub fn gamma_terms(
 }
 
 /// The outer law: `(u, omega_1, omega_2)` from gamma, gammadot (I), nu (B) and R.
-/// `unidirectional` selects Prop. 5 (eq. 23), else eqs. (11)/(22); both with the
+/// `thrust` selects Prop. 5 (eq. 23, unidirectional) or eqs. (11)/(22); both with the
 /// robustification of eq. (25): the terms in `1/(|gamma| + gammabar_3)` are multiplied by
 /// `mu_tau(|gamma| + gammabar_3)` and those in `1/|gamma|^2` by `mu_tau(|gamma|)`.
-pub fn outer_law(g: &HuaGains, unidirectional: bool, t: &GammaTerms, r: &Mat3) -> (f64, f64, f64) {
+pub fn outer_law(g: &HuaGains, thrust: ThrustSign, t: &GammaTerms, r: &Mat3) -> (f64, f64, f64) {
     let mu = MuTau { tau: g.tau_m_s2 };
     let gb = r.transpose() * t.gamma;
     let ng = t.gamma.norm();
@@ -98,7 +98,7 @@ pub fn outer_law(g: &HuaGains, unidirectional: bool, t: &GammaTerms, r: &Mat3) -
     let e1 = t.gamma.dot(&(r.column(0).into_owned().cross(&t.gamma_dot)));
     let e2 = t.gamma.dot(&(r.column(1).into_owned().cross(&t.gamma_dot)));
     let nu = &t.nu;
-    if unidirectional {
+    if thrust == ThrustSign::Unidirectional {
         let u = ng + ng * g.k1_s_per_m * g.sigma().value(nu.z);
         let w1 = -ng * g.k2_s2_per_m2 * (nu.y - nu.z * gb.y * c1) - g.k3_per_s * ng * gb.y * c2 - ig2 * e1;
         let w2 = ng * g.k2_s2_per_m2 * (nu.x - nu.z * gb.x * c1) + g.k3_per_s * ng * gb.x * c2 - ig2 * e2;
@@ -147,7 +147,7 @@ pub fn hua_command(
     g: &HuaGains,
     mode: &HuaMode,
     est: &GammaEstimate,
-    unidirectional: bool,
+    thrust: ThrustSign,
     j: &Mat3,
     omega_d3: f64,
     s: &HuaState,
@@ -163,7 +163,7 @@ pub fn hua_command(
         }
         _ => {
             let t = gamma_terms(g, mode, s, r, i, &gh, &ghd);
-            let (u, w1, w2) = outer_law(g, unidirectional, &t, &s.r);
+            let (u, w1, w2) = outer_law(g, thrust, &t, &s.r);
             (t, u, w1, w2)
         }
     };
@@ -213,14 +213,9 @@ mod tests {
         let g = HuaGains::paper();
         let r = airship_math::attitude_from_euler123(0.2, -0.1, 0.4).transpose();
         let dir = Vec3::new(0.3, -0.5, 0.8).normalize();
-        for unidirectional in [true, false] {
+        for thrust in [ThrustSign::Unidirectional, ThrustSign::Bidirectional] {
             let at = |gamma: Vec3| {
-                outer_law(
-                    &g,
-                    unidirectional,
-                    &GammaTerms { gamma, gamma_dot: Vec3::new(0.4, 0.1, -0.2), nu: Vec3::new(0.3, -0.2, 0.1) },
-                    &r,
-                )
+                outer_law(&g, thrust, &GammaTerms { gamma, gamma_dot: Vec3::new(0.4, 0.1, -0.2), nu: Vec3::new(0.3, -0.2, 0.1) }, &r)
             };
             assert_eq!(at(Vec3::zeros()), (0.0, 0.0, 0.0));
             let mut last = f64::INFINITY;
@@ -253,8 +248,8 @@ mod tests {
     fn outer_law_at_hover_gives_hover_thrust_and_no_rotation() {
         let g = HuaGains::paper();
         let t = GammaTerms { gamma: Vec3::new(0.0, 0.0, 9.8), gamma_dot: Vec3::zeros(), nu: Vec3::zeros() };
-        for uni in [false, true] {
-            let (u, w1, w2) = outer_law(&g, uni, &t, &Mat3::identity());
+        for thrust in [ThrustSign::Bidirectional, ThrustSign::Unidirectional] {
+            let (u, w1, w2) = outer_law(&g, thrust, &t, &Mat3::identity());
             assert!((u - 9.8).abs() < 1e-12 && w1 == 0.0 && w2 == 0.0);
         }
     }

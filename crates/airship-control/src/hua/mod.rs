@@ -12,11 +12,12 @@
 //! (in B); [`outer_law`] turns them into `u, omega_1, omega_2` (eqs. 7, 11, 22, 23 with the
 //! section-4 robustification eqs. 24-30). [`inner_loop_torque`] is eq. (37).
 //!
-//! Split by the paper's concepts: [`gains`] (the gains and shaping functions), [`tuning`]
+//! Split by the paper's concepts: [`choice`] (the two-way choices as enums), [`gains`] (the gains and shaping functions), [`tuning`]
 //! (appendix A.10), [`state`] (modes, estimates, the internal state and what the law sees),
 //! [`laws`] (Props. 1-5 with the section-4 robustification, eq. 37, one whole sample),
 //! [`observer`] (the internal states' derivatives), [`frame`] (the z-up adapter).
 
+pub mod choice;
 pub mod frame;
 pub mod gains;
 pub mod laws;
@@ -24,6 +25,7 @@ pub mod observer;
 pub mod state;
 pub mod tuning;
 
+pub use choice::{Integrator, ThrustSign};
 pub use frame::FrameAdapter;
 pub use gains::HuaGains;
 pub use laws::{GammaTerms, HuaCommand, gamma_terms, hua_command, inner_loop_torque, integrator_zddot, outer_law, thrust_direction_law};

@@ -2,7 +2,7 @@
 //! eq. 13's integral) and the estimate of `gamma_e` in use.
 
 use super::laws::integrator_zddot;
-use super::{GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState};
+use super::{GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, Integrator};
 use airship_math::Vec3;
 
 /// Derivative of the internal state (eq. 17, the observer, eq. 13), given the held
@@ -17,7 +17,7 @@ pub fn internal_derivative(
     u_held: f64,
 ) -> HuaInternal {
     let mut d = HuaInternal::default();
-    if let HuaMode::Position { integral: true } = mode {
+    if let HuaMode::Position { integrator: Integrator::Bounded } = mode {
         d.z = i.zdot;
         d.zdot = integrator_zddot(g, &i.z, &i.zdot, &(s.x - r.x));
     }

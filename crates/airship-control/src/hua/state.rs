@@ -1,6 +1,7 @@
 //! What the Hua laws see and hold: the mode, the estimate of `gamma_e`, the internal state, and
 //! the state and reference in the paper's frames.
 
+use super::Integrator;
 use airship_math::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, Mul};
@@ -24,10 +25,12 @@ pub enum HuaMode {
     Velocity,
     /// Prop. 3 (eqs. 13-16): velocity with the bounded integral `h(|I_v|^2) I_v`.
     VelocityIntegral,
-    /// Prop. 4/5 (eqs. 17-23): position; `integral: false` sets z = zdot = zddot = 0.
+    /// Prop. 4/5 (eqs. 17-23): position; without the integrator z = zdot = zddot = 0.
     Position {
-        /// Use the bounded nonlinear integrator of eq. (17).
-        integral: bool,
+        /// The bounded nonlinear integrator of eq. (17), `"bounded"` or `"off"` (older files:
+        /// `integral` true/false).
+        #[serde(alias = "integral")]
+        integrator: Integrator,
     },
 }
 
