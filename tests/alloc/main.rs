@@ -132,7 +132,7 @@ fn a_hua_lane_flight_allocates_nothing() {
     let reference = s.reference().clone();
     let cfg = s.sim_config();
     let mut lanes = airship_sim::LaneDriver::<F64x4>::new(|| s.driver());
-    assert!(matches!(lanes, airship_sim::LaneDriver::PerLane(_)));
+    assert!(matches!(lanes, airship_sim::LaneDriver::Hua(_)));
     let x0 = AirshipState::try_gather(&[s.initial_state(&s.driver()); 4]).unwrap();
     let mut seen = 0usize;
     let (n, reps) = allocations_during(|| {

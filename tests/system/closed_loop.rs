@@ -136,3 +136,50 @@ fn hua_props_1_to_3_reach_their_objectives_on_the_airship() {
         assert!(x.control.unwrap().thrust_n == 38.3);
     }
 }
+
+/// The Hua law flown in lanes (`HuaAirship<F64x4>`, one source with the `f64` law) gives each lane
+/// the bits of the same law flown per lane as a scalar `Controller` (`PerLane`, which calls
+/// `Controller::update` of `HuaAirship<f64>`), at four different atmospheres: the lane-generic
+/// law carries out in each lane exactly the operations of the scalar one.
+#[test]
+fn the_hua_law_in_lanes_has_the_bits_of_the_scalar_law() {
+    use airship_math::F64x4;
+    use airship_plant::{AirshipModel, AirshipState, Atmosphere, PlantKernel};
+    use airship_sim::{Driver, LaneDriver, LaneWinds};
+    let mut raw_s = raw("paper_nominal_hua");
+    raw_s.simulation.t_final_s = 20.0;
+    let s = valid(raw_s);
+    let models: Vec<AirshipModel> = [(273.15, 78_400.0), (290.0, 90_000.0), (300.0, 95_000.0), (313.15, 101_325.0)]
+        .iter()
+        .map(|&(t, p)| s.plant_at(Atmosphere { temperature_k: t, pressure_pa: p }).unwrap())
+        .collect();
+    let refs: Vec<&AirshipModel> = models.iter().collect();
+    let kernel = PlantKernel::<F64x4>::gather(&refs).unwrap();
+    let cfg = s.sim_config();
+    let x0 = AirshipState::try_gather(&[s.initial_state(&s.driver()); 4]).unwrap();
+    let fly = |mut d: LaneDriver<F64x4>| {
+        let mut bits: Vec<u64> = Vec::new();
+        let reps = d.fly(&kernel, s.reference(), &cfg, x0, None::<&mut LaneWinds>, |x, _| {
+            for l in 0..4 {
+                let x = x.lane(l);
+                let c = x.control.unwrap();
+                bits.extend([x.position_g.x, x.position_g.z, x.attitude.pitch_rad, c.thrust_n, c.torque_b_nm.y].map(f64::to_bits));
+            }
+        });
+        assert!(reps.iter().all(|r| r.outcome == RunOutcome::Completed));
+        bits
+    };
+    let generic = LaneDriver::<F64x4>::new(|| s.driver());
+    assert!(matches!(generic, LaneDriver::Hua(_)));
+    let scalar_per_lane = LaneDriver::<F64x4>::new(|| match s.driver() {
+        Driver::Hua(h) => Driver::Controller(h),
+        other => other,
+    });
+    assert!(matches!(scalar_per_lane, LaneDriver::PerLane(_)));
+    let (a, b) = (fly(generic), fly(scalar_per_lane));
+    assert_eq!(a.len(), 2001 * 4 * 5);
+    assert!(a == b, "the lane-generic Hua law differs from the scalar law");
+    // and the four atmospheres did fly differently (the last sample's lanes 0 and 1)
+    let n = a.len();
+    assert_ne!(a[n - 20..n - 15], a[n - 15..n - 10]);
+}

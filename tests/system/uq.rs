@@ -128,8 +128,8 @@ fn wind_inputs_follow_their_priors() {
 /// Realizations flown in SIMD lanes (eight or four) give every realization's record and summary
 /// bit for bit as flown alone (the scalar path), with one lane diverging (an injected NaN): that lane
 /// is reported as diverged, at the same time, and the other three are untouched by it. Runs
-/// the Santos–Cunha law (in lanes) and the Hua law (one scalar law per lane) on the wind scenario, whose
-/// turbulence is per realization.
+/// the Santos–Cunha and the Hua laws (both lane-generic) and, on the wind scenario, whose turbulence
+/// is per realization, both again.
 #[test]
 fn realizations_in_lanes_equal_realizations_flown_alone() {
     for name in ["paper_uq", "paper_uq_compare", "paper_uq_wind"] {

@@ -16,16 +16,18 @@
 //!   RK4 step with the measured state extrapolated at constant velocity over the period (a
 //!   discrete-time implementation; the VTOL reproduction integrates them with the plant instead).
 
-use crate::allocation::{MinNormAllocator, rotor_commands};
+use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
 use crate::hua::{
     FrameAdapter, GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, Integrator, ThrustSign, hua_command,
     internal_derivative,
 };
 use crate::santos_cunha::{attitude_command, gyroscopic_feedforward_b, restoring_feedforward_b, signed_rotor_sum};
-use crate::{ControlError, ControlOutput, Controller, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
-use airship_math::{Vec3, clamp_box_flags, euler123_from_attitude};
+use crate::{ControlError, ControlOutput, Controller, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
+use airship_math::{Real, Vec3, clamp_box_flags, euler123_from_attitude, map_lanes};
 use airship_model::rk4_step;
+use nalgebra::{Matrix3, Matrix6x4, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
 
 /// Which of Hua et al.'s laws flies the airship (all behind the same inner loop and allocation).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -83,20 +85,26 @@ pub struct HuaAirshipConfig {
     pub law: HuaAirshipLaw,
 }
 
-/// The controller.
+/// The controller, for one realization (`HuaAirship<f64>`, also a [`Controller`]) or one per
+/// SIMD lane (`HuaAirship<F64x4>` etc., from [`HuaAirship::in_lanes`]: every lane shares the
+/// nominal model, the gains and the allocation; each holds its own integrator, observer and
+/// previous rotor commands). Each lane carries out exactly the operations of the `f64` law.
 #[derive(Clone, Debug)]
-pub struct HuaAirship {
+pub struct HuaAirship<T: Real = f64> {
     model: NominalAirship,
     cfg: HuaAirshipConfig,
     mode: HuaMode,
-    allocator: MinNormAllocator,
+    /// The allocation's pseudo-inverse (eq. 44) in every lane.
+    pinv: Matrix6x4<T>,
+    /// The nominal inertia J in every lane, kg m^2.
+    inertia: Matrix3<T>,
     trim: Vec6,
-    previous_commands: Vec6,
-    internal: HuaInternal,
+    previous_commands: Vector6<T>,
+    internal: HuaInternal<T>,
     period_s: f64,
 }
 
-impl HuaAirship {
+impl HuaAirship<f64> {
     /// Builds the controller for a control period `period_s`.
     pub fn try_new(model: NominalAirship, cfg: HuaAirshipConfig, period_s: f64) -> Result<Self, ControlError> {
         model.validate()?;
@@ -120,7 +128,7 @@ impl HuaAirship {
                 allowed: "a finite number >= 0",
             });
         }
-        let allocator = MinNormAllocator::try_new(&model.allocation)?;
+        let pinv = *MinNormAllocator::try_new(&model.allocation)?.pseudo_inverse();
         let trim = model.hover_trim()?;
         let mode = match &cfg.law {
             HuaAirshipLaw::Position => HuaMode::Position { integrator: cfg.integrator },
@@ -156,14 +164,125 @@ impl HuaAirship {
                 HuaMode::ThrustDirection { direction: gamma.into(), k: *gain_per_s, thrust_accel_m_s2: thrust_n / model.mass_kg }
             }
         };
-        let mut c = HuaAirship { model, cfg, mode, allocator, trim, previous_commands: trim, internal: HuaInternal::default(), period_s };
-        c.reset();
+        let inertia = model.inertia_kg_m2;
+        let internal = HuaInternal::default();
+        let mut c = HuaAirship { model, cfg, mode, pinv, inertia, trim, previous_commands: trim, internal, period_s };
+        LoopDriver::<f64>::reset(&mut c);
         Ok(c)
+    }
+
+    /// The same law flying one realization per lane of `U`, every lane at its t = 0 state.
+    pub fn in_lanes<U: Real>(&self) -> HuaAirship<U> {
+        let mut c = HuaAirship {
+            model: self.model.clone(),
+            cfg: self.cfg.clone(),
+            mode: self.mode.clone(),
+            pinv: self.pinv.map(U::splat),
+            inertia: self.inertia.map(U::splat),
+            trim: self.trim,
+            previous_commands: self.trim.map(U::splat),
+            internal: HuaInternal::default(),
+            period_s: self.period_s,
+        };
+        LoopDriver::<U>::reset(&mut c);
+        c
     }
 
     /// The nominal `gamma_e = (g - F^b/m) k` in NED, m/s^2.
     pub fn nominal_gamma_e(model: &NominalAirship) -> [f64; 3] {
         [0.0, 0.0, model.gravity_m_s2 - model.buoyancy_n / model.mass_kg]
+    }
+}
+
+impl<T: Real> HuaAirship<T> {
+    /// One control sample in every lane: the Hua law in the paper's frames, the inner loop with
+    /// the feed-forward, the allocation, then the internal states advanced over the period.
+    #[inline(always)]
+    fn step(&mut self, m: &Measurement<T>, r: &ReferenceSample) -> ControlOutput<T> {
+        let a = FrameAdapter;
+        let splat = |v: &Vec3| v.map(T::splat);
+        let s = HuaState {
+            x: a.vec(&m.position_g),
+            xdot: a.vec(&m.velocity_g),
+            r: a.rotation_from_attitude(&m.attitude),
+            omega: a.vec(&m.angular_velocity_b),
+        };
+        let rf = HuaReference {
+            x: splat(&a.vec(&r.position_g)),
+            v: splat(&a.vec(&r.velocity_g)),
+            a: splat(&a.vec(&r.acceleration_g)),
+            j: splat(&a.vec(&r.jerk_g)),
+        };
+        let psi = euler123_from_attitude(&m.attitude).yaw_rad;
+        let heading = r.heading_rad;
+        let dpsi = map_lanes(psi, |p| (p - heading + PI).rem_euclid(2.0 * PI) - PI);
+        let c = hua_command(
+            &self.cfg.gains,
+            &self.mode,
+            &self.cfg.estimate,
+            ThrustSign::Unidirectional,
+            &self.inertia,
+            T::splat(self.cfg.heading_gain_per_s) * dpsi,
+            &s,
+            &rf,
+            &self.internal,
+        );
+        // the thrust clamped to [0, F_max] (as f64::clamp: a NaN stays NaN)
+        let (mass, thrust_max) = (T::splat(self.model.mass_kg), T::splat(self.cfg.thrust_max_n));
+        let wanted = mass * c.u;
+        let low = T::zero().select(wanted.simd_lt(T::zero()), wanted);
+        let thrust = thrust_max.select(low.simd_gt(thrust_max), low);
+        let thrust_sat = thrust.simd_ne(wanted);
+        // eq. (37) back in the airship body frame, plus restoring-torque and gyroscopic feed-forward
+        let gamma = a.vec(&c.torque)
+            + restoring_feedforward_b(&self.model, &m.attitude)
+            + gyroscopic_feedforward_b(&self.model, &m.angular_velocity_b, signed_rotor_sum(&self.previous_commands));
+        let tmax = splat(&Vec3::from(self.cfg.torque_max_nm));
+        let (torque, torque_sat) = clamp_box_flags(&gamma, &(-tmax), &tmax);
+        let f = allocate_min_norm(&self.pinv, thrust, &torque);
+        let (wcmd, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+        self.previous_commands = wcmd;
+        // advance the integrator and the observer over one control period (one RK4 step)
+        let (g, mode, est, h) = (&self.cfg.gains, &self.mode, &self.cfg.estimate, self.period_s);
+        let u = thrust / mass;
+        let at = |tau: f64| {
+            let tau = T::splat(tau);
+            (HuaState { x: s.x + s.xdot * tau, ..s }, HuaReference { x: rf.x + rf.v * tau, ..rf })
+        };
+        let f0 = |tau: f64, y: &HuaInternal<T>| {
+            let (st, rr) = at(tau);
+            internal_derivative(g, mode, est, &st, &rr, y, u)
+        };
+        self.internal = rk4_step(&self.internal, 0.0, h, f0);
+        // the attitude whose z_B points along the commanded force, for logs (eps columns)
+        let force_g = a.vec(&(-c.terms.gamma));
+        let d_cmd = attitude_command(&force_g, r.heading_rad.sin_cos());
+        let never = T::zero().simd_ne(T::zero());
+        ControlOutput {
+            rotor_commands_rad_s: wcmd,
+            thrust_n: thrust,
+            torque_b_nm: torque,
+            attitude_command: d_cmd,
+            attitude_error_rad: euler123_from_attitude(&(m.attitude * d_cmd.transpose())).as_vector(),
+            saturation: SaturationFlags { force: [never, never, thrust_sat], torque: torque_sat, rotor: rotor_sat },
+        }
+    }
+}
+
+impl<T: Real> LoopDriver<T> for HuaAirship<T> {
+    /// Back to t = 0: integrator at zero; the observer starts at the nominal `gamma_e` (so the
+    /// first thrust command is the hover trim, not zero) and at zero velocity.
+    fn reset(&mut self) {
+        self.previous_commands = self.trim.map(T::splat);
+        let g = HuaAirship::nominal_gamma_e(&self.model);
+        self.internal = HuaInternal { gamma_hat: Vector3::new(T::splat(g[0]), T::splat(g[1]), T::splat(g[2])), ..HuaInternal::default() };
+    }
+    fn initial_commands(&self) -> Vector6<T> {
+        self.trim.map(T::splat)
+    }
+    #[inline(always)]
+    fn sample(&mut self, _t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
+        out.insert(self.step(m, r)).rotor_commands_rad_s
     }
 }
 
@@ -173,65 +292,11 @@ impl Controller for HuaAirship {
     }
 
     fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
-        let a = FrameAdapter;
-        let s = HuaState {
-            x: a.vec(&m.position_g),
-            xdot: a.vec(&m.velocity_g),
-            r: a.rotation_from_attitude(&m.attitude),
-            omega: a.vec(&m.angular_velocity_b),
-        };
-        let rf = HuaReference { x: a.vec(&r.position_g), v: a.vec(&r.velocity_g), a: a.vec(&r.acceleration_g), j: a.vec(&r.jerk_g) };
-        let psi = euler123_from_attitude(&m.attitude).yaw_rad;
-        let dpsi = (psi - r.heading_rad + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-        let c = hua_command(
-            &self.cfg.gains,
-            &self.mode,
-            &self.cfg.estimate,
-            ThrustSign::Unidirectional,
-            &self.model.inertia_kg_m2,
-            self.cfg.heading_gain_per_s * dpsi,
-            &s,
-            &rf,
-            &self.internal,
-        );
-        let thrust = (self.model.mass_kg * c.u).clamp(0.0, self.cfg.thrust_max_n);
-        let thrust_sat = thrust != self.model.mass_kg * c.u;
-        // eq. (37) back in the airship body frame, plus restoring-torque and gyroscopic feed-forward
-        let gamma = a.vec(&c.torque)
-            + restoring_feedforward_b(&self.model, &m.attitude)
-            + gyroscopic_feedforward_b(&self.model, &m.angular_velocity_b, signed_rotor_sum(&self.previous_commands));
-        let tmax = Vec3::from(self.cfg.torque_max_nm);
-        let (torque, torque_sat) = clamp_box_flags(&gamma, &(-tmax), &tmax);
-        let f = self.allocator.allocate(thrust, &torque);
-        let (wcmd, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
-        self.previous_commands = wcmd;
-        // advance the integrator and the observer over one control period (one RK4 step)
-        let (g, mode, est, h) = (&self.cfg.gains, &self.mode, &self.cfg.estimate, self.period_s);
-        let u = thrust / self.model.mass_kg;
-        let at = |tau: f64| (HuaState { x: s.x + s.xdot * tau, ..s }, HuaReference { x: rf.x + rf.v * tau, ..rf });
-        let f0 = |tau: f64, y: &HuaInternal| {
-            let (st, rr) = at(tau);
-            internal_derivative(g, mode, est, &st, &rr, y, u)
-        };
-        self.internal = rk4_step(&self.internal, 0.0, h, f0);
-        // the attitude whose z_B points along the commanded force, for logs (eps columns)
-        let force_g = a.vec(&(-c.terms.gamma));
-        let d_cmd = attitude_command(&force_g, r.heading_rad.sin_cos());
-        ControlOutput {
-            rotor_commands_rad_s: wcmd,
-            thrust_n: thrust,
-            torque_b_nm: torque,
-            attitude_command: d_cmd,
-            attitude_error_rad: euler123_from_attitude(&(m.attitude * d_cmd.transpose())).as_vector(),
-            saturation: SaturationFlags { force: [false, false, thrust_sat], torque: torque_sat, rotor: rotor_sat },
-        }
+        self.step(m, r)
     }
 
-    /// Back to t = 0: integrator at zero; the observer starts at the nominal `gamma_e` (so the
-    /// first thrust command is the hover trim, not zero) and at zero velocity.
     fn reset(&mut self) {
-        self.previous_commands = self.trim;
-        self.internal = HuaInternal { gamma_hat: Vec3::from(Self::nominal_gamma_e(&self.model)), ..HuaInternal::default() };
+        LoopDriver::<f64>::reset(self);
     }
 
     fn initial_rotor_commands(&self) -> Vec6 {

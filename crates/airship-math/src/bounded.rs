@@ -1,6 +1,9 @@
 //! Smooth bounded functions of Hua, Hamel, Morin & Samson (2009): `h` (eqs. 14-15),
 //! `mu_tau` (eq. 24) and `sigma` (Prop. 5). Each type carries its parameters and
-//! gives the value and the derivative, as the analytic `gammadot` needs both.
+//! gives the value and the derivative, as the analytic `gammadot` needs both. The values the
+//! laws evaluate take any [`Real`] (one realization or one per lane, with the bits of `f64`).
+
+use crate::Real;
 
 /// `h(s) = beta / sqrt(1 + beta^2 s / eta^2)` for `s >= 0`, Hua et al. sec. 3.3 / 5.
 /// Satisfies `h(0) = beta`, `sqrt(s) h(s) < eta` (bound eq. 14), and `h' < 0`.
@@ -14,16 +17,16 @@ pub struct BoundedH {
 
 impl BoundedH {
     /// `h(s)`.
-    #[inline]
-    pub fn value(&self, s: f64) -> f64 {
-        self.beta / (1.0 + self.beta * self.beta * s / (self.eta * self.eta)).sqrt()
+    #[inline(always)]
+    pub fn value<T: Real>(&self, s: T) -> T {
+        T::splat(self.beta) / (T::one() + T::splat(self.beta * self.beta) * s / T::splat(self.eta * self.eta)).simd_sqrt()
     }
     /// `dh/ds (s) = -(beta^3 / (2 eta^2)) (1 + beta^2 s/eta^2)^(-3/2)`.
-    #[inline]
-    pub fn derivative(&self, s: f64) -> f64 {
+    #[inline(always)]
+    pub fn derivative<T: Real>(&self, s: T) -> T {
         let k = self.beta * self.beta / (self.eta * self.eta);
-        let q = 1.0 + k * s;
-        -0.5 * self.beta * k / (q * q.sqrt())
+        let q = T::one() + T::splat(k) * s;
+        T::splat(-0.5 * self.beta * k) / (q * q.simd_sqrt())
     }
 }
 
@@ -36,13 +39,14 @@ pub struct MuTau {
 }
 
 impl MuTau {
-    /// `mu_tau(s)`.
-    #[inline]
-    pub fn value(&self, s: f64) -> f64 {
-        if s <= self.tau { (std::f64::consts::PI * s * s / (2.0 * self.tau * self.tau)).sin() } else { 1.0 }
+    /// `mu_tau(s)` (1 where `s > tau` or `s` is NaN).
+    #[inline(always)]
+    pub fn value<T: Real>(&self, s: T) -> T {
+        let rising = (T::splat(std::f64::consts::PI) * s * s / T::splat(2.0 * self.tau * self.tau)).simd_sin();
+        rising.select(s.simd_le(T::splat(self.tau)), T::one())
     }
     /// `d mu_tau / ds`.
-    #[inline]
+    #[inline(always)]
     pub fn derivative(&self, s: f64) -> f64 {
         if s <= self.tau {
             let a = std::f64::consts::PI / (2.0 * self.tau * self.tau);
@@ -77,16 +81,16 @@ pub struct SmoothSigma {
 
 impl SmoothSigma {
     /// `sigma(s)`.
-    #[inline]
-    pub fn value(&self, s: f64) -> f64 {
+    #[inline(always)]
+    pub fn value<T: Real>(&self, s: T) -> T {
         let r = self.k1 / self.alpha;
         match self.kind {
-            SigmaKind::Tanh => (r * s).tanh() / r,
-            SigmaKind::Algebraic => s / (1.0 + r * r * s * s).sqrt(),
+            SigmaKind::Tanh => (T::splat(r) * s).simd_tanh() / T::splat(r),
+            SigmaKind::Algebraic => s / (T::one() + T::splat(r * r) * s * s).simd_sqrt(),
         }
     }
     /// `d sigma / ds`.
-    #[inline]
+    #[inline(always)]
     pub fn derivative(&self, s: f64) -> f64 {
         let r = self.k1 / self.alpha;
         match self.kind {
@@ -126,8 +130,8 @@ mod tests {
     #[test]
     fn mu_tau_is_c1_and_bounded() {
         let m = MuTau { tau: 1.0 };
-        assert_eq!(m.value(0.0), 0.0);
-        assert!((m.value(1.0) - 1.0).abs() < 1e-15);
+        assert_eq!(m.value(0.0f64), 0.0);
+        assert!((m.value(1.0f64) - 1.0).abs() < 1e-15);
         assert!(m.derivative(1.0).abs() < 1e-12); // C^1 at s = tau
         for &s in &[0.1, 0.5, 0.9] {
             assert!((central(|x| m.value(x), s) - m.derivative(s)).abs() < 1e-7);

@@ -73,6 +73,7 @@ pub fn attitude_from_euler123_sin_cos<T: Real>((sf, cf): (T, T), (st, ct): (T, T
 /// `psi = atan2(D12, D22)` (which is `psi + phi` at `theta = pi/2` and `psi - phi` at
 /// `-pi/2`), so eq. (42) of the returned angles gives back `D`. Everywhere else `phi` and `psi`
 /// are the formulas above, whose accuracy degrades like `eps / cos(theta)` near the lock.
+#[inline(always)]
 pub fn euler123_from_attitude<T: Real>(d: &Matrix3<T>) -> EulerAngles123<T> {
     let e = euler123_vector_from_attitude(d);
     EulerAngles123 { roll_rad: e.x, pitch_rad: e.y, yaw_rad: e.z }

@@ -39,6 +39,13 @@ pub fn lanes_from_fn<T: Real>(mut f: impl FnMut(usize) -> f64) -> T {
     x
 }
 
+/// `f` applied to each lane of `x` (for a function the lanes have no lane-wise form of, e.g.
+/// `rem_euclid`): each lane gets exactly `f` of its `f64`.
+#[inline(always)]
+pub fn map_lanes<T: Real>(x: T, f: impl Fn(f64) -> f64) -> T {
+    lanes_from_fn(|i| f(lane(x, i)))
+}
+
 /// The lane mask of `T` whose lane `i` is `f(i)`.
 #[inline(always)]
 pub fn mask_from_fn<T: Real>(mut f: impl FnMut(usize) -> bool) -> T::SimdBool {

@@ -1,7 +1,7 @@
 //! Saturations: componentwise clamp to a box (Santos–Cunha eqs. 34-35) and the
 //! ball saturation `sat_Delta(x) = x min(1, Delta/|x|)` (Hua et al. eqs. 18 and 28).
 
-use crate::{Real, Vec3};
+use crate::Real;
 use nalgebra::Vector3;
 
 /// Componentwise clamp of `x` to the box `[lo, hi]`, Santos–Cunha eqs. (34)-(35).
@@ -26,15 +26,19 @@ pub fn clamp_box_flags<T: Real>(x: &Vector3<T>, lo: &Vector3<T>, hi: &Vector3<T>
 
 /// Ball saturation `sat_Delta(x) = x min(1, Delta/|x|)`, Hua et al. eq. (18) / (28).
 /// Returns `x` unchanged inside the ball of radius `delta` and its radial projection outside.
-#[inline]
-pub fn ball_saturate(x: &Vec3, delta: f64) -> Vec3 {
+/// Lane-wise for any [`Real`].
+#[inline(always)]
+pub fn ball_saturate<T: Real>(x: &Vector3<T>, delta: f64) -> Vector3<T> {
     let n = x.norm();
-    if n <= delta { *x } else { x * (delta / n) }
+    let inside = n.simd_le(T::splat(delta));
+    let scaled = x * (T::splat(delta) / n);
+    Vector3::new(x.x.select(inside, scaled.x), x.y.select(inside, scaled.y), x.z.select(inside, scaled.z))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Vec3;
 
     #[test]
     fn clamp_is_identity_inside_and_projects_outside() {

@@ -616,7 +616,7 @@ impl Study {
 
     /// [`Study::realize`] for several realizations, flown in SIMD lanes [`MAX_LANES`] at a time
     /// (bit-identical to one at a time, see `airship_math::lanes`): the plants in lanes, the
-    /// Santos–Cunha law in lanes, any other controller one scalar law per lane
+    /// Santos–Cunha and Hua laws in lanes, any other controller one scalar law per lane
     /// ([`airship_sim::PerLane`]). A realization whose plant cannot be built is reported, not flown.
     pub fn realize_batch(&self, inputs: &[RealizationInput]) -> Vec<Vec<(RealizationSummary, Vec<f64>)>> {
         if inputs.len() > MAX_LANES {

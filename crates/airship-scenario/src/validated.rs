@@ -46,7 +46,7 @@ impl ValidatedDriver {
     pub fn build(&self) -> Driver {
         match &self.built {
             BuiltDriver::SantosCunha(c) => Driver::SantosCunha(c.clone()),
-            BuiltDriver::Hua(c) => Driver::Controller(c.clone()),
+            BuiltDriver::Hua(c) => Driver::Hua(c.clone()),
             BuiltDriver::OpenLoop(s) => Driver::OpenLoop(s.clone()),
         }
     }

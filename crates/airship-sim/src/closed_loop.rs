@@ -7,6 +7,7 @@
 //! more for the last sample, though that command is never applied.
 
 use crate::{Reference, RotorSchedule};
+use airship_control::hua_airship::HuaAirship;
 use airship_control::{ControlOutput, Controller, LoopDriver, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
 use airship_math::{EulerAngles123, MAX_LANES as LANES, Mat3, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn, mask_from_fn};
 use airship_plant::{AirshipModel, AirshipState, PlantKernel, clamp_rotor_commands, rk4_step};
@@ -110,6 +111,8 @@ impl SimConfig {
 pub enum Driver {
     /// The Santos–Cunha law, called directly (inlined into the loop).
     SantosCunha(Box<SantosCunha>),
+    /// The Hua law on the airship, called directly (inlined into the loop).
+    Hua(Box<HuaAirship>),
     /// Any other feedback controller, called through [`Controller`].
     Controller(Box<dyn Controller>),
     /// An open-loop schedule.
@@ -120,6 +123,7 @@ impl Driver {
     fn initial_commands(&self) -> Vec6 {
         match self {
             Driver::SantosCunha(c) => c.hover_trim(),
+            Driver::Hua(c) => c.initial_rotor_commands(),
             Driver::Controller(c) => c.initial_rotor_commands(),
             Driver::OpenLoop(s) => s.commands_at(0.0),
         }
@@ -142,6 +146,7 @@ impl LoopDriver<f64> for Driver {
     fn reset(&mut self) {
         match self {
             Driver::SantosCunha(c) => LoopDriver::<f64>::reset(c.as_mut()),
+            Driver::Hua(c) => LoopDriver::<f64>::reset(c.as_mut()),
             Driver::Controller(c) => c.reset(),
             Driver::OpenLoop(_) => {}
         }
@@ -152,6 +157,7 @@ impl LoopDriver<f64> for Driver {
     fn sample(&mut self, t_s: f64, m: &Measurement, r: &ReferenceSample, out: &mut Option<ControlOutput>) -> Vec6 {
         match self {
             Driver::SantosCunha(c) => c.sample(t_s, m, r, out),
+            Driver::Hua(c) => c.sample(t_s, m, r, out),
             Driver::Controller(c) => c.as_mut().sample(t_s, m, r, out),
             Driver::OpenLoop(s) => LoopDriver::<f64>::sample(s, t_s, m, r, out),
         }
@@ -160,7 +166,7 @@ impl LoopDriver<f64> for Driver {
 
 /// Scalar drivers, one per lane: lane `i` is measured, commanded by `drivers[i]` and written
 /// back, so each lane runs exactly the operations of its flight alone while the plant around
-/// them flies in SIMD lanes. For laws without a lane-generic form (the Hua family).
+/// them flies in SIMD lanes. For laws without a lane-generic form (a user's [`Controller`]).
 pub struct PerLane {
     drivers: Vec<Driver>,
 }
@@ -213,11 +219,13 @@ fn gather_outputs<T: Real>(o: &[Option<ControlOutput>; LANES]) -> Option<Control
     })
 }
 
-/// What drives the rotors of one realization per lane of `T`: the Santos–Cunha law in lanes,
-/// any other controller one per lane ([`PerLane`]), or an open-loop schedule.
+/// What drives the rotors of one realization per lane of `T`: the Santos–Cunha or the Hua law
+/// in lanes, any other controller one per lane ([`PerLane`]), or an open-loop schedule.
 pub enum LaneDriver<T: Real> {
     /// [`SantosCunha::in_lanes`].
     SantosCunha(Box<SantosCunha<T>>),
+    /// [`HuaAirship::in_lanes`].
+    Hua(Box<HuaAirship<T>>),
     /// One scalar driver per lane.
     PerLane(PerLane),
     /// The same schedule in every lane.
@@ -226,11 +234,12 @@ pub enum LaneDriver<T: Real> {
 
 impl<T: Real> LaneDriver<T> {
     /// The driver of `T::LANES` realizations whose drivers `make()` builds, all from the same
-    /// specification: called once for the Santos–Cunha law and open-loop schedules (the same in
-    /// every lane), once per lane for any other controller (each lane keeps its own state).
+    /// specification: called once for the Santos–Cunha and Hua laws and open-loop schedules
+    /// (lane-generic), once per lane for any other controller (each lane keeps its own state).
     pub fn new(mut make: impl FnMut() -> Driver) -> Self {
         match make() {
             Driver::SantosCunha(sc) => LaneDriver::SantosCunha(Box::new(sc.in_lanes())),
+            Driver::Hua(h) => LaneDriver::Hua(Box::new(h.in_lanes())),
             Driver::OpenLoop(s) => LaneDriver::OpenLoop(s),
             first @ Driver::Controller(_) => {
                 let mut drivers = vec![first];
@@ -252,6 +261,7 @@ impl<T: Real> LaneDriver<T> {
     ) -> [RunReport; LANES] {
         match self {
             LaneDriver::SantosCunha(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
+            LaneDriver::Hua(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
             LaneDriver::PerLane(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
             LaneDriver::OpenLoop(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
         }
@@ -529,6 +539,7 @@ pub fn run_in_wind(
     let k = plant.kernel();
     let [rep, ..] = match driver {
         Driver::SantosCunha(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
+        Driver::Hua(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
         Driver::Controller(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
         Driver::OpenLoop(c) => run_lanes_dispatch(k, c, reference, cfg, x0, wind, |s, _| observe(s)),
     };

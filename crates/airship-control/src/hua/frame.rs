@@ -1,6 +1,7 @@
 //! The z-up vehicle seen in the paper's NED frames.
 
-use airship_math::{Mat3, Vec3};
+use airship_math::Real;
+use nalgebra::{Matrix3, Vector3};
 
 /// The rotation of pi about x applied to both frames: a z-up vehicle with thrust along
 /// `+z_B` seen as the paper's NED vehicle with thrust along `-k_B`. Involutive: `F = F^T = F^-1`.
@@ -10,12 +11,14 @@ pub struct FrameAdapter;
 impl FrameAdapter {
     const F: [f64; 3] = [1.0, -1.0, -1.0];
     /// A vector (either frame).
-    pub fn vec(&self, v: &Vec3) -> Vec3 {
-        Vec3::new(v.x * Self::F[0], v.y * Self::F[1], v.z * Self::F[2])
+    #[inline(always)]
+    pub fn vec<T: Real>(&self, v: &Vector3<T>) -> Vector3<T> {
+        Vector3::new(v.x * T::splat(Self::F[0]), v.y * T::splat(Self::F[1]), v.z * T::splat(Self::F[2]))
     }
     /// The paper's `R` (body' -> inertial') from a passive `D = D^{B/G}` of the z-up vehicle: `F D^T F`.
-    pub fn rotation_from_attitude(&self, d: &Mat3) -> Mat3 {
-        let f = Mat3::from_diagonal(&Vec3::from(Self::F));
+    #[inline(always)]
+    pub fn rotation_from_attitude<T: Real>(&self, d: &Matrix3<T>) -> Matrix3<T> {
+        let f = Matrix3::from_diagonal(&Vector3::new(T::splat(Self::F[0]), T::splat(Self::F[1]), T::splat(Self::F[2])));
         f * d.transpose() * f
     }
 }
@@ -23,6 +26,7 @@ impl FrameAdapter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use airship_math::{Mat3, Vec3};
 
     #[test]
     fn frame_adapter_is_a_rotation_of_pi_about_x() {

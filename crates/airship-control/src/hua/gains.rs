@@ -109,12 +109,15 @@ impl HuaGains {
         Ok(())
     }
 
+    #[inline(always)]
     pub(crate) fn h(&self) -> BoundedH {
         BoundedH { beta: self.h_beta_per_s2, eta: self.h_eta_m_s2 }
     }
+    #[inline(always)]
     pub(crate) fn hz(&self) -> BoundedH {
         BoundedH { beta: self.hz_beta_per_s, eta: self.hz_eta_m_s }
     }
+    #[inline(always)]
     pub(crate) fn sigma(&self) -> SmoothSigma {
         SmoothSigma { kind: self.sigma, alpha: self.sigma_alpha, k1: self.k1_s_per_m }
     }

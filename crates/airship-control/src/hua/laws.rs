@@ -1,53 +1,73 @@
 //! The laws: `gamma` and its derivative per mode (Remark 1 of eqs. 16, 21, 29), the outer law
 //! (Props. 2, 4, 5 with the robustification of eq. 25), Prop. 1, the inner loop (eq. 37), and
-//! one whole sample.
+//! one whole sample. Every function takes any [`Real`]: one realization (`f64`) or one per SIMD
+//! lane, where each lane carries out exactly the operations of the `f64` instance (the
+//! branches of the paper's formulas are lane selects).
 
 use super::observer::gamma_estimate;
 use super::{GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, Integrator, ThrustSign};
-use airship_math::{BoundedH, Mat3, MuTau, Vec3, ball_saturate};
+use airship_math::{BoundedH, MuTau, Real, ball_saturate};
+use nalgebra::{Matrix3, Vector3};
+
+/// `v` in every lane of `T`.
+#[inline(always)]
+fn splat3<T: Real>(v: [f64; 3]) -> Vector3<T> {
+    Vector3::new(T::splat(v[0]), T::splat(v[1]), T::splat(v[2]))
+}
+
+/// `a` where `mask`, else `b`, per lane and component.
+#[inline(always)]
+fn select3<T: Real>(mask: T::SimdBool, a: &Vector3<T>, b: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(a.x.select(mask, b.x), a.y.select(mask, b.y), a.z.select(mask, b.z))
+}
 
 /// Time derivative of the ball saturation `sat_M(a)` (eqs. 17, 28) along `adot`.
-fn sat_dot(a: &Vec3, adot: &Vec3, m: f64) -> Vec3 {
+#[inline(always)]
+fn sat_dot<T: Real>(a: &Vector3<T>, adot: &Vector3<T>, m: f64) -> Vector3<T> {
     let n = a.norm();
-    if n <= m { *adot } else { (adot - a * (a.dot(adot) / (n * n))) * (m / n) }
+    let outside = (adot - a * (a.dot(adot) / (n * n))) * (T::splat(m) / n);
+    select3(n.simd_le(T::splat(m)), adot, &outside)
 }
 
 /// `d/dt [h(|y|^2) y] = 2 h'(|y|^2) (y . ydot) y + h(|y|^2) ydot`.
-fn hy_dot(h: &BoundedH, y: &Vec3, ydot: &Vec3) -> Vec3 {
+#[inline(always)]
+fn hy_dot<T: Real>(h: &BoundedH, y: &Vector3<T>, ydot: &Vector3<T>) -> Vector3<T> {
     let s = y.norm_squared();
-    y * (2.0 * h.derivative(s) * y.dot(ydot)) + ydot * h.value(s)
+    y * (T::splat(2.0) * h.derivative(s) * y.dot(ydot)) + ydot * h.value(s)
 }
 
 /// `zddot` of eq. (17): `-2 k_z zdot - k_z^2 (z - sat_Delta z) + k_z h_z(|xt|^2) xt`.
-pub fn integrator_zddot(g: &HuaGains, z: &Vec3, zdot: &Vec3, x_tilde: &Vec3) -> Vec3 {
-    -zdot * (2.0 * g.kz_per_s) - (z - ball_saturate(z, g.delta_m)) * (g.kz_per_s * g.kz_per_s)
-        + x_tilde * (g.kz_per_s * g.hz().value(x_tilde.norm_squared()))
+#[inline(always)]
+pub fn integrator_zddot<T: Real>(g: &HuaGains, z: &Vector3<T>, zdot: &Vector3<T>, x_tilde: &Vector3<T>) -> Vector3<T> {
+    -zdot * T::splat(2.0 * g.kz_per_s) - (z - ball_saturate(z, g.delta_m)) * T::splat(g.kz_per_s * g.kz_per_s)
+        + x_tilde * (T::splat(g.kz_per_s) * g.hz().value(x_tilde.norm_squared()))
 }
 
 /// `gamma`, `gammadot` (in I) and the velocity error `nu` (in B) of a mode.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GammaTerms {
+pub struct GammaTerms<T: Real = f64> {
     /// gamma, m/s^2.
-    pub gamma: Vec3,
+    pub gamma: Vector3<T>,
     /// gammadot, m/s^3.
-    pub gamma_dot: Vec3,
+    pub gamma_dot: Vector3<T>,
     /// `vtilde` or `vbar` (eq. 20), m/s, in B.
-    pub nu: Vec3,
+    pub nu: Vector3<T>,
 }
 
 /// Builds `gamma` (Remark 1 form of eqs. 16, 21, 29: `gamma_d + satbar_M(gammahat_e - gamma_d) - xddot_r + h(|y|^2) y + zddot`)
 /// and its analytic derivative for position / velocity modes. `gamma_hat`, `gamma_hat_dot`
 /// are the estimate of gamma_e and its derivative.
-pub fn gamma_terms(
+#[inline(always)]
+pub fn gamma_terms<T: Real>(
     g: &HuaGains,
     mode: &HuaMode,
-    s: &HuaState,
-    r: &HuaReference,
-    internal: &HuaInternal,
-    gamma_hat: &Vec3,
-    gamma_hat_dot: &Vec3,
-) -> GammaTerms {
-    let gd = Vec3::from(g.gamma_d_m_s2);
+    s: &HuaState<T>,
+    r: &HuaReference<T>,
+    internal: &HuaInternal<T>,
+    gamma_hat: &Vector3<T>,
+    gamma_hat_dot: &Vector3<T>,
+) -> GammaTerms<T> {
+    let gd = splat3::<T>(g.gamma_d_m_s2);
     let a = gamma_hat - gd;
     let mut gamma = gd + ball_saturate(&a, g.sat_radius_m_s2) - r.a;
     let mut gamma_dot = sat_dot(&a, gamma_hat_dot, g.sat_radius_m_s2) - r.j;
@@ -69,8 +89,8 @@ pub fn gamma_terms(
                 let ydot = ve + internal.zdot;
                 // zdddot: differentiate eq. (17)
                 let sat_d = sat_dot(&internal.z, &internal.zdot, g.delta_m);
-                let zddd = -zdd * (2.0 * g.kz_per_s) - (internal.zdot - sat_d) * (g.kz_per_s * g.kz_per_s)
-                    + hy_dot(&g.hz(), &xt, &ve) * g.kz_per_s;
+                let zddd = -zdd * T::splat(2.0 * g.kz_per_s) - (internal.zdot - sat_d) * T::splat(g.kz_per_s * g.kz_per_s)
+                    + hy_dot(&g.hz(), &xt, &ve) * T::splat(g.kz_per_s);
                 gamma += y * h.value(y.norm_squared()) + zdd;
                 gamma_dot += hy_dot(&h, &y, &ydot) + zddd;
                 nu_i = ve + internal.zdot;
@@ -83,83 +103,97 @@ pub fn gamma_terms(
     GammaTerms { gamma, gamma_dot, nu: s.r.transpose() * nu_i }
 }
 
+/// `value` where `d > 0`, else 0 (per lane): the robustified quotients of eq. (25) are taken
+/// as 0 where their denominator vanishes.
+#[inline(always)]
+fn where_positive<T: Real>(value: T, d: T) -> T {
+    value.select(d.simd_gt(T::zero()), T::zero())
+}
+
 /// The outer law: `(u, omega_1, omega_2)` from gamma, gammadot (I), nu (B) and R.
 /// `thrust` selects Prop. 5 (eq. 23, unidirectional) or eqs. (11)/(22); both with the
 /// robustification of eq. (25): the terms in `1/(|gamma| + gammabar_3)` are multiplied by
 /// `mu_tau(|gamma| + gammabar_3)` and those in `1/|gamma|^2` by `mu_tau(|gamma|)`.
-pub fn outer_law(g: &HuaGains, thrust: ThrustSign, t: &GammaTerms, r: &Mat3) -> (f64, f64, f64) {
+#[inline(always)]
+pub fn outer_law<T: Real>(g: &HuaGains, thrust: ThrustSign, t: &GammaTerms<T>, r: &Matrix3<T>) -> (T, T, T) {
     let mu = MuTau { tau: g.tau_m_s2 };
     let gb = r.transpose() * t.gamma;
     let ng = t.gamma.norm();
     let den = ng + gb.z;
     let mu1 = mu.value(den);
-    let (c1, c2) = if den > 0.0 { (mu1 / den, mu1 / (den * den)) } else { (0.0, 0.0) };
-    let ig2 = if ng > 0.0 { mu.value(ng) / (ng * ng) } else { 0.0 };
+    let (c1, c2) = (where_positive(mu1 / den, den), where_positive(mu1 / (den * den), den));
+    let ig2 = where_positive(mu.value(ng) / (ng * ng), ng);
     let e1 = t.gamma.dot(&(r.column(0).into_owned().cross(&t.gamma_dot)));
     let e2 = t.gamma.dot(&(r.column(1).into_owned().cross(&t.gamma_dot)));
     let nu = &t.nu;
+    let (k1, k2, k3) = (T::splat(g.k1_s_per_m), T::splat(g.k2_s2_per_m2), T::splat(g.k3_per_s));
     if thrust == ThrustSign::Unidirectional {
-        let u = ng + ng * g.k1_s_per_m * g.sigma().value(nu.z);
-        let w1 = -ng * g.k2_s2_per_m2 * (nu.y - nu.z * gb.y * c1) - g.k3_per_s * ng * gb.y * c2 - ig2 * e1;
-        let w2 = ng * g.k2_s2_per_m2 * (nu.x - nu.z * gb.x * c1) + g.k3_per_s * ng * gb.x * c2 - ig2 * e2;
+        let u = ng + ng * k1 * g.sigma().value(nu.z);
+        let w1 = -ng * k2 * (nu.y - nu.z * gb.y * c1) - k3 * ng * gb.y * c2 - ig2 * e1;
+        let w2 = ng * k2 * (nu.x - nu.z * gb.x * c1) + k3 * ng * gb.x * c2 - ig2 * e2;
         (u, w1, w2)
     } else {
-        let u = gb.z + ng * g.k1_s_per_m * nu.z;
-        let w1 = -ng * g.k2_s2_per_m2 * nu.y - g.k3_per_s * ng * gb.y * c2 - ig2 * e1;
-        let w2 = ng * g.k2_s2_per_m2 * nu.x + g.k3_per_s * ng * gb.x * c2 - ig2 * e2;
+        let u = gb.z + ng * k1 * nu.z;
+        let w1 = -ng * k2 * nu.y - k3 * ng * gb.y * c2 - ig2 * e1;
+        let w2 = ng * k2 * nu.x + k3 * ng * gb.x * c2 - ig2 * e2;
         (u, w1, w2)
     }
 }
 
 /// Prop. 1, eq. (7) with the robustification factor `mu_tau(1 + gammabar_3)`: angular
 /// velocity that aligns the thrust direction with the unit vector `gamma` (I), moving at `gammadot`.
-pub fn thrust_direction_law(k: f64, tau: f64, gamma: &Vec3, gamma_dot: &Vec3, r: &Mat3) -> (f64, f64) {
+#[inline(always)]
+pub fn thrust_direction_law<T: Real>(k: f64, tau: f64, gamma: &Vector3<T>, gamma_dot: &Vector3<T>, r: &Matrix3<T>) -> (T, T) {
     let gb = r.transpose() * gamma;
-    let den = 1.0 + gb.z;
-    let c = if den > 0.0 { MuTau { tau }.value(den) / (den * den) } else { 0.0 };
+    let den = T::one() + gb.z;
+    let c = where_positive(MuTau { tau }.value(den) / (den * den), den);
     let e1 = gamma.dot(&(r.column(0).into_owned().cross(gamma_dot)));
     let e2 = gamma.dot(&(r.column(1).into_owned().cross(gamma_dot)));
+    let k = T::splat(k);
     (-k * gb.y * c - e1, k * gb.x * c - e2)
 }
 
 /// Inner angular-velocity loop, eq. (37): `Gamma = S(omega) J omega_d - J K_omega (omega - omega_d)`, N m in B.
-pub fn inner_loop_torque(j: &Mat3, k_omega: &Vec3, omega: &Vec3, omega_d: &Vec3) -> Vec3 {
+#[inline(always)]
+pub fn inner_loop_torque<T: Real>(j: &Matrix3<T>, k_omega: &Vector3<T>, omega: &Vector3<T>, omega_d: &Vector3<T>) -> Vector3<T> {
     omega.cross(&(j * omega_d)) - j * k_omega.component_mul(&(omega - omega_d))
 }
 
 /// What the outer and inner loops command at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HuaCommand {
+pub struct HuaCommand<T: Real = f64> {
     /// Thrust acceleration u, m/s^2.
-    pub u: f64,
+    pub u: T,
     /// Desired angular velocity omega_d (omega_d3 as given), rad/s, in B.
-    pub omega_d: Vec3,
+    pub omega_d: Vector3<T>,
     /// Torque of eq. (37), N m, in B.
-    pub torque: Vec3,
+    pub torque: Vector3<T>,
     /// gamma and friends at this sample.
-    pub terms: GammaTerms,
+    pub terms: GammaTerms<T>,
     /// gammahat_e used.
-    pub gamma_hat: Vec3,
+    pub gamma_hat: Vector3<T>,
 }
 
 /// One sample of a whole Hua controller: `gamma` terms, outer law, inner loop (nominal `J`).
-pub fn hua_command(
+#[inline(always)]
+pub fn hua_command<T: Real>(
     g: &HuaGains,
     mode: &HuaMode,
     est: &GammaEstimate,
     thrust: ThrustSign,
-    j: &Mat3,
-    omega_d3: f64,
-    s: &HuaState,
-    r: &HuaReference,
-    i: &HuaInternal,
-) -> HuaCommand {
+    j: &Matrix3<T>,
+    omega_d3: T,
+    s: &HuaState<T>,
+    r: &HuaReference<T>,
+    i: &HuaInternal<T>,
+) -> HuaCommand<T> {
     let (gh, ghd) = gamma_estimate(est, s, i);
     let (terms, u, w1, w2) = match mode {
         HuaMode::ThrustDirection { direction, k, thrust_accel_m_s2 } => {
-            let dir = Vec3::from(*direction).normalize();
-            let (w1, w2) = thrust_direction_law(*k, g.tau_m_s2, &dir, &Vec3::zeros(), &s.r);
-            (GammaTerms { gamma: dir, gamma_dot: Vec3::zeros(), nu: Vec3::zeros() }, *thrust_accel_m_s2, w1, w2)
+            let dir = airship_math::Vec3::from(*direction).normalize();
+            let dir = splat3::<T>([dir.x, dir.y, dir.z]);
+            let (w1, w2) = thrust_direction_law(*k, g.tau_m_s2, &dir, &Vector3::zeros(), &s.r);
+            (GammaTerms { gamma: dir, gamma_dot: Vector3::zeros(), nu: Vector3::zeros() }, T::splat(*thrust_accel_m_s2), w1, w2)
         }
         _ => {
             let t = gamma_terms(g, mode, s, r, i, &gh, &ghd);
@@ -167,14 +201,15 @@ pub fn hua_command(
             (t, u, w1, w2)
         }
     };
-    let omega_d = Vec3::new(w1, w2, omega_d3);
-    let torque = inner_loop_torque(j, &Vec3::from(g.k_omega_per_s), &s.omega, &omega_d);
+    let omega_d = Vector3::new(w1, w2, omega_d3);
+    let torque = inner_loop_torque(j, &splat3(g.k_omega_per_s), &s.omega, &omega_d);
     HuaCommand { u, omega_d, torque, terms, gamma_hat: gh }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use airship_math::{Mat3, Vec3};
 
     /// Remark 1's form `gamma = gamma_d + satbar_M(gammahat_e - gamma_d) - xddot_r` with a
     /// non-zero `gamma_d` and a bound `M` that is active (`|gammahat_e - gamma_d| > M`): the value

@@ -3,19 +3,21 @@
 
 use super::laws::integrator_zddot;
 use super::{GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, Integrator};
-use airship_math::Vec3;
+use airship_math::Real;
+use nalgebra::Vector3;
 
 /// Derivative of the internal state (eq. 17, the observer, eq. 13), given the held
 /// thrust acceleration `u` (m/s^2, the controller's belief `T / m`).
-pub fn internal_derivative(
+#[inline(always)]
+pub fn internal_derivative<T: Real>(
     g: &HuaGains,
     mode: &HuaMode,
     est: &GammaEstimate,
-    s: &HuaState,
-    r: &HuaReference,
-    i: &HuaInternal,
-    u_held: f64,
-) -> HuaInternal {
+    s: &HuaState<T>,
+    r: &HuaReference<T>,
+    i: &HuaInternal<T>,
+    u_held: T,
+) -> HuaInternal<T> {
     let mut d = HuaInternal::default();
     if let HuaMode::Position { integrator: Integrator::Bounded } = mode {
         d.z = i.zdot;
@@ -23,8 +25,8 @@ pub fn internal_derivative(
     }
     if let GammaEstimate::Observer { bandwidth_rad_s: w } = est {
         let innov = s.xdot - i.xi_hat;
-        d.xi_hat = -s.r.column(2).into_owned() * u_held + i.gamma_hat + innov * (2.0 * w);
-        d.gamma_hat = innov * (w * w);
+        d.xi_hat = -s.r.column(2).into_owned() * u_held + i.gamma_hat + innov * T::splat(2.0 * w);
+        d.gamma_hat = innov * T::splat(w * w);
     }
     if let HuaMode::VelocityIntegral = mode {
         d.i_v = s.xdot - r.v;
@@ -33,9 +35,10 @@ pub fn internal_derivative(
 }
 
 /// `(gammahat_e, its derivative)` for the estimate in use.
-pub fn gamma_estimate(est: &GammaEstimate, s: &HuaState, i: &HuaInternal) -> (Vec3, Vec3) {
+#[inline(always)]
+pub fn gamma_estimate<T: Real>(est: &GammaEstimate, s: &HuaState<T>, i: &HuaInternal<T>) -> (Vector3<T>, Vector3<T>) {
     match est {
-        GammaEstimate::Constant { value } => (Vec3::from(*value), Vec3::zeros()),
-        GammaEstimate::Observer { bandwidth_rad_s: w } => (i.gamma_hat, (s.xdot - i.xi_hat) * (w * w)),
+        GammaEstimate::Constant { value } => (Vector3::new(T::splat(value[0]), T::splat(value[1]), T::splat(value[2])), Vector3::zeros()),
+        GammaEstimate::Observer { bandwidth_rad_s: w } => (i.gamma_hat, (s.xdot - i.xi_hat) * T::splat(w * w)),
     }
 }

@@ -2,7 +2,8 @@
 //! the state and reference in the paper's frames.
 
 use super::Integrator;
-use airship_math::{Mat3, Vec3};
+use airship_math::Real;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, Mul};
 
@@ -54,23 +55,33 @@ pub enum GammaEstimate {
 }
 
 /// The controller's continuous internal state, integrated with the plant by the same RK4
-/// stages: the integrator of eq. (17), the observer, and `I_v` of eq. (13). All in I.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct HuaInternal {
+/// stages: the integrator of eq. (17), the observer, and `I_v` of eq. (13). All in I; one
+/// realization (`f64`) or one per lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HuaInternal<T: Real = f64> {
     /// z, m.
-    pub z: Vec3,
+    pub z: Vector3<T>,
     /// zdot, m/s.
-    pub zdot: Vec3,
+    pub zdot: Vector3<T>,
     /// Observer's velocity estimate, m/s.
-    pub xi_hat: Vec3,
+    pub xi_hat: Vector3<T>,
     /// Observer's gammahat_e, m/s^2.
-    pub gamma_hat: Vec3,
+    pub gamma_hat: Vector3<T>,
     /// Velocity-error integral I_v, m.
-    pub i_v: Vec3,
+    pub i_v: Vector3<T>,
 }
 
-impl Add for HuaInternal {
+impl<T: Real> Default for HuaInternal<T> {
+    #[inline(always)]
+    fn default() -> Self {
+        let z = Vector3::zeros();
+        HuaInternal { z, zdot: z, xi_hat: z, gamma_hat: z, i_v: z }
+    }
+}
+
+impl<T: Real> Add for HuaInternal<T> {
     type Output = Self;
+    #[inline(always)]
     fn add(self, o: Self) -> Self {
         HuaInternal {
             z: self.z + o.z,
@@ -81,43 +92,46 @@ impl Add for HuaInternal {
         }
     }
 }
-impl Mul<f64> for HuaInternal {
+impl<T: Real> Mul<f64> for HuaInternal<T> {
     type Output = Self;
+    #[inline(always)]
     fn mul(self, s: f64) -> Self {
+        let s = T::splat(s);
         HuaInternal { z: self.z * s, zdot: self.zdot * s, xi_hat: self.xi_hat * s, gamma_hat: self.gamma_hat * s, i_v: self.i_v * s }
     }
 }
 
 /// The internal state steps by the RK4 of `airship-model` (its derivative is the same type).
-impl airship_model::OdeState for HuaInternal {
-    type Deriv = HuaInternal;
-    fn add_scaled(&self, k: &HuaInternal, h: f64) -> Self {
+impl<T: Real> airship_model::OdeState for HuaInternal<T> {
+    type Deriv = HuaInternal<T>;
+    #[inline(always)]
+    fn add_scaled(&self, k: &HuaInternal<T>, h: f64) -> Self {
         *self + *k * h
     }
 }
 
 /// The state the law sees, in the paper's frames.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HuaState {
+pub struct HuaState<T: Real = f64> {
     /// Position x in I, m.
-    pub x: Vec3,
+    pub x: Vector3<T>,
     /// Velocity xdot in I, m/s.
-    pub xdot: Vec3,
+    pub xdot: Vector3<T>,
     /// R: body -> I.
-    pub r: Mat3,
+    pub r: Matrix3<T>,
     /// omega in B, rad/s.
-    pub omega: Vec3,
+    pub omega: Vector3<T>,
 }
 
 /// The reference in I: position, velocity, acceleration, jerk.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HuaReference {
+pub struct HuaReference<T: Real = f64> {
     /// x_r, m.
-    pub x: Vec3,
+    pub x: Vector3<T>,
     /// xdot_r, m/s.
-    pub v: Vec3,
+    pub v: Vector3<T>,
     /// xddot_r, m/s^2.
-    pub a: Vec3,
+    pub a: Vector3<T>,
     /// xdddot_r, m/s^3.
-    pub j: Vec3,
+    pub j: Vector3<T>,
 }
