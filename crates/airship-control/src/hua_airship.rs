@@ -1,5 +1,5 @@
 //! The Hua–Hamel–Morin–Samson position law (Prop. 5 with the bounded integrator and the
-//! section-4 robustification) flying the hexa-rotor airship, behind the [`Controller`] interface.
+//! section-4 robustification) flying the hexa-rotor airship, behind the [`Controller`](crate::Controller) interface.
 //!
 //! - **Frames**: the airship's z-up ground frame and z-up body (thrust `+z_B`) are mapped to the
 //!   paper's NED frames by [`FrameAdapter`] (rotation of pi about x of both frames).
@@ -22,7 +22,7 @@ use crate::hua::{
     internal_derivative,
 };
 use crate::santos_cunha::{attitude_command, gyroscopic_feedforward_b, restoring_feedforward_b, signed_rotor_sum};
-use crate::{ControlError, ControlOutput, Controller, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
+use crate::{ControlError, ControlOutput, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
 use airship_math::{Real, Vec3, clamp_box_flags, euler123_from_attitude, map_lanes};
 use airship_model::rk4_step;
 use nalgebra::{Matrix3, Matrix6x4, Vector3, Vector6};
@@ -85,7 +85,7 @@ pub struct HuaAirshipConfig {
     pub law: HuaAirshipLaw,
 }
 
-/// The controller, for one realization (`HuaAirship<f64>`, also a [`Controller`]) or one per
+/// The controller, for one realization (`HuaAirship<f64>`, also a [`Controller`](crate::Controller)) or one per
 /// SIMD lane (`HuaAirship<F64x4>` etc., from [`HuaAirship::in_lanes`]: every lane shares the
 /// nominal model, the gains and the allocation; each holds its own integrator, observer and
 /// previous rotor commands). Each lane carries out exactly the operations of the `f64` law.
@@ -286,20 +286,4 @@ impl<T: Real> LoopDriver<T> for HuaAirship<T> {
     }
 }
 
-impl Controller for HuaAirship {
-    fn name(&self) -> &str {
-        "hua"
-    }
-
-    fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
-        self.step(m, r)
-    }
-
-    fn reset(&mut self) {
-        LoopDriver::<f64>::reset(self);
-    }
-
-    fn initial_rotor_commands(&self) -> Vec6 {
-        self.trim
-    }
-}
+crate::interface::controller_of_lane_law!(HuaAirship, "hua");

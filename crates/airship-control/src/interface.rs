@@ -107,3 +107,25 @@ impl LoopDriver<f64> for dyn Controller {
         out.insert(self.update(t_s, m, r)).rotor_commands_rad_s
     }
 }
+
+/// The [`Controller`] of a lane-generic law at `f64`: `update` is the law's own `step` (the
+/// sample its [`LoopDriver`] takes), `reset` and the initial commands are its `LoopDriver`'s.
+macro_rules! controller_of_lane_law {
+    ($law:ident, $name:literal) => {
+        impl $crate::Controller for $law {
+            fn name(&self) -> &str {
+                $name
+            }
+            fn update(&mut self, _t_s: f64, m: &$crate::Measurement, r: &$crate::ReferenceSample) -> $crate::ControlOutput {
+                self.step(m, r)
+            }
+            fn reset(&mut self) {
+                $crate::LoopDriver::<f64>::reset(self);
+            }
+            fn initial_rotor_commands(&self) -> $crate::Vec6 {
+                $crate::LoopDriver::<f64>::initial_commands(self)
+            }
+        }
+    };
+}
+pub(crate) use controller_of_lane_law;

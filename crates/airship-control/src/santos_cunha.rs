@@ -2,11 +2,11 @@
 //! position law -> attitude command -> attitude law -> allocation.
 //!
 //! Each stage is a pure function with its equation number; [`SantosCunha`] chains them
-//! behind the [`Controller`] interface, keeping the previous rotor commands for the
+//! behind the [`Controller`](crate::Controller) interface, keeping the previous rotor commands for the
 //! gyroscopic feed-forward of eq. (38).
 
 use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
-use crate::{ControlError, ControlOutput, Controller, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
+use crate::{ControlError, ControlOutput, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
 use airship_math::{
     Real, Vec3, add_e3_scaled, attitude_from_euler123_sin_cos, clamp_box_flags, cross_e3_scaled, euler123_vector_of_error, mat3_mul_vec,
 };
@@ -203,7 +203,7 @@ impl LawConstants<f64> {
 }
 
 /// The Santos–Cunha controller: the whole hierarchy of sec. 3, for one realization
-/// (`SantosCunha<f64>`, also a [`Controller`]) or one per lane (`SantosCunha<F64x4>`, from
+/// (`SantosCunha<f64>`, also a [`Controller`](crate::Controller)) or one per lane (`SantosCunha<F64x4>`, from
 /// [`SantosCunha::in_lanes`]; every lane shares the nominal model and the gains, each lane
 /// holds its own previous rotor commands for the feed-forward of eq. 38).
 #[derive(Clone, Debug)]
@@ -334,23 +334,7 @@ impl<T: Real> LoopDriver<T> for SantosCunha<T> {
     }
 }
 
-impl Controller for SantosCunha {
-    fn name(&self) -> &str {
-        "santos_cunha"
-    }
-
-    fn update(&mut self, _t_s: f64, m: &Measurement, r: &ReferenceSample) -> ControlOutput {
-        self.step(m, r)
-    }
-
-    fn reset(&mut self) {
-        LoopDriver::<f64>::reset(self);
-    }
-
-    fn initial_rotor_commands(&self) -> Vec6 {
-        self.trim
-    }
-}
+crate::interface::controller_of_lane_law!(SantosCunha, "santos_cunha");
 
 #[cfg(test)]
 mod tests {

@@ -82,46 +82,25 @@ mod tests {
         let (p3, pi) = a10_polynomials(t.k1, t.k2, k3, t.kz, t.hz0, t.h0, g);
         // (Sigma_3) state (z3, w3, xt3, vt3)
         let (kz, hz0, h0, k1, k2) = (t.kz, t.hz0, t.h0, t.k1, t.k2);
-        let a3 = nalgebra::DMatrix::from_row_slice(
-            4,
-            4,
-            &[0.0, 1.0, 0.0, 0.0, 0.0, -2.0 * kz, kz * hz0, 0.0, 0.0, 0.0, 0.0, 1.0, -h0, -(g * k1 - 2.0 * kz), -(h0 + kz * hz0), -g * k1],
-        );
+        #[rustfmt::skip]
+        let a3 = nalgebra::DMatrix::from_row_slice(4, 4, &[
+            0.0, 1.0,                   0.0,                 0.0,
+            0.0, -2.0 * kz,             kz * hz0,            0.0,
+            0.0, 0.0,                   0.0,                 1.0,
+            -h0, -(g * k1 - 2.0 * kz),  -(h0 + kz * hz0),    -g * k1,
+        ]);
         for (a, b) in charpoly(&a3).iter().zip(p3) {
             assert!((a - b).abs() < 1e-9, "P3 {p3:?} vs matrix");
         }
         // (Sigma_i) state (z, w, xt, vt, theta)
-        let ai = nalgebra::DMatrix::from_row_slice(
-            5,
-            5,
-            &[
-                0.0,
-                1.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                -2.0 * kz,
-                kz * hz0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                1.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                g,
-                -k3 * h0 / (4.0 * g),
-                -(g * k2 - k3 * kz / (2.0 * g)),
-                -k3 / (4.0 * g) * (h0 + kz * hz0),
-                -g * k2,
-                -k3 / 4.0,
-            ],
-        );
+        #[rustfmt::skip]
+        let ai = nalgebra::DMatrix::from_row_slice(5, 5, &[
+            0.0,                 1.0,                              0.0,                               0.0,      0.0,
+            0.0,                 -2.0 * kz,                        kz * hz0,                          0.0,      0.0,
+            0.0,                 0.0,                              0.0,                               1.0,      0.0,
+            0.0,                 0.0,                              0.0,                               0.0,      g,
+            -k3 * h0 / (4.0 * g), -(g * k2 - k3 * kz / (2.0 * g)), -k3 / (4.0 * g) * (h0 + kz * hz0), -g * k2,  -k3 / 4.0,
+        ]);
         for (a, b) in charpoly(&ai).iter().zip(pi) {
             assert!((a - b).abs() < 1e-9, "P_i {pi:?} vs matrix");
         }
