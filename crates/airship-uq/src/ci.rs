@@ -56,18 +56,40 @@ pub fn std_interval(xs: &[f64], level: f64) -> Interval {
 }
 
 /// Clopper–Pearson (exact binomial) interval on a probability from `k` successes in `n` trials.
+/// More successes than trials (`k > n`) have no interval: every field is NaN.
 pub fn clopper_pearson(k: u64, n: u64, level: f64) -> Interval {
     use statrs::distribution::Beta;
+    if k > n {
+        return Interval { estimate: f64::NAN, lo: f64::NAN, hi: f64::NAN, level };
+    }
     let a = 1.0 - level;
     let (kf, nf) = (k as f64, n as f64);
-    let lo = if k == 0 { 0.0 } else { Beta::new(kf, nf - kf + 1.0).expect("valid").inverse_cdf(a / 2.0) };
-    let hi = if k == n { 1.0 } else { Beta::new(kf + 1.0, nf - kf).expect("valid").inverse_cdf(1.0 - a / 2.0) };
+    // both shape parameters are >= 1 here, so `Beta::new` cannot refuse them
+    let quantile = |alpha: f64, beta: f64, p: f64| Beta::new(alpha, beta).map_or(f64::NAN, |d| d.inverse_cdf(p));
+    let lo = if k == 0 { 0.0 } else { quantile(kf, nf - kf + 1.0, a / 2.0) };
+    let hi = if k == n { 1.0 } else { quantile(kf + 1.0, nf - kf, 1.0 - a / 2.0) };
     Interval { estimate: if n == 0 { f64::NAN } else { kf / nf }, lo, hi, level }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `k > n` reached `Beta::new(.., negative).expect` (a panic from the public API): now an
+    /// interval of NaNs. The edge cases `k = 0`, `k = n` and `n = 0` keep their closed forms.
+    #[test]
+    fn clopper_pearson_refuses_more_successes_than_trials_without_a_panic() {
+        let i = clopper_pearson(5, 3, 0.95);
+        assert!(i.estimate.is_nan() && i.lo.is_nan() && i.hi.is_nan());
+        // k = 0 of n: [0, 1 - (a/2)^(1/n)]; k = n: [(a/2)^(1/n), 1]
+        let (n, a) = (10u64, 0.05f64);
+        let z = clopper_pearson(0, n, 0.95);
+        assert!(z.lo == 0.0 && (z.hi - (1.0 - (a / 2.0).powf(1.0 / n as f64))).abs() < 1e-12);
+        let f = clopper_pearson(n, n, 0.95);
+        assert!(f.hi == 1.0 && (f.lo - (a / 2.0).powf(1.0 / n as f64)).abs() < 1e-12);
+        let e = clopper_pearson(0, 0, 0.95);
+        assert!(e.estimate.is_nan() && e.lo == 0.0 && e.hi == 1.0);
+    }
     use crate::realization_rng;
     use crate::sampler::open01;
 

@@ -18,7 +18,10 @@ pub fn run_chunked<R: Send>(
     mut consume: impl FnMut(&rayon::ThreadPool, std::ops::Range<usize>, Vec<R>),
     should_stop: impl Fn() -> bool,
 ) -> usize {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build().expect("thread pool");
+    // if the OS refuses that many threads, one worker does it all (the same results: see above);
+    // only a process that cannot start a single thread stops here
+    let build = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build();
+    let pool = build(threads.max(1)).or_else(|_| build(1)).expect("the OS refused to start even one worker thread");
     let chunk = chunk.max(1);
     let mut start = range.start;
     while start < range.end {

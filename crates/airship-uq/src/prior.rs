@@ -113,7 +113,8 @@ impl Prior {
                 };
                 lo + (hi - lo) * y
             }
-            Prior::Normal { mean, std } => Normal::new(mean, std).expect("std > 0").inverse_cdf(u),
+            // a hand-built normal with std <= 0 or NaN (`from_knowledge` never makes one) maps to NaN
+            Prior::Normal { mean, std } => Normal::new(mean, std).map_or(f64::NAN, |d| d.inverse_cdf(u)),
         }
     }
 
@@ -149,6 +150,16 @@ impl Prior {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A normal prior built by hand with an impossible std reached `expect("std > 0")`: now NaN
+    /// draws (which a study refuses as a realization), not a panic.
+    #[test]
+    fn a_hand_built_normal_with_no_spread_draws_nan_without_a_panic() {
+        for std in [0.0, -1.0, f64::NAN] {
+            assert!(Prior::Normal { mean: 1.0, std }.inverse_cdf(0.3).is_nan());
+        }
+        assert!((Prior::Normal { mean: 1.0, std: 2.0 }.inverse_cdf(0.5) - 1.0).abs() < 1e-15);
+    }
 
     fn k(support: Option<[f64; 2]>, mean: Option<f64>, std: Option<f64>) -> Knowledge {
         Knowledge { support, mean, std }
