@@ -159,8 +159,8 @@ pub fn samples_csv(c: &ControllerResult) -> String {
             r.final_position_m[2],
             r.wind_speed_m_s,
             r.wind_direction_deg,
-            r.int_position_sq,
-            r.int_attitude_sq,
+            r.int_position_sq_m2_s,
+            r.int_attitude_sq_rad2_s,
             r.rms_tracking_error_m,
             r.max_tracking_error_m,
             r.max_error_last_quarter_m,
@@ -178,8 +178,8 @@ pub fn samples_csv(c: &ControllerResult) -> String {
             r.index,
             num(r.temperature_k),
             num(r.pressure_pa),
-            num(r.rho_air),
-            num(r.rho_he),
+            num(r.rho_air_kg_m3),
+            num(r.rho_he_kg_m3),
             status,
             nums
         );

@@ -96,8 +96,8 @@ fn envelope(c: &ControllerResult, t: usize, v: usize) -> f64 {
 pub fn convergence(c: &ControllerResult) -> (Vec<f64>, Vec<f64>) {
     let ok: Vec<_> = c.summaries.iter().filter(|s| s.ok()).collect();
     (
-        running_rms(&ok.iter().map(|s| s.int_position_sq).collect::<Vec<_>>()),
-        running_rms(&ok.iter().map(|s| s.int_attitude_sq).collect::<Vec<_>>()),
+        running_rms(&ok.iter().map(|s| s.int_position_sq_m2_s).collect::<Vec<_>>()),
+        running_rms(&ok.iter().map(|s| s.int_attitude_sq_rad2_s).collect::<Vec<_>>()),
     )
 }
 

@@ -97,15 +97,21 @@ impl Manifest {
 
 fn encode_summary(w: &mut Writer, s: &RealizationSummary) {
     w.u64(s.index as u64);
-    for x in [s.temperature_k, s.pressure_pa, s.rho_air, s.rho_he, s.wind_speed_m_s, s.wind_direction_deg] {
+    for x in [s.temperature_k, s.pressure_pa, s.rho_air_kg_m3, s.rho_he_kg_m3, s.wind_speed_m_s, s.wind_direction_deg] {
         w.f64(x);
     }
     encode_status(w, &s.status);
     for x in s.final_position_m {
         w.f64(x);
     }
-    let metrics =
-        [s.int_position_sq, s.int_attitude_sq, s.rms_tracking_error_m, s.max_tracking_error_m, s.max_inclination_deg, s.max_thrust_cmd_n];
+    let metrics = [
+        s.int_position_sq_m2_s,
+        s.int_attitude_sq_rad2_s,
+        s.rms_tracking_error_m,
+        s.max_tracking_error_m,
+        s.max_inclination_deg,
+        s.max_thrust_cmd_n,
+    ];
     for x in metrics.into_iter().chain([s.max_error_last_quarter_m]).chain(s.saturation_fraction) {
         w.f64(x);
     }
@@ -181,14 +187,14 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
         index,
         temperature_k: f[0],
         pressure_pa: f[1],
-        rho_air: f[2],
-        rho_he: f[3],
+        rho_air_kg_m3: f[2],
+        rho_he_kg_m3: f[3],
         wind_speed_m_s: f[4],
         wind_direction_deg: f[5],
         status,
         final_position_m: p,
-        int_position_sq: m[0],
-        int_attitude_sq: m[1],
+        int_position_sq_m2_s: m[0],
+        int_attitude_sq_rad2_s: m[1],
         rms_tracking_error_m: m[2],
         max_tracking_error_m: m[3],
         max_inclination_deg: m[4],

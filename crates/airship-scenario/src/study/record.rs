@@ -156,9 +156,9 @@ pub struct RealizationSummary {
     /// Ambient pressure, Pa.
     pub pressure_pa: f64,
     /// Realized air density, kg/m^3.
-    pub rho_air: f64,
+    pub rho_air_kg_m3: f64,
     /// Realized helium density, kg/m^3.
-    pub rho_he: f64,
+    pub rho_he_kg_m3: f64,
     /// Mean wind speed, m/s.
     pub wind_speed_m_s: f64,
     /// Mean wind direction, deg.
@@ -168,9 +168,9 @@ pub struct RealizationSummary {
     /// Final position x, y, z in G, m.
     pub final_position_m: [f64; 3],
     /// `int_0^tf |r(t)|^2 dt` (trapezoid on the output grid), m^2 s (eq. 61).
-    pub int_position_sq: f64,
+    pub int_position_sq_m2_s: f64,
     /// `int_0^tf |alpha(t)|^2 dt`, alpha the Euler 1-2-3 angles of D, rad^2 s (eq. 62).
-    pub int_attitude_sq: f64,
+    pub int_attitude_sq_rad2_s: f64,
     /// RMS over time of `|rbar - r|`, m.
     pub rms_tracking_error_m: f64,
     /// Largest `|rbar - r|`, m.
@@ -259,14 +259,14 @@ impl RealizationSummary {
             index: input.index,
             temperature_k: input.temperature_k,
             pressure_pa: input.pressure_pa,
-            rho_air: atm.rho_air_kg_m3(),
-            rho_he: atm.rho_helium_kg_m3(),
+            rho_air_kg_m3: atm.rho_air_kg_m3(),
+            rho_he_kg_m3: atm.rho_helium_kg_m3(),
             wind_speed_m_s: input.wind_speed_m_s,
             wind_direction_deg: input.wind_direction_deg,
             status: RealizationStatus::Ok,
             final_position_m: [f64::NAN; 3],
-            int_position_sq: f64::NAN,
-            int_attitude_sq: f64::NAN,
+            int_position_sq_m2_s: f64::NAN,
+            int_attitude_sq_rad2_s: f64::NAN,
             rms_tracking_error_m: f64::NAN,
             max_tracking_error_m: f64::NAN,
             max_inclination_deg: f64::NAN,
@@ -322,8 +322,8 @@ impl Tally {
         let summary = RealizationSummary {
             status,
             final_position_m: [last.x, last.y, last.z],
-            int_position_sq: trapezoid(m.position_sq_m2().iter().copied(), h),
-            int_attitude_sq: trapezoid(m.attitude_sq_rad2().iter().copied(), h),
+            int_position_sq_m2_s: trapezoid(m.position_sq_m2().iter().copied(), h),
+            int_attitude_sq_rad2_s: trapezoid(m.attitude_sq_rad2().iter().copied(), h),
             rms_tracking_error_m: m.rms_tracking_error_m(),
             max_tracking_error_m: m.max_tracking_error_m(),
             max_inclination_deg: m.max_inclination_deg(),
