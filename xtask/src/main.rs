@@ -605,6 +605,8 @@ fn fuzz(a: &FuzzArgs) -> Result<(), String> {
                 .lines()
                 .filter(|l| {
                     l.contains("panicked")
+                        || l.starts_with("error")
+                        || l.contains("-->")
                         || l.contains("ERROR")
                         || l.contains("SUMMARY")
                         || l.contains("artifact")
@@ -612,7 +614,12 @@ fn fuzz(a: &FuzzArgs) -> Result<(), String> {
                 })
                 .map(|l| l.chars().take(300).collect())
                 .collect();
-            return Err(format!("{t}: the fuzzer found a failure (input under fuzz/artifacts/{t}/):\n{}", tail.join("\n")));
+            let what = if tail.iter().any(|l| l.starts_with("error")) {
+                "the fuzz target does not build".to_string()
+            } else {
+                format!("the fuzzer found a failure (input under fuzz/artifacts/{t}/)")
+            };
+            return Err(format!("{t}: {what}:\n{}", tail.join("\n")));
         }
         let corpus_len = std::fs::read_dir(&corpus).map_or(0, |d| d.count());
         let runs = runs.unwrap_or_else(|| "?".into());
