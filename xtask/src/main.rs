@@ -283,8 +283,12 @@ fn median(v: &mut [f64]) -> f64 {
 /// The criterion benchmarks' medians, by name.
 fn criterion_benches(quick: bool) -> Result<Vec<(String, f64)>, String> {
     let mut cmd = Command::new(cargo());
-    cmd.current_dir(root()).args([
-        "bench",
+    cmd.current_dir(root()).arg("bench");
+    if quick {
+        // the test profile: the dependencies `cargo test` built, no fat-LTO link per benchmark
+        cmd.args(["--profile", "test"]);
+    }
+    cmd.args([
         "--workspace",
         "--bench",
         "plant",
@@ -453,7 +457,8 @@ enum Task {
     /// Run the criterion benchmarks and write TARGET_DIR/bench.json with the medians.
     #[command(after_help = "Examples:\n  cargo xtask bench\n  cargo xtask bench --quick\n  cargo xtask bench --processes-only --scale")]
     Bench {
-        /// A short run that catches breakage (does not judge speed).
+        /// A short run that catches breakage (does not judge speed): the benchmarks are built
+        /// with the `test` profile (no LTO; shares the build of `cargo test`), run briefly.
         #[arg(long)]
         quick: bool,
         /// Also time the studies at scale as whole processes: 1 000 realizations on 2 threads
