@@ -48,7 +48,7 @@ fn replaying_the_realized_inputs_reproduces_the_stats() {
     let s = short("paper_uq", 12.0);
     let opts = StudyOptions { samples: Some(6), threads: 2, ..Default::default() };
     let study = Study::new(&s, &opts).unwrap();
-    let list: Vec<airship_scenario::study::SampleRow> = study.inputs().iter().map(|i| (i.temperature_k, i.pressure_pa, None)).collect();
+    let list: Vec<airship_scenario::study::SampleRow> = study.inputs().iter().map(|i| row(i.values[0], i.values[1], None)).collect();
     let first = study.run(None, |_, _| {}, || false);
     let replay = run(&s, &StudyOptions { samples_from: Some(list), threads: 1, ..Default::default() });
     assert_eq!(bits(&first), bits(&replay));
@@ -112,8 +112,8 @@ fn lhs_and_sobol_beat_plain_monte_carlo_on_the_lift_mean() {
 fn wind_inputs_follow_their_priors() {
     let s = short("paper_uq_wind", 0.01);
     let study = Study::new(&s, &StudyOptions { samples: Some(400), threads: 2, ..Default::default() }).unwrap();
-    let speeds: Vec<f64> = study.inputs().iter().map(|i| i.wind_speed_m_s).collect();
-    let dirs: Vec<f64> = study.inputs().iter().map(|i| i.wind_direction_deg).collect();
+    let speeds: Vec<f64> = study.inputs().iter().map(|i| study.input_value(i, "/wind/mean_speed_m_s").unwrap()).collect();
+    let dirs: Vec<f64> = study.inputs().iter().map(|i| study.input_value(i, "/wind/direction_deg").unwrap()).collect();
     for (v, mean, half) in [(&speeds, 2.0, 2.0), (&dirs, 180.0, 180.0)] {
         let m = v.iter().sum::<f64>() / v.len() as f64;
         let se = half / 3f64.sqrt() / (v.len() as f64).sqrt();
@@ -122,7 +122,7 @@ fn wind_inputs_follow_their_priors() {
     }
     let r = study.run(None, |_, _| {}, || false);
     let c = &r.controllers[0];
-    assert!(c.summaries.iter().zip(study.inputs()).all(|(s, i)| s.wind_speed_m_s == i.wind_speed_m_s));
+    assert!(c.summaries.iter().zip(study.inputs()).all(|(s, i)| Some(s.wind_speed_m_s) == study.input_value(&i, "/wind/mean_speed_m_s")));
 }
 
 /// Realizations flown in SIMD lanes (eight or four) give every realization's record and summary
@@ -176,7 +176,10 @@ fn the_record_holds_each_stat_var_at_its_index() {
     let study = Study::new(&s, &StudyOptions { samples: Some(1), ..Default::default() }).unwrap();
     let input = &study.inputs()[0];
     let (_, record) = study.realize(input).pop().unwrap();
-    let atm = airship_plant::Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
+    let atm = airship_plant::Atmosphere {
+        temperature_k: study.input_value(input, "/atmosphere/temperature_k").unwrap(),
+        pressure_pa: study.input_value(input, "/atmosphere/pressure_pa").unwrap(),
+    };
     let plant = s.plant_at(atm).unwrap();
     let mut driver = s.driver();
     let x0 = s.initial_state(&driver);
@@ -216,10 +219,15 @@ fn the_record_holds_each_stat_var_at_its_index() {
 #[test]
 fn a_realization_with_an_impossible_wind_is_refused_not_a_panic() {
     let s = short("paper_uq_wind", 0.05);
-    let rows = vec![(293.15, 101_325.0, Some((2.0, 0.0))), (293.15, 101_325.0, Some((-1.0, 0.0))), (293.15, 101_325.0, None)];
+    let rows = vec![row(293.15, 101_325.0, Some((2.0, 0.0))), row(293.15, 101_325.0, Some((-1.0, 0.0))), row(293.15, 101_325.0, None)];
     let r = run(&s, &StudyOptions { samples_from: Some(rows), threads: 1, ..Default::default() });
     let st: Vec<String> = r.controllers[0].summaries.iter().map(|x| x.status.to_string()).collect();
     assert_eq!(st[0], "ok");
     assert!(st[1].starts_with("rejected: wind") && st[1].contains("mean_speed_m_s"), "{}", st[1]);
     assert_eq!(st[2], "ok");
+}
+
+/// A `--samples-from` row of the paper's columns.
+fn row(temperature_k: f64, pressure_pa: f64, wind: Option<(f64, f64)>) -> airship_scenario::study::SampleRow {
+    airship_scenario::study::SampleRow { temperature_k, pressure_pa, wind, values: Vec::new() }
 }

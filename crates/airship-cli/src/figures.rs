@@ -272,3 +272,53 @@ pub fn compare_figures(times: &[f64], cs: &[ControllerResult], bands: &[Bands]) 
         ),
     ])
 }
+
+/// One figure per requirement: the empirical CDF of its metric over the flights with a finite
+/// value, the threshold as a vertical line, the violation probability in the caption.
+pub fn requirement_figures(
+    c: &ControllerResult,
+    reqs: &[airship_sim::Requirement],
+    docs: &[crate::summary::RequirementDoc],
+) -> Result<Vec<Figure>> {
+    let mut out = Vec::new();
+    for (k, (r, d)) in reqs.iter().zip(docs).enumerate() {
+        let mut v: Vec<f64> = c.summaries.iter().filter_map(|s| s.requirements.get(k)).map(|x| x.value).filter(|x| x.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let ecdf: Vec<(f64, f64)> =
+            v.iter().enumerate().flat_map(|(i, &x)| [(x, i as f64 / n as f64), (x, (i + 1) as f64 / n as f64)]).collect();
+        let p = &d.p_violation;
+        let panel = Panel {
+            y_label: "fraction of flights ≤ value".into(),
+            series: vec![
+                line(&format!("ECDF of {} ({n} flights)", r.metric.name()), ecdf, 0, false),
+                line(&format!("threshold ({} {})", d.bound, d.threshold), vec![(d.threshold, 0.0), (d.threshold, 1.0)], 1, true),
+            ],
+            ..Default::default()
+        };
+        let file = format!(
+            "fig_requirement_{}.svg",
+            r.name.chars().map(|ch| if ch.is_ascii_alphanumeric() || ch == '_' || ch == '-' { ch } else { '_' }).collect::<String>()
+        );
+        out.push(fig(
+            &file,
+            &format!(
+                "{}: requirement {} ({} {} {} {}): empirical CDF of the metric; violated in {} of {} flights, P(violation) {:.4} (95% Clopper-Pearson [{:.4}, {:.4}]){}.",
+                c.name,
+                r.name,
+                r.metric.name(),
+                d.bound,
+                d.threshold,
+                r.metric.unit(),
+                d.violations,
+                d.flights,
+                p.estimate,
+                p.ci_lo,
+                p.ci_hi,
+                if n < d.flights { format!("; {} flights without a finite value (diverged, or never settled) are not drawn", d.flights - n) } else { String::new() }
+            ),
+            figure(&format!("Requirement {}", r.name), &format!("{} [{}]", r.metric.name(), r.metric.unit()), &[panel])?,
+        ));
+    }
+    Ok(out)
+}

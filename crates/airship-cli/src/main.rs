@@ -34,7 +34,7 @@ const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("AI
 /// Simulate, control and certify multi-rotor airships under uncertainty.
 #[derive(Parser)]
 #[command(name = "airship", version = LONG_VERSION, about, long_about = None,
-    after_help = "Exit status: 0 success, 1 run failure, 2 bad input, 130 interrupted.\n\nExamples:\n  airship simulate paper_nominal --out out/nominal\n  airship uq --out out/paper_uq\n  airship list")]
+    after_help = "Exit status: 0 success, 1 run failure, 2 bad input, 3 a requirement failed (simulate --check), 130 interrupted.\n\nExamples:\n  airship simulate paper_nominal --out out/nominal\n  airship uq --out out/paper_uq\n  airship list")]
 struct Cli {
     /// Print nothing on success (errors still go to stderr).
     #[arg(long, global = true)]
@@ -58,6 +58,10 @@ enum Command {
         /// Output directory (created if needed).
         #[arg(long, default_value = "out/simulate")]
         out: PathBuf,
+        /// Exit with status 3 if any requirement fails (the outputs are still written), so a
+        /// pipeline can gate on the scenario's requirements.
+        #[arg(long)]
+        check: bool,
     },
     /// Run the Monte Carlo study of a scenario: stats.csv, convergence.csv, samples.csv, summary.json, figures, report.html.
     #[command(
@@ -186,6 +190,8 @@ pub enum Failure {
     Run(String),
     /// Interrupted (progress saved): exit 130.
     Interrupted(String),
+    /// A requirement failed under `--check`: exit 3.
+    Requirements(String),
 }
 
 impl From<ScenarioError> for Failure {
@@ -238,7 +244,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match &cli.command {
-        Command::Simulate { scenario, out } => simulate(&cli, scenario, out),
+        Command::Simulate { scenario, out, check } => simulate(&cli, scenario, out, *check),
         Command::Uq {
             scenario,
             out,
@@ -306,13 +312,20 @@ fn main() -> ExitCode {
             let mut report = Vec::new();
             for f in files {
                 match load_any(f) {
-                    Ok(_) => {
+                    Ok((any, _)) => {
+                        let warnings = match &any {
+                            AnyValidated::Airship(s) => s.hover_feasibility(),
+                            AnyValidated::Vtol(_) => Vec::new(),
+                        };
                         if !cli.quiet && !cli.json {
                             outln!("{f}: ok");
                         }
-                        report.push(serde_json::json!({"file": f, "ok": true}));
+                        for w in &warnings {
+                            eprintln!("warning: {f}: {w}");
+                        }
+                        report.push(serde_json::json!({"file": f, "ok": true, "warnings": warnings}));
                     }
-                    Err(Failure::Input(m) | Failure::Run(m) | Failure::Interrupted(m)) => {
+                    Err(Failure::Input(m) | Failure::Run(m) | Failure::Interrupted(m) | Failure::Requirements(m)) => {
                         report.push(serde_json::json!({"file": f, "ok": false, "error": m}));
                         bad.push(m);
                     }
@@ -343,14 +356,23 @@ fn main() -> ExitCode {
             eprintln!("{m}");
             ExitCode::from(130)
         }
+        Err(Failure::Requirements(m)) => {
+            eprintln!("{m}");
+            ExitCode::from(3)
+        }
     }
 }
 
-fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
+fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure> {
     let scenario = match load_any(arg)? {
         (AnyValidated::Vtol(v), _) => return vtol_cmd::simulate(cli, &v, out),
         (AnyValidated::Airship(s), _) => *s,
     };
+    if !cli.quiet {
+        for w in scenario.hover_feasibility() {
+            eprintln!("warning: {}: {w}", scenario.file());
+        }
+    }
     let cfg = scenario.sim_config();
     let plant = scenario.plant().map_err(|e| Failure::Input(format!("{}: plant at the scenario's atmosphere: {e}", scenario.file())))?;
     let mut driver = scenario.driver();
@@ -368,6 +390,17 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     let wall = start.elapsed().as_secs_f64();
     let mut summary = summarize(&samples, reference, &report);
     summary.wall_time_s = wall;
+    let verdicts = {
+        let mut m = airship_sim::FlightMetrics::new(&cfg);
+        samples.iter().for_each(|s| m.observe(s));
+        let ctx = airship_sim::MetricContext {
+            report: &report,
+            cfg: &cfg,
+            reference,
+            torque_coeff_nm_per_rad2_s2: scenario.plant.torque_coeff_nm_per_rad2_s2,
+        };
+        m.evaluate(scenario.requirements(), &ctx)
+    };
     let mut set = atomic::OutputSet::new(out)?;
     let tmax = match &scenario.driver {
         airship_scenario::DriverSpec::SantosCunha { gains } => Some(gains.torque_max_nm),
@@ -378,6 +411,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
     doc["scenario"] = scenario.name.clone().into();
     doc["scenario_sha256"] = scenario.hash().into();
     doc["version"] = LONG_VERSION.into();
+    doc["requirements"] = serde_json::to_value(&verdicts).map_err(|e| Failure::Run(e.to_string()))?;
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     // the table and the figures written side by side (two cores: the process's time is the flight's plus the longer of the two)
     let (csv, figs) = rayon::join(|| output::timeseries_csv(&samples), || figures::flight_figures(&samples, tmax));
@@ -405,12 +439,50 @@ fn simulate(cli: &Cli, arg: &str, out: &Path) -> Result<(), Failure> {
         if let (Some(lo), Some(hi)) = (summary.thrust_cmd_min_n, summary.thrust_cmd_max_n) {
             outln!("  thrust command {lo:.3}..{hi:.3} N, max inclination {:.3} deg", summary.max_inclination_deg);
         }
+        for v in &verdicts {
+            outln!(
+                "  {} {}: {} = {:.4} {}, {} {} (margin {:.4})",
+                v.verdict,
+                v.name,
+                v.metric,
+                v.value,
+                unit_of(v.metric),
+                v.bound,
+                v.threshold,
+                v.margin
+            );
+        }
         outln!("  outputs in {}", out.display());
     }
     match report.outcome {
-        airship_sim::RunOutcome::Completed => Ok(()),
+        airship_sim::RunOutcome::Completed => {}
         airship_sim::RunOutcome::Diverged { t_s, reason } => {
-            Err(Failure::Run(format!("the run diverged at t = {t_s} s ({reason}); outputs up to then are in {}", out.display())))
+            return Err(Failure::Run(format!("the run diverged at t = {t_s} s ({reason}); outputs up to then are in {}", out.display())));
         }
     }
+    let failed: Vec<&str> = verdicts.iter().filter(|v| v.verdict == airship_sim::Verdict::Fail).map(|v| v.name.as_str()).collect();
+    if check && !failed.is_empty() {
+        return Err(Failure::Requirements(format!("requirements failed: {} (outputs in {})", failed.join(", "), out.display())));
+    }
+    Ok(())
+}
+
+/// The unit of a metric, by its name.
+fn unit_of(metric: &str) -> &'static str {
+    use airship_sim::Metric as M;
+    [
+        M::MaxTrackingErrorM,
+        M::RmsTrackingErrorM,
+        M::FinalPositionErrorM,
+        M::MaxInclinationDeg,
+        M::MinAltitudeM,
+        M::MaxAltitudeM,
+        M::SaturatedTimeS,
+        M::MaxThrustN,
+        M::SettlingTimeS,
+        M::ControlEnergyJ,
+    ]
+    .into_iter()
+    .find(|m| m.name() == metric)
+    .map_or("", |m| m.unit())
 }

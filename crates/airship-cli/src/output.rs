@@ -145,11 +145,32 @@ pub fn convergence_csv(dp: &[f64], da: &[f64]) -> String {
     s
 }
 
-/// `samples.csv` text: the paper's columns, then this tool's per-realization inputs and metrics.
-pub fn samples_csv(c: &ControllerResult) -> String {
+/// The columns `samples.csv` adds after the paper's and this tool's fixed ones.
+#[derive(Clone, Debug, Default)]
+pub struct ExtraColumns {
+    /// One per `uq.uncertain` input: its name.
+    pub inputs: Vec<String>,
+    /// One pair per requirement: the metric's column and the margin's.
+    pub requirement_names: Vec<(String, String)>,
+    /// Whether the requirements' columns are written.
+    pub requirements: bool,
+}
+
+/// `samples.csv` text: the paper's columns, then this tool's per-realization inputs and metrics,
+/// then `extra`: the values of the `uq.uncertain` inputs and each stated requirement's metric and margin.
+pub fn samples_csv(c: &ControllerResult, extra: &ExtraColumns) -> String {
     let mut s = String::from(
-        "realization,temperature_K,pressure_Pa,rho_air_kg_m3,rho_he_kg_m3,status,final_x_m,final_y_m,final_z_m,wind_speed_m_s,wind_direction_deg,int_position_sq_m2_s,int_attitude_sq_rad2_s,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction\n",
+        "realization,temperature_K,pressure_Pa,rho_air_kg_m3,rho_he_kg_m3,status,final_x_m,final_y_m,final_z_m,wind_speed_m_s,wind_direction_deg,int_position_sq_m2_s,int_attitude_sq_rad2_s,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction",
     );
+    for n in &extra.inputs {
+        let _ = write!(s, ",{}", csv_field(n));
+    }
+    if extra.requirements {
+        for (v, m) in &extra.requirement_names {
+            let _ = write!(s, ",{},{}", csv_field(v), csv_field(m));
+        }
+    }
+    s.push('\n');
     for r in &c.summaries {
         let status = r.status.to_string();
         let status = if status.contains(',') { format!("\"{}\"", status.replace('"', "'")) } else { status };
@@ -172,7 +193,7 @@ pub fn samples_csv(c: &ControllerResult) -> String {
         ]
         .map(num)
         .join(",");
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{},{},{},{},{},{},{}",
             r.index,
@@ -183,15 +204,30 @@ pub fn samples_csv(c: &ControllerResult) -> String {
             status,
             nums
         );
+        for x in r.inputs.iter().take(extra.inputs.len()) {
+            let _ = write!(s, ",{}", num(*x));
+        }
+        if extra.requirements {
+            for v in &r.requirements {
+                let _ = write!(s, ",{},{}", num(v.value), num(v.margin));
+            }
+        }
+        s.push('\n');
     }
     s
 }
 
-/// Reads realizations from a CSV file (see [`airship_scenario::study::parse_samples_csv`]).
-pub fn read_samples_from(path: &Path) -> Result<Vec<airship_scenario::study::SampleRow>, String> {
+/// A CSV field, quoted when it holds a comma or a quote.
+fn csv_field(t: &str) -> String {
+    if t.contains(',') || t.contains('"') { format!("\"{}\"", t.replace('"', "\"\"")) } else { t.to_string() }
+}
+
+/// Reads realizations from a CSV file, with a column for each of `names` (the scenario's
+/// `uq.uncertain` inputs; see [`airship_scenario::study::parse_samples_csv`]).
+pub fn read_samples_from(path: &Path, names: &[String]) -> Result<Vec<airship_scenario::study::SampleRow>, String> {
     let file = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-    airship_scenario::study::parse_samples_csv(&file, &bytes)
+    airship_scenario::study::parse_samples_csv(&file, &bytes, names)
 }
 
 #[cfg(test)]

@@ -25,11 +25,41 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
     h.push_str(&esc(&s.name));
     h.push_str(" — uncertainty study</title><style>body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:980px;margin:2em auto;color:#222;line-height:1.45}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:left}th{background:#f3f3f3}figure{margin:1.5em 0}figcaption{color:#555;font-size:90%}code{background:#f5f5f5;padding:1px 4px}.ok{color:#0a7d32}.note{color:#8a5a00}</style></head><body>");
     h.push_str(&format!("<h1>{}</h1><p>{}</p>", esc(&s.name), esc(&s.description)));
-    h.push_str("<h2>Uncertain inputs</h2><table><tr><th>input</th><th>maximum-entropy prior</th></tr>");
+    h.push_str("<h2>Uncertain inputs</h2><table><tr><th>input</th><th>field</th><th>perturbs</th><th>prior</th></tr>");
     for p in &doc.priors {
-        h.push_str(&format!("<tr><td>{}</td><td>{}</td></tr>", esc(&p.input), esc(&p.prior)));
+        let who = match p.perturbs {
+            airship_scenario::Perturbs::Plant => "the true plant",
+            airship_scenario::Perturbs::Controller => "the controller's belief",
+            airship_scenario::Perturbs::Both => "plant and belief",
+        };
+        h.push_str(&format!(
+            "<tr><td>{}</td><td><code>{}</code></td><td>{who}</td><td>{}</td></tr>",
+            esc(&p.input),
+            esc(&p.pointer),
+            esc(&p.prior)
+        ));
     }
-    h.push_str("</table><p>The plant flies with the realized air and helium densities (helium mass, lift, restoring torque, added mass); the controller keeps its nominal model (20 °C, 101 325 Pa).</p>");
+    h.push_str("</table><p>The plant flies with the realized values (for the atmosphere: the air and helium densities, so helium mass, lift, restoring torque, added mass); the controller keeps its nominal model unless an input perturbs its belief.</p>");
+    h.push_str("<h2>Requirements</h2><table><tr><th>controller</th><th>requirement</th><th>metric</th><th>threshold</th><th>violations</th><th>P(violation), 95% Clopper–Pearson</th></tr>");
+    for c in &doc.controllers {
+        for r in &c.requirements {
+            h.push_str(&format!(
+                "<tr><td>{}</td><td>{}{}</td><td><code>{}</code></td><td>{} {}</td><td>{} of {}</td><td>{:.4} [{:.4}, {:.4}]</td></tr>",
+                esc(&c.name),
+                esc(&r.name),
+                if r.stated { "" } else { " (default)" },
+                r.metric,
+                r.bound,
+                r.threshold,
+                r.violations,
+                r.flights,
+                r.p_violation.estimate,
+                r.p_violation.ci_lo,
+                r.p_violation.ci_hi
+            ));
+        }
+    }
+    h.push_str(&format!("</table><p class=\"note\">{}. A flight that diverged violates every requirement.</p>", esc(doc.intervals)));
     let c = doc.controllers.first();
     let lift = c.and_then(|c| c.lift_t0_mean_n.as_ref());
     h.push_str(&format!(

@@ -4,12 +4,12 @@ use crate::atomic::OutputSet;
 use crate::output::Bands;
 use crate::plot::Figure;
 use crate::shard_io as shard;
-use crate::summary::{ControllerHeadline, FailureDoc, IntervalDoc, PairedDifferences, PriorDoc, Settled, StudySummary};
+use crate::summary::{ControllerHeadline, FailureDoc, IntervalDoc, PairedDifferences, PriorDoc, RequirementDoc, Settled, StudySummary};
 use crate::{Cli, Failure, LONG_VERSION, figures, load_scenario, output, report};
+use airship_scenario::ValidatedScenario;
 use airship_scenario::shard::Manifest;
-use airship_scenario::spec::UncertainInput;
 use airship_scenario::study::QuantileChoice;
-use airship_scenario::study::{ControllerResult, StatVar, Study, StudyOptions, StudyResult, block_range};
+use airship_scenario::study::{ControllerResult, RealizationStatus, StatVar, Study, StudyOptions, StudyResult, block_range};
 use airship_uq::ci::mean_interval;
 use airship_uq::convergence::{running_rms, settled_at};
 use airship_uq::{Prior, QuantileMode, RNG_ALGORITHM, SamplerKind};
@@ -101,8 +101,34 @@ pub fn convergence(c: &ControllerResult) -> (Vec<f64>, Vec<f64>) {
     )
 }
 
+/// Each requirement over the flights of one controller: the flown realizations (all but those
+/// whose inputs were refused), how many violated it, P(violation) with its Clopper–Pearson 95%
+/// interval.
+pub fn requirement_docs(scenario: &ValidatedScenario, c: &ControllerResult) -> Vec<RequirementDoc> {
+    let flown: Vec<_> = c.summaries.iter().filter(|s| !matches!(s.status, RealizationStatus::InputsRefused(_))).collect();
+    scenario
+        .requirements()
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let violations = flown.iter().filter(|s| !s.requirements.get(k).is_some_and(|v| v.met())).count();
+            let judged = r.evaluate(0.0);
+            RequirementDoc {
+                name: r.name.clone(),
+                metric: r.metric.name(),
+                bound: judged.bound,
+                threshold: judged.threshold,
+                stated: !scenario.scenario().requirements.is_empty(),
+                flights: flown.len(),
+                violations,
+                p_violation: airship_uq::ci::clopper_pearson(violations as u64, flown.len() as u64, 0.95).into(),
+            }
+        })
+        .collect()
+}
+
 /// Headline figures of one controller.
-pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> ControllerHeadline {
+pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands, scenario: &ValidatedScenario) -> ControllerHeadline {
     let (dp, da) = convergence(c);
     let deg = 180.0 / std::f64::consts::PI;
     let lm = c.stats.moments(0, StatVar::Lift.index());
@@ -133,6 +159,7 @@ pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Contr
     ControllerHeadline {
         name: c.name.clone(),
         realizations_ok: ok.len(),
+        requirements: requirement_docs(scenario, c),
         rms_tracking_error_m: mean_of(&|s| s.rms_tracking_error_m),
         max_error_last_quarter_m: mean_of(&|s| s.max_error_last_quarter_m),
         saturation_fraction_force: mean_of(&|s| s.saturation_fraction[0]),
@@ -155,20 +182,31 @@ pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands) -> Contr
 }
 
 /// Closed-form mean of the lift at t = 0 for independent uniform T and P:
-/// `V g E[P] E[1/T] / R_air`, `E[1/T] = ln(T2/T1)/(T2 - T1)`; `None` unless both temperature and
-/// pressure have uniform priors (a uniform wind prior is not a pressure: it once was taken for one).
-pub fn lift_mean_closed_form(volume_m3: f64, g: f64, priors: &[(UncertainInput, Prior)]) -> Option<f64> {
+/// `V g E[P] E[1/T] / R_air`, `E[1/T] = ln(T2/T1)/(T2 - T1)`; `None` unless both the true
+/// temperature and pressure have uniform priors, with no copula and nothing else uncertain that
+/// changes the lift (the volume, g); `priors` are `(pointer, truth perturbed, prior)`. (A uniform
+/// wind prior is not a pressure: it once was taken for one.)
+pub fn lift_mean_closed_form(volume_m3: f64, g: f64, priors: &[(&str, bool, &Prior)], correlated: bool) -> Option<f64> {
     let (mut t, mut p) = (None, None);
-    for (input, pr) in priors {
-        if let Prior::Uniform { lo, hi } = pr {
-            match input {
-                UncertainInput::TemperatureK => t = Some((hi / lo).ln() / (hi - lo)),
-                UncertainInput::PressurePa => p = Some(0.5 * (lo + hi)),
-                UncertainInput::WindSpeedMS | UncertainInput::WindDirectionDeg => {}
-            }
+    if correlated {
+        return None;
+    }
+    for &(pointer, truth, pr) in priors {
+        match (pointer, truth, pr) {
+            ("/atmosphere/temperature_k", true, &Prior::Uniform { lo, hi }) => t = Some((hi / lo).ln() / (hi - lo)),
+            ("/atmosphere/pressure_pa", true, &Prior::Uniform { lo, hi }) => p = Some(0.5 * (lo + hi)),
+            ("/atmosphere/temperature_k" | "/atmosphere/pressure_pa" | "/plant/volume_m3" | "/plant/gravity_m_s2", true, _) => return None,
+            _ => {}
         }
     }
     Some(volume_m3 * g * p? * t? / airship_plant::R_AIR_J_KG_K)
+}
+
+/// The closed form of [`lift_mean_closed_form`] for a scenario's priors.
+fn lift_closed_form_of(scenario: &airship_scenario::ValidatedScenario) -> Option<f64> {
+    let priors = scenario.priors();
+    let list: Vec<(&str, bool, &Prior)> = priors.iter().map(|(i, p)| (i.pointer.as_str(), i.perturbs.truth(), p)).collect();
+    lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, &list, priors.joint.copula.is_some())
 }
 
 /// Paired differences (controller j minus the primary) of per-realization metrics, on the realizations ok for both.
@@ -199,15 +237,26 @@ pub fn paired(res: &StudyResult) -> Vec<PairedDifferences> {
 fn write_controller(
     set: &mut OutputSet,
     prefix: &str,
+    scenario: &ValidatedScenario,
     res: &StudyResult,
     c: &ControllerResult,
     bands: &Bands,
 ) -> Result<Vec<Figure>, Failure> {
     let (dp, da) = convergence(c);
+    let columns = extra_columns(scenario);
     // the table (itself written in parallel blocks) beside the figures and the small files
     let (stats, (figs, conv, samples)) = rayon::join(
         || output::stats_csv(&res.times, c, bands),
-        || (figures::study_figures(&res.times, c, bands, &dp, &da), output::convergence_csv(&dp, &da), output::samples_csv(c)),
+        || {
+            let mut figs = figures::study_figures(&res.times, c, bands, &dp, &da);
+            if let (Ok(f), true) = (figs.as_mut(), columns.requirements) {
+                match figures::requirement_figures(c, scenario.requirements(), &requirement_docs(scenario, c)) {
+                    Ok(r) => f.extend(r),
+                    Err(e) => figs = Err(e),
+                }
+            }
+            (figs, output::convergence_csv(&dp, &da), output::samples_csv(c, &columns))
+        },
     );
     set.add(&format!("{prefix}stats.csv"), stats.as_bytes())?;
     set.add(&format!("{prefix}convergence.csv"), conv.as_bytes())?;
@@ -217,6 +266,24 @@ fn write_controller(
         set.add(&format!("{prefix}{}", f.file), f.svg.as_bytes())?;
     }
     Ok(figs)
+}
+
+/// The columns `samples.csv` adds for a scenario: one per `uq.uncertain` input (its name), and,
+/// for the requirements the scenario states (the default ones are judged in summary.json only,
+/// so that the paper's files keep their columns), each requirement's metric and margin.
+fn extra_columns(scenario: &ValidatedScenario) -> output::ExtraColumns {
+    let inputs = scenario.priors().inputs.iter().filter(|i| i.field.starts_with("uq.uncertain")).map(|i| i.name.clone()).collect();
+    let stated = !scenario.scenario().requirements.is_empty();
+    let requirements = if stated {
+        scenario
+            .requirements()
+            .iter()
+            .map(|r| (format!("{}_{}", r.name, r.metric.name()), format!("{}_margin_{}", r.name, r.metric.unit().to_lowercase())))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    output::ExtraColumns { inputs, requirement_names: requirements, requirements: stated }
 }
 
 /// Parses `I/N` (either part may be `env`: the index from `SLURM_ARRAY_TASK_ID` (minus
@@ -270,25 +337,28 @@ fn quantile_label(m: QuantileMode) -> String {
 pub const MAX_THREADS: usize = 1024;
 
 /// Draws of a `--samples-from` file outside the support of the scenario's priors: one message each.
-fn outside_support(rows: &[airship_scenario::study::SampleRow], priors: &[(UncertainInput, Prior)]) -> Vec<String> {
+fn outside_support(rows: &[airship_scenario::study::SampleRow], priors: &airship_scenario::Priors) -> Vec<String> {
+    let generic: Vec<&str> = priors.inputs.iter().filter(|i| i.field.starts_with("uq.uncertain")).map(|i| i.pointer.as_str()).collect();
     let mut found = Vec::new();
-    for (i, &(t, p, w)) in rows.iter().enumerate() {
-        for (name, prior) in priors {
-            let x = match name {
-                UncertainInput::TemperatureK => t,
-                UncertainInput::PressurePa => p,
-                UncertainInput::WindSpeedMS => match w {
+    for (i, row) in rows.iter().enumerate() {
+        for (input, prior) in priors.iter() {
+            let x = match input.pointer.as_str() {
+                p if input.field.starts_with("uq.uncertain") => row.values[generic.iter().position(|g| *g == p).unwrap_or(0)],
+                "/atmosphere/temperature_k" => row.temperature_k,
+                "/atmosphere/pressure_pa" => row.pressure_pa,
+                "/wind/mean_speed_m_s" => match row.wind {
                     Some((s, _)) => s,
                     None => continue,
                 },
-                UncertainInput::WindDirectionDeg => match w {
+                "/wind/direction_deg" => match row.wind {
                     Some((_, d)) => d,
                     None => continue,
                 },
+                _ => continue,
             };
             let (lo, hi) = prior.support();
             if !(lo..=hi).contains(&x) {
-                found.push(format!("row {} (realization {i}): {name} = {x} is outside the prior's support [{lo}, {hi}]", i + 2));
+                found.push(format!("row {} (realization {i}): {input} = {x} is outside the prior's support [{lo}, {hi}]", i + 2));
             }
         }
     }
@@ -316,7 +386,11 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
         )));
     }
     let samples_from = match &o.samples_from {
-        Some(p) => Some(output::read_samples_from(p).map_err(Failure::Input)?),
+        Some(p) => {
+            let names: Vec<String> =
+                scenario.priors().inputs.iter().filter(|i| i.field.starts_with("uq.uncertain")).map(|i| i.name.clone()).collect();
+            Some(output::read_samples_from(p, &names).map_err(Failure::Input)?)
+        }
         None => None,
     };
     let mut warnings = Vec::new();
@@ -534,9 +608,11 @@ pub struct RunMeta {
 pub fn interval_note(sampler: &str) -> &'static str {
     match sampler {
         "lhs" | "sobol" => {
-            "CLT intervals computed as if the realizations were independent draws: for an lhs or sobol design they are not valid error estimates (usually too wide for lhs; for one scrambled Sobol' sequence a proper estimate needs independent replicates)"
+            "CLT and Clopper-Pearson intervals (the requirements' P(violation) included) computed as if the realizations were independent draws: for an lhs or sobol design they are not valid error estimates (usually too wide for lhs; for one scrambled Sobol' sequence a proper estimate needs independent replicates)"
         }
-        _ => "CLT 95% intervals over independent realizations (Clopper-Pearson for probabilities)",
+        _ => {
+            "CLT 95% intervals over independent realizations (Clopper-Pearson for probabilities, including each requirement's P(violation))"
+        }
     }
 }
 
@@ -551,9 +627,9 @@ pub fn write_outputs(
     let mut set = OutputSet::new(out)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(meta.workers.max(1)).build().map_err(|e| Failure::Run(e.to_string()))?;
     let bands: Vec<Bands> = pool.install(|| res.controllers.iter().map(Bands::of).collect());
-    let mut figs = pool.install(|| write_controller(&mut set, "", res, &res.controllers[0], &bands[0]))?;
+    let mut figs = pool.install(|| write_controller(&mut set, "", scenario, res, &res.controllers[0], &bands[0]))?;
     for (c, b) in res.controllers[1..].iter().zip(&bands[1..]) {
-        pool.install(|| write_controller(&mut set, &format!("{}/", c.name), res, c, b))?;
+        pool.install(|| write_controller(&mut set, &format!("{}/", c.name), scenario, res, c, b))?;
     }
     if res.controllers.len() > 1 {
         let overlays = figures::compare_figures(&res.times, &res.controllers, &bands)?;
@@ -563,7 +639,7 @@ pub fn write_outputs(
         figs.extend(overlays);
     }
     let priors = scenario.priors();
-    let closed = lift_mean_closed_form(scenario.plant.volume_m3, scenario.plant.gravity_m_s2, priors).filter(|_| res.sampler != "file");
+    let closed = lift_closed_form_of(scenario).filter(|_| res.sampler != "file");
     let failures: Vec<FailureDoc> = res
         .controllers
         .iter()
@@ -583,7 +659,10 @@ pub fn write_outputs(
         seed: res.seed,
         sampler: res.sampler.clone(),
         rng: RNG_ALGORITHM,
-        priors: priors.iter().map(|(n, p)| PriorDoc { input: n.key().into(), prior: p.describe() }).collect(),
+        priors: priors
+            .iter()
+            .map(|(n, p)| PriorDoc { input: n.name.clone(), pointer: n.pointer.clone(), perturbs: n.perturbs, prior: p.describe() })
+            .collect(),
         requested: res.n_total,
         completed: res.completed,
         failed: failures.len(),
@@ -594,7 +673,7 @@ pub fn write_outputs(
         warnings: meta.warnings.clone(),
         wall_time_s: meta.wall_time_s,
         lift_t0_mean_closed_form_n: closed,
-        controllers: res.controllers.iter().zip(&bands).map(|(c, b)| headline(res, c, b)).collect(),
+        controllers: res.controllers.iter().zip(&bands).map(|(c, b)| headline(res, c, b, scenario)).collect(),
         paired_differences: paired(res),
     };
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
@@ -695,6 +774,22 @@ fn print_headline(doc: &StudySummary, out: &Path) {
             f(Some(p.ci_lo)),
             f(Some(p.ci_hi))
         );
+        for r in &c.requirements {
+            let p = &r.p_violation;
+            outln!(
+                "  requirement {}{}: {} {} {}: violated in {} of {} flights, P(violation) {} [{}, {}]",
+                r.name,
+                if r.stated { "" } else { " (default)" },
+                r.metric,
+                r.bound,
+                r.threshold,
+                r.violations,
+                r.flights,
+                f(Some(p.estimate)),
+                f(Some(p.ci_lo)),
+                f(Some(p.ci_hi))
+            );
+        }
         if let Some(l) = &c.lift_t0_mean_n {
             outln!(
                 "  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N",
@@ -740,15 +835,17 @@ mod tests {
         let m = 100_000;
         let inv_t: f64 = (0..m).map(|k| 1.0 / (278.0 + 30.0 * (k as f64 + 0.5) / m as f64)).sum::<f64>() / m as f64;
         let expect = v * g * 100_000.0 * inv_t / airship_plant::R_AIR_J_KG_K;
-        let got = lift_mean_closed_form(v, g, &[(UncertainInput::TemperatureK, t), (UncertainInput::PressurePa, p)]).unwrap();
+        const T: &str = "/atmosphere/temperature_k";
+        const P: &str = "/atmosphere/pressure_pa";
+        let got = lift_mean_closed_form(v, g, &[(T, true, &t), (P, true, &p)], false).unwrap();
         assert!(((got - expect) / expect).abs() < 1e-9, "{got} vs {expect}");
         let wind = Prior::Uniform { lo: 0.0, hi: 5.0 };
-        assert_eq!(lift_mean_closed_form(v, g, &[(UncertainInput::TemperatureK, t), (UncertainInput::WindSpeedMS, wind)]), None);
-        let with_wind = lift_mean_closed_form(
-            v,
-            g,
-            &[(UncertainInput::TemperatureK, t), (UncertainInput::PressurePa, p), (UncertainInput::WindSpeedMS, wind)],
-        );
+        assert_eq!(lift_mean_closed_form(v, g, &[(T, true, &t), ("/wind/mean_speed_m_s", true, &wind)], false), None);
+        let with_wind = lift_mean_closed_form(v, g, &[(T, true, &t), (P, true, &p), ("/wind/mean_speed_m_s", true, &wind)], false);
+        // an uncertain volume, a copula, or a belief-only temperature: no closed form
+        assert_eq!(lift_mean_closed_form(v, g, &[(T, true, &t), (P, true, &p), ("/plant/volume_m3", true, &wind)], false), None);
+        assert_eq!(lift_mean_closed_form(v, g, &[(T, true, &t), (P, true, &p)], true), None);
+        assert_eq!(lift_mean_closed_form(v, g, &[(T, false, &t), (P, true, &p)], false), None);
         assert_eq!(with_wind, Some(got));
     }
 }

@@ -27,6 +27,27 @@ impl From<Interval> for IntervalDoc {
     }
 }
 
+/// One requirement over a study's flights.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RequirementDoc {
+    /// The requirement's name.
+    pub name: String,
+    /// Its metric.
+    pub metric: &'static str,
+    /// `below` or `above`.
+    pub bound: &'static str,
+    /// The threshold, in the metric's unit.
+    pub threshold: f64,
+    /// Stated in the scenario (false: one of the default physical requirements).
+    pub stated: bool,
+    /// Flights judged (every flown realization; a diverged one violates every requirement).
+    pub flights: usize,
+    /// Flights that violated it.
+    pub violations: usize,
+    /// P(violation), Clopper–Pearson interval.
+    pub p_violation: IntervalDoc,
+}
+
 /// Where the convergence metrics settle within 1% of their final value.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Settled {
@@ -65,6 +86,8 @@ pub struct ControllerHeadline {
     pub position_envelope_max_m: [f64; 3],
     /// Realizations that entered the statistics.
     pub realizations_ok: usize,
+    /// Each requirement: how often it was violated.
+    pub requirements: Vec<RequirementDoc>,
     /// Mean RMS tracking error, m.
     pub rms_tracking_error_m: Option<IntervalDoc>,
     /// Mean fraction of control samples with some force axis clamped.
@@ -114,8 +137,12 @@ pub struct FailureDoc {
 /// One uncertain input.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PriorDoc {
-    /// The input's key.
+    /// The input's name.
     pub input: String,
+    /// The field it sets (JSON Pointer).
+    pub pointer: String,
+    /// Whose value it is.
+    pub perturbs: airship_scenario::Perturbs,
     /// Its prior, in words.
     pub prior: String,
 }

@@ -18,12 +18,16 @@ pub mod spec;
 pub mod study;
 pub mod validated;
 pub mod vtol;
+pub mod world;
 
 pub use any::{AnyScenario, AnyValidated, schema_json};
 pub use error::ScenarioError;
-pub use spec::{DriverSpec, ReferenceSpec, Scenario, SimulationSpec, UqInputs, UqSpec};
+pub use spec::{
+    CorrelationSpec, DriverSpec, Perturbs, ReferenceSpec, Scenario, SimulationSpec, UncertainInput, UncertainSpec, UqInputs, UqSpec,
+};
 pub use validated::{Priors, ValidatedDriver, ValidatedScenario};
 pub use vtol::{ValidatedVtol, VtolScenario};
+pub use world::World;
 
 /// SHA-256 of a value's canonical JSON (serde's field order, defaults filled in), hex.
 pub(crate) fn sha256_of_json<T: serde::Serialize>(value: &T) -> String {

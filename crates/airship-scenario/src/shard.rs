@@ -9,7 +9,7 @@
 //! the indices `start..end` (in order, once per controller), or which has bytes after the
 //! trailer is refused: a damaged or edited shard never becomes a result.
 
-use crate::study::{ControllerResult, RealizationStatus, RealizationSummary, StudyResult};
+use crate::study::{ControllerResult, RealizationStatus, RealizationSummary, RequirementValue, StudyResult};
 use crate::{Scenario, ValidatedScenario};
 use airship_sim::DivergenceReason;
 use airship_uq::TimeSeriesStats;
@@ -17,7 +17,9 @@ use airship_uq::codec::{Reader, Writer};
 use serde_json::{Value, json};
 use sha2::Digest as _;
 
-const MAGIC: &[u8] = b"AIRSHIP-SHARD-3\n";
+const MAGIC: &[u8] = b"AIRSHIP-SHARD-4\n";
+/// The magic of format 3 (realization summaries without uncertain inputs and requirements).
+const MAGIC_V3: &[u8] = b"AIRSHIP-SHARD-3\n";
 /// The magic of format 2 (statistics format `TSS1`, whose sketch was not shard-independent).
 const MAGIC_V2: &[u8] = b"AIRSHIP-SHARD-2\n";
 /// The magic of the format before checksums (refused with a message saying so).
@@ -115,6 +117,13 @@ fn encode_summary(w: &mut Writer, s: &RealizationSummary) {
     for x in metrics.into_iter().chain([s.max_error_last_quarter_m]).chain(s.saturation_fraction) {
         w.f64(x);
     }
+    w.u64(s.inputs.len() as u64);
+    s.inputs.iter().for_each(|&x| w.f64(x));
+    w.u64(s.requirements.len() as u64);
+    for r in &s.requirements {
+        w.f64(r.value);
+        w.f64(r.margin);
+    }
 }
 
 /// A realization's status: a tag (0 ok, 1 diverged, 2 rejected, 3 plant refused), then its fields.
@@ -201,6 +210,17 @@ fn decode_summary(r: &mut Reader) -> Result<RealizationSummary, String> {
         max_thrust_cmd_n: m[5],
         max_error_last_quarter_m: m[6],
         saturation_fraction: [m[7], m[8], m[9]],
+        inputs: {
+            let n = r.len(8).map_err(e)?;
+            (0..n).map(|_| r.f64()).collect::<Result<_, _>>().map_err(e)?
+        },
+        requirements: {
+            let n = r.len(16).map_err(e)?;
+            (0..n)
+                .map(|_| Ok(RequirementValue { value: r.f64()?, margin: r.f64()? }))
+                .collect::<Result<_, airship_uq::UqError>>()
+                .map_err(e)?
+        },
     })
 }
 
@@ -257,6 +277,9 @@ pub fn decode(bytes: &[u8]) -> Result<Shard, String> {
     }
     if bytes.starts_with(MAGIC_V2) {
         return Err("format airship-shard/2 (written before the statistics recorded their realization range and the sketch became shard-independent): rerun the shard with this version".into());
+    }
+    if bytes.starts_with(MAGIC_V3) {
+        return Err("format airship-shard/3 (written before realizations recorded their uncertain inputs and requirements): rerun the shard with this version".into());
     }
     if !bytes.starts_with(MAGIC) {
         return Err(format!("bad magic, expected {:?}", String::from_utf8_lossy(MAGIC)));
@@ -396,7 +419,7 @@ mod tests {
     /// Files of the earlier formats are refused with the reason, not read as damaged data.
     #[test]
     fn earlier_formats_are_named() {
-        for (magic, says) in [(MAGIC_V1, "airship-shard/1"), (MAGIC_V2, "airship-shard/2")] {
+        for (magic, says) in [(MAGIC_V1, "airship-shard/1"), (MAGIC_V2, "airship-shard/2"), (MAGIC_V3, "airship-shard/3")] {
             let mut bytes = magic.to_vec();
             bytes.extend_from_slice(&[0u8; 64]);
             let e = decode(&bytes).err().expect("refused");

@@ -6,9 +6,10 @@ use airship_control::hua_airship::{HuaAirship, HuaAirshipConfig};
 use airship_control::{ControlError, SantosCunha, SantosCunhaGains};
 use airship_math::Vec3;
 use airship_plant::{AirshipParams, Atmosphere, PlantError};
+use airship_sim::Requirement;
 use airship_sim::wind::WindSpec;
 use airship_sim::{Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, nominal_model};
-use airship_uq::{Knowledge, Prior, SamplerKind};
+use airship_uq::{GaussianCopula, JointPrior, Knowledge, Prior, SamplerKind};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -63,6 +64,10 @@ pub struct Scenario {
     /// The uncertainty study (for `airship uq`).
     #[serde(default)]
     pub uq: Option<UqSpec>,
+    /// What every flight must meet (default: the physical requirements, see
+    /// `airship_sim::Requirement::defaults`); a verdict per flight, a probability per study.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub requirements: Vec<Requirement>,
 }
 
 /// The rotor driver.
@@ -141,8 +146,10 @@ pub struct SimulationSpec {
     pub output_interval_s: f64,
 }
 
-/// The uncertain inputs (maximum-entropy priors from what is known about each).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+/// The paper's four uncertain inputs by their old keys: shorthand for `uncertain` entries with
+/// the pointers `/atmosphere/temperature_k`, `/atmosphere/pressure_pa`, `/wind/mean_speed_m_s`,
+/// `/wind/direction_deg` (drawn first, in this order).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct UqInputs {
     /// Ambient temperature, K (support must be > 0).
@@ -170,8 +177,15 @@ pub struct UqSpec {
     /// Design: `mc` (the paper's), `lhs` or `sobol`.
     #[serde(default)]
     pub sampler: SamplerKind,
-    /// The uncertain inputs; inputs not listed keep `atmosphere`'s value.
+    /// The paper's uncertain inputs by key (shorthand); inputs not listed keep the scenario's value.
+    #[serde(default)]
     pub inputs: UqInputs,
+    /// Any numeric field of the scenario made uncertain, by JSON Pointer (drawn after `inputs`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub uncertain: Vec<UncertainSpec>,
+    /// Dependence between uncertain inputs: a Gaussian copula.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation: Option<CorrelationSpec>,
     /// Memory budget for exact per-time quantiles, MiB; beyond it the quantile sketch is used.
     #[serde(default = "default_quantile_budget")]
     pub quantile_budget_mib: usize,
@@ -181,6 +195,61 @@ pub struct UqSpec {
     /// Further controllers flown on the same realizations, for paired comparison.
     #[serde(default)]
     pub compare: Vec<DriverSpec>,
+}
+
+/// Whose value an uncertain input is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Perturbs {
+    /// The true vehicle and world only: the controller keeps its nominal model (as in the paper;
+    /// the default for `/plant`, `/atmosphere` and `/wind`).
+    Plant,
+    /// The controller's belief only: its nominal model (`/plant` fields, `/atmosphere` ones as
+    /// its `nominal_atmosphere`) or its gains (`/driver`, `/nominal_atmosphere`: the default and
+    /// only choice there).
+    Controller,
+    /// Both the truth and the controller's belief (the controller knows the realized value).
+    Both,
+}
+
+impl Perturbs {
+    /// True if the truth takes the value.
+    pub fn truth(self) -> bool {
+        matches!(self, Perturbs::Plant | Perturbs::Both)
+    }
+    /// True if the controller's belief takes the value.
+    pub fn belief(self) -> bool {
+        matches!(self, Perturbs::Controller | Perturbs::Both)
+    }
+}
+
+/// One uncertain scenario field (`uq.uncertain[]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct UncertainSpec {
+    /// A JSON Pointer (RFC 6901) to a number of the scenario under `/plant`, `/atmosphere`,
+    /// `/nominal_atmosphere`, `/wind` or `/driver`, e.g. `/plant/empty_mass_kg`,
+    /// `/driver/gains/k1_per_s2/2`.
+    pub pointer: String,
+    /// Its name in outputs (default: the pointer as a path, e.g. `plant.empty_mass_kg`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// What is known about it (maximum-entropy information or a named distribution).
+    pub prior: Knowledge,
+    /// Whose value it is (default: `plant`; `controller` under `/driver` and `/nominal_atmosphere`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perturbs: Option<Perturbs>,
+}
+
+/// A Gaussian copula between some uncertain inputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CorrelationSpec {
+    /// The inputs, by name or pointer (legacy inputs by their key, e.g. `temperature_k`).
+    pub inputs: Vec<String>,
+    /// The correlation matrix of their normal scores, one row per input: symmetric, unit
+    /// diagonal, positive definite.
+    pub matrix: Vec<Vec<f64>>,
 }
 
 fn plant_err(file: &str, prefix: &str, e: PlantError) -> ScenarioError {
@@ -203,39 +272,78 @@ fn sim_err_in(file: &str, prefix: &str, e: SimError) -> ScenarioError {
     ScenarioError::invalid(file, format!("{prefix}{field}"), value, allowed)
 }
 
-/// An input a study can make uncertain (`uq.inputs.*`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum UncertainInput {
-    /// Ambient temperature, K.
-    TemperatureK,
-    /// Ambient pressure, Pa.
-    PressurePa,
-    /// Mean wind speed, m/s.
-    WindSpeedMS,
-    /// Mean wind direction, deg.
-    WindDirectionDeg,
-}
-
-impl UncertainInput {
-    /// Its key under `uq.inputs` (and in `summary.json`).
-    pub fn key(self) -> &'static str {
-        match self {
-            UncertainInput::TemperatureK => "temperature_k",
-            UncertainInput::PressurePa => "pressure_pa",
-            UncertainInput::WindSpeedMS => "wind_speed_m_s",
-            UncertainInput::WindDirectionDeg => "wind_direction_deg",
-        }
-    }
-    /// A property of the wind (needs a `wind` block).
-    pub fn is_wind(self) -> bool {
-        matches!(self, UncertainInput::WindSpeedMS | UncertainInput::WindDirectionDeg)
-    }
+/// An uncertain input, resolved: the field it sets and whose value it is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UncertainInput {
+    /// The JSON Pointer of the field.
+    pub pointer: String,
+    /// Its name in outputs (`temperature_k` etc. for the paper's inputs).
+    pub name: String,
+    /// Whose value it is.
+    pub perturbs: Perturbs,
+    /// Its place in the scenario file, for messages (`uq.inputs.temperature_k`, `uq.uncertain[2]`).
+    pub field: String,
 }
 
 impl std::fmt::Display for UncertainInput {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.key())
+        f.write_str(&self.name)
     }
+}
+
+/// The pointers of the paper's four inputs (`uq.inputs`), in design order.
+pub const LEGACY_POINTERS: [(&str, &str); 4] = [
+    ("temperature_k", "/atmosphere/temperature_k"),
+    ("pressure_pa", "/atmosphere/pressure_pa"),
+    ("wind_speed_m_s", "/wind/mean_speed_m_s"),
+    ("wind_direction_deg", "/wind/direction_deg"),
+];
+
+/// Names an `uq.uncertain` input cannot take: the columns `samples.csv` always has, and the keys
+/// of `uq.inputs`.
+pub const RESERVED_NAMES: [&str; 25] = [
+    "realization",
+    "temperature_K",
+    "pressure_Pa",
+    "rho_air_kg_m3",
+    "rho_he_kg_m3",
+    "status",
+    "final_x_m",
+    "final_y_m",
+    "final_z_m",
+    "wind_speed_m_s",
+    "wind_direction_deg",
+    "int_position_sq_m2_s",
+    "int_attitude_sq_rad2_s",
+    "rms_tracking_error_m",
+    "max_tracking_error_m",
+    "max_error_last_quarter_m",
+    "max_inclination_deg",
+    "max_thrust_cmd_n",
+    "force_saturation_fraction",
+    "torque_saturation_fraction",
+    "rotor_saturation_fraction",
+    "temperature_k",
+    "pressure_pa",
+    "index",
+    "inputs",
+];
+
+/// A readable name for a pointer: `/plant/inertia_kg_m2/2` -> `plant.inertia_kg_m2[2]`.
+pub fn pointer_name(pointer: &str) -> String {
+    let mut out = String::new();
+    for tok in pointer.split('/').skip(1) {
+        let tok = tok.replace("~1", "/").replace("~0", "~");
+        if !tok.is_empty() && tok.bytes().all(|b| b.is_ascii_digit()) {
+            out.push_str(&format!("[{tok}]"));
+        } else {
+            if !out.is_empty() {
+                out.push('.');
+            }
+            out.push_str(&tok);
+        }
+    }
+    out
 }
 
 impl Scenario {
@@ -275,7 +383,7 @@ impl Scenario {
             (_, Some(r)) => build_reference(file, r)?,
             (_, None) => Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 },
         };
-        let mut priors = Vec::new();
+        let mut priors = Priors::default();
         if let Some(uq) = &self.uq {
             if matches!(self.driver, DriverSpec::OpenLoop { .. }) {
                 return Err(ScenarioError::invalid(
@@ -309,12 +417,28 @@ impl Scenario {
                 drivers.push(built);
             }
         }
-        Ok(ValidatedScenario::new(self, file, config, reference, drivers, priors))
+        let requirements = if self.requirements.is_empty() {
+            let phi = match &self.driver {
+                DriverSpec::SantosCunha { gains } => Some(gains.max_inclination_deg),
+                _ => None,
+            };
+            Requirement::defaults(phi, config.t_final_s())
+        } else {
+            self.requirements.clone()
+        };
+        for (i, r) in requirements.iter().enumerate() {
+            if r.name.trim().is_empty() || requirements[..i].iter().any(|o| o.name == r.name) {
+                return Err(ScenarioError::invalid(file, format!("requirements[{i}].name"), &r.name, "a non-empty name, used once"));
+            }
+            r.check(&config, &reference).map_err(|e| sim_err_in(file, &format!("requirements[{i}]."), e))?;
+        }
+        let value = crate::world::Base::of(&self).into_value();
+        Ok(ValidatedScenario::new(self, file, config, reference, drivers, priors, requirements, value))
     }
 
     /// Checks a driver and builds it with the controller's nominal model (`prefix`: its field
     /// path, for messages).
-    fn build_driver(&self, file: &str, prefix: &str, d: &DriverSpec) -> Result<ValidatedDriver, ScenarioError> {
+    pub(crate) fn build_driver(&self, file: &str, prefix: &str, d: &DriverSpec) -> Result<ValidatedDriver, ScenarioError> {
         // a singular allocation comes from the plant, not the controller: name the plant field
         let control_err = |file: &str, prefix: &str, e: ControlError| match e {
             ControlError::Allocation(airship_control::AllocationError::RankDeficient) => {
@@ -366,43 +490,97 @@ impl Scenario {
         Ok(ValidatedDriver::new(driver_name(d), d.clone(), built))
     }
 
-    /// The study's priors, in design order (temperature first, then pressure).
+    /// The study's uncertain inputs and their joint prior, in design order: `uq.inputs`
+    /// (temperature, pressure, wind speed, wind direction), then `uq.uncertain`. Each pointer
+    /// must reach a number of a perturbable part of the scenario, and every value its prior can
+    /// draw (the inverse CDF at the design's extreme uniforms) must give a world that can be
+    /// built (a positive mass, a balloon heavier than its gas...).
     fn priors(&self, file: &str) -> Result<Priors, ScenarioError> {
-        let Some(uq) = &self.uq else { return Ok(Vec::new()) };
-        let mut out = Vec::new();
-        let i = &uq.inputs;
-        let inputs = [
-            (UncertainInput::TemperatureK, &i.temperature_k),
-            (UncertainInput::PressurePa, &i.pressure_pa),
-            (UncertainInput::WindSpeedMS, &i.wind_speed_m_s),
-            (UncertainInput::WindDirectionDeg, &i.wind_direction_deg),
-        ];
-        for (input, k) in inputs {
+        let Some(uq) = &self.uq else { return Ok(Priors::default()) };
+        let base = crate::world::Base::of(self);
+        let mut inputs = Vec::new();
+        let mut marginals = Vec::new();
+        let legacy = [&uq.inputs.temperature_k, &uq.inputs.pressure_pa, &uq.inputs.wind_speed_m_s, &uq.inputs.wind_direction_deg];
+        let mut specs: Vec<(String, String, String, &Knowledge, Option<Perturbs>)> = Vec::new();
+        for ((key, pointer), k) in LEGACY_POINTERS.iter().zip(legacy) {
             let Some(k) = k else { continue };
-            let field = format!("uq.inputs.{input}");
-            if input.is_wind() && self.wind.is_none() {
-                return Err(ScenarioError::invalid(file, field, "given", "a wind input needs a top-level wind block"));
+            if pointer.starts_with("/wind") && self.wind.is_none() {
+                return Err(ScenarioError::invalid(file, format!("uq.inputs.{key}"), "given", "a wind input needs a top-level wind block"));
             }
-            let p = Prior::from_knowledge(&field, k)
-                .map_err(|e| ScenarioError::invalid(file, field.clone(), format!("{k:?}"), e.to_string()))?;
-            let possible = match (input, p) {
-                (UncertainInput::WindDirectionDeg, _) => true,
-                (UncertainInput::WindSpeedMS, Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. }) => lo >= 0.0,
-                (UncertainInput::WindSpeedMS, Prior::Normal { mean, std }) => mean - 8.0 * std >= 0.0,
-                (_, Prior::Uniform { lo, .. } | Prior::TruncatedExponential { lo, .. }) => lo > 0.0,
-                (_, Prior::Normal { mean, std }) => mean - 8.0 * std > 0.0,
-            };
-            if !possible {
+            specs.push((format!("uq.inputs.{key}"), key.to_string(), pointer.to_string(), k, Some(Perturbs::Plant)));
+        }
+        for (i, u) in uq.uncertain.iter().enumerate() {
+            let name = u.name.clone().unwrap_or_else(|| pointer_name(&u.pointer));
+            specs.push((format!("uq.uncertain[{i}]"), name, u.pointer.clone(), &u.prior, u.perturbs));
+        }
+        for (field, name, pointer, k, perturbs) in specs {
+            if field.starts_with("uq.uncertain") && RESERVED_NAMES.contains(&name.as_str()) {
                 return Err(ScenarioError::invalid(
                     file,
-                    field,
-                    p.describe(),
-                    "a prior on physically possible values only: positive (support min > 0; >= 0 for a wind speed) or mean > 8 std",
+                    format!("{field}.name"),
+                    &name,
+                    "a name that is not a column samples.csv always has (the paper's inputs go under uq.inputs: temperature_k, pressure_pa, wind_speed_m_s, wind_direction_deg)",
                 ));
             }
-            out.push((input, p));
+            if let Some(other) = inputs.iter().find(|o: &&UncertainInput| o.pointer == pointer || o.name == name) {
+                return Err(ScenarioError::invalid(
+                    file,
+                    format!("{field}.pointer"),
+                    &pointer,
+                    format!("each field uncertain once and each name used once: {} already is ({})", other.field, other.name),
+                ));
+            }
+            let perturbs = base
+                .check_pointer(&pointer, perturbs)
+                .map_err(|why| ScenarioError::invalid(file, format!("{field}.pointer"), &pointer, why))?;
+            let prior_field = if field.starts_with("uq.inputs") { field.clone() } else { format!("{field}.prior") };
+            let p = Prior::from_knowledge(&prior_field, k)
+                .map_err(|e| ScenarioError::invalid(file, prior_field.clone(), format!("{k:?}"), e.to_string()))?;
+            let input = UncertainInput { pointer, name, perturbs, field };
+            let (lo, hi) = p.extremes();
+            for (end, x) in [("lowest", lo), ("highest", hi)] {
+                if let Err(why) = base.world(&[(&input, x)]) {
+                    return Err(ScenarioError::invalid(
+                        file,
+                        prior_field,
+                        p.describe(),
+                        format!(
+                            "a prior on physically possible values only: its {end} value, {} = {x}, is impossible: {why}",
+                            input.pointer
+                        ),
+                    ));
+                }
+            }
+            inputs.push(input);
+            marginals.push(p);
         }
-        Ok(out)
+        let copula = match &uq.correlation {
+            None => None,
+            Some(c) => {
+                let mut members = Vec::new();
+                for (j, n) in c.inputs.iter().enumerate() {
+                    match inputs.iter().position(|i| &i.name == n || &i.pointer == n) {
+                        Some(k) => members.push(k),
+                        None => {
+                            return Err(ScenarioError::invalid(
+                                file,
+                                format!("uq.correlation.inputs[{j}]"),
+                                n,
+                                format!(
+                                    "the name or pointer of an uncertain input: one of {}",
+                                    inputs.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(", ")
+                                ),
+                            ));
+                        }
+                    }
+                }
+                Some(
+                    GaussianCopula::try_new(members, &c.matrix)
+                        .map_err(|e| ScenarioError::invalid(file, "uq.correlation.matrix", format!("{:?}", c.matrix), e.to_string()))?,
+                )
+            }
+        };
+        Ok(Priors { inputs, joint: JointPrior { marginals, copula } })
     }
 
     /// The timing.

@@ -8,11 +8,37 @@ use airship_control::SantosCunha;
 use airship_control::hua_airship::HuaAirship;
 use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipState, Atmosphere, PlantError};
+use airship_sim::Requirement;
 use airship_sim::{Driver, Reference, RotorSchedule, SimConfig};
-use airship_uq::Prior;
+use airship_uq::{JointPrior, Prior};
 
-/// The realized priors of a study: `(input, prior)` in design order.
-pub type Priors = Vec<(UncertainInput, Prior)>;
+/// A study's uncertain inputs and their joint prior, in design order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Priors {
+    /// The inputs.
+    pub inputs: Vec<UncertainInput>,
+    /// Their marginals (one per input) and copula.
+    pub joint: JointPrior,
+}
+
+impl Priors {
+    /// Number of inputs.
+    pub fn len(&self) -> usize {
+        self.inputs.len()
+    }
+    /// True without inputs.
+    pub fn is_empty(&self) -> bool {
+        self.inputs.is_empty()
+    }
+    /// `(input, marginal prior)` in design order.
+    pub fn iter(&self) -> impl Iterator<Item = (&UncertainInput, &Prior)> {
+        self.inputs.iter().zip(&self.joint.marginals)
+    }
+    /// The input at `pointer`, if it is uncertain, with its marginal.
+    pub fn at(&self, pointer: &str) -> Option<(&UncertainInput, &Prior)> {
+        self.iter().find(|(i, _)| i.pointer == pointer)
+    }
+}
 
 /// A driver as built at validation (cloned for every flight).
 #[derive(Clone, Debug)]
@@ -62,6 +88,8 @@ pub struct ValidatedScenario {
     reference: Reference,
     drivers: Vec<ValidatedDriver>,
     priors: Priors,
+    requirements: Vec<Requirement>,
+    value: serde_json::Value,
 }
 
 impl ValidatedScenario {
@@ -72,8 +100,10 @@ impl ValidatedScenario {
         reference: Reference,
         drivers: Vec<ValidatedDriver>,
         priors: Priors,
+        requirements: Vec<Requirement>,
+        value: serde_json::Value,
     ) -> Self {
-        ValidatedScenario { scenario, file: file.to_string(), config, reference, drivers, priors }
+        ValidatedScenario { scenario, file: file.to_string(), config, reference, drivers, priors, requirements, value }
     }
     /// The scenario as written (after defaults).
     pub fn scenario(&self) -> &Scenario {
@@ -107,6 +137,67 @@ impl ValidatedScenario {
     pub fn priors(&self) -> &Priors {
         &self.priors
     }
+    /// The requirements every flight is judged by: the file's, or the physical defaults.
+    pub fn requirements(&self) -> &[Requirement] {
+        &self.requirements
+    }
+    /// The world of a realization: each input's value written at its pointer (for the truth,
+    /// the controller's belief, or both), or why that world cannot be built.
+    pub fn world(&self, sets: &[(&UncertainInput, f64)]) -> Result<crate::world::World, String> {
+        let mut w = crate::world::Base::borrowed(&self.scenario, &self.value).world(sets)?;
+        // the drivers of a realized belief keep their study names
+        if let Some(d) = w.drivers.as_mut() {
+            for (built, named) in d.iter_mut().zip(&self.drivers) {
+                built.name = named.name.clone();
+            }
+        }
+        Ok(w)
+    }
+    /// Why hover may be impossible, one warning each: at the nominal conditions, and (for a
+    /// study) with each uncertain input alone at its lowest and highest draw. Hover needs the
+    /// thrust `m g - F^b` (m = empty mass + helium, F^b the buoyancy, eqs. 7 and 10) to be >= 0,
+    /// at most what the rotors give at full speed (`sum_i Gamma_1i k_f omega_max^2`) and, for
+    /// the Santos–Cunha law, within its vertical force box.
+    pub fn hover_feasibility(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(why) = self.world(&[]).ok().and_then(|w| self.hover_problem(&w)) {
+            out.push(format!("at the nominal conditions: {why}"));
+        }
+        for (input, prior) in self.priors.iter() {
+            let (lo, hi) = prior.extremes();
+            for (end, x) in [("lowest", lo), ("highest", hi)] {
+                if let Some(why) = self.world(&[(input, x)]).ok().and_then(|w| self.hover_problem(&w)) {
+                    out.push(format!("with {} at its {end} value {} ({}): {why}", input.name, sig6(x), input.field));
+                }
+            }
+        }
+        out
+    }
+
+    fn hover_problem(&self, w: &crate::world::World) -> Option<String> {
+        let p = &w.params;
+        let atm = w.atmosphere;
+        let mass = airship_model::translational_mass_kg(p.empty_mass_kg, atm.rho_helium_kg_m3(), p.volume_m3);
+        let need = mass * p.gravity_m_s2 - airship_model::buoyancy_n(p.volume_m3, p.gravity_m_s2, atm.rho_air_kg_m3());
+        let gamma = w.plant.allocation();
+        let full = (0..6).map(|i| gamma[(0, i)]).sum::<f64>() * p.thrust_coeff_n_per_rad2_s2 * p.rotor_speed_max_rad_s.powi(2);
+        if need < 0.0 {
+            return Some(format!("the balloon lifts {:.3} N more than the vehicle weighs, and the rotors cannot push down", -need));
+        }
+        if need > full {
+            return Some(format!("hover needs {need:.3} N of thrust, more than the rotors' {full:.3} N at full speed"));
+        }
+        if let DriverSpec::SantosCunha { gains } = &self.scenario.driver {
+            let (lo, hi) = (gains.force_min_n[2], gains.force_max_n[2]);
+            if need < lo || need > hi {
+                return Some(format!(
+                    "hover needs a vertical force of {need:.3} N, outside the controller's box [{lo}, {hi}] N (driver.gains.force_min_n[2], force_max_n[2]): it will saturate"
+                ));
+            }
+        }
+        None
+    }
+
     /// The true plant at conditions `atm` (fallible: a sampled atmosphere may give an
     /// impossible plant, e.g. a balloon lighter than its gas).
     pub fn plant_at(&self, atm: Atmosphere) -> Result<AirshipModel, PlantError> {
@@ -132,4 +223,9 @@ impl std::ops::Deref for ValidatedScenario {
     fn deref(&self) -> &Scenario {
         &self.scenario
     }
+}
+
+/// `x` to six significant digits, in scientific notation when small or large.
+fn sig6(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) { format!("{}", (x * 1e6).round() / 1e6) } else { format!("{x:.5e}") }
 }

@@ -55,7 +55,7 @@ fn regress_shard_merge_inputs_are_refused_without_a_panic() {
 /// is a shard: it decodes, and its canonical re-encoding decodes to the same manifest and range
 /// and re-encodes to itself. (Re-encoded when the formats changed: its statistics from the first format,
 /// `TSS1`, to `TSS2`, which states the realizations covered, and its realization statuses from
-/// text to tags, in shard format 3.)
+/// text to tags, in shard format 3; and each realization given its (here empty) uncertain inputs and requirements, in format 4.)
 #[test]
 fn regress_shard_decode_inputs_round_trip_through_the_canonical_form() {
     let cases = regressions("shard_decode");

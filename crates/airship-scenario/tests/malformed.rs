@@ -85,8 +85,8 @@ fn cases() -> Vec<(&'static str, Value, &'static [&'static str])> {
         ("uq.samples", json!(0), &["uq.samples", ">= 1"]),
         ("uq.sampler", json!("quasi"), &["uq.sampler", "unknown variant `quasi`"]),
         ("uq.inputs.temperature_k", json!({"support": [313.15, 273.15]}), &["uq.inputs.temperature_k", "min < max"]),
-        ("uq.inputs.temperature_k", json!({"support": [-10.0, 313.15]}), &["uq.inputs.temperature_k", "positive"]),
-        ("uq.inputs.pressure_pa", json!({"support": [0.0, 101325.0]}), &["uq.inputs.pressure_pa", "positive"]),
+        ("uq.inputs.temperature_k", json!({"support": [-10.0, 313.15]}), &["uq.inputs.temperature_k", "physically possible", "> 0"]),
+        ("uq.inputs.pressure_pa", json!({"support": [0.0, 101325.0]}), &["uq.inputs.pressure_pa", "physically possible", "> 0"]),
         (
             "uq.inputs.pressure_pa",
             json!({"support": [78415.0, 101325.0], "mean": 200000.0}),

@@ -249,6 +249,12 @@ impl<T: Real> LaneDriver<T> {
         }
     }
 
+    /// One scalar driver per lane, `make(lane)` for lanes `0..T::LANES`: for realizations whose
+    /// controllers differ (a realized belief); each lane runs the operations of its flight alone.
+    pub fn per_lane(make: impl FnMut(usize) -> Driver) -> Self {
+        LaneDriver::PerLane(PerLane { drivers: (0..T::LANES).map(make).collect() })
+    }
+
     /// Flies the lanes: [`run_lanes_dispatch`] with the driver's own type (one match per run).
     pub fn fly<W: WindSource<T>>(
         &mut self,

@@ -17,6 +17,7 @@ pub mod metrics;
 pub mod nominal;
 pub mod open_loop;
 pub mod reference;
+pub mod requirements;
 pub mod vtol;
 pub mod wind;
 
@@ -26,7 +27,8 @@ pub use closed_loop::{
     SO3_TOLERANCE, Sample, SaturationCounts, SimConfig, SimError, WindSource, divergence_of, initial_state, preferred_lanes, run,
     run_in_wind, run_lanes, run_lanes_dispatch,
 };
-pub use metrics::{FlightMetrics, FlightSummary, summarize};
+pub use metrics::{FlightMetrics, FlightSummary, MetricContext, summarize};
 pub use nominal::nominal_model;
 pub use open_loop::{RotorSchedule, RotorStep};
 pub use reference::{Reference, Waypoint, WaypointPath};
+pub use requirements::{Channel, Metric, Requirement, RequirementResult, Verdict};

@@ -1,7 +1,8 @@
 //! Figures of one flight: the running metrics a study keeps per realization
 //! ([`FlightMetrics`]), and the summary of a single flight ([`summarize`]).
 
-use crate::{Reference, RunReport, Sample, SimConfig};
+use crate::requirements::{Channel, Metric, Requirement, RequirementResult, Verdict};
+use crate::{Reference, RunOutcome, RunReport, Sample, SimConfig};
 use airship_math::Vec3;
 use serde::Serialize;
 
@@ -81,7 +82,32 @@ pub struct FlightMetrics {
     thrust_cmd_max_n: f64,
     /// Position at the last sample, m, G.
     last_position_g: Vec3,
+    /// Per output sample: time s, `|rbar - r|` m (NaN without a reference), height z m (G is
+    /// z-up), inclination rad, thrust command N (NaN without a controller), `sum_i omega_i^3`
+    /// (rad/s)^3: what the windowed metrics of [`crate::requirements::Metric`] are computed from.
+    series: Vec<[f64; 6]>,
 }
+
+/// What a metric needs besides the samples: the flight's report, timing and reference, and
+/// the true rotors' drag coefficient (for the control energy).
+#[derive(Clone, Copy, Debug)]
+pub struct MetricContext<'a> {
+    /// How the flight ended and its saturation counts.
+    pub report: &'a RunReport,
+    /// The timing.
+    pub cfg: &'a SimConfig,
+    /// The reference flown.
+    pub reference: &'a Reference,
+    /// k_tau of the true rotors, N m/(rad/s)^2.
+    pub torque_coeff_nm_per_rad2_s2: f64,
+}
+
+const S_T: usize = 0;
+const S_ERR: usize = 1;
+const S_Z: usize = 2;
+const S_INCL: usize = 3;
+const S_THRUST: usize = 4;
+const S_CUBE: usize = 5;
 
 impl FlightMetrics {
     /// Empty, for a flight of `cfg`'s timing.
@@ -101,6 +127,7 @@ impl FlightMetrics {
             inclination_max_rad: 0.0,
             thrust_cmd_max_n: f64::NEG_INFINITY,
             last_position_g: Vec3::zeros(),
+            series: Vec::with_capacity(n),
         }
     }
 
@@ -119,11 +146,90 @@ impl FlightMetrics {
                 self.tracking_error_late_max_m = self.tracking_error_late_max_m.max(e);
             }
         }
-        self.inclination_max_rad = self.inclination_max_rad.max(s.attitude.inclination_rad());
+        let inclination = s.attitude.inclination_rad();
+        self.inclination_max_rad = self.inclination_max_rad.max(inclination);
         if let Some(c) = &s.control {
             self.thrust_cmd_max_n = self.thrust_cmd_max_n.max(c.thrust_n);
         }
         self.last_position_g = s.position_g;
+        let err = s.reference_g.map_or(f64::NAN, |r| (r - s.position_g).norm());
+        let thrust = s.control.as_ref().map_or(f64::NAN, |c| c.thrust_n);
+        let cube = s.rotor_speeds_rad_s.iter().map(|w| w * w * w).sum();
+        self.series.push([s.t_s, err, s.position_g.z, inclination, thrust, cube]);
+    }
+
+    /// The value of `req`'s metric for this flight (docs/requirements.md): NaN when it has no
+    /// value (no sample in the window; no reference for a tracking error).
+    pub fn value(&self, req: &Requirement, ctx: &MetricContext) -> f64 {
+        let (from, to) = req.window_s.map_or((f64::NEG_INFINITY, f64::INFINITY), |[a, b]| (a, b));
+        let window = || self.series.iter().filter(move |r| r[S_T] >= from - 1e-9 && r[S_T] <= to + 1e-9);
+        let fold = |k: usize, init: f64, f: fn(f64, f64) -> f64| {
+            let mut it = window().peekable();
+            if it.peek().is_none() { f64::NAN } else { it.fold(init, |a, r| f(a, r[k])) }
+        };
+        match req.metric {
+            Metric::MaxTrackingErrorM => fold(S_ERR, f64::NEG_INFINITY, f64::max),
+            Metric::RmsTrackingErrorM => {
+                let (n, sq) = window().fold((0usize, 0.0), |(n, sq), r| (n + 1, sq + r[S_ERR] * r[S_ERR]));
+                if n == 0 { f64::NAN } else { (sq / n as f64).sqrt() }
+            }
+            Metric::FinalPositionErrorM => self.series.last().map_or(f64::NAN, |r| r[S_ERR]),
+            Metric::MaxInclinationDeg => fold(S_INCL, f64::NEG_INFINITY, f64::max).to_degrees(),
+            Metric::MinAltitudeM => fold(S_Z, f64::INFINITY, f64::min),
+            Metric::MaxAltitudeM => fold(S_Z, f64::NEG_INFINITY, f64::max),
+            Metric::MaxThrustN => fold(S_THRUST, f64::NEG_INFINITY, f64::max),
+            Metric::SaturatedTimeS => {
+                let c = &ctx.report.saturation_counts;
+                let n = match req.channel {
+                    Some(Channel::ForceX) => c.force_axis[0],
+                    Some(Channel::ForceY) => c.force_axis[1],
+                    Some(Channel::ForceZ) => c.force_axis[2],
+                    Some(Channel::Force) => c.force,
+                    Some(Channel::TorqueX) => c.torque_axis[0],
+                    Some(Channel::TorqueY) => c.torque_axis[1],
+                    Some(Channel::TorqueZ) => c.torque_axis[2],
+                    Some(Channel::Torque) => c.torque,
+                    Some(Channel::Rotor) => c.rotor,
+                    None => return f64::NAN,
+                };
+                n as f64 * ctx.cfg.control_period_s()
+            }
+            Metric::SettlingTimeS => {
+                let ramps = ctx.reference.ramps();
+                let Some(k) = req.segment.filter(|k| (1..=ramps.len()).contains(k)) else { return f64::NAN };
+                let (start, end) = (ramps[k - 1].1, ramps.get(k).map_or(f64::INFINITY, |r| r.0));
+                let band = req.tolerance_m.unwrap_or(SETTLE_BAND_M);
+                let after: Vec<&[f64; 6]> = self.series.iter().filter(|r| r[S_T] >= start - 1e-9 && r[S_T] <= end + 1e-9).collect();
+                // the first sample from which every later one of the interval is within the band
+                match after.iter().rposition(|r| r[S_ERR].is_nan() || r[S_ERR] > band) {
+                    None if after.is_empty() => f64::NAN,
+                    None => 0.0,
+                    Some(i) if i + 1 < after.len() => (after[i + 1][S_T] - start).max(0.0),
+                    Some(_) => f64::INFINITY,
+                }
+            }
+            Metric::ControlEnergyJ => {
+                let pts: Vec<(f64, f64)> = window().map(|r| (r[S_T], r[S_CUBE])).collect();
+                let integral: f64 = pts.windows(2).map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1)).sum();
+                if pts.is_empty() { f64::NAN } else { ctx.torque_coeff_nm_per_rad2_s2 * integral }
+            }
+        }
+    }
+
+    /// Every requirement evaluated on this flight; a diverged flight fails each (margin -inf).
+    pub fn evaluate(&self, requirements: &[Requirement], ctx: &MetricContext) -> Vec<RequirementResult> {
+        let diverged = !matches!(ctx.report.outcome, RunOutcome::Completed);
+        requirements
+            .iter()
+            .map(|r| {
+                let mut res = r.evaluate(self.value(r, ctx));
+                if diverged {
+                    res.margin = f64::NEG_INFINITY;
+                    res.verdict = Verdict::Fail;
+                }
+                res
+            })
+            .collect()
     }
 
     /// `|r|^2` per sample, m^2.

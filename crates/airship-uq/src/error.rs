@@ -11,6 +11,9 @@ pub enum UqError {
         /// What is wrong, with the allowed range.
         message: String,
     },
+    /// A correlation matrix no set of inputs can have.
+    #[error("correlation: {0}")]
+    BadCorrelation(String),
     /// Statistics of incompatible shapes cannot be merged.
     #[error("cannot merge statistics of shape {left:?} with {right:?}")]
     ShapeMismatch {

@@ -3,7 +3,9 @@
 //! A model here is any `Fn(&[f64]) -> outputs`: this crate knows no airship, no
 //! plant, no controller. It provides
 //! - [`prior`]: random inputs built by the maximum-entropy principle from what is known
-//!   (support -> uniform; support and mean -> truncated exponential; mean and variance -> normal);
+//!   (support -> uniform; support and mean -> truncated exponential; mean and variance -> normal;
+//!   all three -> truncated normal; positive with mean and mean log -> gamma) or named laws;
+//!   [`copula`]: dependence between them through a Gaussian copula;
 //! - [`sampler`]: plain Monte Carlo, Latin hypercube and scrambled Sobol designs, where
 //!   realization `i` depends only on `(seed, i)` (and `n` for LHS), never on threads;
 //! - [`ensemble`]: a parallel runner (rayon) that hands results over in index order, so
@@ -19,6 +21,7 @@
 pub mod ci;
 pub mod codec;
 pub mod convergence;
+pub mod copula;
 pub mod ensemble;
 pub mod error;
 pub mod prior;
@@ -30,9 +33,10 @@ pub mod sobol;
 pub mod stats;
 
 pub use ci::{Interval, mean_interval, std_interval};
+pub use copula::{GaussianCopula, JointPrior};
 pub use ensemble::run_chunked;
 pub use error::UqError;
-pub use prior::{Knowledge, Prior};
+pub use prior::{Knowledge, Named, Prior};
 pub use rng::{RNG_ALGORITHM, realization_rng};
 pub use sampler::{Design, SamplerKind};
 pub use stats::{Moments, QuantileMode, TimeSeriesStats};

@@ -117,10 +117,12 @@ impl Design {
     }
 }
 
-/// A uniform draw in the open interval (0, 1) (53 random bits, offset by half an ulp).
+/// A uniform draw in the open interval (0, 1) (53 random bits, offset by half an ulp). The
+/// largest, `(2^53 - 1/2) / 2^53`, rounds to 1 in double precision, so it is held at the largest
+/// double below 1 (an inverse CDF at 1 is infinite).
 #[inline]
 pub fn open01(rng: &mut impl Rng) -> f64 {
-    ((rng.next_u64() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0
+    (((rng.next_u64() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0).min(1.0 - f64::EPSILON / 2.0)
 }
 
 #[cfg(test)]
@@ -141,6 +143,27 @@ mod tests {
                 seen[j][c] = true;
             }
         }
+    }
+
+    /// The largest 53-bit draw would round to exactly 1 without the hold.
+    #[test]
+    fn open01_never_reaches_one() {
+        struct Max;
+        impl rand::TryRng for Max {
+            type Error = std::convert::Infallible;
+            fn try_next_u32(&mut self) -> Result<u32, Self::Error> {
+                Ok(u32::MAX)
+            }
+            fn try_next_u64(&mut self) -> Result<u64, Self::Error> {
+                Ok(u64::MAX)
+            }
+            fn try_fill_bytes(&mut self, d: &mut [u8]) -> Result<(), Self::Error> {
+                d.fill(0xff);
+                Ok(())
+            }
+        }
+        assert_eq!(open01(&mut Max), 1.0 - f64::EPSILON / 2.0);
+        assert_eq!(((u64::MAX >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0, 1.0, "the case the hold is for");
     }
 
     #[test]

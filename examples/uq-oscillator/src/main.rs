@@ -20,7 +20,7 @@ fn trajectory(zeta: f64, w: f64, n: usize, dt: f64) -> Vec<f64> {
 }
 
 fn main() {
-    let prior = Prior::from_knowledge("zeta", &Knowledge { support: Some([0.05, 0.3]), mean: Some(0.12), std: None })
+    let prior = Prior::from_knowledge("zeta", &Knowledge { support: Some([0.05, 0.3]), mean: Some(0.12), ..Knowledge::default() })
         .expect("consistent knowledge");
     println!("zeta ~ {}", prior.describe());
     let (n, steps, dt) = (2000, 301, 0.01);

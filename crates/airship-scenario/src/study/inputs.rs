@@ -1,19 +1,32 @@
-//! Where a study's realizations come from: drawn from the design and the priors, or given
+//! Where a study's realizations come from: drawn from the design and the joint prior, or given
 //! as rows (the `--samples-from` CSV).
 
 use super::RealizationInput;
-use crate::spec::UncertainInput;
+use crate::spec::{LEGACY_POINTERS, Perturbs, UncertainInput};
+use crate::validated::Priors;
 use airship_uq::Design;
 
-/// One realization given by hand: `(temperature_k, pressure_pa, Some((wind speed m/s, wind direction deg)))`.
-pub type SampleRow = (f64, f64, Option<(f64, f64)>);
+/// One realization given by hand: the paper's columns and the values of the scenario's other
+/// uncertain inputs (`uq.uncertain`, in order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleRow {
+    /// Ambient temperature, K.
+    pub temperature_k: f64,
+    /// Ambient pressure, Pa.
+    pub pressure_pa: f64,
+    /// Mean wind speed m/s and direction deg, if the file has both columns.
+    pub wind: Option<(f64, f64)>,
+    /// The values of the named inputs, in the order of the names given to [`parse_samples_csv`].
+    pub values: Vec<f64>,
+}
 
 /// Parses realizations (the `--samples-from` file, named `file` in errors) from CSV with columns
 /// `temperature_K` and `pressure_Pa` (and, if both present, `wind_speed_m_s` and
-/// `wind_direction_deg`); other columns are ignored, a column named twice is refused, every value
-/// must be a finite number (temperature and pressure > 0), and at least one row is needed. A
-/// `samples.csv` of any version of this tool qualifies.
-pub fn parse_samples_csv(file: &str, bytes: &[u8]) -> Result<Vec<SampleRow>, String> {
+/// `wind_direction_deg`), and one column for each of `names` (the scenario's `uq.uncertain`
+/// inputs, which `samples.csv` writes under these names); other columns are ignored, a column
+/// named twice is refused, every value must be a finite number (temperature and pressure > 0),
+/// and at least one row is needed. A `samples.csv` of any version of this tool qualifies.
+pub fn parse_samples_csv(file: &str, bytes: &[u8], names: &[String]) -> Result<Vec<SampleRow>, String> {
     let mut rdr = csv::Reader::from_reader(bytes);
     let headers = rdr.headers().map_err(|e| format!("{file}: {e}"))?.clone();
     for (i, h) in headers.iter().enumerate() {
@@ -31,6 +44,12 @@ pub fn parse_samples_csv(file: &str, bytes: &[u8]) -> Result<Vec<SampleRow>, Str
         |name: &str| find(name).ok_or_else(|| format!("{file}: no column '{name}' (the header must name temperature_K and pressure_Pa)"));
     let (ti, pi) = (col("temperature_K")?, col("pressure_Pa")?);
     let wind = find("wind_speed_m_s").zip(find("wind_direction_deg"));
+    let named: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            find(n).ok_or_else(|| format!("{file}: no column '{n}': the scenario makes it uncertain, so each row must give its value"))
+        })
+        .collect::<Result<_, _>>()?;
     let mut out = Vec::new();
     for (row, rec) in rdr.records().enumerate() {
         let rec = rec.map_err(|e| format!("{file}: {e}"))?;
@@ -47,7 +66,8 @@ pub fn parse_samples_csv(file: &str, bytes: &[u8]) -> Result<Vec<SampleRow>, Str
             Some((si, di)) => Some((get(si, "wind_speed_m_s", false)?, get(di, "wind_direction_deg", false)?)),
             None => None,
         };
-        out.push((get(ti, "temperature_K", true)?, get(pi, "pressure_Pa", true)?, w));
+        let values = named.iter().zip(names).map(|(&i, n)| get(i, n, false)).collect::<Result<_, _>>()?;
+        out.push(SampleRow { temperature_k: get(ti, "temperature_K", true)?, pressure_pa: get(pi, "pressure_Pa", true)?, wind: w, values });
     }
     if out.is_empty() {
         return Err(format!("{file}: no rows: at least one realization is needed"));
@@ -57,11 +77,26 @@ pub fn parse_samples_csv(file: &str, bytes: &[u8]) -> Result<Vec<SampleRow>, Str
 
 /// Where the realizations' inputs come from.
 pub(crate) enum InputSource {
-    /// Drawn from the design and the priors; the rest from `base` (temperature K, pressure Pa,
-    /// (wind speed m/s, wind direction deg)).
-    Design { design: Design, priors: crate::Priors, base: (f64, f64, (f64, f64)) },
-    /// Given rows; the wind, when a row has none, from `wind_nominal`.
-    List { rows: Vec<SampleRow>, wind_nominal: (f64, f64) },
+    /// Drawn from the design and the joint prior.
+    Design { design: Design, priors: Priors },
+    /// Given rows, for the inputs `table` (temperature, pressure, the wind if the scenario has
+    /// one, then the scenario's `uq.uncertain` inputs); a row without wind flies the scenario's
+    /// `wind_nominal` (mean speed m/s, direction deg).
+    List { rows: Vec<SampleRow>, table: Vec<UncertainInput>, wind_nominal: Option<(f64, f64)> },
+}
+
+/// The inputs a row of a `--samples-from` file sets: temperature and pressure always, the wind
+/// when the scenario has one, then the scenario's `uq.uncertain` inputs.
+pub(crate) fn list_table(priors: &Priors, wind: bool) -> Vec<UncertainInput> {
+    let legacy = |k: usize| UncertainInput {
+        pointer: LEGACY_POINTERS[k].1.to_string(),
+        name: LEGACY_POINTERS[k].0.to_string(),
+        perturbs: Perturbs::Plant,
+        field: format!("uq.inputs.{}", LEGACY_POINTERS[k].0),
+    };
+    let mut t: Vec<UncertainInput> = (0..if wind { 4 } else { 2 }).map(legacy).collect();
+    t.extend(priors.inputs.iter().filter(|i| !i.field.starts_with("uq.inputs")).cloned());
+    t
 }
 
 impl InputSource {
@@ -71,28 +106,29 @@ impl InputSource {
             InputSource::List { rows, .. } => rows.len(),
         }
     }
+    /// The inputs the values of a realization are for.
+    pub(crate) fn table(&self) -> &[UncertainInput] {
+        match self {
+            InputSource::Design { priors, .. } => &priors.inputs,
+            InputSource::List { table, .. } => table,
+        }
+    }
     pub(crate) fn input(&self, index: usize) -> RealizationInput {
         match self {
-            InputSource::List { rows, wind_nominal } => {
-                let (t, p, w) = rows[index];
-                let (wind_speed_m_s, wind_direction_deg) = w.unwrap_or(*wind_nominal);
-                RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s, wind_direction_deg }
-            }
-            InputSource::Design { design, priors, base } => {
-                let mut u = [0.0; 4];
-                let u = &mut u[..priors.len()];
-                design.point(index, u);
-                let (mut t, mut p, (mut ws, mut wd)) = *base;
-                for ((input, prior), &ui) in priors.iter().zip(u.iter()) {
-                    let x = prior.inverse_cdf(ui);
-                    match input {
-                        UncertainInput::TemperatureK => t = x,
-                        UncertainInput::PressurePa => p = x,
-                        UncertainInput::WindSpeedMS => ws = x,
-                        UncertainInput::WindDirectionDeg => wd = x,
-                    }
+            InputSource::List { rows, wind_nominal, .. } => {
+                let r = &rows[index];
+                let mut values = vec![r.temperature_k, r.pressure_pa];
+                if let Some((s, d)) = r.wind.or(*wind_nominal) {
+                    values.extend([s, d]);
                 }
-                RealizationInput { index, temperature_k: t, pressure_pa: p, wind_speed_m_s: ws, wind_direction_deg: wd }
+                values.extend(&r.values);
+                RealizationInput { index, values }
+            }
+            InputSource::Design { design, priors } => {
+                let mut u = vec![0.0; priors.len()];
+                design.point(index, &mut u);
+                priors.joint.values_at(&mut u);
+                RealizationInput { index, values: u }
             }
         }
     }

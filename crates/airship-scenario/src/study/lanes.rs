@@ -5,7 +5,7 @@ use airship_math::Real;
 use airship_math::{F64x4, F64x8};
 use airship_plant::{AirshipState, PlantKernel};
 use airship_sim::wind::WindField;
-use airship_sim::{Driver, LaneDriver, LaneWinds, RunReport};
+use airship_sim::{LaneDriver, LaneWinds, RunReport};
 
 /// The plants of a lane batch.
 pub(super) enum LaneKernel {
@@ -14,18 +14,17 @@ pub(super) enum LaneKernel {
 }
 
 /// Flies the realizations `x0s` (with their plants in `kernel`'s lanes and their winds, if any)
-/// in SIMD lanes, each under a driver `make` builds ([`LaneDriver`]): one tally and report per
+/// in SIMD lanes under `driver` (a [`LaneDriver`] of `T`'s lanes): one tally and report per
 /// realization.
 pub(super) fn fly_in_lanes<T: Real>(
     kernel: &PlantKernel<T>,
-    make: impl FnMut() -> Driver,
+    mut driver: LaneDriver<T>,
     reference: &airship_sim::Reference,
     cfg: &airship_sim::SimConfig,
     x0s: &[AirshipState],
     winds: &mut [WindField],
 ) -> Vec<(Tally, RunReport)> {
     let mut t: Vec<Tally> = x0s.iter().map(|_| Tally::new(cfg)).collect();
-    let mut driver = LaneDriver::<T>::new(make);
     let mut wind = LaneWinds::try_new(winds);
     let x0 = AirshipState::try_gather(x0s).expect("a lane batch holds 1..=MAX_LANES realizations");
     let reps = driver.fly(kernel, reference, cfg, x0, wind.as_mut(), |s, alive| {

@@ -14,17 +14,19 @@ mod lanes;
 pub mod record;
 
 pub use inputs::{SampleRow, parse_samples_csv};
-pub use record::{ControllerResult, RealizationInput, RealizationStatus, RealizationSummary, StatVar, StudyResult};
+pub use record::{ControllerResult, RealizationInput, RealizationStatus, RealizationSummary, RequirementValue, StatVar, StudyResult};
 
+use crate::spec::UncertainInput;
+use crate::world::World;
 use crate::{ScenarioError, ValidatedScenario};
 use airship_math::{F64x4, F64x8, MAX_LANES};
-use airship_plant::{AirshipModel, AirshipState, Atmosphere, PlantKernel};
-use airship_sim::wind::{WindField, WindSpec};
-use airship_sim::{Driver, RunReport, run_in_wind};
+use airship_plant::{AirshipModel, AirshipState, PlantKernel};
+use airship_sim::wind::WindField;
+use airship_sim::{Driver, LaneDriver, RunReport, run_in_wind};
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use inputs::InputSource;
 use lanes::{LaneKernel, fly_in_lanes};
-use record::Tally;
+use record::{Judge, Tally};
 
 /// Realizations `[floor(i n / k), floor((i+1) n / k))` of block `i` of `k`: contiguous,
 /// tiling `[0, n)`; with `n` and `k` powers of two (as the Sobol' sampler wants) every block
@@ -54,8 +56,8 @@ pub struct StudyOptions {
     pub sampler: Option<SamplerKind>,
     /// Worker threads (default: all cores).
     pub threads: usize,
-    /// Run exactly these realizations, in order, instead of sampling: `(temperature_k, pressure_pa,
-    /// wind speed and direction if given)`.
+    /// Run exactly these realizations, in order, instead of sampling (the rows of a
+    /// `--samples-from` file, [`parse_samples_csv`]).
     pub samples_from: Option<Vec<SampleRow>>,
     /// Realizations per SIMD batch, 1..=8 (default [`airship_sim::preferred_lanes`]). Results
     /// do not depend on it; 1 flies every realization on its own (the scalar path).
@@ -92,12 +94,22 @@ impl Study {
         let uq = scenario.uq.as_ref().ok_or_else(|| ScenarioError::invalid(file, "uq", "null", "a uq block is needed for a study"))?;
         let priors = scenario.priors();
         let seed = opts.seed.unwrap_or(uq.seed);
-        let wind_nominal = scenario.wind.as_ref().map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
         let (inputs, sampler) = if let Some(list) = &opts.samples_from {
             if list.is_empty() {
                 return Err(ScenarioError::invalid(file, "--samples-from", 0, "at least one realization"));
             }
-            (InputSource::List { rows: list.clone(), wind_nominal }, "file".to_string())
+            let wind_nominal = scenario.wind.as_ref().map(|w| (w.mean_speed_m_s, w.direction_deg));
+            let table = inputs::list_table(priors, wind_nominal.is_some());
+            let generic = table.len() - if wind_nominal.is_some() { 4 } else { 2 };
+            if let Some(r) = list.iter().find(|r| r.values.len() != generic) {
+                return Err(ScenarioError::invalid(
+                    file,
+                    "--samples-from",
+                    format!("{r:?}"),
+                    format!("rows with a value for each of the scenario's {generic} uq.uncertain inputs"),
+                ));
+            }
+            (InputSource::List { rows: list.clone(), table, wind_nominal }, "file".to_string())
         } else {
             let n = opts.samples.unwrap_or(uq.samples);
             if !(1..=MAX_SAMPLES).contains(&n) {
@@ -106,8 +118,7 @@ impl Study {
             let kind = opts.sampler.unwrap_or(uq.sampler);
             let design = Design::try_new(kind, seed, n, priors.len())
                 .map_err(|e| ScenarioError::invalid(file, "uq.sampler", kind.name(), e.to_string()))?;
-            let base = (scenario.atmosphere.temperature_k, scenario.atmosphere.pressure_pa, wind_nominal);
-            (InputSource::Design { design, priors: priors.clone(), base }, kind.name().to_string())
+            (InputSource::Design { design, priors: priors.clone() }, kind.name().to_string())
         };
         let drivers = scenario.drivers();
         let cfg = scenario.sim_config();
@@ -300,19 +311,23 @@ impl Study {
         }
         let cfg = self.scenario.sim_config();
         let reference = self.scenario.reference();
-        let worlds: Vec<Result<(AirshipModel, Option<WindField>), String>> = inputs.iter().map(|i| self.world(i, &cfg)).collect();
+        let worlds: Vec<Result<(World, Option<WindField>), String>> = inputs.iter().map(|i| self.world(i, &cfg)).collect();
         let mut out: Vec<Vec<(RealizationSummary, Vec<f64>)>> =
             inputs.iter().map(|_| Vec::with_capacity(self.scenario.drivers().len())).collect();
         let ok: Vec<usize> = (0..inputs.len()).filter(|&i| worlds[i].is_ok()).collect();
-        let built: Vec<&(AirshipModel, Option<WindField>)> = worlds.iter().filter_map(|w| w.as_ref().ok()).collect();
-        let models: Vec<&AirshipModel> = built.iter().map(|(m, _)| m).collect();
+        let built: Vec<&(World, Option<WindField>)> = worlds.iter().filter_map(|w| w.as_ref().ok()).collect();
+        let models: Vec<&AirshipModel> = built.iter().map(|(w, _)| &w.plant).collect();
         // eight lanes for five or more realizations, four for two to four, none for one
         let kernel = match ok.len() {
             5.. => PlantKernel::<F64x8>::gather(&models).map(|k| LaneKernel::Eight(Box::new(k))),
             2..=4 => PlantKernel::<F64x4>::gather(&models).map(|k| LaneKernel::Four(Box::new(k))),
             _ => None,
         };
-        for spec in self.scenario.drivers() {
+        let requirements = self.scenario.requirements();
+        let believed = built.iter().any(|(w, _)| w.drivers.is_some());
+        for (d, spec) in self.scenario.drivers().iter().enumerate() {
+            // realization j's driver: the validated one, or the one on its realized belief
+            let driver_of = |j: usize| built[j].0.drivers.as_ref().map_or(spec, |ds| &ds[d]);
             let mut tallies: Vec<Option<Tally>> = inputs.iter().map(|_| None).collect();
             let mut reports: Vec<Option<RunReport>> = inputs.iter().map(|_| None).collect();
             let x0 = |i: usize, driver: &Driver| {
@@ -325,12 +340,14 @@ impl Study {
             let mut winds: Vec<WindField> = built.iter().filter_map(|(_, w)| w.clone()).collect();
             match &kernel {
                 Some(kernel) => {
-                    let driver = spec.build();
-                    let x0s: Vec<AirshipState> = ok.iter().map(|&i| x0(i, &driver)).collect();
-                    let make = || spec.build();
+                    let x0s: Vec<AirshipState> = ok.iter().enumerate().map(|(j, &i)| x0(i, &driver_of(j).build())).collect();
                     let flown = match kernel {
-                        LaneKernel::Eight(k) => fly_in_lanes(k, make, reference, &cfg, &x0s, &mut winds),
-                        LaneKernel::Four(k) => fly_in_lanes(k, make, reference, &cfg, &x0s, &mut winds),
+                        LaneKernel::Eight(k) => {
+                            fly_in_lanes(k, lane_driver(believed, &driver_of, ok.len()), reference, &cfg, &x0s, &mut winds)
+                        }
+                        LaneKernel::Four(k) => {
+                            fly_in_lanes(k, lane_driver(believed, &driver_of, ok.len()), reference, &cfg, &x0s, &mut winds)
+                        }
                     };
                     for (&i, (tally, rep)) in ok.iter().zip(flown) {
                         tallies[i] = Some(tally);
@@ -339,7 +356,7 @@ impl Study {
                 }
                 None => {
                     for (j, &i) in ok.iter().enumerate() {
-                        let mut driver = spec.build();
+                        let mut driver = driver_of(j).build();
                         let x = x0(i, &driver);
                         let mut tally = Tally::new(&cfg);
                         let wind = winds.get_mut(j);
@@ -350,9 +367,12 @@ impl Study {
                 }
             }
             for (i, input) in inputs.iter().enumerate() {
-                let base = RealizationSummary::base(input);
+                let base = self.summary_base(input, worlds[i].as_ref().ok().map(|(w, _)| w));
                 out[i].push(match (&worlds[i], tallies[i].take(), &reports[i]) {
-                    (Ok(_), Some(tally), Some(rep)) => tally.finish(rep, base, &cfg),
+                    (Ok((w, _)), Some(tally), Some(rep)) => {
+                        let judge = Judge { cfg: &cfg, reference, requirements, torque_coeff: w.params.torque_coeff_nm_per_rad2_s2 };
+                        tally.finish(rep, base, &judge)
+                    }
                     (Err(e), ..) => (RealizationSummary { status: RealizationStatus::InputsRefused(e.clone()), ..base }, Vec::new()),
                     _ => unreachable!("every built plant flies"),
                 });
@@ -361,22 +381,61 @@ impl Study {
         out
     }
 
+    /// The study's input table: what each value of a [`RealizationInput`] sets.
+    pub fn input_table(&self) -> &[UncertainInput] {
+        self.inputs.table()
+    }
+
+    /// The value `input` gives the field at `pointer` (None if it does not set it).
+    pub fn input_value(&self, input: &RealizationInput, pointer: &str) -> Option<f64> {
+        self.inputs.table().iter().position(|i| i.pointer == pointer).map(|k| input.values[k])
+    }
+
+    /// A realization's summary before its flight: the conditions of its world (the values asked
+    /// for where the world could not be built), the values of its `uq.uncertain` inputs.
+    fn summary_base(&self, input: &RealizationInput, world: Option<&World>) -> RealizationSummary {
+        let s = &self.scenario;
+        let mut atm = world.map_or(s.atmosphere, |w| w.atmosphere);
+        let mut wind = world.map_or(s.wind.as_ref(), |w| w.wind.as_ref()).map_or((0.0, 0.0), |w| (w.mean_speed_m_s, w.direction_deg));
+        if world.is_none() {
+            for (inp, &x) in self.inputs.table().iter().zip(&input.values) {
+                match inp.pointer.as_str() {
+                    "/atmosphere/temperature_k" if inp.perturbs.truth() => atm.temperature_k = x,
+                    "/atmosphere/pressure_pa" if inp.perturbs.truth() => atm.pressure_pa = x,
+                    "/wind/mean_speed_m_s" => wind.0 = x,
+                    "/wind/direction_deg" => wind.1 = x,
+                    _ => {}
+                }
+            }
+        }
+        let generic: Vec<f64> =
+            self.inputs.table().iter().zip(&input.values).filter(|(i, _)| i.field.starts_with("uq.uncertain")).map(|(_, &x)| x).collect();
+        RealizationSummary::base(input.index, atm, wind, generic, s.requirements().len())
+    }
+
     /// Realizations per SIMD batch (`--lanes`; default [`airship_sim::preferred_lanes`]).
     pub fn lanes(&self) -> usize {
         self.lanes
     }
 
-    /// The true plant and wind of a realization, or why they cannot be built from its inputs.
-    fn world(&self, input: &RealizationInput, cfg: &airship_sim::SimConfig) -> Result<(AirshipModel, Option<WindField>), String> {
-        let atm = Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
-        let plant = self.scenario.plant_at(atm).map_err(|e| e.to_string())?;
-        let wind = match &self.scenario.wind {
+    /// The world and wind field of a realization, or why they cannot be built from its inputs.
+    fn world(&self, input: &RealizationInput, cfg: &airship_sim::SimConfig) -> Result<(World, Option<WindField>), String> {
+        let sets: Vec<(&UncertainInput, f64)> = self.inputs.table().iter().zip(input.values.iter().copied()).collect();
+        let world = self.scenario.world(&sets)?;
+        let wind = match &world.wind {
             None => None,
-            Some(w) => {
-                let spec = WindSpec { mean_speed_m_s: input.wind_speed_m_s, direction_deg: input.wind_direction_deg, ..w.clone() };
-                Some(WindField::try_new(&spec, input.index as u64, cfg.control_period_s()).map_err(|e| format!("wind: {e}"))?)
-            }
+            Some(spec) => Some(WindField::try_new(spec, input.index as u64, cfg.control_period_s()).map_err(|e| format!("wind: {e}"))?),
         };
-        Ok((plant, wind))
+        Ok((world, wind))
     }
+}
+
+/// The lane driver of a batch of `n` realizations: the validated law in lanes, or, when some
+/// realization flies on a realized belief, one scalar driver per lane (lanes past `n` copy the first).
+fn lane_driver<'a, T: airship_math::Real>(
+    believed: bool,
+    driver_of: &impl Fn(usize) -> &'a crate::ValidatedDriver,
+    n: usize,
+) -> LaneDriver<T> {
+    if believed { LaneDriver::per_lane(|l| driver_of(if l < n { l } else { 0 }).build()) } else { LaneDriver::new(|| driver_of(0).build()) }
 }

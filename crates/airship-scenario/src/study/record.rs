@@ -2,8 +2,8 @@
 //! status and scalar summary, the per-controller and whole results, and the tally that turns a
 //! flight's samples into a record and a summary.
 
-use super::*;
-use airship_sim::{DivergenceReason, FlightMetrics, RunOutcome, RunReport, Sample};
+use airship_plant::Atmosphere;
+use airship_sim::{DivergenceReason, FlightMetrics, MetricContext, RunOutcome, RunReport, Sample};
 use airship_uq::TimeSeriesStats;
 use airship_uq::convergence::trapezoid;
 use serde::Serialize;
@@ -131,19 +131,30 @@ impl Serialize for RealizationStatus {
     }
 }
 
-/// One realization's inputs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// One realization's inputs: the values of the study's input table (the uncertain inputs in
+/// design order, or the columns of a `--samples-from` row), in its order.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RealizationInput {
     /// Index in the study.
     pub index: usize,
-    /// Ambient temperature, K.
-    pub temperature_k: f64,
-    /// Ambient pressure, Pa.
-    pub pressure_pa: f64,
-    /// Mean wind speed, m/s (the scenario's if not uncertain; 0 without wind).
-    pub wind_speed_m_s: f64,
-    /// Mean wind direction, deg.
-    pub wind_direction_deg: f64,
+    /// The values, one per input of the table.
+    pub values: Vec<f64>,
+}
+
+/// One requirement on one realization: the metric's value and the margin (>= 0: met).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RequirementValue {
+    /// The metric's value, in its unit (NaN if not flown or not defined).
+    pub value: f64,
+    /// The signed distance to the threshold (-inf for a diverged flight, NaN if not flown).
+    pub margin: f64,
+}
+
+impl RequirementValue {
+    /// True if met (margin >= 0).
+    pub fn met(&self) -> bool {
+        self.margin >= 0.0
+    }
 }
 
 /// One realization's scalar outcome for one controller (a row of `samples.csv`).
@@ -184,6 +195,10 @@ pub struct RealizationSummary {
     /// Fractions of the applied control samples with some force axis, some torque axis, or
     /// some rotor command clamped (a sample counts once per channel however many axes clamp).
     pub saturation_fraction: [f64; 3],
+    /// The drawn values of the scenario's `uq.uncertain` inputs, in order.
+    pub inputs: Vec<f64>,
+    /// Each requirement of the scenario, in order.
+    pub requirements: Vec<RequirementValue>,
 }
 
 impl RealizationSummary {
@@ -252,17 +267,17 @@ impl StudyResult {
 }
 
 impl RealizationSummary {
-    /// The inputs of `input`, outcome fields not yet known (NaN), status `ok`.
-    pub(crate) fn base(input: &RealizationInput) -> Self {
-        let atm = Atmosphere { temperature_k: input.temperature_k, pressure_pa: input.pressure_pa };
+    /// The inputs of a realization in its world (or, when that could not be built, the
+    /// scenario's conditions), outcome fields not yet known (NaN), status `ok`.
+    pub(crate) fn base(index: usize, atmosphere: Atmosphere, wind: (f64, f64), inputs: Vec<f64>, n_requirements: usize) -> Self {
         RealizationSummary {
-            index: input.index,
-            temperature_k: input.temperature_k,
-            pressure_pa: input.pressure_pa,
-            rho_air_kg_m3: atm.rho_air_kg_m3(),
-            rho_he_kg_m3: atm.rho_helium_kg_m3(),
-            wind_speed_m_s: input.wind_speed_m_s,
-            wind_direction_deg: input.wind_direction_deg,
+            index,
+            temperature_k: atmosphere.temperature_k,
+            pressure_pa: atmosphere.pressure_pa,
+            rho_air_kg_m3: atmosphere.rho_air_kg_m3(),
+            rho_he_kg_m3: atmosphere.rho_helium_kg_m3(),
+            wind_speed_m_s: wind.0,
+            wind_direction_deg: wind.1,
             status: RealizationStatus::Ok,
             final_position_m: [f64::NAN; 3],
             int_position_sq_m2_s: f64::NAN,
@@ -273,8 +288,19 @@ impl RealizationSummary {
             max_thrust_cmd_n: f64::NAN,
             max_error_last_quarter_m: f64::NAN,
             saturation_fraction: [f64::NAN; 3],
+            inputs,
+            requirements: vec![RequirementValue { value: f64::NAN, margin: f64::NAN }; n_requirements],
         }
     }
+}
+
+/// What a realization's flight is judged by: its timing, reference, requirements and true rotor
+/// drag coefficient.
+pub(crate) struct Judge<'a> {
+    pub(crate) cfg: &'a airship_sim::SimConfig,
+    pub(crate) reference: &'a airship_sim::Reference,
+    pub(crate) requirements: &'a [airship_sim::Requirement],
+    pub(crate) torque_coeff: f64,
 }
 
 /// What one realization's samples add up to: the statistics record (the [`StatVar`]s at each
@@ -311,7 +337,8 @@ impl Tally {
         self.metrics.observe(s);
     }
 
-    pub(crate) fn finish(self, rep: &RunReport, base: RealizationSummary, cfg: &airship_sim::SimConfig) -> (RealizationSummary, Vec<f64>) {
+    pub(crate) fn finish(self, rep: &RunReport, base: RealizationSummary, judge: &Judge) -> (RealizationSummary, Vec<f64>) {
+        let cfg = judge.cfg;
         let status = match rep.outcome {
             RunOutcome::Completed => RealizationStatus::Ok,
             RunOutcome::Diverged { t_s, reason } => RealizationStatus::Diverged { t_s, reason },
@@ -330,6 +357,10 @@ impl Tally {
             max_thrust_cmd_n: m.max_thrust_cmd_n(),
             max_error_last_quarter_m: m.max_error_last_quarter_m(),
             saturation_fraction: rep.saturation_counts.channel_fractions(rep.control_samples),
+            requirements: {
+                let ctx = MetricContext { report: rep, cfg, reference: judge.reference, torque_coeff_nm_per_rad2_s2: judge.torque_coeff };
+                m.evaluate(judge.requirements, &ctx).into_iter().map(|r| RequirementValue { value: r.value, margin: r.margin }).collect()
+            },
             ..base
         };
         (summary, self.record)
