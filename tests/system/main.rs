@@ -2,5 +2,6 @@
 
 mod closed_loop;
 mod layering;
+mod requirements;
 mod uq;
 mod wind;

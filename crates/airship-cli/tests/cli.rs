@@ -180,3 +180,51 @@ fn study_outputs_are_labelled_for_people() {
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("lhs/summary.json")).unwrap()).unwrap();
     assert!(s["intervals"].as_str().unwrap().contains("not valid error estimates"));
 }
+
+/// A balloon 20% heavier cannot hover inside the Santos–Cunha force box: `validate` warns
+/// before flying, the flight prints FAIL lines naming the violated requirements, summary.json
+/// holds the verdicts, and `--check` exits 3 (without it, 0: the flight itself completed).
+#[test]
+fn a_heavier_balloon_that_cannot_hover_fails_its_requirements_and_check_exits_3() {
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join("scenarios/paper_nominal.json")).unwrap()).unwrap();
+    let m = s["plant"]["empty_mass_kg"].as_f64().unwrap();
+    s["plant"]["empty_mass_kg"] = (1.2 * m).into();
+    s["requirements"] = serde_json::json!([
+        {"name": "inclination", "metric": "max_inclination_deg", "below": 12},
+        {"name": "hold", "metric": "max_tracking_error_m", "window_s": [45, 60], "below": 0.5},
+        {"name": "vertical_force_saturation", "metric": "saturated_time_s", "channel": "force_z", "below": 1.0},
+        {"name": "floor", "metric": "min_altitude_m", "above": -1.0}
+    ]);
+    let dir = tmp("heavy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("heavy.json");
+    std::fs::write(&file, s.to_string()).unwrap();
+    let v = bin().arg("validate").arg(&file).output().unwrap();
+    assert!(v.status.success());
+    let warn = String::from_utf8_lossy(&v.stderr);
+    assert!(warn.contains("warning") && warn.contains("hover needs") && warn.contains("force_max_n[2]"), "{warn}");
+    let out = dir.join("out");
+    let plain = bin().arg("simulate").arg(&file).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(plain.status.code(), Some(0), "{}", String::from_utf8_lossy(&plain.stderr));
+    let text = String::from_utf8_lossy(&plain.stdout);
+    for name in ["hold", "vertical_force_saturation", "floor"] {
+        assert!(text.lines().any(|l| l.contains("FAIL") && l.contains(name)), "no FAIL line for {name}:\n{text}");
+    }
+    assert!(text.lines().any(|l| l.contains("PASS") && l.contains("inclination")), "{text}");
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let reqs = summary["requirements"].as_array().unwrap();
+    assert_eq!(reqs.len(), 4);
+    let floor = reqs.iter().find(|r| r["name"] == "floor").unwrap();
+    assert_eq!(floor["verdict"], "FAIL");
+    // margin = value - threshold for an `above` requirement
+    let (value, margin) = (floor["value"].as_f64().unwrap(), floor["margin"].as_f64().unwrap());
+    assert!((margin - (value + 1.0)).abs() < 1e-12 && value < -1.0, "{floor}");
+    let checked = bin().arg("simulate").arg(&file).arg("--check").arg("--out").arg(&out).arg("--quiet").output().unwrap();
+    assert_eq!(checked.status.code(), Some(3));
+    let e = String::from_utf8_lossy(&checked.stderr);
+    assert!(e.contains("requirements failed") && e.contains("floor"), "{e}");
+    // the paper's own flight passes its default requirements under --check
+    let ok_run = bin().args(["simulate", "paper_nominal", "--check", "--quiet", "--out"]).arg(dir.join("nominal")).output().unwrap();
+    assert_eq!(ok_run.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok_run.stderr));
+}

@@ -163,9 +163,10 @@ impl FlightMetrics {
     pub fn value(&self, req: &Requirement, ctx: &MetricContext) -> f64 {
         let (from, to) = req.window_s.map_or((f64::NEG_INFINITY, f64::INFINITY), |[a, b]| (a, b));
         let window = || self.series.iter().filter(move |r| r[S_T] >= from - 1e-9 && r[S_T] <= to + 1e-9);
+        // over the window's samples that have the quantity (NaN: none has it)
         let fold = |k: usize, init: f64, f: fn(f64, f64) -> f64| {
-            let mut it = window().peekable();
-            if it.peek().is_none() { f64::NAN } else { it.fold(init, |a, r| f(a, r[k])) }
+            let mut it = window().map(|r| r[k]).filter(|x| !x.is_nan()).peekable();
+            if it.peek().is_none() { f64::NAN } else { it.fold(init, f) }
         };
         match req.metric {
             Metric::MaxTrackingErrorM => fold(S_ERR, f64::NEG_INFINITY, f64::max),
@@ -383,5 +384,108 @@ mod tests {
         assert_eq!(m.position_sq_m2(), &[0.0, 0.25, 0.5625, 1.0]);
         assert_eq!(m.final_position_g(), Vec3::new(1.0, 0.0, 0.0));
         assert_eq!(m.max_thrust_cmd_n(), f64::NEG_INFINITY, "no controller, no thrust");
+    }
+
+    fn req(metric: Metric) -> Requirement {
+        Requirement {
+            name: "r".into(),
+            metric,
+            window_s: None,
+            channel: None,
+            segment: None,
+            tolerance_m: None,
+            below: Some(0.0),
+            above: None,
+        }
+    }
+
+    /// Each catalogue metric on a hand-built flight, against values worked out by hand: the
+    /// vehicle at x(t) = t/10 (t = 0..10 s, one sample a second) toward x = 1, at height
+    /// z = -t/20, rolled by t/100 rad, every rotor at 100 + 10 t rad/s.
+    #[test]
+    fn the_metric_catalogue_on_a_flight_worked_out_by_hand() {
+        let mut m = FlightMetrics::with_horizon(10.0, 11);
+        for k in 0..=10 {
+            let t = k as f64;
+            let mut s = sample(t, t / 10.0, t / 100.0);
+            s.position_g.z = -t / 20.0;
+            s.rotor_speeds_rad_s = nalgebra::Vector6::repeat(100.0 + 10.0 * t);
+            m.observe(&s);
+        }
+        let cfg = SimConfig::try_new(10.0, 0.5, 1, 1.0).unwrap();
+        let reference = Reference::Point { position_g: Vec3::new(1.0, 0.0, 0.0), heading_rad: 0.0 };
+        let mut counts = crate::SaturationCounts::default();
+        counts.force_axis[2] = 7;
+        counts.rotor = 3;
+        let report = RunReport {
+            outcome: RunOutcome::Completed,
+            steps: 20,
+            control_samples: 20,
+            saturation_counts: counts,
+            final_state: airship_plant::AirshipState::at_rest(Vec3::zeros(), nalgebra::Vector6::zeros()),
+        };
+        let ctx = MetricContext { report: &report, cfg: &cfg, reference: &reference, torque_coeff_nm_per_rad2_s2: 2e-7 };
+        let v = |metric: Metric, window: Option<[f64; 2]>, channel: Option<Channel>| {
+            m.value(&Requirement { window_s: window, channel, ..req(metric) }, &ctx)
+        };
+        // error 1 - t/10 in x and t/20 in z: |e|(t) = sqrt((1 - t/10)^2 + (t/20)^2)
+        let e = |t: f64| ((1.0 - t / 10.0).powi(2) + (t / 20.0).powi(2)).sqrt();
+        assert!((v(Metric::MaxTrackingErrorM, None, None) - 1.0).abs() < 1e-15);
+        assert!((v(Metric::MaxTrackingErrorM, Some([6.0, 10.0]), None) - e(6.0)).abs() < 1e-15);
+        let rms = ((6..=10).map(|k| e(k as f64).powi(2)).sum::<f64>() / 5.0).sqrt();
+        assert!((v(Metric::RmsTrackingErrorM, Some([6.0, 10.0]), None) - rms).abs() < 1e-15);
+        assert!((v(Metric::FinalPositionErrorM, None, None) - 0.5).abs() < 1e-15);
+        assert!((v(Metric::MaxInclinationDeg, Some([0.0, 4.0]), None) - 0.04f64.to_degrees()).abs() < 1e-12);
+        assert_eq!(v(Metric::MinAltitudeM, None, None), -0.5);
+        assert_eq!(v(Metric::MaxAltitudeM, Some([2.0, 3.0]), None), -0.1);
+        assert!(v(Metric::MaxThrustN, None, None).is_nan(), "no controller: no thrust");
+        assert!(v(Metric::MaxTrackingErrorM, Some([10.5, 11.0]), None).is_nan(), "an empty window has no value");
+        // counted control samples times the control period
+        assert_eq!(v(Metric::SaturatedTimeS, None, Some(Channel::ForceZ)), 3.5);
+        assert_eq!(v(Metric::SaturatedTimeS, None, Some(Channel::Rotor)), 1.5);
+        assert_eq!(v(Metric::SaturatedTimeS, None, Some(Channel::TorqueX)), 0.0);
+        // k_tau sum_i omega_i^3 = 6 k_tau (100 + 10 t)^3: the trapezoid sum of the samples, and
+        // close to the exact integral 6 k_tau (200^4 - 100^4) / 40
+        let f = |t: f64| 6.0 * 2e-7 * (100.0 + 10.0 * t).powi(3);
+        let trapezoid: f64 = (0..10).map(|k| 0.5 * (f(k as f64) + f(k as f64 + 1.0))).sum();
+        let exact = 6.0 * 2e-7 * ((200.0f64).powi(4) - (100.0f64).powi(4)) / 40.0;
+        let got = v(Metric::ControlEnergyJ, None, None);
+        assert!((got - trapezoid).abs() < 1e-9 * trapezoid, "{got} vs {trapezoid}");
+        assert!((got - exact).abs() / exact < 1e-2, "the trapezoid is close to the exact integral: {got} vs {exact}");
+    }
+
+    /// Settling after a move: the error enters the band at 3 s for good.
+    #[test]
+    fn settling_time_is_when_the_error_stays_in_the_band() {
+        let path =
+            crate::WaypointPath::try_new(Vec3::zeros(), &[crate::Waypoint { position_m: [1.0, 0.0, 0.0], hold_s: 0.0 }], 1.0, 0.0).unwrap();
+        let reference = Reference::Waypoints(path);
+        let mut m = FlightMetrics::with_horizon(6.0, 7);
+        // the move ends at 1 s; then errors 0.5, 0.3, 0.04 (3 s), 0.02, 0.01, 0
+        for (k, err) in [0.0, 0.5, 0.3, 0.04, 0.02, 0.01, 0.0].into_iter().enumerate() {
+            let mut s = sample(k as f64, 1.0 - err, 0.0);
+            s.reference_g = Some(Vec3::new(1.0, 0.0, 0.0));
+            m.observe(&s);
+        }
+        let cfg = SimConfig::try_new(6.0, 0.5, 1, 1.0).unwrap();
+        let report = RunReport {
+            outcome: RunOutcome::Completed,
+            steps: 12,
+            control_samples: 12,
+            saturation_counts: Default::default(),
+            final_state: airship_plant::AirshipState::at_rest(Vec3::zeros(), nalgebra::Vector6::zeros()),
+        };
+        let ctx = MetricContext { report: &report, cfg: &cfg, reference: &reference, torque_coeff_nm_per_rad2_s2: 0.0 };
+        let r = Requirement { segment: Some(1), ..req(Metric::SettlingTimeS) };
+        assert_eq!(m.value(&r, &ctx), 2.0, "in the 5 cm band from t = 3 s, 2 s after the move's end");
+        let tight = Requirement { tolerance_m: Some(0.005), ..r.clone() };
+        assert_eq!(m.value(&tight, &ctx), 5.0);
+        let never = Requirement { tolerance_m: Some(1e-9), ..r };
+        assert_eq!(m.value(&never, &ctx), 6.0 - 1.0, "the last sample (error 0) is in any band");
+        // a diverged flight fails every requirement with margin -inf
+        let diverged = RunReport { outcome: RunOutcome::Diverged { t_s: 3.0, reason: crate::DivergenceReason::LeftEnvelope }, ..report };
+        let ctx = MetricContext { report: &diverged, ..ctx };
+        let res = m.evaluate(&[req(Metric::MaxAltitudeM)], &ctx);
+        assert_eq!((res[0].verdict, res[0].margin), (Verdict::Fail, f64::NEG_INFINITY));
     }
 }
