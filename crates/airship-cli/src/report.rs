@@ -40,6 +40,14 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
         ));
     }
     h.push_str("</table><p>The plant flies with the realized values (for the atmosphere: the air and helium densities, so helium mass, lift, restoring torque, added mass); the controller keeps its nominal model unless an input perturbs its belief.</p>");
+    if let Some(c) = &doc.correlation {
+        let rows: Vec<String> = c.matrix.iter().map(|r| r.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ")).collect();
+        h.push_str(&format!(
+            "<p>Dependence: a Gaussian copula between {} with the correlation matrix of their normal scores [[{}]] (docs/priors.md).</p>",
+            esc(&c.inputs.join(", ")),
+            esc(&rows.join("], ["))
+        ));
+    }
     h.push_str("<h2>Requirements</h2><table><tr><th>controller</th><th>requirement</th><th>metric</th><th>threshold</th><th>violations</th><th>P(violation), 95% Clopper–Pearson</th></tr>");
     for c in &doc.controllers {
         for r in &c.requirements {

@@ -663,6 +663,7 @@ pub fn write_outputs(
             .iter()
             .map(|(n, p)| PriorDoc { input: n.name.clone(), pointer: n.pointer.clone(), perturbs: n.perturbs, prior: p.describe() })
             .collect(),
+        correlation: scenario.uq.as_ref().and_then(|u| u.correlation.clone()),
         requested: res.n_total,
         completed: res.completed,
         failed: failures.len(),

@@ -166,6 +166,9 @@ pub struct StudySummary {
     pub paired_differences: Vec<PairedDifferences>,
     /// The uncertain inputs.
     pub priors: Vec<PriorDoc>,
+    /// The Gaussian copula between some inputs, as the scenario states it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub correlation: Option<airship_scenario::CorrelationSpec>,
     /// How quantiles were computed.
     pub quantiles: String,
     /// Realizations asked for.
