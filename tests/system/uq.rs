@@ -162,7 +162,7 @@ fn an_edited_scenario_is_checked_before_it_can_be_studied() {
     let e = s.validate("edited.json").expect_err("refused");
     assert!(e.to_string().contains("edited.json") && e.to_string().contains("simulation.t_final_s"), "{e}");
     let mut s = raw("paper_uq");
-    s.plant.torque_coeff_nm_per_rad2_s2 = 0.0;
+    s.plant.torque_coeff_nm_per_rad2_s2 = 0.0.into();
     let e = s.validate("edited.json").expect_err("refused");
     assert!(e.to_string().contains("plant.torque_coeff_nm_per_rad2_s2"), "{e}");
 }

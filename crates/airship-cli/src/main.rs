@@ -397,7 +397,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
             report: &report,
             cfg: &cfg,
             reference,
-            torque_coeff_nm_per_rad2_s2: scenario.plant.torque_coeff_nm_per_rad2_s2,
+            torque_coeff_nm_per_rad2_s2: scenario.plant.torque_coeff_nm_per_rad2_s2.each(),
         };
         m.evaluate(scenario.requirements(), &ctx)
     };

@@ -14,7 +14,7 @@ fn nominal() -> NominalAirship {
         cb_offset_m: 0.85,
         inertia_kg_m2: Mat3::from_diagonal(&Vec3::new(2.0633, 2.0651, 1.9556)),
         rotor_inertia_kg_m2: 0.001,
-        thrust_coeff_n_per_rad2_s2: 1.2838e-5,
+        thrust_coeff_n_per_rad2_s2: [1.2838e-5; 6],
         rotor_speed_max_rad_s: 906.66,
         allocation: airship_model::allocation_matrix(l, k),
     }

@@ -240,7 +240,7 @@ impl<T: Real> HuaAirship<T> {
         let tmax = splat(&Vec3::from(self.cfg.torque_max_nm));
         let (torque, torque_sat) = clamp_box_flags(&gamma, &(-tmax), &tmax);
         let f = allocate_min_norm(&self.pinv, thrust, &torque);
-        let (wcmd, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+        let (wcmd, rotor_sat) = rotor_commands(&f, &self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
         self.previous_commands = wcmd;
         // advance the integrator and the observer over one control period (one RK4 step)
         let (g, mode, est, h) = (&self.cfg.gains, &self.mode, &self.cfg.estimate, self.period_s);

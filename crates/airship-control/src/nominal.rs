@@ -19,8 +19,8 @@ pub struct NominalAirship {
     pub inertia_kg_m2: Mat3,
     /// Rotor inertia J_r, kg m^2.
     pub rotor_inertia_kg_m2: f64,
-    /// Rotor thrust coefficient k_f, N/(rad/s)^2.
-    pub thrust_coeff_n_per_rad2_s2: f64,
+    /// Rotor thrust coefficients k_f, rotor 1 first, N/(rad/s)^2.
+    pub thrust_coeff_n_per_rad2_s2: [f64; 6],
     /// Rotor speed limit omegabar_max, rad/s.
     pub rotor_speed_max_rad_s: f64,
     /// Allocation matrix Gamma (eq. 6) of the nominal geometry.
@@ -36,7 +36,12 @@ impl NominalAirship {
     /// Hover-trim rotor speeds of this model, rad/s: eq. (44) applied to `(m g - F^b, 0)`,
     /// then `omega_i = sqrt(f_i / k_f)` clamped.
     pub fn hover_trim(&self) -> Result<Vec6, ControlError> {
-        Ok(airship_model::hover_trim(&self.allocation, self.hover_thrust_n(), self.thrust_coeff_n_per_rad2_s2, self.rotor_speed_max_rad_s)?)
+        Ok(airship_model::hover_trim(
+            &self.allocation,
+            self.hover_thrust_n(),
+            &self.thrust_coeff_n_per_rad2_s2,
+            self.rotor_speed_max_rad_s,
+        )?)
     }
 
     /// Checks the model's ranges.
@@ -50,7 +55,9 @@ impl NominalAirship {
         };
         pos("gravity_m_s2", self.gravity_m_s2)?;
         pos("mass_kg", self.mass_kg)?;
-        pos("thrust_coeff_n_per_rad2_s2", self.thrust_coeff_n_per_rad2_s2)?;
+        for (i, &k) in self.thrust_coeff_n_per_rad2_s2.iter().enumerate() {
+            pos(&format!("thrust_coeff_n_per_rad2_s2[{i}]"), k)?;
+        }
         pos("rotor_speed_max_rad_s", self.rotor_speed_max_rad_s)?;
         let d: Vec3 = self.inertia_kg_m2.diagonal();
         for i in 0..3 {

@@ -307,7 +307,7 @@ impl<T: Real> SantosCunha<T> {
         let (torque, torque_sat) = clamp_box_flags(&gamma_a, &c.t_min, &c.t_max);
         // allocation, eq. (44), and rotor speeds
         let f = allocate_min_norm(&c.pinv, thrust, &torque);
-        let (w, rotor_sat) = rotor_commands(&f, self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+        let (w, rotor_sat) = rotor_commands(&f, &self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
         ControlOutput {
             rotor_commands_rad_s: w,
             thrust_n: thrust,
@@ -390,7 +390,7 @@ mod tests {
             cb_offset_m: 0.85,
             inertia_kg_m2: Mat3::from_diagonal(&Vec3::new(5.1, 5.1, 2.7)),
             rotor_inertia_kg_m2: 1e-4,
-            thrust_coeff_n_per_rad2_s2: 1e-5,
+            thrust_coeff_n_per_rad2_s2: [1e-5; 6],
             rotor_speed_max_rad_s: 900.0,
             allocation: crate::Mat4x6::zeros(),
         };

@@ -63,16 +63,16 @@ pub fn allocate_min_norm<T: Real>(pinv: &nalgebra::Matrix6x4<T>, thrust_n: T, to
 /// `omegabar_i = sqrt(fbar_i / k_f)` clamped to `[0, omegabar_max]` (docs/model.md, the Santos–Cunha table).
 /// Returns the commands and whether any clamp was active.
 #[inline(always)]
-pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_max_rad_s: f64) -> (Vector6<T>, T::SimdBool) {
+pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: &[f64; 6], speed_max_rad_s: f64) -> (Vector6<T>, T::SimdBool) {
     // times 1 / k_f rather than divided by k_f: one rounding apart, shorter on the critical path
-    let (zero, inv_k, max) = (T::zero(), T::splat(1.0 / thrust_coeff), T::splat(speed_max_rad_s));
+    let (zero, max) = (T::zero(), T::splat(speed_max_rad_s));
     let mut clamped = zero.simd_ne(zero);
     // a loop, not `map`: nalgebra's `map` is not always inlined, and then it runs without the
     // caller's target features (the AVX2 lane loop)
     let mut w = Vector6::zeros();
     for i in 0..6 {
         let f = thrusts_n[i];
-        let wi = (f.simd_max(zero) * inv_k).simd_sqrt();
+        let wi = (f.simd_max(zero) * T::splat(1.0 / thrust_coeff[i])).simd_sqrt();
         clamped = clamped | f.simd_lt(zero) | wi.simd_gt(max);
         w[i] = wi.simd_min(max);
     }
@@ -83,7 +83,7 @@ pub fn rotor_commands<T: Real>(thrusts_n: &Vector6<T>, thrust_coeff: f64, speed_
 /// the allocation matrix `gamma`, then `omega_i = sqrt(f_i / k_f)` clamped to
 /// `[0, omegabar_max]`. For the plant, `hover_thrust_n = m g - F^b` at the true densities; for
 /// a controller, at its beliefs.
-pub fn hover_trim(gamma: &Mat4x6, hover_thrust_n: f64, thrust_coeff: f64, speed_max_rad_s: f64) -> Result<Vec6, AllocationError> {
+pub fn hover_trim(gamma: &Mat4x6, hover_thrust_n: f64, thrust_coeff: &[f64; 6], speed_max_rad_s: f64) -> Result<Vec6, AllocationError> {
     let f = MinNormAllocator::try_new(gamma)?.allocate(hover_thrust_n, &Vector3::zeros());
     Ok(rotor_commands(&f, thrust_coeff, speed_max_rad_s).0)
 }
@@ -102,11 +102,11 @@ mod tests {
     /// (no torque), so equal speeds `sqrt(F / (6 k_f))`; rank-deficient geometry is refused.
     #[test]
     fn hover_trim_is_six_equal_speeds() {
-        let w = hover_trim(&gamma(), 38.149, 1.2838e-5, 906.66).unwrap();
+        let w = hover_trim(&gamma(), 38.149, &[1.2838e-5; 6], 906.66).unwrap();
         for wi in w.iter() {
             assert_relative_eq!(*wi, (38.149f64 / 6.0 / 1.2838e-5).sqrt(), epsilon = 1e-9);
         }
-        assert_eq!(hover_trim(&Mat4x6::zeros(), 38.0, 1e-5, 900.0), Err(AllocationError::RankDeficient));
+        assert_eq!(hover_trim(&Mat4x6::zeros(), 38.0, &[1e-5; 6], 900.0), Err(AllocationError::RankDeficient));
     }
 
     #[test]
@@ -130,7 +130,7 @@ mod tests {
 
     #[test]
     fn rotor_commands_clamp() {
-        let (w, c) = rotor_commands(&Vec6::new(1.0, -1.0, 0.0, 4.0, 100.0, 2.0), 1e-2, 50.0);
+        let (w, c) = rotor_commands(&Vec6::new(1.0, -1.0, 0.0, 4.0, 100.0, 2.0), &[1e-2; 6], 50.0);
         assert!(c);
         assert_relative_eq!(w[0], 10.0, epsilon = 1e-12);
         assert_eq!(w[1], 0.0);

@@ -18,7 +18,7 @@
 use crate::added_mass::SpheroidAddedMass;
 use crate::aerostatics::{buoyancy_n, restoring_torque_b};
 use crate::rotor::{rotor_speed_derivative, spin_sign};
-use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6, allocation_matrix};
+use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6};
 use airship_math::{
     Mat3, Real, Vec3, add_e3_scaled, cross_e3_scaled, e3_cross_scaled, lane, lanes_from_fn, mat3_mul_vec, neg_skew_mul, orthonormalize,
 };
@@ -180,10 +180,11 @@ pub struct AirshipModel {
 /// ([`PlantKernel::gather`]). Units as in [`AirshipParams`]; matrices in body axes.
 #[derive(Clone, Copy, Debug)]
 pub struct PlantKernel<T: Real> {
-    thrust_coeff: T,
+    /// k_f per rotor, N/(rad/s)^2.
+    thrust_coeff: Vector6<T>,
     rotor_gain: T,
-    /// `1 / tau_omega`, 1/s.
-    rotor_rate_per_s: T,
+    /// `1 / tau_omega` per rotor, 1/s.
+    rotor_rate_per_s: Vector6<T>,
     rotor_inertia: T,
     cb_offset_m: T,
     gravity_m_s2: T,
@@ -306,11 +307,11 @@ impl AirshipModel {
         total.fixed_view_mut::<3, 3>(3, 3).add_assign(&inertia);
         let mass_matrix_inv = total.cholesky().ok_or(PlantError::MassMatrixNotPositiveDefinite)?.inverse();
         let buoyancy = buoyancy_n(params.volume_m3, params.gravity_m_s2, rho_air);
-        let gamma = allocation_matrix(params.arm_length_m, params.torque_coeff_nm_per_rad2_s2 / params.thrust_coeff_n_per_rad2_s2);
+        let gamma = params.allocation();
         let kernel = PlantKernel {
-            thrust_coeff: params.thrust_coeff_n_per_rad2_s2,
+            thrust_coeff: Vector6::from(params.thrust_coeff_n_per_rad2_s2.each()),
             rotor_gain: params.rotor_speed_gain,
-            rotor_rate_per_s: 1.0 / params.rotor_time_constant_s,
+            rotor_rate_per_s: Vector6::from(params.rotor_time_constant_s.each().map(|t| 1.0 / t)),
             rotor_inertia: params.rotor_inertia_kg_m2,
             cb_offset_m: params.cb_offset_m,
             gravity_m_s2: params.gravity_m_s2,
@@ -486,9 +487,9 @@ impl<T: Real> PlantKernel<T> {
         let arr =
             |f: &dyn Fn(&PlantKernel<f64>, usize) -> f64, n: usize| -> Vec<T> { (0..n).map(|j| lanes_from_fn(|i| f(k(i), j))).collect() };
         Some(PlantKernel {
-            thrust_coeff: s(&|x| x.thrust_coeff),
+            thrust_coeff: Vector6::from_fn(|r, _| s(&|x| x.thrust_coeff[r])),
             rotor_gain: s(&|x| x.rotor_gain),
-            rotor_rate_per_s: s(&|x| x.rotor_rate_per_s),
+            rotor_rate_per_s: Vector6::from_fn(|r, _| s(&|x| x.rotor_rate_per_s[r])),
             rotor_inertia: s(&|x| x.rotor_inertia),
             cb_offset_m: s(&|x| x.cb_offset_m),
             gravity_m_s2: s(&|x| x.gravity_m_s2),
@@ -539,7 +540,7 @@ impl<T: Real> PlantKernel<T> {
     /// `[F^c; T^c_b] = Gamma f` from the rotor speeds (eqs. 2, 5-6): N and N m, body frame.
     #[inline(always)]
     pub fn control_wrench(&self, rotor_speeds_rad_s: &Vector6<T>) -> nalgebra::Vector4<T> {
-        let f = rotor_speeds_rad_s.component_mul(rotor_speeds_rad_s) * self.thrust_coeff;
+        let f = rotor_speeds_rad_s.component_mul(rotor_speeds_rad_s).component_mul(&self.thrust_coeff);
         airship_math::mat_mul_vec(&self.gamma, &f)
     }
 
@@ -558,7 +559,7 @@ impl<T: Real> PlantKernel<T> {
 
     #[inline(always)]
     fn derivative_impl<const WIND: bool>(&self, x: &AirshipState<T>, cmd: &Vector6<T>, wind_g: &Vector3<T>) -> AirshipStateDot<T> {
-        let rd = |i: usize| rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], self.rotor_gain, self.rotor_rate_per_s);
+        let rd = |i: usize| rotor_speed_derivative(x.rotor_speeds_rad_s[i], cmd[i], self.rotor_gain, self.rotor_rate_per_s[i]);
         let rotor_acc = Vector6::new(rd(0), rd(1), rd(2), rd(3), rd(4), rd(5));
         let w = self.control_wrench(&x.rotor_speeds_rad_s);
         let thrust_n = w[0];

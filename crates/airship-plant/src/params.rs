@@ -11,16 +11,17 @@ use serde::{Deserialize, Serialize};
 pub struct AirshipParams {
     /// Gravitational acceleration g, m/s^2.
     pub gravity_m_s2: f64,
-    /// Rotor thrust coefficient k_f, N/(rad/s)^2 (eq. 2).
-    pub thrust_coeff_n_per_rad2_s2: f64,
-    /// Rotor reaction-torque coefficient k_tau, N m/(rad/s)^2 (eq. 3).
-    pub torque_coeff_nm_per_rad2_s2: f64,
+    /// Rotor thrust coefficient k_f, N/(rad/s)^2 (eq. 2): one number for the six rotors, or six
+    /// (rotor 1 first).
+    pub thrust_coeff_n_per_rad2_s2: RotorValues,
+    /// Rotor reaction-torque coefficient k_tau, N m/(rad/s)^2 (eq. 3): one number or six.
+    pub torque_coeff_nm_per_rad2_s2: RotorValues,
     /// Maximum rotor speed command omegabar_max, rad/s.
     pub rotor_speed_max_rad_s: f64,
     /// Motor speed coefficient k_omega (dimensionless, eq. 4).
     pub rotor_speed_gain: f64,
-    /// Motor time constant tau_omega, s (eq. 4).
-    pub rotor_time_constant_s: f64,
+    /// Motor time constant tau_omega, s (eq. 4): one number or six.
+    pub rotor_time_constant_s: RotorValues,
     /// Arm length l, m (eq. 6).
     pub arm_length_m: f64,
     /// Balloon (and helium) volume V, m^3, used for buoyancy and helium mass (eqs. 7, 10).
@@ -45,6 +46,38 @@ pub struct AirshipParams {
     pub hull_drag: Option<HullDrag>,
 }
 
+/// A rotor parameter: one value for the six rotors (as in the papers) or one per rotor, rotor 1
+/// first (JSON: a number or an array of six).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(untagged)]
+pub enum RotorValues {
+    /// The same for every rotor.
+    Shared(f64),
+    /// Rotor by rotor.
+    Each([f64; 6]),
+}
+
+impl RotorValues {
+    /// The value of rotor `i` (0-based).
+    pub fn get(&self, i: usize) -> f64 {
+        match self {
+            RotorValues::Shared(x) => *x,
+            RotorValues::Each(v) => v[i],
+        }
+    }
+    /// The six values.
+    pub fn each(&self) -> [f64; 6] {
+        std::array::from_fn(|i| self.get(i))
+    }
+}
+
+impl From<f64> for RotorValues {
+    fn from(x: f64) -> Self {
+        RotorValues::Shared(x)
+    }
+}
+
 /// Quadratic drag of the oblate hull, applied at the centre of buoyancy:
 /// `F_b = -1/2 rho_air |v_r| diag(Cd_lat A_lat, Cd_lat A_lat, Cd_ax A_ax) v_r` with `v_r` the
 /// air-relative velocity of the CB in body axes, `A_lat = pi a b` (the hull seen from the side)
@@ -66,16 +99,34 @@ impl HullDrag {
     pub const HOERNER: HullDrag = HullDrag { cd_lateral: 0.45, cd_axial: 0.7 };
 }
 
+/// The field names of a per-rotor parameter: the field, then rotor by rotor.
+macro_rules! rotor_names {
+    ($f:literal) => {
+        [$f, concat!($f, "[0]"), concat!($f, "[1]"), concat!($f, "[2]"), concat!($f, "[3]"), concat!($f, "[4]"), concat!($f, "[5]")]
+    };
+}
+const K_F: [&str; 7] = rotor_names!("thrust_coeff_n_per_rad2_s2");
+const K_TAU: [&str; 7] = rotor_names!("torque_coeff_nm_per_rad2_s2");
+const TAU: [&str; 7] = rotor_names!("rotor_time_constant_s");
+
+/// Checks a per-rotor parameter with `check`, naming the field (shared) or the rotor's element.
+fn per_rotor(v: &RotorValues, names: &[&'static str; 7], check: fn(&'static str, f64) -> Result<(), PlantError>) -> Result<(), PlantError> {
+    match v {
+        RotorValues::Shared(x) => check(names[0], *x),
+        RotorValues::Each(e) => e.iter().enumerate().try_for_each(|(i, &x)| check(names[i + 1], x)),
+    }
+}
+
 impl AirshipParams {
     /// Table 1 of the paper (docs/model.md lists its use).
     pub fn paper() -> Self {
         AirshipParams {
             gravity_m_s2: 9.81,
-            thrust_coeff_n_per_rad2_s2: 1.2838e-5,
-            torque_coeff_nm_per_rad2_s2: 3.0811e-7,
+            thrust_coeff_n_per_rad2_s2: RotorValues::Shared(1.2838e-5),
+            torque_coeff_nm_per_rad2_s2: RotorValues::Shared(3.0811e-7),
             rotor_speed_max_rad_s: 906.66,
             rotor_speed_gain: 1.0,
-            rotor_time_constant_s: 0.01,
+            rotor_time_constant_s: RotorValues::Shared(0.01),
             arm_length_m: 1.0,
             volume_m3: 5.3,
             cb_offset_m: 0.85,
@@ -89,7 +140,17 @@ impl AirshipParams {
         }
     }
 
+    /// The allocation matrix Gamma (eq. 6) of these rotors: column `i` with rotor `i`'s
+    /// drag-to-thrust ratio `k_tau,i / k_f,i`.
+    pub fn allocation(&self) -> crate::Mat4x6 {
+        let k = std::array::from_fn(|i| self.torque_coeff_nm_per_rad2_s2.get(i) / self.thrust_coeff_n_per_rad2_s2.get(i));
+        airship_model::allocation_matrix_per_rotor(self.arm_length_m, k)
+    }
+
     /// Checks that the parameters describe a physically possible vehicle.
+    ///
+    /// A per-rotor field is checked rotor by rotor, and a violation names the rotor
+    /// (`thrust_coeff_n_per_rad2_s2[2]`, 0-based as in a JSON Pointer).
     /// Returns the first violation, naming the JSON field.
     pub fn validate(&self) -> Result<(), PlantError> {
         fn positive(field: &'static str, v: f64) -> Result<(), PlantError> {
@@ -103,11 +164,11 @@ impl AirshipParams {
             }
         }
         positive("gravity_m_s2", self.gravity_m_s2)?;
-        positive("thrust_coeff_n_per_rad2_s2", self.thrust_coeff_n_per_rad2_s2)?;
-        non_negative("torque_coeff_nm_per_rad2_s2", self.torque_coeff_nm_per_rad2_s2)?;
+        per_rotor(&self.thrust_coeff_n_per_rad2_s2, &K_F, positive)?;
+        per_rotor(&self.torque_coeff_nm_per_rad2_s2, &K_TAU, non_negative)?;
         positive("rotor_speed_max_rad_s", self.rotor_speed_max_rad_s)?;
         positive("rotor_speed_gain", self.rotor_speed_gain)?;
-        positive("rotor_time_constant_s", self.rotor_time_constant_s)?;
+        per_rotor(&self.rotor_time_constant_s, &TAU, positive)?;
         positive("arm_length_m", self.arm_length_m)?;
         positive("volume_m3", self.volume_m3)?;
         if !self.cb_offset_m.is_finite() {

@@ -384,6 +384,7 @@ impl Scenario {
             (_, None) => Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 },
         };
         let mut priors = Priors::default();
+        let mut value = crate::world::Base::of(&self).into_value();
         if let Some(uq) = &self.uq {
             if matches!(self.driver, DriverSpec::OpenLoop { .. }) {
                 return Err(ScenarioError::invalid(
@@ -399,7 +400,7 @@ impl Scenario {
             if uq.chunk == 0 {
                 return Err(ScenarioError::invalid(file, "uq.chunk", 0, "an integer >= 1"));
             }
-            priors = self.priors(file)?;
+            (priors, value) = self.priors(file)?;
             for (i, d) in uq.compare.iter().enumerate() {
                 if matches!(d, DriverSpec::OpenLoop { .. }) {
                     return Err(ScenarioError::invalid(
@@ -432,7 +433,6 @@ impl Scenario {
             }
             r.check(&config, &reference).map_err(|e| sim_err_in(file, &format!("requirements[{i}]."), e))?;
         }
-        let value = crate::world::Base::of(&self).into_value();
         Ok(ValidatedScenario::new(self, file, config, reference, drivers, priors, requirements, value))
     }
 
@@ -444,11 +444,11 @@ impl Scenario {
             ControlError::Allocation(airship_control::AllocationError::RankDeficient) => {
                 let (field, value) = ("plant.torque_coeff_nm_per_rad2_s2", self.plant.torque_coeff_nm_per_rad2_s2);
                 let why = "the allocation matrix Gamma (eq. 6) has rank < 4, so the rotors cannot make every force and torque the controller commands";
-                if value == 0.0 {
+                if value.each().iter().all(|&k| k == 0.0) {
                     ScenarioError::invalid(
                         file,
                         field,
-                        value,
+                        serde_json::to_string(&value).unwrap_or_default(),
                         format!("a number > 0 with a controller: without rotor drag torque there is no yaw torque and {why}"),
                     )
                 } else {
@@ -495,9 +495,14 @@ impl Scenario {
     /// must reach a number of a perturbable part of the scenario, and every value its prior can
     /// draw (the inverse CDF at the design's extreme uniforms) must give a world that can be
     /// built (a positive mass, a balloon heavier than its gas...).
-    fn priors(&self, file: &str) -> Result<Priors, ScenarioError> {
-        let Some(uq) = &self.uq else { return Ok(Priors::default()) };
-        let base = crate::world::Base::of(self);
+    /// Also returns the scenario's JSON value that realizations write into (a shared rotor
+    /// parameter addressed rotor by rotor is spread into its six values there).
+    fn priors(&self, file: &str) -> Result<(Priors, serde_json::Value), ScenarioError> {
+        let Some(uq) = &self.uq else { return Ok((Priors::default(), crate::world::Base::of(self).into_value())) };
+        let mut base = crate::world::Base::of(self);
+        for u in &uq.uncertain {
+            base.spread_rotor_value(&u.pointer);
+        }
         let mut inputs = Vec::new();
         let mut marginals = Vec::new();
         let legacy = [&uq.inputs.temperature_k, &uq.inputs.pressure_pa, &uq.inputs.wind_speed_m_s, &uq.inputs.wind_direction_deg];
@@ -580,7 +585,7 @@ impl Scenario {
                 )
             }
         };
-        Ok(Priors { inputs, joint: JointPrior { marginals, copula } })
+        Ok((Priors { inputs, joint: JointPrior { marginals, copula } }, base.into_value()))
     }
 
     /// The timing.

@@ -180,7 +180,7 @@ impl ValidatedScenario {
         let mass = airship_model::translational_mass_kg(p.empty_mass_kg, atm.rho_helium_kg_m3(), p.volume_m3);
         let need = mass * p.gravity_m_s2 - airship_model::buoyancy_n(p.volume_m3, p.gravity_m_s2, atm.rho_air_kg_m3());
         let gamma = w.plant.allocation();
-        let full = (0..6).map(|i| gamma[(0, i)]).sum::<f64>() * p.thrust_coeff_n_per_rad2_s2 * p.rotor_speed_max_rad_s.powi(2);
+        let full = (0..6).map(|i| gamma[(0, i)] * p.thrust_coeff_n_per_rad2_s2.get(i)).sum::<f64>() * p.rotor_speed_max_rad_s.powi(2);
         if need < 0.0 {
             return Some(format!("the balloon lifts {:.3} N more than the vehicle weighs, and the rotors cannot push down", -need));
         }

@@ -48,6 +48,21 @@ impl<'a> Base<'a> {
         Base { scenario, value: std::borrow::Cow::Owned(value) }
     }
 
+    /// Spreads a shared rotor parameter into its six values when `pointer` addresses one rotor
+    /// of it (`/plant/thrust_coeff_n_per_rad2_s2/2` with the file's single number): the plant
+    /// reads six equal values exactly as it reads the one.
+    pub(crate) fn spread_rotor_value(&mut self, pointer: &str) {
+        const PER_ROTOR: [&str; 3] = ["thrust_coeff_n_per_rad2_s2", "torque_coeff_nm_per_rad2_s2", "rotor_time_constant_s"];
+        let parts: Vec<&str> = pointer.split('/').collect();
+        let ["", "plant", field, index] = parts.as_slice() else { return };
+        if !(PER_ROTOR.contains(field) && index.parse::<usize>().is_ok_and(|i| i < 6)) {
+            return;
+        }
+        if let Some(slot) = self.value.to_mut().pointer_mut(&format!("/plant/{field}")).filter(|s| s.is_number()) {
+            *slot = Value::Array(vec![slot.clone(); 6]);
+        }
+    }
+
     /// The base of a validated scenario, whose value is kept.
     pub(crate) fn borrowed(scenario: &'a Scenario, value: &'a Value) -> Self {
         Base { scenario, value: std::borrow::Cow::Borrowed(value) }

@@ -118,3 +118,31 @@ fn a_world_takes_each_value_where_its_input_says() {
     let e = s.world(&[(inputs[2], -1.0)]).unwrap_err();
     assert!(e.contains("empty_mass_kg"), "{e}");
 }
+
+/// One rotor's coefficient, addressed in a file that gives one shared value: the six are spread
+/// out and only that rotor's changes; the controller keeps the shared nominal value.
+#[test]
+fn one_rotor_s_coefficient_can_be_uncertain() {
+    let mut v = base();
+    v["uq"]["uncertain"] = json!([
+        {"pointer": "/plant/thrust_coeff_n_per_rad2_s2/3", "name": "k_f_rotor4", "prior": {"mean": 1.2838e-5, "std": 3e-7}},
+        {"pointer": "/plant/rotor_time_constant_s/0", "prior": {"support": [0.008, 0.012]}}
+    ]);
+    let s = Scenario::from_json("r.json", &v.to_string()).unwrap();
+    let inputs: Vec<&UncertainInput> = s.priors().inputs.iter().collect();
+    assert_eq!(inputs[3].name, "plant.rotor_time_constant_s[0]");
+    let w = s.world(&[(inputs[2], 1.1e-5), (inputs[3], 0.009)]).unwrap();
+    assert_eq!(w.params.thrust_coeff_n_per_rad2_s2.each(), [1.2838e-5, 1.2838e-5, 1.2838e-5, 1.1e-5, 1.2838e-5, 1.2838e-5]);
+    assert_eq!(w.params.rotor_time_constant_s.each(), [0.009, 0.01, 0.01, 0.01, 0.01, 0.01]);
+    assert!(w.drivers.is_none());
+    // a negative coefficient for one rotor is refused, naming the rotor
+    let e = s.world(&[(inputs[2], -1e-6)]).unwrap_err();
+    assert!(e.contains("thrust_coeff_n_per_rad2_s2[3]"), "{e}");
+    // the whole shared value and one rotor of it at once: the rotor's pointer reaches into the
+    // spread array, the whole one is then not a number
+    v["uq"]["uncertain"] = json!([
+        {"pointer": "/plant/thrust_coeff_n_per_rad2_s2", "prior": {"support": [1.2e-5, 1.3e-5]}},
+        {"pointer": "/plant/thrust_coeff_n_per_rad2_s2/3", "prior": {"support": [1.2e-5, 1.3e-5]}}
+    ]);
+    assert!(Scenario::from_json("r.json", &v.to_string()).is_err());
+}

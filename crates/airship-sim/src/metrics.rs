@@ -83,9 +83,9 @@ pub struct FlightMetrics {
     /// Position at the last sample, m, G.
     last_position_g: Vec3,
     /// Per output sample: time s, `|rbar - r|` m (NaN without a reference), height z m (G is
-    /// z-up), inclination rad, thrust command N (NaN without a controller), `sum_i omega_i^3`
-    /// (rad/s)^3: what the windowed metrics of [`crate::requirements::Metric`] are computed from.
-    series: Vec<[f64; 6]>,
+    /// z-up), inclination rad, thrust command N (NaN without a controller), `omega_i^3` of each
+    /// rotor (rad/s)^3: what the windowed metrics of [`crate::requirements::Metric`] are computed from.
+    series: Vec<[f64; 11]>,
 }
 
 /// What a metric needs besides the samples: the flight's report, timing and reference, and
@@ -98,8 +98,8 @@ pub struct MetricContext<'a> {
     pub cfg: &'a SimConfig,
     /// The reference flown.
     pub reference: &'a Reference,
-    /// k_tau of the true rotors, N m/(rad/s)^2.
-    pub torque_coeff_nm_per_rad2_s2: f64,
+    /// k_tau of each true rotor, N m/(rad/s)^2.
+    pub torque_coeff_nm_per_rad2_s2: [f64; 6],
 }
 
 const S_T: usize = 0;
@@ -154,8 +154,9 @@ impl FlightMetrics {
         self.last_position_g = s.position_g;
         let err = s.reference_g.map_or(f64::NAN, |r| (r - s.position_g).norm());
         let thrust = s.control.as_ref().map_or(f64::NAN, |c| c.thrust_n);
-        let cube = s.rotor_speeds_rad_s.iter().map(|w| w * w * w).sum();
-        self.series.push([s.t_s, err, s.position_g.z, inclination, thrust, cube]);
+        let w = &s.rotor_speeds_rad_s;
+        let c = |i: usize| w[i] * w[i] * w[i];
+        self.series.push([s.t_s, err, s.position_g.z, inclination, thrust, c(0), c(1), c(2), c(3), c(4), c(5)]);
     }
 
     /// The value of `req`'s metric for this flight (docs/requirements.md): NaN when it has no
@@ -200,7 +201,7 @@ impl FlightMetrics {
                 let Some(k) = req.segment.filter(|k| (1..=ramps.len()).contains(k)) else { return f64::NAN };
                 let (start, end) = (ramps[k - 1].1, ramps.get(k).map_or(f64::INFINITY, |r| r.0));
                 let band = req.tolerance_m.unwrap_or(SETTLE_BAND_M);
-                let after: Vec<&[f64; 6]> = self.series.iter().filter(|r| r[S_T] >= start - 1e-9 && r[S_T] <= end + 1e-9).collect();
+                let after: Vec<&[f64; 11]> = self.series.iter().filter(|r| r[S_T] >= start - 1e-9 && r[S_T] <= end + 1e-9).collect();
                 // the first sample from which every later one of the interval is within the band
                 match after.iter().rposition(|r| r[S_ERR].is_nan() || r[S_ERR] > band) {
                     None if after.is_empty() => f64::NAN,
@@ -210,9 +211,11 @@ impl FlightMetrics {
                 }
             }
             Metric::ControlEnergyJ => {
-                let pts: Vec<(f64, f64)> = window().map(|r| (r[S_T], r[S_CUBE])).collect();
+                let k = &ctx.torque_coeff_nm_per_rad2_s2;
+                let power = |r: &[f64; 11]| (0..6).map(|i| k[i] * r[S_CUBE + i]).sum::<f64>();
+                let pts: Vec<(f64, f64)> = window().map(|r| (r[S_T], power(r))).collect();
                 let integral: f64 = pts.windows(2).map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1)).sum();
-                if pts.is_empty() { f64::NAN } else { ctx.torque_coeff_nm_per_rad2_s2 * integral }
+                if pts.is_empty() { f64::NAN } else { integral }
             }
         }
     }
@@ -424,7 +427,7 @@ mod tests {
             saturation_counts: counts,
             final_state: airship_plant::AirshipState::at_rest(Vec3::zeros(), nalgebra::Vector6::zeros()),
         };
-        let ctx = MetricContext { report: &report, cfg: &cfg, reference: &reference, torque_coeff_nm_per_rad2_s2: 2e-7 };
+        let ctx = MetricContext { report: &report, cfg: &cfg, reference: &reference, torque_coeff_nm_per_rad2_s2: [2e-7; 6] };
         let v = |metric: Metric, window: Option<[f64; 2]>, channel: Option<Channel>| {
             m.value(&Requirement { window_s: window, channel, ..req(metric) }, &ctx)
         };
@@ -475,7 +478,7 @@ mod tests {
             saturation_counts: Default::default(),
             final_state: airship_plant::AirshipState::at_rest(Vec3::zeros(), nalgebra::Vector6::zeros()),
         };
-        let ctx = MetricContext { report: &report, cfg: &cfg, reference: &reference, torque_coeff_nm_per_rad2_s2: 0.0 };
+        let ctx = MetricContext { report: &report, cfg: &cfg, reference: &reference, torque_coeff_nm_per_rad2_s2: [0.0; 6] };
         let r = Requirement { segment: Some(1), ..req(Metric::SettlingTimeS) };
         assert_eq!(m.value(&r, &ctx), 2.0, "in the 5 cm band from t = 3 s, 2 s after the move's end");
         let tight = Requirement { tolerance_m: Some(0.005), ..r.clone() };

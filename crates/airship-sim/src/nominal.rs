@@ -2,7 +2,7 @@
 
 use airship_control::NominalAirship;
 use airship_math::{Mat3, Vec3};
-use airship_plant::{AirshipParams, Atmosphere, allocation_matrix};
+use airship_plant::{AirshipParams, Atmosphere};
 
 /// The controller's nominal model for parameters `p` at the *believed* conditions `atm`
 /// (the paper: 20 degC, 101 325 Pa, whatever the true conditions): the same formulas as the
@@ -15,8 +15,8 @@ pub fn nominal_model(p: &AirshipParams, atm: Atmosphere) -> NominalAirship {
         cb_offset_m: p.cb_offset_m,
         inertia_kg_m2: Mat3::from_diagonal(&Vec3::from(p.inertia_kg_m2)),
         rotor_inertia_kg_m2: p.rotor_inertia_kg_m2,
-        thrust_coeff_n_per_rad2_s2: p.thrust_coeff_n_per_rad2_s2,
+        thrust_coeff_n_per_rad2_s2: p.thrust_coeff_n_per_rad2_s2.each(),
         rotor_speed_max_rad_s: p.rotor_speed_max_rad_s,
-        allocation: allocation_matrix(p.arm_length_m, p.torque_coeff_nm_per_rad2_s2 / p.thrust_coeff_n_per_rad2_s2),
+        allocation: p.allocation(),
     }
 }

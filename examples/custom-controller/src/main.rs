@@ -25,7 +25,7 @@ impl Controller for HoverPd {
         let eps = euler123_from_attitude(&m.attitude).as_vector();
         let torque = -(self.model.inertia_kg_m2 * (eps * 9.0 + m.angular_velocity_b * 6.0));
         let (w, sat) =
-            rotor_commands(&self.alloc.allocate(thrust, &torque), self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+            rotor_commands(&self.alloc.allocate(thrust, &torque), &self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
         ControlOutput {
             rotor_commands_rad_s: w,
             thrust_n: thrust,
@@ -47,7 +47,7 @@ fn main() {
     let alloc = MinNormAllocator::try_new(&model.allocation).expect("rank 4");
     let trim = rotor_commands(
         &alloc.allocate(model.hover_thrust_n(), &Vec3::zeros()),
-        model.thrust_coeff_n_per_rad2_s2,
+        &model.thrust_coeff_n_per_rad2_s2,
         model.rotor_speed_max_rad_s,
     )
     .0;

@@ -10,7 +10,7 @@ use airship_plant::{AirshipModel, AirshipParams, AirshipState, Atmosphere, Rotor
 fn hover_trim(model: &AirshipModel) -> RotorVector {
     let p = model.params();
     let hover_thrust = model.mass_kg() * p.gravity_m_s2 - model.buoyancy_n();
-    airship_model::hover_trim(model.allocation(), hover_thrust, p.thrust_coeff_n_per_rad2_s2, p.rotor_speed_max_rad_s).unwrap()
+    airship_model::hover_trim(model.allocation(), hover_thrust, &p.thrust_coeff_n_per_rad2_s2.each(), p.rotor_speed_max_rad_s).unwrap()
 }
 
 #[test]
@@ -72,7 +72,9 @@ fn kirchhoff_energy_and_impulse_are_conserved() {
 
 #[test]
 fn rotor_step_matches_closed_form() {
-    let p = AirshipParams::paper();
+    // each rotor its own time constant: each follows its own closed form
+    let taus = [0.01, 0.02, 0.005, 0.01, 0.03, 0.015];
+    let p = AirshipParams { rotor_time_constant_s: airship_plant::RotorValues::Each(taus), ..AirshipParams::paper() };
     let model = AirshipModel::new(&p, Atmosphere::NOMINAL).unwrap();
     // hold the body fixed by looking only at rotor speeds: they are decoupled in eq. (4)
     let w0 = RotorVector::repeat(300.0);
@@ -82,11 +84,11 @@ fn rotor_step_matches_closed_form() {
     for k in 1..=50 {
         x = rk4_step(&x, (k - 1) as f64 * h, h, |_, s| model.derivative(s, &cmd));
         // RK4 on the linear eq. (4) multiplies the deviation by R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24, z = -h/tau
-        let z = -h / p.rotor_time_constant_s;
-        let r = 1.0 + z + z * z / 2.0 + z.powi(3) / 6.0 + z.powi(4) / 24.0;
         for i in 0..6 {
+            let z = -h / taus[i];
+            let r = 1.0 + z + z * z / 2.0 + z.powi(3) / 6.0 + z.powi(4) / 24.0;
             let target = p.rotor_speed_gain * cmd[i];
-            let exact = rotor_step_response(300.0, cmd[i], p.rotor_speed_gain, p.rotor_time_constant_s, k as f64 * h);
+            let exact = rotor_step_response(300.0, cmd[i], p.rotor_speed_gain, taus[i], k as f64 * h);
             let discrete = target + (300.0 - target) * r.powi(k);
             assert!((x.rotor_speeds_rad_s[i] - discrete).abs() < 1e-10, "rotor {i} at step {k}");
             // and the discrete solution tracks the continuous closed form to RK4 accuracy

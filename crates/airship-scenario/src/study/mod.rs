@@ -370,7 +370,7 @@ impl Study {
                 let base = self.summary_base(input, worlds[i].as_ref().ok().map(|(w, _)| w));
                 out[i].push(match (&worlds[i], tallies[i].take(), &reports[i]) {
                     (Ok((w, _)), Some(tally), Some(rep)) => {
-                        let judge = Judge { cfg: &cfg, reference, requirements, torque_coeff: w.params.torque_coeff_nm_per_rad2_s2 };
+                        let judge = Judge { cfg: &cfg, reference, requirements, torque_coeff: w.params.torque_coeff_nm_per_rad2_s2.each() };
                         tally.finish(rep, base, &judge)
                     }
                     (Err(e), ..) => (RealizationSummary { status: RealizationStatus::InputsRefused(e.clone()), ..base }, Vec::new()),

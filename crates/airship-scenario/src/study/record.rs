@@ -300,7 +300,7 @@ pub(crate) struct Judge<'a> {
     pub(crate) cfg: &'a airship_sim::SimConfig,
     pub(crate) reference: &'a airship_sim::Reference,
     pub(crate) requirements: &'a [airship_sim::Requirement],
-    pub(crate) torque_coeff: f64,
+    pub(crate) torque_coeff: [f64; 6],
 }
 
 /// What one realization's samples add up to: the statistics record (the [`StatVar`]s at each
