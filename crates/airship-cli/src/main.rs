@@ -444,9 +444,9 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
                 "  {} {}: {} = {:.4} {}, {} {} (margin {:.4})",
                 v.verdict,
                 v.name,
-                v.metric,
+                v.metric.name(),
                 v.value,
-                unit_of(v.metric),
+                v.metric.unit(),
                 v.bound,
                 v.threshold,
                 v.margin
@@ -465,24 +465,4 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
         return Err(Failure::Requirements(format!("requirements failed: {} (outputs in {})", failed.join(", "), out.display())));
     }
     Ok(())
-}
-
-/// The unit of a metric, by its name.
-fn unit_of(metric: &str) -> &'static str {
-    use airship_sim::Metric as M;
-    [
-        M::MaxTrackingErrorM,
-        M::RmsTrackingErrorM,
-        M::FinalPositionErrorM,
-        M::MaxInclinationDeg,
-        M::MinAltitudeM,
-        M::MaxAltitudeM,
-        M::SaturatedTimeS,
-        M::MaxThrustN,
-        M::SettlingTimeS,
-        M::ControlEnergyJ,
-    ]
-    .into_iter()
-    .find(|m| m.name() == metric)
-    .map_or("", |m| m.unit())
 }

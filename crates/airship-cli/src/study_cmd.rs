@@ -112,12 +112,12 @@ pub fn requirement_docs(scenario: &ValidatedScenario, c: &ControllerResult) -> V
         .enumerate()
         .map(|(k, r)| {
             let violations = flown.iter().filter(|s| !s.requirements.get(k).is_some_and(|v| v.met())).count();
-            let judged = r.evaluate(0.0);
+            let (bound, threshold) = r.bound();
             RequirementDoc {
                 name: r.name.clone(),
                 metric: r.metric.name(),
-                bound: judged.bound,
-                threshold: judged.threshold,
+                bound,
+                threshold,
                 stated: !scenario.scenario().requirements.is_empty(),
                 flights: flown.len(),
                 violations,

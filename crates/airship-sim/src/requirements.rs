@@ -145,8 +145,8 @@ impl std::fmt::Display for Verdict {
 pub struct RequirementResult {
     /// The requirement's name.
     pub name: String,
-    /// The metric's name.
-    pub metric: &'static str,
+    /// The metric (written by its name).
+    pub metric: Metric,
     /// The metric's value (in its unit).
     pub value: f64,
     /// `below` or `above`.
@@ -196,15 +196,22 @@ impl Requirement {
         Ok(())
     }
 
+    /// Its bound, `below` or `above`, and the threshold (NaN if it states neither, which
+    /// [`Requirement::check`] refuses).
+    pub fn bound(&self) -> (&'static str, f64) {
+        match (self.below, self.above) {
+            (Some(t), _) => ("below", t),
+            (None, Some(t)) => ("above", t),
+            (None, None) => ("below", f64::NAN),
+        }
+    }
+
     /// The requirement evaluated at metric value `value`.
     pub fn evaluate(&self, value: f64) -> RequirementResult {
-        let (bound, threshold, margin) = match (self.below, self.above) {
-            (Some(t), _) => ("below", t, t - value),
-            (None, Some(t)) => ("above", t, value - t),
-            (None, None) => ("below", f64::NAN, f64::NAN),
-        };
+        let (bound, threshold) = self.bound();
+        let margin = if bound == "above" { value - threshold } else { threshold - value };
         let verdict = if margin >= 0.0 { Verdict::Pass } else { Verdict::Fail };
-        RequirementResult { name: self.name.clone(), metric: self.metric.name(), value, bound, threshold, margin, verdict }
+        RequirementResult { name: self.name.clone(), metric: self.metric, value, bound, threshold, margin, verdict }
     }
 
     /// The default requirements of a scenario that states none (the physical ones): the
