@@ -23,11 +23,9 @@ mod summary;
 mod vtol_cmd;
 
 use airship_scenario::{AnyScenario, AnyValidated, ScenarioError, ValidatedScenario, builtin};
-use airship_sim::{Sample, summarize};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
 
 const LONG_VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("AIRSHIP_GIT_REV"), ")");
 
@@ -212,12 +210,7 @@ impl From<anyhow::Error> for Failure {
 
 /// Loads any scenario (airship or VTOL) from a path, or a built-in by name.
 pub fn load_any(arg: &str) -> Result<(AnyValidated, String), Failure> {
-    let p = Path::new(arg);
-    if p.exists() || arg.ends_with(".json") {
-        Ok((AnyScenario::from_file(p)?, arg.to_string()))
-    } else {
-        Ok((builtin::load_any(arg)?, format!("<built-in {arg}>")))
-    }
+    Ok(AnyScenario::load(arg)?)
 }
 
 /// Loads an airship scenario from a path, or a built-in by name.
@@ -373,48 +366,23 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
             eprintln!("warning: {}: {w}", scenario.file());
         }
     }
-    let cfg = scenario.sim_config();
-    let plant = scenario.plant().map_err(|e| Failure::Input(format!("{}: plant at the scenario's atmosphere: {e}", scenario.file())))?;
-    let mut driver = scenario.driver();
-    let reference = scenario.reference();
-    let x0 = scenario.initial_state(&driver);
-    let mut samples: Vec<Sample> = Vec::with_capacity(cfg.n_samples());
-    let start = Instant::now();
-    let mut wind = scenario
-        .wind
-        .as_ref()
-        .map(|w| airship_sim::wind::WindField::try_new(w, 0, cfg.control_period_s()))
-        .transpose()
-        .map_err(|e| Failure::Input(format!("wind.{e}")))?;
-    let report = airship_sim::run_in_wind(&plant, &mut driver, reference, &cfg, x0, wind.as_mut(), |s| samples.push(*s));
-    let wall = start.elapsed().as_secs_f64();
-    let mut summary = summarize(&samples, reference, &report);
-    summary.wall_time_s = wall;
-    let verdicts = {
-        let mut m = airship_sim::FlightMetrics::new(&cfg);
-        samples.iter().for_each(|s| m.observe(s));
-        let ctx = airship_sim::MetricContext {
-            report: &report,
-            cfg: &cfg,
-            reference,
-            torque_coeff_nm_per_rad2_s2: scenario.plant.torque_coeff_nm_per_rad2_s2.each(),
-        };
-        m.evaluate(scenario.requirements(), &ctx)
-    };
+    let flight = scenario.fly().map_err(|e| Failure::Input(e.to_string()))?;
+    let (samples, report, summary, verdicts) = (&flight.samples, &flight.report, &flight.summary, &flight.requirements);
+    let wall = summary.wall_time_s;
     let mut set = atomic::OutputSet::new(out)?;
     let tmax = match &scenario.driver {
         airship_scenario::DriverSpec::SantosCunha { gains } => Some(gains.torque_max_nm),
         airship_scenario::DriverSpec::Hua { config } => Some(config.torque_max_nm),
         _ => None,
     };
-    let mut doc = serde_json::to_value(&summary).map_err(|e| Failure::Run(e.to_string()))?;
+    let mut doc = serde_json::to_value(summary).map_err(|e| Failure::Run(e.to_string()))?;
     doc["scenario"] = scenario.name.clone().into();
     doc["scenario_sha256"] = scenario.hash().into();
     doc["version"] = LONG_VERSION.into();
-    doc["requirements"] = serde_json::to_value(&verdicts).map_err(|e| Failure::Run(e.to_string()))?;
+    doc["requirements"] = serde_json::to_value(verdicts).map_err(|e| Failure::Run(e.to_string()))?;
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     // the table and the figures written side by side (two cores: the process's time is the flight's plus the longer of the two)
-    let (csv, figs) = rayon::join(|| output::timeseries_csv(&samples), || figures::flight_figures(&samples, tmax));
+    let (csv, figs) = rayon::join(|| output::timeseries_csv(samples), || figures::flight_figures(samples, tmax));
     set.add("timeseries.csv", csv.as_bytes())?;
     set.add("summary.json", text.as_bytes())?;
     for f in figs? {
@@ -439,7 +407,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
         if let (Some(lo), Some(hi)) = (summary.thrust_cmd_min_n, summary.thrust_cmd_max_n) {
             outln!("  thrust command {lo:.3}..{hi:.3} N, max inclination {:.3} deg", summary.max_inclination_deg);
         }
-        for v in &verdicts {
+        for v in verdicts {
             outln!(
                 "  {} {}: {} = {:.4} {}, {} {} (margin {:.4})",
                 v.verdict,
@@ -460,7 +428,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
             return Err(Failure::Run(format!("the run diverged at t = {t_s} s ({reason}); outputs up to then are in {}", out.display())));
         }
     }
-    let failed: Vec<&str> = verdicts.iter().filter(|v| v.verdict == airship_sim::Verdict::Fail).map(|v| v.name.as_str()).collect();
+    let failed: Vec<&str> = flight.failed().map(|v| v.name.as_str()).collect();
     if check && !failed.is_empty() {
         return Err(Failure::Requirements(format!("requirements failed: {} (outputs in {})", failed.join(", "), out.display())));
     }

@@ -1,7 +1,7 @@
 //! CSV writers for the output files (docs/model.md, docs/user-guide.md). Numbers are written with Rust's shortest
 //! round-trip representation, so reading them back gives the same bits.
 
-use airship_scenario::study::{ControllerResult, StatVar};
+use airship_scenario::study::{ControllerResult, RealizationSummary, StatVar};
 use airship_sim::Sample;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -27,10 +27,6 @@ pub fn num(x: f64) -> String {
     s
 }
 
-/// Header of `timeseries.csv` (the columns of docs/user-guide.md, each name ending in its unit;
-/// angles in radians throughout the file).
-pub const TIMESERIES_HEADER: &str = "t_s,x_m,y_m,z_m,x_ref_m,y_ref_m,z_ref_m,roll_rad,pitch_rad,yaw_rad,roll_err_rad,pitch_err_rad,yaw_err_rad,thrust_cmd_n,torque_cmd_x_nm,torque_cmd_y_nm,torque_cmd_z_nm,lift_n,rotor_1_rad_s,rotor_2_rad_s,rotor_3_rad_s,rotor_4_rad_s,rotor_5_rad_s,rotor_6_rad_s";
-
 /// `header`, a newline, then rows `0..n_rows` written by `row(i, &mut text)` in blocks of 256
 /// rows in parallel (on the caller's rayon pool) and joined in order.
 fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String) + Sync) -> String {
@@ -53,35 +49,12 @@ fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String)
 
 /// `timeseries.csv` text of a run.
 pub fn timeseries_csv(samples: &[Sample]) -> String {
-    csv_in_parallel(TIMESERIES_HEADER, samples.len(), |i, s| timeseries_row(&samples[i], s))
+    csv_in_parallel(&Sample::COLUMNS.join(","), samples.len(), |i, s| timeseries_row(&samples[i], s))
 }
 
-/// One row of `timeseries.csv`.
+/// One row of `timeseries.csv`: [`Sample::row`], an empty field where it has no value.
 fn timeseries_row(x: &Sample, s: &mut String) {
-    let r = x.reference_g;
-    let c = x.control;
-    let a = x.attitude;
-    let cols = [
-        Some(x.t_s),
-        Some(x.position_g.x),
-        Some(x.position_g.y),
-        Some(x.position_g.z),
-        r.map(|r| r.x),
-        r.map(|r| r.y),
-        r.map(|r| r.z),
-        Some(a.roll_rad),
-        Some(a.pitch_rad),
-        Some(a.yaw_rad),
-        c.map(|c| c.attitude_error_rad.x),
-        c.map(|c| c.attitude_error_rad.y),
-        c.map(|c| c.attitude_error_rad.z),
-        c.map(|c| c.thrust_n),
-        c.map(|c| c.torque_b_nm.x),
-        c.map(|c| c.torque_b_nm.y),
-        c.map(|c| c.torque_b_nm.z),
-        Some(x.lift_n),
-    ];
-    for (k, v) in cols.into_iter().chain(x.rotor_speeds_rad_s.iter().map(|&w| Some(w))).enumerate() {
+    for (k, v) in x.row().into_iter().enumerate() {
         if k > 0 {
             s.push(',');
         }
@@ -159,9 +132,8 @@ pub struct ExtraColumns {
 /// `samples.csv` text: the paper's columns, then this tool's per-realization inputs and metrics,
 /// then `extra`: the values of the `uq.uncertain` inputs and each stated requirement's metric and margin.
 pub fn samples_csv(c: &ControllerResult, extra: &ExtraColumns) -> String {
-    let mut s = String::from(
-        "realization,temperature_K,pressure_Pa,rho_air_kg_m3,rho_he_kg_m3,status,final_x_m,final_y_m,final_z_m,wind_speed_m_s,wind_direction_deg,int_position_sq_m2_s,int_attitude_sq_rad2_s,rms_tracking_error_m,max_tracking_error_m,max_error_last_quarter_m,max_inclination_deg,max_thrust_cmd_n,force_saturation_fraction,torque_saturation_fraction,rotor_saturation_fraction",
-    );
+    let mut s =
+        format!("realization,{},status,{}", RealizationSummary::CONDITION_COLUMNS.join(","), RealizationSummary::METRIC_COLUMNS.join(","));
     for n in &extra.inputs {
         let _ = write!(s, ",{}", csv_field(n));
     }
@@ -174,36 +146,7 @@ pub fn samples_csv(c: &ControllerResult, extra: &ExtraColumns) -> String {
     for r in &c.summaries {
         let status = r.status.to_string();
         let status = if status.contains(',') { format!("\"{}\"", status.replace('"', "'")) } else { status };
-        let nums = [
-            r.final_position_m[0],
-            r.final_position_m[1],
-            r.final_position_m[2],
-            r.wind_speed_m_s,
-            r.wind_direction_deg,
-            r.int_position_sq_m2_s,
-            r.int_attitude_sq_rad2_s,
-            r.rms_tracking_error_m,
-            r.max_tracking_error_m,
-            r.max_error_last_quarter_m,
-            r.max_inclination_deg,
-            r.max_thrust_cmd_n,
-            r.saturation_fraction[0],
-            r.saturation_fraction[1],
-            r.saturation_fraction[2],
-        ]
-        .map(num)
-        .join(",");
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{},{}",
-            r.index,
-            num(r.temperature_k),
-            num(r.pressure_pa),
-            num(r.rho_air_kg_m3),
-            num(r.rho_he_kg_m3),
-            status,
-            nums
-        );
+        let _ = write!(s, "{},{},{},{}", r.index, r.conditions().map(num).join(","), status, r.metrics().map(num).join(","));
         for x in r.inputs.iter().take(extra.inputs.len()) {
             let _ = write!(s, ",{}", num(*x));
         }

@@ -1,6 +1,6 @@
 //! `airship simulate` for a VTOL scenario (Hua et al. 2009, sec. 5).
 
-use crate::output::{TIMESERIES_HEADER, num};
+use crate::output::num;
 use crate::plot::{GREY, PALETTE, Panel, Series, figure};
 use crate::{Cli, Failure, LONG_VERSION};
 use airship_scenario::ValidatedVtol;
@@ -14,7 +14,7 @@ use std::path::Path;
 use std::time::Instant;
 
 fn timeseries(samples: &[VtolSample]) -> String {
-    let mut s = String::from(TIMESERIES_HEADER);
+    let mut s = airship_sim::Sample::COLUMNS.join(",");
     s.push('\n');
     for x in samples {
         let a = x.attitude;

@@ -37,6 +37,16 @@ pub enum ScenarioError {
         /// The allowed range.
         allowed: String,
     },
+    /// A valid scenario whose world cannot be built (e.g. its plant at its atmosphere).
+    #[error("{file}: {what}: {reason}")]
+    Unbuildable {
+        /// The file.
+        file: String,
+        /// What could not be built.
+        what: &'static str,
+        /// Why.
+        reason: String,
+    },
     /// No built-in scenario of that name.
     #[error("no built-in scenario named '{0}' (run `airship list`)")]
     UnknownBuiltin(String),

@@ -13,6 +13,7 @@
 pub mod any;
 pub mod builtin;
 pub mod error;
+pub mod flight;
 pub mod shard;
 pub mod spec;
 pub mod study;
@@ -22,6 +23,7 @@ pub mod world;
 
 pub use any::{AnyScenario, AnyValidated, schema_json};
 pub use error::ScenarioError;
+pub use flight::Flight;
 pub use spec::{
     CorrelationSpec, DriverSpec, Perturbs, ReferenceSpec, Scenario, SimulationSpec, UncertainInput, UncertainSpec, UqInputs, UqSpec,
 };

@@ -332,6 +332,73 @@ impl<T: Real> Sample<T> {
     }
 }
 
+impl Sample {
+    /// The columns of [`Sample::row`] (those of `timeseries.csv`), each name ending in its unit:
+    /// position and reference in G, Euler 1-2-3 angles of `D` and the attitude error, the thrust
+    /// and the body-frame torque commands, the lift, then the six rotor speeds.
+    pub const COLUMNS: [&'static str; 24] = [
+        "t_s",
+        "x_m",
+        "y_m",
+        "z_m",
+        "x_ref_m",
+        "y_ref_m",
+        "z_ref_m",
+        "roll_rad",
+        "pitch_rad",
+        "yaw_rad",
+        "roll_err_rad",
+        "pitch_err_rad",
+        "yaw_err_rad",
+        "thrust_cmd_n",
+        "torque_cmd_x_nm",
+        "torque_cmd_y_nm",
+        "torque_cmd_z_nm",
+        "lift_n",
+        "rotor_1_rad_s",
+        "rotor_2_rad_s",
+        "rotor_3_rad_s",
+        "rotor_4_rad_s",
+        "rotor_5_rad_s",
+        "rotor_6_rad_s",
+    ];
+
+    /// The sample as one row of [`Sample::COLUMNS`]; `None` where it has no value (the
+    /// reference and the controller's outputs in open loop).
+    pub fn row(&self) -> [Option<f64>; 24] {
+        let r = self.reference_g;
+        let c = self.control;
+        let a = self.attitude;
+        let w = self.rotor_speeds_rad_s;
+        [
+            Some(self.t_s),
+            Some(self.position_g.x),
+            Some(self.position_g.y),
+            Some(self.position_g.z),
+            r.map(|r| r.x),
+            r.map(|r| r.y),
+            r.map(|r| r.z),
+            Some(a.roll_rad),
+            Some(a.pitch_rad),
+            Some(a.yaw_rad),
+            c.map(|c| c.attitude_error_rad.x),
+            c.map(|c| c.attitude_error_rad.y),
+            c.map(|c| c.attitude_error_rad.z),
+            c.map(|c| c.thrust_n),
+            c.map(|c| c.torque_b_nm.x),
+            c.map(|c| c.torque_b_nm.y),
+            c.map(|c| c.torque_b_nm.z),
+            Some(self.lift_n),
+            Some(w[0]),
+            Some(w[1]),
+            Some(w[2]),
+            Some(w[3]),
+            Some(w[4]),
+            Some(w[5]),
+        ]
+    }
+}
+
 fn lane_flag<B: SimdBool>(b: B, i: usize) -> bool {
     (b.bitmask() >> i) & 1 == 1
 }
@@ -552,6 +619,14 @@ pub fn run_in_wind(
     rep
 }
 
+/// The Euler angles of an output sample in lanes: out of line, as they are computed once per
+/// output sample (not per step), and inlined into the lanes' step loop they cost it registers
+/// (the 100-realization study's flights took 24% more instructions).
+#[inline(never)]
+fn sample_attitude<T: Real>(d: &nalgebra::Matrix3<T>) -> EulerAngles123<T> {
+    euler123_from_attitude(d)
+}
+
 /// The loop for one realization per lane of `T` (for `f64`, [`run_in_wind`]): every lane
 /// runs exactly the operations of its own scalar run. `observe(sample, alive)` gets each
 /// output sample with the bit mask of the lanes that have not diverged; a diverged lane is
@@ -609,7 +684,7 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
                     position_g: x.position_g,
                     velocity_g: x.velocity_g,
                     reference_g,
-                    attitude: euler123_from_attitude(&x.attitude),
+                    attitude: if T::LANES == 1 { euler123_from_attitude(&x.attitude) } else { sample_attitude(&x.attitude) },
                     control,
                     lift_n: plant.buoyancy_n(),
                     rotor_speeds_rad_s: x.rotor_speeds_rad_s,

@@ -206,6 +206,54 @@ impl RealizationSummary {
     pub fn ok(&self) -> bool {
         self.status == RealizationStatus::Ok
     }
+
+    /// The columns of [`RealizationSummary::conditions`] (in `samples.csv`, before `status`).
+    pub const CONDITION_COLUMNS: [&'static str; 4] = ["temperature_K", "pressure_Pa", "rho_air_kg_m3", "rho_he_kg_m3"];
+
+    /// The realized atmosphere: temperature, pressure, air and helium densities.
+    pub fn conditions(&self) -> [f64; 4] {
+        [self.temperature_k, self.pressure_pa, self.rho_air_kg_m3, self.rho_he_kg_m3]
+    }
+
+    /// The columns of [`RealizationSummary::metrics`] (in `samples.csv`, after `status`).
+    pub const METRIC_COLUMNS: [&'static str; 15] = [
+        "final_x_m",
+        "final_y_m",
+        "final_z_m",
+        "wind_speed_m_s",
+        "wind_direction_deg",
+        "int_position_sq_m2_s",
+        "int_attitude_sq_rad2_s",
+        "rms_tracking_error_m",
+        "max_tracking_error_m",
+        "max_error_last_quarter_m",
+        "max_inclination_deg",
+        "max_thrust_cmd_n",
+        "force_saturation_fraction",
+        "torque_saturation_fraction",
+        "rotor_saturation_fraction",
+    ];
+
+    /// The wind and the flight's whole-run metrics, in the order of [`RealizationSummary::METRIC_COLUMNS`].
+    pub fn metrics(&self) -> [f64; 15] {
+        [
+            self.final_position_m[0],
+            self.final_position_m[1],
+            self.final_position_m[2],
+            self.wind_speed_m_s,
+            self.wind_direction_deg,
+            self.int_position_sq_m2_s,
+            self.int_attitude_sq_rad2_s,
+            self.rms_tracking_error_m,
+            self.max_tracking_error_m,
+            self.max_error_last_quarter_m,
+            self.max_inclination_deg,
+            self.max_thrust_cmd_n,
+            self.saturation_fraction[0],
+            self.saturation_fraction[1],
+            self.saturation_fraction[2],
+        ]
+    }
 }
 
 /// Per-controller results.
