@@ -274,15 +274,8 @@ fn write_controller(
 fn extra_columns(scenario: &ValidatedScenario) -> output::ExtraColumns {
     let inputs = scenario.priors().inputs.iter().filter(|i| i.field.starts_with("uq.uncertain")).map(|i| i.name.clone()).collect();
     let stated = !scenario.scenario().requirements.is_empty();
-    let requirements = if stated {
-        scenario
-            .requirements()
-            .iter()
-            .map(|r| (format!("{}_{}", r.name, r.metric.name()), format!("{}_margin_{}", r.name, r.metric.unit().to_lowercase())))
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let requirements =
+        if stated { scenario.requirements().iter().map(|r| (r.value_column(), r.margin_column())).collect() } else { Vec::new() };
     output::ExtraColumns { inputs, requirement_names: requirements, requirements: stated }
 }
 

@@ -161,6 +161,17 @@ pub struct RequirementResult {
 }
 
 impl Requirement {
+    /// The column of this requirement's metric in per-realization tables (`samples.csv`):
+    /// `NAME_METRIC`.
+    pub fn value_column(&self) -> String {
+        format!("{}_{}", self.name, self.metric.name())
+    }
+
+    /// The column of its margin: `NAME_margin_UNIT` (the margin is in the metric's unit).
+    pub fn margin_column(&self) -> String {
+        format!("{}_margin_{}", self.name, self.metric.unit().to_lowercase())
+    }
+
     /// Checks the requirement against the flight's timing and reference; the error names the
     /// field (relative to the requirement) and the allowed range.
     pub fn check(&self, cfg: &SimConfig, reference: &Reference) -> Result<(), SimError> {
