@@ -219,3 +219,29 @@ def test_progress_reaches_the_total():
     seen = []
     airship.uq("paper_uq", samples=20, seed=2, progress=lambda done, total: seen.append((done, total)))
     assert seen and seen[-1] == (20, 20) and all(a <= b for (a, _), (b, _) in zip(seen, seen[1:]))
+
+
+def test_optional_packages_are_named_when_missing(monkeypatch):
+    import sys
+
+    f = airship.simulate("paper_nominal")
+    s = airship.uq("paper_uq", samples=4, seed=1, progress=False)
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    with pytest.raises(ImportError, match="Flight.to_pandas.. needs pandas"):
+        f.to_pandas()
+    with pytest.raises(ImportError, match="needs pandas"):
+        s.samples_frame()
+    with pytest.raises(ImportError, match="needs xarray"):
+        s.to_xarray()
+
+
+def test_xarray_dataset_holds_every_controller_statistic():
+    xr = pytest.importorskip("xarray") if os.environ.get("AIRSHIP_NEED_XARRAY") is None else __import__("xarray")
+    s = airship.uq("paper_uq_compare", samples=8, seed=5, progress=False)
+    ds = s.to_xarray(levels=(0.5,))
+    assert list(ds["mean"].dims) == ["controller", "t_s", "variable"]
+    assert list(ds.coords["controller"].values) == s.controllers and len(s.controllers) == 2
+    for c in s.controllers:
+        assert same_bits(ds["mean"].sel(controller=c).values, s.mean(c))
+        assert same_bits(ds["q0.5"].sel(controller=c).values, s.quantiles([0.5], c)[0])
