@@ -14,7 +14,9 @@
 //!   exact quantiles within a memory budget, beyond it a mergeable sketch whose compactions
 //!   are fixed by the realization index, so it too is shard- and thread-independent);
 //! - [`ci`]: CLT confidence intervals; [`sensitivity`]: Sobol indices with bootstrap;
-//!   [`convergence`]: the running mean-square metrics of Santos–Cunha eqs. (61)-(62).
+//!   [`convergence`]: the running mean-square metrics of Santos–Cunha eqs. (61)-(62);
+//! - [`subset`]: subset simulation (Au & Beck 2001) for rare failure probabilities of any
+//!   limit state in standard-normal space, with adaptive conditional sampling.
 
 #![deny(missing_docs)]
 
@@ -31,6 +33,7 @@ pub mod sensitivity;
 pub mod sketch;
 pub mod sobol;
 pub mod stats;
+pub mod subset;
 
 pub use ci::{Interval, mean_interval, std_interval};
 pub use copula::{GaussianCopula, JointPrior};
@@ -40,3 +43,4 @@ pub use prior::{Knowledge, Named, Prior};
 pub use rng::{RNG_ALGORITHM, realization_rng};
 pub use sampler::{Design, SamplerKind};
 pub use stats::{Moments, QuantileMode, TimeSeriesStats};
+pub use subset::{SubsetEnd, SubsetLevel, SubsetOptions, SubsetResult, subset_simulation};
