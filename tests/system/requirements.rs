@@ -97,3 +97,49 @@ fn a_controller_that_knows_the_true_atmosphere_keeps_no_offset() {
         assert!((e - o).abs() < 0.02 * o.max(0.05), "final error {e} m vs closed-form offset {o} m");
     }
 }
+
+/// Subset simulation on the airship (issue 18 acceptance): normal priors on the temperature
+/// (293.15 K, 5 K) and the pressure (101 325 Pa, 1 000 Pa) and a final-altitude requirement of
+/// 0.65 m make the violation a rare event, about 1e-5 by quadrature of the closed-form offset
+/// over the priors (a 1 601 x 1 601 midpoint grid on +-8 standard deviations). The subset
+/// simulation's 95% interval covers it, with at most 5 000 flights.
+#[test]
+fn subset_simulation_finds_the_rare_altitude_offset_of_the_closed_form() {
+    let (t_mean, t_std, p_mean, p_std, threshold) = (293.15, 5.0, 101325.0, 1000.0, 0.65);
+    let mut s = raw("paper_uq");
+    let uq = s.uq.as_mut().unwrap();
+    uq.inputs = Default::default();
+    let normal = |pointer: &str, mean: f64, std: f64| UncertainSpec {
+        pointer: pointer.into(),
+        name: None,
+        prior: Knowledge { mean: Some(mean), std: Some(std), ..Default::default() },
+        perturbs: None,
+    };
+    uq.uncertain = vec![normal("/atmosphere/temperature_k", t_mean, t_std), normal("/atmosphere/pressure_pa", p_mean, p_std)];
+    s.requirements = vec![final_error_requirement(threshold)];
+    let s = valid(s);
+    let m = 1601;
+    let h = 16.0 / m as f64;
+    let mut exact = 0.0;
+    for i in 0..m {
+        let a = -8.0 + (i as f64 + 0.5) * h;
+        for j in 0..m {
+            let b = -8.0 + (j as f64 + 0.5) * h;
+            if offset_m(t_mean + t_std * a, p_mean + p_std * b).abs() > threshold {
+                exact += (-(a * a + b * b) / 2.0).exp() / (2.0 * std::f64::consts::PI) * h * h;
+            }
+        }
+    }
+    assert!(exact > 3e-6 && exact < 3e-5, "the threshold makes a rare event: {exact}");
+    let study = Study::new(&s, &StudyOptions { threads: 2, ..Default::default() }).unwrap();
+    let opts = airship_uq::SubsetOptions { per_level: 1000, p0: 0.1, seed: 4, ..Default::default() };
+    let r = study.reliability(0, &opts, |_| {}).unwrap();
+    let p = r.result.probability;
+    eprintln!(
+        "subset simulation {:.3e} [{:.3e}, {:.3e}], c.o.v. {:.2}, {} flights; quadrature {exact:.3e}",
+        p.estimate, p.lo, p.hi, r.result.cov, r.result.evaluations
+    );
+    assert_eq!(r.result.end, airship_uq::SubsetEnd::Converged);
+    assert!(r.result.evaluations <= 5000, "{} flights", r.result.evaluations);
+    assert!(p.contains(exact), "subset simulation {} [{}, {}] vs quadrature {exact}", p.estimate, p.lo, p.hi);
+}

@@ -7,6 +7,11 @@ use airship_scenario::study::{ControllerResult, StatVar};
 use airship_sim::Sample;
 use anyhow::Result;
 
+/// The palette's colour `k` (cycling).
+pub fn line_color(k: usize) -> plotters::style::RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
 fn line(label: &str, xy: Vec<(f64, f64)>, color: usize, dashed: bool) -> Series {
     Series { label: label.into(), xy, color: if dashed { GREY } else { PALETTE[color] }, dashed }
 }

@@ -16,6 +16,7 @@ mod figures;
 mod output;
 mod plot;
 mod progress;
+mod reliability_cmd;
 mod report;
 mod shard_io;
 mod study_cmd;
@@ -118,6 +119,37 @@ enum Command {
         /// Test hook: make these realization indices diverge (NaN initial velocity).
         #[arg(long, hide = true, value_delimiter = ',')]
         inject_fault: Vec<usize>,
+    },
+    /// P(a requirement is violated) by subset simulation: rare events (1e-3 to 1e-7) in a few
+    /// thousand flights, with an interval. Writes reliability.json, levels.csv,
+    /// fig_reliability_levels.svg and report.html.
+    #[command(
+        after_help = "The limit state is the requirement's margin (violated when <= 0) on the flight of the scenario's driver, as a function of the scenario's uncertain inputs (uq.uncertain, uq.inputs) mapped from standard-normal coordinates through their priors and copula. A wind's turbulence is realization 0's for every flight. Levels: N flights each; the p0 N lowest margins seed N p0 Markov chains of 1/p0 states (adaptive conditional sampling) for the next level, until a level's threshold reaches 0.\n\nExamples:\n  airship reliability scenarios/design_envelope.json --requirement hold\n  airship reliability my.json --requirement final_altitude --per-level 2000 --p0 0.1 --seed 7"
+    )]
+    Reliability {
+        /// Scenario file or built-in name (it needs a uq block with uncertain inputs).
+        scenario: String,
+        /// The requirement (default: the first stated in the scenario).
+        #[arg(long)]
+        requirement: Option<String>,
+        /// Flights per level, N (N p0 must be a whole number dividing N).
+        #[arg(long, default_value_t = 1000)]
+        per_level: usize,
+        /// Level probability p0, in (0, 0.5].
+        #[arg(long, default_value_t = 0.1)]
+        p0: f64,
+        /// Largest number of levels (the estimate is an upper bound if reached): P >= p0^levels is reachable.
+        #[arg(long, default_value_t = 12)]
+        max_levels: usize,
+        /// Seed of the chains (default: the scenario's uq.seed). Results do not depend on --threads.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output directory (created if needed).
+        #[arg(long, default_value = "out/reliability")]
+        out: PathBuf,
     },
     /// Merge shard files into the outputs of a single run (checks they tile the study exactly once).
     #[command(
@@ -278,6 +310,17 @@ fn main() -> ExitCode {
             },
         ),
         Command::Merge { shards, out, force } => study_cmd::merge(&cli, shards, out, *force),
+        Command::Reliability { scenario, requirement, per_level, p0, max_levels, seed, threads, out } => reliability_cmd::reliability(
+            &cli,
+            reliability_cmd::ReliabilityArgs {
+                scenario,
+                requirement: requirement.as_deref(),
+                opts: airship_uq::SubsetOptions { per_level: *per_level, p0: *p0, max_levels: *max_levels, ..Default::default() },
+                seed: *seed,
+                threads: *threads,
+                out,
+            },
+        ),
         Command::List => {
             let mut rows = Vec::new();
             for (name, text) in builtin::BUILTINS {

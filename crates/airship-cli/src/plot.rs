@@ -64,6 +64,8 @@ pub struct Panel {
     pub bands: Vec<Band>,
     /// Lines.
     pub series: Vec<Series>,
+    /// Point clouds (each point a dot, none dropped; `dashed` is ignored).
+    pub scatter: Vec<Series>,
 }
 
 /// A figure: the file it is written to, the sentence under it in the report, its SVG text.
@@ -224,14 +226,19 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
         let root = root.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e:?}"))?;
         let areas = root.split_evenly((panels.len(), 1));
         for (panel, area) in panels.iter().zip(areas.iter()) {
-            let mut xs =
-                panel.series.iter().flat_map(|s| s.xy.iter().map(|p| p.0)).chain(panel.bands.iter().flat_map(|b| b.x.iter().copied()));
+            let mut xs = panel
+                .series
+                .iter()
+                .chain(&panel.scatter)
+                .flat_map(|s| s.xy.iter().map(|p| p.0))
+                .chain(panel.bands.iter().flat_map(|b| b.x.iter().copied()));
             let first = xs.next().unwrap_or(0.0);
             let (x0, x1) = xs.fold((first, first), |(a, b), x| (a.min(x), b.max(x)));
             let drawn = Drawn::of(panel, x0, x1);
             let ys: Vec<f64> = panel
                 .series
                 .iter()
+                .chain(&panel.scatter)
                 .flat_map(|s| s.xy.iter().map(|p| p.1))
                 .chain(panel.bands.iter().flat_map(|b| b.lo.iter().chain(b.hi.iter()).copied()))
                 .filter(|y| y.is_finite())
@@ -292,7 +299,15 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                     });
                 }
             }
-            let rows = panel.bands.len() + panel.series.iter().filter(|s| !s.label.is_empty()).count();
+            for s in &panel.scatter {
+                let c = s.color;
+                let dots = s.xy.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|&p| Circle::new(p, 2, c.mix(0.55).filled()));
+                let anno = chart.draw_series(dots).map_err(|e| anyhow!("{e:?}"))?;
+                if !s.label.is_empty() {
+                    anno.label(s.label.as_str()).legend(move |(x, y)| Circle::new((x + 8, y), 3, c.filled()));
+                }
+            }
+            let rows = panel.bands.len() + panel.series.iter().chain(&panel.scatter).filter(|s| !s.label.is_empty()).count();
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))

@@ -37,6 +37,17 @@ pub fn run_chunked<R: Send>(
     range.end
 }
 
+/// `f` of each piece of `items` cut in pieces of `piece` (the last shorter), on `threads`
+/// workers, the results concatenated in the items' order: the same whatever the thread count.
+pub fn par_map_pieces<T: Sync, R: Send>(items: &[T], piece: usize, threads: usize, f: impl Fn(&[T]) -> Vec<R> + Sync) -> Vec<R> {
+    let build = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build();
+    match build(threads.max(1)).or_else(|_| build(1)) {
+        Ok(pool) => pool.install(|| items.par_chunks(piece.max(1)).with_max_len(1).flat_map_iter(&f).collect()),
+        // no thread at all: the calling thread does it
+        Err(_) => items.chunks(piece.max(1)).flat_map(&f).collect(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -152,6 +152,12 @@ pub struct SubsetResult {
     pub end: SubsetEnd,
 }
 
+/// The uniform coordinate `Phi(z)` of a standard-normal coordinate `z`, held within
+/// [`crate::prior::U_EXTREMES`] (so the inverse CDFs of a design map it to finite values).
+pub fn unit_of_normal(z: f64) -> f64 {
+    Normal::standard().cdf(z).clamp(crate::prior::U_EXTREMES[0], crate::prior::U_EXTREMES[1])
+}
+
 /// A standard-normal draw.
 fn normal(rng: &mut impl rand::Rng) -> f64 {
     Normal::standard().inverse_cdf(open01(rng))

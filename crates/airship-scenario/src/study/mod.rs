@@ -12,9 +12,11 @@
 pub mod inputs;
 mod lanes;
 pub mod record;
+pub mod reliability;
 
 pub use inputs::{SampleRow, parse_samples_csv};
 pub use record::{ControllerResult, RealizationInput, RealizationStatus, RealizationSummary, RequirementValue, StatVar, StudyResult};
+pub use reliability::Reliability;
 
 use crate::spec::UncertainInput;
 use crate::world::World;
