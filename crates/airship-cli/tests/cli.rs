@@ -228,3 +228,46 @@ fn a_heavier_balloon_that_cannot_hover_fails_its_requirements_and_check_exits_3(
     let ok_run = bin().args(["simulate", "paper_nominal", "--check", "--quiet", "--out"]).arg(dir.join("nominal")).output().unwrap();
     assert_eq!(ok_run.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok_run.stderr));
 }
+
+/// `airship reliability`: its files, the same bits for one and two threads, and bad input
+/// refused with the choices named.
+#[test]
+fn reliability_writes_its_files_and_refuses_bad_input() {
+    let scenario = root().join("scenarios/rare_altitude_offset.json");
+    let run = |threads: &str, out: &Path| {
+        ok(bin()
+            .args(["reliability", "--quiet", "--per-level", "40", "--p0", "0.1", "--max-levels", "3", "--threads", threads])
+            .arg(&scenario)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap())
+    };
+    let (a, b) = (tmp("reliability_1"), tmp("reliability_2"));
+    run("1", &a);
+    run("2", &b);
+    for f in ["reliability.json", "levels.csv", "fig_reliability_levels.svg", "report.html"] {
+        assert!(a.join(f).is_file(), "{f}");
+    }
+    assert_eq!(std::fs::read(a.join("levels.csv")).unwrap(), std::fs::read(b.join("levels.csv")).unwrap());
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(a.join("reliability.json")).unwrap()).unwrap();
+    // three levels of 40 flights, the last two from 4 chains of 10 (the seeds are not flown again)
+    assert_eq!(doc["flights"], 40 + 2 * 36);
+    assert_eq!(doc["levels"].as_array().unwrap().len(), 3);
+    assert_eq!(doc["requirement"]["name"], "final_altitude");
+    let levels = std::fs::read_to_string(a.join("levels.csv")).unwrap();
+    assert!(levels.starts_with("level,point,margin,u_air_temperature_k,u_air_pressure_pa,air_temperature_k,air_pressure_pa\n"));
+    assert_eq!(levels.lines().count(), 1 + 3 * 40);
+    let bad = |args: &[&str], needle: &str| {
+        let o = bin().arg("reliability").arg(&scenario).args(args).arg("--out").arg(tmp("reliability_bad")).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    };
+    bad(&["--requirement", "nope"], "one of: final_altitude");
+    bad(&["--p0", "0.7"], "p0 = 0.7: out of range: (0, 0.5]");
+    bad(&["--per-level", "45"], "N p0 must be a whole number");
+    let o = bin().args(["reliability", "paper_nominal", "--out"]).arg(tmp("reliability_nouq")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a uq block with uncertain inputs is needed"));
+}
