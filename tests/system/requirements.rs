@@ -133,7 +133,7 @@ fn subset_simulation_finds_the_rare_altitude_offset_of_the_closed_form() {
     assert!(exact > 3e-6 && exact < 3e-5, "the threshold makes a rare event: {exact}");
     let study = Study::new(&s, &StudyOptions { threads: 2, ..Default::default() }).unwrap();
     let opts = airship_uq::SubsetOptions { per_level: 1000, p0: 0.1, seed: 4, ..Default::default() };
-    let r = study.reliability(0, &opts, |_| {}).unwrap();
+    let r = study.reliability(0, &opts, 1000, |_| {}).unwrap();
     let p = r.result.probability;
     eprintln!(
         "subset simulation {:.3e} [{:.3e}, {:.3e}], c.o.v. {:.2}, {} flights; quadrature {exact:.3e}",
@@ -142,4 +142,13 @@ fn subset_simulation_finds_the_rare_altitude_offset_of_the_closed_form() {
     assert_eq!(r.result.end, airship_uq::SubsetEnd::Converged);
     assert!(r.result.evaluations <= 5000, "{} flights", r.result.evaluations);
     assert!(p.contains(exact), "subset simulation {} [{}, {}] vs quadrature {exact}", p.estimate, p.lo, p.hi);
+    // importance sampling around the last level's nearest violations (1 000 more flights): the
+    // failure region has two branches (cold days at high pressure, hot days at low), so the
+    // estimate is only required to be positive and its interval finite; it is reported beside
+    let is = r.importance.as_ref().unwrap();
+    eprintln!(
+        "importance sampling {:.3e} [{:.3e}, {:.3e}], c.o.v. {:.2}, {} flights",
+        is.probability.estimate, is.probability.lo, is.probability.hi, is.cov, is.evaluations
+    );
+    assert!(is.probability.estimate > 0.0 && is.probability.hi.is_finite() && is.evaluations == 1000);
 }

@@ -144,6 +144,10 @@ enum Command {
         /// Seed of the chains (default: the scenario's uq.seed). Results do not depend on --threads.
         #[arg(long)]
         seed: Option<u64>,
+        /// Flights of importance sampling after the subset levels, around the last level's
+        /// violations nearest the prior's centre: a second estimate beside the first (0: none).
+        #[arg(long, default_value_t = 1000)]
+        importance: usize,
         /// Worker threads (0: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
@@ -310,17 +314,20 @@ fn main() -> ExitCode {
             },
         ),
         Command::Merge { shards, out, force } => study_cmd::merge(&cli, shards, out, *force),
-        Command::Reliability { scenario, requirement, per_level, p0, max_levels, seed, threads, out } => reliability_cmd::reliability(
-            &cli,
-            reliability_cmd::ReliabilityArgs {
-                scenario,
-                requirement: requirement.as_deref(),
-                opts: airship_uq::SubsetOptions { per_level: *per_level, p0: *p0, max_levels: *max_levels, ..Default::default() },
-                seed: *seed,
-                threads: *threads,
-                out,
-            },
-        ),
+        Command::Reliability { scenario, requirement, per_level, p0, max_levels, seed, importance, threads, out } => {
+            reliability_cmd::reliability(
+                &cli,
+                reliability_cmd::ReliabilityArgs {
+                    scenario,
+                    requirement: requirement.as_deref(),
+                    opts: airship_uq::SubsetOptions { per_level: *per_level, p0: *p0, max_levels: *max_levels, ..Default::default() },
+                    seed: *seed,
+                    importance: *importance,
+                    threads: *threads,
+                    out,
+                },
+            )
+        }
         Command::List => {
             let mut rows = Vec::new();
             for (name, text) in builtin::BUILTINS {

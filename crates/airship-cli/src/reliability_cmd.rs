@@ -24,6 +24,8 @@ pub struct ReliabilityArgs<'a> {
     pub opts: SubsetOptions,
     /// Seed given on the command line (None: the scenario's uq.seed).
     pub seed: Option<u64>,
+    /// Importance-sampling flights after the subset simulation (0: none).
+    pub importance: usize,
     /// Worker threads.
     pub threads: usize,
     /// Output directory.
@@ -61,6 +63,18 @@ struct OptionsDoc {
 }
 
 #[derive(Serialize)]
+struct ImportanceDoc {
+    method: &'static str,
+    p_violation: Option<IntervalDoc>,
+    interval: &'static str,
+    cov: Option<f64>,
+    flights: usize,
+    violations: usize,
+    centres: usize,
+    not_run: Option<String>,
+}
+
+#[derive(Serialize)]
 struct ReliabilityDoc {
     scenario: String,
     scenario_file: String,
@@ -78,11 +92,15 @@ struct ReliabilityDoc {
     end: &'static str,
     inputs: Vec<String>,
     levels: Vec<LevelDoc>,
+    importance_sampling: ImportanceDoc,
     refused_points: usize,
     refused_first: Option<String>,
     threads: usize,
     wall_time_s: f64,
 }
+
+const IS_METHOD: &str =
+    "importance sampling: a mixture of unit-covariance normals centred at the last level's violations nearest the prior's centre";
 
 const INTERVAL: &str = "95%, lognormal with the reported c.o.v. (the larger of Au & Beck's and the lineage estimate)";
 
@@ -196,6 +214,28 @@ fn report(doc: &ReliabilityDoc, fig: &Figure) -> String {
         doc.wall_time_s,
         doc.threads
     );
+    let is = &doc.importance_sampling;
+    match (&is.p_violation, &is.not_run) {
+        (Some(p), _) => {
+            let _ = write!(
+                h,
+                "<h2>Importance sampling beside it</h2><p>{} ({} centres): P(violation) <b>{:.4e}</b> [{:.4e}, {:.4e}] ({}), c.o.v. {:.3}, {} flights of which {} violated. It is efficient where the violations form one compact region; when they have several branches and the centres sit in only some, it underestimates, and the subset estimate is the one to trust.</p>",
+                esc(is.method),
+                is.centres,
+                p.estimate,
+                p.ci_lo,
+                p.ci_hi,
+                is.interval,
+                is.cov.unwrap_or(f64::NAN),
+                is.flights,
+                is.violations
+            );
+        }
+        (None, Some(why)) => {
+            let _ = write!(h, "<p>Importance sampling: not run ({}).</p>", esc(why));
+        }
+        (None, None) => {}
+    }
     h.push_str("<h2>Levels</h2><table><tr><th>level</th><th>margin threshold</th><th>conditional probability</th><th>chain correlation γ</th><th>c.o.v.</th><th>acceptance</th></tr>");
     for l in &doc.levels {
         let _ = write!(
@@ -239,10 +279,10 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
     let study = Study::new(&scenario, &StudyOptions { threads: a.threads, seed: a.seed, ..Default::default() })?;
     let opts = SubsetOptions { seed: study.seed(), ..a.opts };
     let (nc, ns) = opts.chains().map_err(|e| Failure::Input(format!("--per-level/--p0: {e}")))?;
-    let most = opts.per_level + (opts.max_levels - 1) * (opts.per_level - nc);
+    let most = opts.per_level + (opts.max_levels - 1) * (opts.per_level - nc) + a.importance;
     let bar = crate::progress::Progress::new(most as u64, 0, cli.quiet || cli.json);
     let start = Instant::now();
-    let r = study.reliability(k, &opts, |flights| bar.set(flights as u64)).map_err(Failure::Input)?;
+    let r = study.reliability(k, &opts, a.importance, |flights| bar.set(flights as u64)).map_err(Failure::Input)?;
     bar.finish();
     let wall = start.elapsed().as_secs_f64();
     let input_names: Vec<String> = study.input_table().iter().map(|i| i.name.clone()).collect();
@@ -286,6 +326,28 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
                 scale: finite(l.scale),
             })
             .collect(),
+        importance_sampling: match &r.importance {
+            Ok(is) => ImportanceDoc {
+                method: IS_METHOD,
+                p_violation: Some(is.probability.into()),
+                interval: "95%, central limit theorem on the weighted indicator (lower end held at 0)",
+                cov: Some(is.cov),
+                flights: is.evaluations,
+                violations: is.failures,
+                centres: is.centres.len(),
+                not_run: None,
+            },
+            Err(why) => ImportanceDoc {
+                method: IS_METHOD,
+                p_violation: None,
+                interval: "",
+                cov: None,
+                flights: 0,
+                violations: 0,
+                centres: 0,
+                not_run: Some(why.clone()),
+            },
+        },
         refused_points: r.refused.0,
         refused_first: r.refused.1.clone(),
         threads: study.threads(),
@@ -315,6 +377,19 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
             res.levels.len(),
             end_name(res.end)
         );
+        match &r.importance {
+            Ok(is) => outln!(
+                "  importance sampling beside it: {:.3e}, 95% [{:.3e}, {:.3e}], c.o.v. {:.2}; {} flights around {} violations",
+                is.probability.estimate,
+                is.probability.lo,
+                is.probability.hi,
+                is.cov,
+                is.evaluations,
+                is.centres.len()
+            ),
+            Err(why) if a.importance > 0 => outln!("  importance sampling not run: {why}"),
+            Err(_) => {}
+        }
         if r.refused.0 > 0 {
             outln!("  {} points could not be flown (counted as not violated): {}", r.refused.0, r.refused.1.as_deref().unwrap_or(""));
         }

@@ -236,7 +236,20 @@ fn reliability_writes_its_files_and_refuses_bad_input() {
     let scenario = root().join("scenarios/rare_altitude_offset.json");
     let run = |threads: &str, out: &Path| {
         ok(bin()
-            .args(["reliability", "--quiet", "--per-level", "40", "--p0", "0.1", "--max-levels", "3", "--threads", threads])
+            .args([
+                "reliability",
+                "--quiet",
+                "--per-level",
+                "40",
+                "--p0",
+                "0.1",
+                "--max-levels",
+                "3",
+                "--importance",
+                "30",
+                "--threads",
+                threads,
+            ])
             .arg(&scenario)
             .arg("--out")
             .arg(out)
@@ -255,6 +268,9 @@ fn reliability_writes_its_files_and_refuses_bad_input() {
     assert_eq!(doc["flights"], 40 + 2 * 36);
     assert_eq!(doc["levels"].as_array().unwrap().len(), 3);
     assert_eq!(doc["requirement"]["name"], "final_altitude");
+    // three levels of 40 cannot reach a 1e-6 event: no violation to centre importance sampling on
+    assert_eq!(doc["end"], "max_levels (the estimate is an upper bound)");
+    assert!(doc["importance_sampling"]["not_run"].as_str().unwrap().contains("no violation"));
     let levels = std::fs::read_to_string(a.join("levels.csv")).unwrap();
     assert!(levels.starts_with("level,point,margin,u_air_temperature_k,u_air_pressure_pa,air_temperature_k,air_pressure_pa\n"));
     assert_eq!(levels.lines().count(), 1 + 3 * 40);

@@ -16,7 +16,8 @@
 //! - [`ci`]: CLT confidence intervals; [`sensitivity`]: Sobol indices with bootstrap;
 //!   [`convergence`]: the running mean-square metrics of Santos–Cunha eqs. (61)-(62);
 //! - [`subset`]: subset simulation (Au & Beck 2001) for rare failure probabilities of any
-//!   limit state in standard-normal space, with adaptive conditional sampling.
+//!   limit state in standard-normal space, with adaptive conditional sampling; [`importance`]:
+//!   importance sampling around design points (e.g. the subset levels' nearest failures).
 
 #![deny(missing_docs)]
 
@@ -26,6 +27,7 @@ pub mod convergence;
 pub mod copula;
 pub mod ensemble;
 pub mod error;
+pub mod importance;
 pub mod prior;
 pub mod rng;
 pub mod sampler;
@@ -39,6 +41,7 @@ pub use ci::{Interval, mean_interval, std_interval};
 pub use copula::{GaussianCopula, JointPrior};
 pub use ensemble::run_chunked;
 pub use error::UqError;
+pub use importance::{ImportanceResult, design_points, importance_sampling};
 pub use prior::{Knowledge, Named, Prior};
 pub use rng::{RNG_ALGORITHM, realization_rng};
 pub use sampler::{Design, SamplerKind};

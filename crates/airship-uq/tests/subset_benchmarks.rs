@@ -3,7 +3,7 @@
 //! intervals covering it in at least 85% of the seeds, and the mean estimated c.o.v. within 30%
 //! of the empirical spread of the estimates.
 
-use airship_uq::{SubsetEnd, SubsetOptions, subset_simulation};
+use airship_uq::{SubsetEnd, SubsetOptions, design_points, importance_sampling, subset_simulation};
 use statrs::distribution::{Continuous, ContinuousCDF, Normal};
 
 const SEEDS: u64 = 400;
@@ -147,4 +147,45 @@ fn the_result_depends_on_the_seed_only() {
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
     let c = subset_simulation(3, &SubsetOptions { seed: 10, ..o }, |b| b.iter().map(|u| g(u)).collect()).unwrap();
     assert_ne!(a.probability.estimate, c.probability.estimate);
+}
+
+/// Importance sampling around the nearest failures of a subset simulation (10 centres, 1 000
+/// draws) on the linear cases: the same three criteria, over the same seeds.
+fn linear_importance(d: usize) {
+    let beta = 4.75;
+    let truth = phi(-beta);
+    let a = 1.0 / (d as f64).sqrt();
+    let g = |u: &[f64]| beta - a * u.iter().sum::<f64>();
+    let (mut est, mut covs, mut covered) = (Vec::new(), Vec::new(), 0usize);
+    for seed in 0..SEEDS {
+        let o = SubsetOptions { per_level: 1000, seed: 1000 + seed, ..SubsetOptions::default() };
+        let r = subset_simulation(d, &o, |b| b.iter().map(|u| g(u)).collect()).unwrap();
+        let last = r.levels.last().unwrap();
+        let centres = design_points(&last.points, &last.values, 10);
+        let is = importance_sampling(d, &centres, 1000, 7000 + seed, |b| b.iter().map(|u| g(u)).collect()).unwrap();
+        est.push(is.probability.estimate);
+        covs.push(is.cov);
+        covered += is.probability.contains(truth) as usize;
+    }
+    let n = est.len() as f64;
+    let mean = est.iter().sum::<f64>() / n;
+    let sd = (est.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let s = Summary {
+        mean,
+        coverage: covered as f64 / n,
+        empirical_cov: sd / mean,
+        mean_estimated_cov: covs.iter().sum::<f64>() / n,
+        mean_evaluations: 1000.0,
+    };
+    check(&format!("importance sampling, linear d = {d}"), &s, truth);
+}
+
+#[test]
+fn importance_sampling_on_the_linear_limit_state_in_two_dimensions() {
+    linear_importance(2);
+}
+
+#[test]
+fn importance_sampling_on_the_linear_limit_state_in_ten_dimensions() {
+    linear_importance(10);
 }

@@ -13,7 +13,7 @@
 use super::{RealizationInput, RealizationStatus, Study};
 use airship_uq::ensemble::par_map_pieces;
 use airship_uq::subset::unit_of_normal;
-use airship_uq::{SubsetOptions, SubsetResult, subset_simulation};
+use airship_uq::{ImportanceResult, SubsetOptions, SubsetResult, design_points, importance_sampling, subset_simulation};
 
 /// A requirement's subset simulation and what it flew.
 #[derive(Clone, Debug)]
@@ -26,7 +26,13 @@ pub struct Reliability {
     pub values: Vec<Vec<Vec<f64>>>,
     /// Points whose world could not be built (counted as not violated), and the first reason.
     pub refused: (usize, Option<String>),
+    /// The importance-sampling estimate beside it (around the last level's nearest failures),
+    /// or why there is none.
+    pub importance: Result<ImportanceResult, String>,
 }
+
+/// Centres of the importance-sampling mixture: the last level's failures nearest the origin.
+pub const IMPORTANCE_CENTRES: usize = 10;
 
 impl Study {
     /// The inputs' values at standard-normal point `u`.
@@ -37,11 +43,19 @@ impl Study {
     }
 
     /// P(requirement `requirement` violated) by subset simulation with `opts` (its seed is the
-    /// chains'; the study's own seed is not used). Each batch of points flies in SIMD lanes on
-    /// the study's threads; `progress(flights so far)` is called after each batch. Errors for
-    /// a scenario without uncertain inputs, a requirement index out of range, or options that
-    /// cannot run.
-    pub fn reliability(&self, requirement: usize, opts: &SubsetOptions, progress: impl Fn(usize) + Sync) -> Result<Reliability, String> {
+    /// chains'; the study's own seed is not used), then, if `importance_draws > 0`, by
+    /// importance sampling with that many flights around the last level's
+    /// [`IMPORTANCE_CENTRES`] failures nearest the prior's centre. Each batch of points flies in
+    /// SIMD lanes on the study's threads; `progress(flights so far)` is called after each batch.
+    /// Errors for a scenario without uncertain inputs, a requirement index out of range, or
+    /// options that cannot run.
+    pub fn reliability(
+        &self,
+        requirement: usize,
+        opts: &SubsetOptions,
+        importance_draws: usize,
+        progress: impl Fn(usize) + Sync,
+    ) -> Result<Reliability, String> {
         let dim = self.input_table().len();
         if dim == 0 {
             return Err("the scenario has no uncertain inputs (uq.uncertain or uq.inputs): nothing to be rare in".into());
@@ -54,7 +68,7 @@ impl Study {
         let refused = std::sync::Mutex::new((0usize, None::<String>));
         let flights = std::sync::atomic::AtomicUsize::new(0);
         let lanes = self.lanes;
-        let result = subset_simulation(dim, opts, |batch| {
+        let mut margins_of = |batch: &[Vec<f64>]| {
             let inputs: Vec<RealizationInput> =
                 batch.iter().map(|u| RealizationInput { index: 0, values: self.values_at_normal(u) }).collect();
             let margins: Vec<f64> = par_map_pieces(&inputs, lanes, self.threads, |chunk| {
@@ -82,9 +96,21 @@ impl Study {
             });
             progress(flights.fetch_add(batch.len(), std::sync::atomic::Ordering::SeqCst) + batch.len());
             margins
-        })
-        .map_err(|e| e.to_string())?;
+        };
+        let result = subset_simulation(dim, opts, &mut margins_of).map_err(|e| e.to_string())?;
+        let importance = match result.levels.last() {
+            _ if importance_draws == 0 => Err("not asked for".to_string()),
+            Some(last) => {
+                let centres = design_points(&last.points, &last.values, IMPORTANCE_CENTRES);
+                if centres.is_empty() {
+                    Err("no violation among the last level's flights: nowhere to centre the proposal".to_string())
+                } else {
+                    importance_sampling(dim, &centres, importance_draws, opts.seed, &mut margins_of).map_err(|e| e.to_string())
+                }
+            }
+            None => Err("no level".to_string()),
+        };
         let values = result.levels.iter().map(|l| l.points.iter().map(|u| self.values_at_normal(u)).collect()).collect();
-        Ok(Reliability { requirement, result, values, refused: refused.into_inner().unwrap_or_default() })
+        Ok(Reliability { requirement, result, values, refused: refused.into_inner().unwrap_or_default(), importance })
     }
 }
