@@ -324,6 +324,50 @@ pub fn requirement_figures(
             ),
             figure(&format!("Requirement {}", r.name), &format!("{} [{}]", r.metric.name(), r.metric.unit()), &[panel])?,
         ));
+        out.push(running_probability_figure(c, k, r, &file)?);
     }
     Ok(out)
+}
+
+/// The running estimate of P(requirement `k` violated) over the realizations in index order,
+/// with its 95% Clopper–Pearson band (at up to 400 values of n), so a reader sees when the
+/// estimate settles and how wide the interval still is.
+fn running_probability_figure(c: &ControllerResult, k: usize, r: &airship_sim::Requirement, ecdf_file: &str) -> Result<Figure> {
+    // the realizations requirement_docs counts: every flown one (a diverged one violates)
+    let violated: Vec<bool> = c
+        .summaries
+        .iter()
+        .filter(|s| !matches!(s.status, airship_scenario::study::RealizationStatus::InputsRefused(_)))
+        .map(|s| !s.requirements.get(k).is_some_and(|v| v.met()))
+        .collect();
+    let n = violated.len();
+    let step = n.div_ceil(400).max(1);
+    let (mut x, mut lo, mut hi, mut est) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut count = 0u64;
+    for (i, &v) in violated.iter().enumerate() {
+        count += v as u64;
+        let m = i + 1;
+        if m % step == 0 || m == n {
+            let ci = airship_uq::ci::clopper_pearson(count, m as u64, 0.95);
+            x.push(m as f64);
+            lo.push(ci.lo);
+            hi.push(ci.hi);
+            est.push((m as f64, ci.estimate));
+        }
+    }
+    let panel = Panel {
+        y_label: "P(violation)".into(),
+        x_integer: n <= 10,
+        bands: vec![Band { label: "95% Clopper–Pearson interval".into(), x, lo, hi, color: PALETTE[0], alpha: 0.25 }],
+        series: vec![line("running estimate", est, 0, false)],
+        ..Default::default()
+    };
+    Ok(fig(
+        &ecdf_file.replace(".svg", "_running.svg"),
+        &format!(
+            "{}: requirement {}: the estimate of P(violation) after the first n flights (in index order) and its 95% Clopper–Pearson interval; the study stops being informative when the band no longer narrows enough to matter.",
+            c.name, r.name
+        ),
+        figure(&format!("Requirement {}: P(violation) as flights accrue", r.name), "flights n", &[panel])?,
+    ))
 }

@@ -113,6 +113,10 @@ enum Command {
         /// study replaces its own outputs either way.
         #[arg(long)]
         force: bool,
+        /// Refuse what is otherwise only warned about: a Sobol' design whose size is not a
+        /// power of two (its points are balanced only in powers of two).
+        #[arg(long)]
+        strict: bool,
         /// Test hook: behave as if interrupted once this many realizations are done.
         #[arg(long, hide = true)]
         stop_after: Option<usize>,
@@ -288,6 +292,7 @@ fn main() -> ExitCode {
             checkpoint_every,
             quantiles,
             force,
+            strict,
             stop_after,
             inject_fault,
         } => study_cmd::uq(
@@ -307,6 +312,7 @@ fn main() -> ExitCode {
                 inject_faults: inject_fault.clone(),
                 checkpoint_every_s: *checkpoint_every,
                 force: *force,
+                strict: *strict,
                 quantiles: quantiles.as_deref().map(|q| match q {
                     "exact" => airship_scenario::study::QuantileChoice::Exact,
                     _ => airship_scenario::study::QuantileChoice::Sketch,

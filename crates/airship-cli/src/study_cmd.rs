@@ -32,6 +32,7 @@ pub struct Overrides {
     pub checkpoint_every_s: f64,
     pub quantiles: Option<QuantileChoice>,
     pub force: bool,
+    pub strict: bool,
 }
 
 /// What makes two studies the same study, as their `summary.json` records it.
@@ -411,6 +412,13 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     let study = Study::new(&scenario, &opts)?;
     let n = study.len();
     if study.sampler() == "sobol" && !n.is_power_of_two() {
+        if o.strict {
+            return Err(Failure::Input(format!(
+                "--sampler sobol with {n} realizations, refused by --strict: Sobol' points are balanced only in powers of two (use {} or {})",
+                n.next_power_of_two() / 2,
+                n.next_power_of_two()
+            )));
+        }
         warnings.push(format!(
             "--sampler sobol with {n} realizations: Sobol' points are balanced only in powers of two (use {} or {})",
             n.next_power_of_two() / 2,

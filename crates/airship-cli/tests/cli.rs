@@ -287,3 +287,18 @@ fn reliability_writes_its_files_and_refuses_bad_input() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("a uq block with uncertain inputs is needed"));
 }
+
+/// A Sobol' design of a size that is not a power of two: warned about, refused with --strict.
+#[test]
+fn strict_refuses_a_sobol_size_that_is_not_a_power_of_two() {
+    let o =
+        bin().args(["uq", "paper_uq", "--sampler", "sobol", "--samples", "12", "--strict", "--out"]).arg(tmp("strict")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("refused by --strict"), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = ok(bin()
+        .args(["uq", "paper_uq", "--sampler", "sobol", "--samples", "16", "--strict", "--quiet", "--out"])
+        .arg(tmp("strict_ok"))
+        .output()
+        .unwrap());
+    assert!(o.status.success());
+}
