@@ -152,3 +152,44 @@ fn subset_simulation_finds_the_rare_altitude_offset_of_the_closed_form() {
     );
     assert!(is.probability.estimate > 0.0 && is.probability.hi.is_finite() && is.evaluations == 1000);
 }
+
+/// Sobol' indices from a scenario (issue 18 acceptance): on design_envelope, with the air
+/// density's two inputs grouped and the six rotors' thrust coefficients grouped, the
+/// first-order indices of each requirement's margin sum to at most 1 within their intervals,
+/// and the air density (which sets the lift error the Santos–Cunha feed-forward ignores: the
+/// altitude offset `dF / (m K1_z)`) has the largest total index of the altitude requirement's
+/// margin (`floor`, the lowest altitude). (The hold requirement, a tracking error, is the wind's:
+/// its total index there is about 0.65 against the air density's 0.12.)
+#[test]
+fn the_air_density_drives_the_altitude_requirement_of_the_design_envelope() {
+    let s = airship_scenario::builtin::load("design_envelope").unwrap_or_else(|_| {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/design_envelope.json")).unwrap();
+        airship_scenario::Scenario::from_json("design_envelope.json", &text).unwrap()
+    });
+    let study = Study::new(&s, &StudyOptions { threads: 2, ..Default::default() }).unwrap();
+    let names: Vec<String> = study.input_table().iter().map(|i| i.name.clone()).collect();
+    let find = |pre: &str| names.iter().filter(|n| n.starts_with(pre)).cloned().collect::<Vec<_>>();
+    let groups = vec![
+        ("air_density".to_string(), [find("temperature"), find("pressure")].concat()),
+        ("thrust_coeffs".to_string(), find("thrust_coeff_rotor")),
+    ];
+    assert_eq!(groups[0].1.len(), 2, "{names:?}");
+    assert_eq!(groups[1].1.len(), 6, "{names:?}");
+    let r = study.sensitivity(&groups, 64, 200, 11).unwrap();
+    assert_eq!(r.flights, 64 * (r.groups.len() + 2));
+    for (o, ix) in r.outputs.iter().zip(&r.indices) {
+        let Some(ix) = ix else { continue };
+        let line: Vec<String> = r.groups.iter().zip(&ix.total).map(|((g, _), t)| format!("{g} {:.2}", t.estimate)).collect();
+        eprintln!("{o}: total {}", line.join(", "));
+        if o.ends_with("margin") {
+            let lo: f64 = ix.first.iter().map(|i| i.lo).sum();
+            assert!(lo <= 1.0, "{o}: first-order indices sum to {lo} at their lower ends");
+        }
+    }
+    let floor = r.outputs.iter().position(|o| o == "floor margin").unwrap();
+    let ix = r.indices[floor].as_ref().unwrap();
+    let top = (0..r.groups.len()).max_by(|&a, &b| ix.total[a].estimate.total_cmp(&ix.total[b].estimate)).unwrap();
+    assert_eq!(r.groups[top].0, "air_density", "{:?}", ix.total);
+    // and clearly: its interval lies above every other group's estimate
+    assert!((0..r.groups.len()).filter(|&g| g != top).all(|g| ix.total[g].estimate < ix.total[top].lo), "{:?}", ix.total);
+}

@@ -18,6 +18,7 @@ mod plot;
 mod progress;
 mod reliability_cmd;
 mod report;
+mod sensitivity_cmd;
 mod shard_io;
 mod study_cmd;
 mod summary;
@@ -157,6 +158,36 @@ enum Command {
         threads: usize,
         /// Output directory (created if needed).
         #[arg(long, default_value = "out/reliability")]
+        out: PathBuf,
+    },
+    /// What drives each requirement: Sobol' indices (first order and total, with bootstrap
+    /// intervals) of every requirement's margin and violation and of three flight metrics, per
+    /// uncertain input or group of inputs. Writes sensitivity.json, sensitivity.csv, a bar
+    /// chart per requirement and report.html.
+    #[command(
+        after_help = "Costs N (groups + 2) flights (N base points of a Saltelli design: scrambled Sobol' for up to 8 inputs or groups' inputs, plain Monte Carlo beyond). With a copula, the indices are those of the independent normal scores it correlates.\n\nExamples:\n  airship sensitivity scenarios/design_envelope.json --samples 128 --group air_density=temperature_k,pressure_pa\n  airship sensitivity my.json --samples 256 --group rotors=thrust_coeff_rotor1,thrust_coeff_rotor2"
+    )]
+    Sensitivity {
+        /// Scenario file or built-in name (it needs a uq block with uncertain inputs).
+        scenario: String,
+        /// Base points N of the Saltelli design.
+        #[arg(long, default_value_t = 128)]
+        samples: usize,
+        /// A group of inputs whose joint indices are wanted, NAME=INPUT,INPUT,... (repeatable;
+        /// inputs in no group count on their own).
+        #[arg(long)]
+        group: Vec<String>,
+        /// Bootstrap resamples for the intervals.
+        #[arg(long, default_value_t = 200)]
+        bootstrap: usize,
+        /// Seed of the design (default: the scenario's uq.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (0: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output directory (created if needed).
+        #[arg(long, default_value = "out/sensitivity")]
         out: PathBuf,
     },
     /// Merge shard files into the outputs of a single run (checks they tile the study exactly once).
@@ -320,6 +351,9 @@ fn main() -> ExitCode {
             },
         ),
         Command::Merge { shards, out, force } => study_cmd::merge(&cli, shards, out, *force),
+        Command::Sensitivity { scenario, samples, group, bootstrap, seed, threads, out } => {
+            sensitivity_cmd::sensitivity(&cli, scenario, group, *samples, *bootstrap, *seed, *threads, out)
+        }
         Command::Reliability { scenario, requirement, per_level, p0, max_levels, seed, importance, threads, out } => {
             reliability_cmd::reliability(
                 &cli,

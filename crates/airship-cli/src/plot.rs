@@ -273,11 +273,12 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .map_err(|e| anyhow!("{e:?}"))?;
             for (b, poly) in panel.bands.iter().zip(&drawn.outlines) {
                 let c = b.color;
-                chart
+                let anno = chart
                     .draw_series(std::iter::once(Polygon::new(poly.clone(), c.mix(b.alpha).filled())))
-                    .map_err(|e| anyhow!("{e:?}"))?
-                    .label(b.label.as_str())
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], c.mix(0.4).filled()));
+                    .map_err(|e| anyhow!("{e:?}"))?;
+                if !b.label.is_empty() {
+                    anno.label(b.label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], c.mix(0.4).filled()));
+                }
             }
             for (s, xy) in panel.series.iter().zip(&drawn.lines) {
                 let c = s.color;
@@ -307,7 +308,8 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                     anno.label(s.label.as_str()).legend(move |(x, y)| Circle::new((x + 8, y), 3, c.filled()));
                 }
             }
-            let rows = panel.bands.len() + panel.series.iter().chain(&panel.scatter).filter(|s| !s.label.is_empty()).count();
+            let rows = panel.bands.iter().filter(|b| !b.label.is_empty()).count()
+                + panel.series.iter().chain(&panel.scatter).filter(|s| !s.label.is_empty()).count();
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))

@@ -302,3 +302,32 @@ fn strict_refuses_a_sobol_size_that_is_not_a_power_of_two() {
         .unwrap());
     assert!(o.status.success());
 }
+
+/// `airship sensitivity`: its files and flight count, and a group naming an unknown input refused.
+#[test]
+fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
+    let scenario = root().join("scenarios/design_envelope.json");
+    let out = tmp("sensitivity");
+    ok(bin()
+        .args(["sensitivity", "--quiet", "--samples", "4", "--bootstrap", "10", "--group", "air=temperature_k,pressure_pa"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap());
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sensitivity.json")).unwrap()).unwrap();
+    // 15 inputs, two of them grouped: 14 groups, 4 (14 + 2) flights
+    assert_eq!(doc["groups"].as_array().unwrap().len(), 14);
+    assert_eq!(doc["flights"], 4 * 16);
+    assert!(out.join("fig_sensitivity_hold_margin.svg").is_file() && out.join("report.html").is_file());
+    let csv = std::fs::read_to_string(out.join("sensitivity.csv")).unwrap();
+    assert!(csv.starts_with("output,group,first_order,first_order_lo,first_order_hi,total,total_lo,total_hi\n"));
+    let o =
+        bin().args(["sensitivity", "--group", "x=no_such_input"]).arg(&scenario).arg("--out").arg(tmp("sensitivity_bad")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("no input named no_such_input; the inputs: temperature_k"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

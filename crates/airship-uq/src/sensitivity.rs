@@ -4,7 +4,8 @@
 //! Design of Saltelli (2002): two independent `n x d` matrices A and B (here the two
 //! halves of a scrambled Sobol' point in 2d dimensions), and for each input `i` the
 //! matrix `A_B^i` (A with column i from B). Estimators (Saltelli et al. 2010, table 2):
-//! first order `S_i = mean(f(B) (f(A_B^i) - f(A))) / V`; total (Jansen 1999)
+//! first order `S_i = mean((f(B) - fbar) (f(A_B^i) - f(A))) / V` (centred: the same expectation
+//! with a smaller variance); total (Jansen 1999)
 //! `ST_i = mean((f(A) - f(A_B^i))^2) / (2 V)`; `V` the variance of `f(A) ∪ f(B)`.
 //! Cost: `n (d + 2)` model evaluations.
 
@@ -28,7 +29,8 @@ fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f6
     let n = rows.len() as f64;
     let mean = rows.iter().map(|&j| fa[j] + fb[j]).sum::<f64>() / (2.0 * n);
     let var = rows.iter().map(|&j| (fa[j] - mean).powi(2) + (fb[j] - mean).powi(2)).sum::<f64>() / (2.0 * n - 1.0);
-    let first = fab.iter().map(|f| rows.iter().map(|&j| fb[j] * (f[j] - fa[j])).sum::<f64>() / n / var).collect();
+    // f(B) centred on the mean: the same expectation (E f(A_B^i) = E f(A)), a smaller variance
+    let first = fab.iter().map(|f| rows.iter().map(|&j| (fb[j] - mean) * (f[j] - fa[j])).sum::<f64>() / n / var).collect();
     let total = fab.iter().map(|f| rows.iter().map(|&j| (fa[j] - f[j]).powi(2)).sum::<f64>() / (2.0 * n) / var).collect();
     (first, total)
 }
@@ -47,40 +49,81 @@ pub fn sobol_indices(
     if dim == 0 || 2 * dim > MAX_DIM || n < 2 {
         return None;
     }
-    let sob = Sobol::scrambled(2 * dim, seed)?;
-    let rows: Vec<(Vec<f64>, Vec<f64>)> = (0..n)
-        .map(|j| {
-            let a = (0..dim).map(|d| sob.coordinate(j as u64, d)).collect();
-            let b = (0..dim).map(|d| sob.coordinate(j as u64, dim + d)).collect();
-            (a, b)
-        })
-        .collect();
-    let fa: Vec<f64> = rows.par_iter().map(|(a, _)| model(a)).collect();
-    let fb: Vec<f64> = rows.par_iter().map(|(_, b)| model(b)).collect();
-    let fab: Vec<Vec<f64>> = (0..dim)
-        .map(|i| {
-            rows.par_iter()
-                .map(|(a, b)| {
-                    let mut x = a.clone();
-                    x[i] = b[i];
-                    model(&x)
+    let groups: Vec<Vec<usize>> = (0..dim).map(|i| vec![i]).collect();
+    let mut all = sobol_indices_of_groups(dim, &groups, n, seed, bootstrap, level, |pts| pts.par_iter().map(|x| vec![model(x)]).collect())?;
+    all.pop()
+}
+
+/// The base matrices A and B (`n` rows of `dim` each): the two halves of a scrambled Sobol'
+/// point in `2 dim` dimensions when that fits the generator ([`MAX_DIM`]), else independent
+/// uniform draws (plain Monte Carlo, from `(seed, row)` streams).
+fn base_design(dim: usize, n: usize, seed: u64) -> Option<Vec<(Vec<f64>, Vec<f64>)>> {
+    if 2 * dim <= MAX_DIM {
+        let sob = Sobol::scrambled(2 * dim, seed)?;
+        Some(
+            (0..n)
+                .map(|j| {
+                    let a = (0..dim).map(|d| sob.coordinate(j as u64, d)).collect();
+                    let b = (0..dim).map(|d| sob.coordinate(j as u64, dim + d)).collect();
+                    (a, b)
                 })
-                .collect()
-        })
-        .collect();
-    let all: Vec<usize> = (0..n).collect();
-    let (s1, st) = estimate(&fa, &fb, &fab, &all);
-    let mut rng = study_rng(seed, 0xB007);
-    let mut boot_first = vec![Vec::with_capacity(bootstrap); dim];
-    let mut boot_total = vec![Vec::with_capacity(bootstrap); dim];
-    for _ in 0..bootstrap {
-        let idx: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
-        let (f, t) = estimate(&fa, &fb, &fab, &idx);
-        for i in 0..dim {
-            boot_first[i].push(f[i]);
-            boot_total[i].push(t[i]);
-        }
+                .collect(),
+        )
+    } else {
+        let key = crate::rng::mix_key(&[seed, 0x5A17]);
+        Some(
+            (0..n)
+                .map(|j| {
+                    let mut rng = crate::rng::realization_rng(key, j as u64);
+                    let a = (0..dim).map(|_| crate::sampler::open01(&mut rng)).collect();
+                    let b = (0..dim).map(|_| crate::sampler::open01(&mut rng)).collect();
+                    (a, b)
+                })
+                .collect(),
+        )
     }
+}
+
+/// Sobol' indices of several outputs at once, with respect to groups of inputs (a group's
+/// columns are exchanged together in `A_B^G`; one input per group gives the usual indices):
+/// the Saltelli design of `n` base points over `[0,1)^dim` (scrambled Sobol' when `2 dim <= 16`,
+/// else plain Monte Carlo), `n (groups + 2)` points handed to `model` in one batch, which
+/// returns each point's outputs (the same number for every point). One [`SobolIndices`] per
+/// output, its entries per group, with percentile-bootstrap intervals at `level` (the same
+/// resampled rows for every output). None for an empty design or no groups.
+pub fn sobol_indices_of_groups(
+    dim: usize,
+    groups: &[Vec<usize>],
+    n: usize,
+    seed: u64,
+    bootstrap: usize,
+    level: f64,
+    mut model: impl FnMut(&[Vec<f64>]) -> Vec<Vec<f64>>,
+) -> Option<Vec<SobolIndices>> {
+    if dim == 0 || n < 2 || groups.is_empty() || groups.iter().any(|g| g.is_empty() || g.iter().any(|&i| i >= dim)) {
+        return None;
+    }
+    let rows = base_design(dim, n, seed)?;
+    let mut points: Vec<Vec<f64>> = rows.iter().map(|(a, _)| a.clone()).collect();
+    points.extend(rows.iter().map(|(_, b)| b.clone()));
+    for g in groups {
+        points.extend(rows.iter().map(|(a, b)| {
+            let mut x = a.clone();
+            for &i in g {
+                x[i] = b[i];
+            }
+            x
+        }));
+    }
+    let out = model(&points);
+    let m = out.first().map_or(0, |o| o.len());
+    if out.len() != points.len() || out.iter().any(|o| o.len() != m) {
+        return None;
+    }
+    let column = |k: usize, block: usize| -> Vec<f64> { (0..n).map(|j| out[block * n + j][k]).collect() };
+    let all: Vec<usize> = (0..n).collect();
+    let mut rng = study_rng(seed, 0xB007);
+    let resamples: Vec<Vec<usize>> = (0..bootstrap).map(|_| (0..n).map(|_| rng.random_range(0..n)).collect()).collect();
     let interval = |est: f64, mut b: Vec<f64>| {
         if b.is_empty() {
             return Interval { estimate: est, lo: est, hi: est, level };
@@ -88,10 +131,28 @@ pub fn sobol_indices(
         b.sort_by(f64::total_cmp);
         Interval { estimate: est, lo: quantile_sorted(&b, (1.0 - level) / 2.0), hi: quantile_sorted(&b, (1.0 + level) / 2.0), level }
     };
-    Some(SobolIndices {
-        first: s1.iter().zip(boot_first).map(|(&e, b)| interval(e, b)).collect(),
-        total: st.iter().zip(boot_total).map(|(&e, b)| interval(e, b)).collect(),
-    })
+    Some(
+        (0..m)
+            .map(|k| {
+                let (fa, fb) = (column(k, 0), column(k, 1));
+                let fab: Vec<Vec<f64>> = (0..groups.len()).map(|g| column(k, 2 + g)).collect();
+                let (s1, st) = estimate(&fa, &fb, &fab, &all);
+                let mut boot_first = vec![Vec::with_capacity(bootstrap); groups.len()];
+                let mut boot_total = vec![Vec::with_capacity(bootstrap); groups.len()];
+                for idx in &resamples {
+                    let (f, t) = estimate(&fa, &fb, &fab, idx);
+                    for g in 0..groups.len() {
+                        boot_first[g].push(f[g]);
+                        boot_total[g].push(t[g]);
+                    }
+                }
+                SobolIndices {
+                    first: s1.iter().zip(boot_first).map(|(&e, b)| interval(e, b)).collect(),
+                    total: st.iter().zip(boot_total).map(|(&e, b)| interval(e, b)).collect(),
+                }
+            })
+            .collect(),
+    )
 }
 
 #[cfg(test)]
@@ -119,7 +180,44 @@ mod tests {
         for i in 0..3 {
             assert!((s.first[i].estimate - exact_first[i]).abs() < 0.01, "S{} = {:?} vs {}", i + 1, s.first[i], exact_first[i]);
             assert!((s.total[i].estimate - exact_total[i]).abs() < 0.01, "ST{} = {:?} vs {}", i + 1, s.total[i], exact_total[i]);
-            assert!(s.first[i].lo <= s.first[i].hi);
+            assert!(s.first[i].contains(exact_first[i]), "S{} interval {:?} vs {}", i + 1, s.first[i], exact_first[i]);
+            assert!(s.total[i].contains(exact_total[i]), "ST{} interval {:?} vs {}", i + 1, s.total[i], exact_total[i]);
         }
+    }
+
+    /// Groups: Ishigami's {x1, x3} has first-order and total index `(V1 + V13) / V` (its
+    /// interaction with x2 is none); and with ten inputs (past the Sobol' generator's 16/2, so
+    /// a plain Monte Carlo design) an additive `f = sum c_i x_i` has `S_i = ST_i = c_i^2 / sum c^2`.
+    #[test]
+    fn grouped_indices_and_the_monte_carlo_design() {
+        let (a, b) = (7.0, 0.1);
+        let f = |u: &[f64]| {
+            let x: Vec<f64> = u.iter().map(|v| -PI + 2.0 * PI * v).collect();
+            x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin()
+        };
+        let v = a * a / 8.0 + b * PI.powi(4) / 5.0 + b * b * PI.powi(8) / 18.0 + 0.5;
+        let v13 = (1.0 + b * PI.powi(4) / 5.0).powi(2) / 2.0 + b * b * PI.powi(8) * (1.0 / 18.0 - 1.0 / 50.0);
+        let s =
+            sobol_indices_of_groups(3, &[vec![0, 2], vec![1]], 1 << 14, 3, 100, 0.95, |p| p.iter().map(|x| vec![f(x)]).collect()).unwrap();
+        assert!((s[0].first[0].estimate - v13 / v).abs() < 0.01 && s[0].first[0].contains(v13 / v), "{:?} vs {}", s[0].first[0], v13 / v);
+        assert!((s[0].total[0].estimate - v13 / v).abs() < 0.01 && s[0].total[0].contains(v13 / v), "{:?}", s[0].total[0]);
+        let c: Vec<f64> = (1..=10).map(|i| i as f64).collect();
+        let sum2: f64 = c.iter().map(|x| x * x).sum();
+        let groups: Vec<Vec<usize>> = (0..10).map(|i| vec![i]).collect();
+        let s = sobol_indices_of_groups(10, &groups, 1 << 14, 5, 100, 0.95, |p| {
+            p.iter().map(|x| vec![x.iter().zip(&c).map(|(a, b)| a * b).sum()]).collect()
+        })
+        .unwrap();
+        // the first-order estimator is noisy on a plain Monte Carlo design (+-0.05 here): its 95%
+        // intervals must cover the truth for at least 8 of the 10 inputs (all but 1% of the
+        // time if they are honest); Jansen's total one is within 0.02
+        let mut covered = 0;
+        for i in 0..10 {
+            let exact = c[i] * c[i] / sum2;
+            covered += s[0].first[i].contains(exact) as usize;
+            assert!((s[0].first[i].estimate - exact).abs() < 0.08, "S{} {:?} vs {exact}", i + 1, s[0].first[i]);
+            assert!((s[0].total[i].estimate - exact).abs() < 0.02, "ST{} {:?} vs {exact}", i + 1, s[0].total[i]);
+        }
+        assert!(covered >= 8, "{covered} of 10 first-order intervals cover");
     }
 }

@@ -13,10 +13,12 @@ pub mod inputs;
 mod lanes;
 pub mod record;
 pub mod reliability;
+pub mod sensitivity;
 
 pub use inputs::{SampleRow, parse_samples_csv};
 pub use record::{ControllerResult, RealizationInput, RealizationStatus, RealizationSummary, RequirementValue, StatVar, StudyResult};
 pub use reliability::Reliability;
+pub use sensitivity::Sensitivity;
 
 use crate::spec::UncertainInput;
 use crate::world::World;

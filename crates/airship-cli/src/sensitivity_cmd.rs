@@ -1,0 +1,253 @@
+//! `airship sensitivity`: Sobol' indices of every requirement's margin and violation, and of a
+//! few flight metrics, with respect to the scenario's uncertain inputs (`Study::sensitivity`),
+//! written as sensitivity.json, sensitivity.csv, a bar chart per requirement and a report page.
+
+use crate::output::num;
+use crate::plot::{Band, Figure, GREY, PALETTE, Panel, Series, figure};
+use crate::summary::IntervalDoc;
+use crate::{Cli, Failure, LONG_VERSION, atomic, load_scenario};
+use airship_scenario::study::{Sensitivity, Study, StudyOptions};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Serialize)]
+struct GroupIndex {
+    group: String,
+    first_order: IntervalDoc,
+    total: IntervalDoc,
+}
+
+#[derive(Serialize)]
+struct OutputDoc {
+    output: String,
+    indices: Option<Vec<GroupIndex>>,
+    note: Option<&'static str>,
+}
+
+#[derive(Serialize)]
+struct SensitivityDoc {
+    scenario: String,
+    scenario_file: String,
+    scenario_sha256: String,
+    version: String,
+    method: &'static str,
+    design: &'static str,
+    base_points: usize,
+    bootstrap: usize,
+    seed: u64,
+    flights: usize,
+    diverged: usize,
+    groups: Vec<(String, Vec<String>)>,
+    outputs: Vec<OutputDoc>,
+    threads: usize,
+    wall_time_s: f64,
+}
+
+/// Parses `NAME=input1,input2,...`.
+pub fn parse_group(s: &str) -> Result<(String, Vec<String>), String> {
+    let (name, members) = s.split_once('=').ok_or_else(|| format!("--group {s}: expected NAME=INPUT,INPUT,..."))?;
+    let members: Vec<String> = members.split(',').map(|m| m.trim().to_string()).filter(|m| !m.is_empty()).collect();
+    if name.trim().is_empty() || members.is_empty() {
+        return Err(format!("--group {s}: expected NAME=INPUT,INPUT,... with a name and at least one input"));
+    }
+    Ok((name.trim().to_string(), members))
+}
+
+fn file_stem(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
+}
+
+/// A bar chart of one output's indices: per group a first-order bar and a total bar, each
+/// with its bootstrap interval as a vertical line; groups numbered 1.. on the x axis.
+fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure>> {
+    let Some(ix) = &r.indices[k] else { return Ok(None) };
+    let mut bands = Vec::new();
+    let mut series = Vec::new();
+    for (g, (f, t)) in ix.first.iter().zip(&ix.total).enumerate() {
+        let x = (g + 1) as f64;
+        for (dx, i, c, label) in [(-0.2, f, PALETTE[0], "first order S"), (0.2, t, PALETTE[1], "total ST")] {
+            bands.push(Band {
+                label: if g == 0 { label.into() } else { String::new() },
+                x: vec![x + dx - 0.17, x + dx + 0.17],
+                lo: vec![0.0, 0.0],
+                hi: vec![i.estimate.max(0.0); 2],
+                color: c,
+                alpha: 0.7,
+            });
+            series.push(Series {
+                label: if g == 0 && dx < 0.0 { "95% bootstrap interval".into() } else { String::new() },
+                xy: vec![(x + dx, i.lo), (x + dx, i.hi)],
+                color: GREY,
+                dashed: false,
+            });
+        }
+    }
+    let panel = Panel { y_label: "Sobol' index".into(), x_integer: true, bands, series, ..Default::default() };
+    let legend: Vec<String> = r.groups.iter().enumerate().map(|(g, (n, _))| format!("{} {n}", g + 1)).collect();
+    let svg = figure(&format!("What drives {output}"), "input (group) number", &[panel])?;
+    Ok(Some(Figure {
+        file: format!("fig_sensitivity_{}.svg", file_stem(output)),
+        caption: format!(
+            "Sobol' indices of {output}: first-order (left bar) and total (right bar) per input or group, with 95% percentile-bootstrap intervals; the inputs: {}.",
+            legend.join(", ")
+        ),
+        svg,
+    }))
+}
+
+/// `airship sensitivity`.
+pub fn sensitivity(
+    cli: &Cli,
+    scenario_arg: &str,
+    groups: &[String],
+    n: usize,
+    bootstrap: usize,
+    seed: Option<u64>,
+    threads: usize,
+    out: &Path,
+) -> Result<(), Failure> {
+    let (scenario, file) = load_scenario(scenario_arg)?;
+    if scenario.uq.is_none() {
+        return Err(Failure::Input(format!("{file}: a uq block with uncertain inputs is needed for sensitivity indices")));
+    }
+    let groups: Vec<(String, Vec<String>)> = groups.iter().map(|g| parse_group(g)).collect::<Result<_, _>>().map_err(Failure::Input)?;
+    let study = Study::new(&scenario, &StudyOptions { threads, seed, ..Default::default() })?;
+    let start = Instant::now();
+    if !cli.quiet && !cli.json {
+        eprintln!("flying the Saltelli design ({n} base points)...");
+    }
+    let r = study.sensitivity(&groups, n, bootstrap, study.seed()).map_err(Failure::Input)?;
+    let wall = start.elapsed().as_secs_f64();
+    let table = study.input_table();
+    let doc = SensitivityDoc {
+        scenario: scenario.name.clone(),
+        scenario_file: file,
+        scenario_sha256: scenario.hash(),
+        version: LONG_VERSION.into(),
+        method: "Saltelli design; first order by Saltelli et al. 2010, total by Jansen 1999; percentile bootstrap",
+        design: r.design,
+        base_points: n,
+        bootstrap,
+        seed: study.seed(),
+        flights: r.flights,
+        diverged: r.diverged,
+        groups: r.groups.iter().map(|(g, idx)| (g.clone(), idx.iter().map(|&i| table[i].name.clone()).collect())).collect(),
+        outputs: r
+            .outputs
+            .iter()
+            .zip(&r.indices)
+            .map(|(o, ix)| OutputDoc {
+                output: o.clone(),
+                indices: ix.as_ref().map(|ix| {
+                    r.groups
+                        .iter()
+                        .zip(ix.first.iter().zip(&ix.total))
+                        .map(|((g, _), (f, t))| GroupIndex { group: g.clone(), first_order: (*f).into(), total: (*t).into() })
+                        .collect()
+                }),
+                note: ix.is_none().then_some("some flight gave a non-finite value: no indices"),
+            })
+            .collect(),
+        threads: study.threads(),
+        wall_time_s: wall,
+    };
+    let mut csv = String::from("output,group,first_order,first_order_lo,first_order_hi,total,total_lo,total_hi\n");
+    for o in &doc.outputs {
+        for g in o.indices.iter().flatten() {
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{},{},{},{}",
+                o.output,
+                g.group,
+                num(g.first_order.estimate),
+                num(g.first_order.ci_lo),
+                num(g.first_order.ci_hi),
+                num(g.total.estimate),
+                num(g.total.ci_lo),
+                num(g.total.ci_hi)
+            );
+        }
+    }
+    let mut figs = Vec::new();
+    for (k, o) in r.outputs.iter().enumerate() {
+        if !o.ends_with(" margin") {
+            continue;
+        }
+        if let Some(f) = bars(o, &r, k).map_err(|e| Failure::Run(format!("figure: {e}")))? {
+            figs.push(f);
+        }
+    }
+    let json = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
+    let mut h = String::from(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>sensitivity</title><style>body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max-width:980px;margin:2em auto;color:#222;line-height:1.45}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:left}th{background:#f3f3f3}</style></head><body>",
+    );
+    let _ = write!(
+        h,
+        "<h1>{} — what drives each requirement</h1><p>Sobol' indices of each requirement's margin and violation indicator and of three flight metrics, over the scenario's uncertain inputs ({} design, {} base points, {} flights, {} bootstrap resamples for the 95% intervals; {} flights diverged).</p>",
+        doc.scenario.replace('<', "&lt;"),
+        doc.design,
+        n,
+        doc.flights,
+        bootstrap,
+        doc.diverged
+    );
+    for o in &doc.outputs {
+        let _ = write!(h, "<h3>{}</h3>", o.output);
+        match &o.indices {
+            None => h.push_str("<p>No indices: some flight gave a non-finite value.</p>"),
+            Some(ix) => {
+                h.push_str("<table><tr><th>input or group</th><th>first order [95%]</th><th>total [95%]</th></tr>");
+                for g in ix {
+                    let _ = write!(
+                        h,
+                        "<tr><td>{}</td><td>{:.3} [{:.3}, {:.3}]</td><td>{:.3} [{:.3}, {:.3}]</td></tr>",
+                        g.group,
+                        g.first_order.estimate,
+                        g.first_order.ci_lo,
+                        g.first_order.ci_hi,
+                        g.total.estimate,
+                        g.total.ci_lo,
+                        g.total.ci_hi
+                    );
+                }
+                h.push_str("</table>");
+            }
+        }
+        if let Some(f) = figs.iter().find(|f| f.file == format!("fig_sensitivity_{}.svg", file_stem(&o.output))) {
+            let _ = write!(h, "<figure>{}<figcaption>{}</figcaption></figure>", f.svg, f.caption);
+        }
+    }
+    let _ = writeln!(h, "<p>airship {} · scenario sha256 <code>{}</code></p></body></html>", doc.version, doc.scenario_sha256);
+    let mut set = atomic::OutputSet::new(out)?;
+    set.add("sensitivity.json", json.as_bytes())?;
+    set.add("sensitivity.csv", csv.as_bytes())?;
+    for f in &figs {
+        set.add(&f.file, f.svg.as_bytes())?;
+    }
+    set.add("report.html", h.as_bytes())?;
+    set.commit()?;
+    if cli.json {
+        outln!("{json}");
+    } else if !cli.quiet {
+        outln!("{}: Sobol' indices from {} flights ({} design) in {wall:.1} s", doc.scenario, doc.flights, doc.design);
+        for o in &doc.outputs {
+            if let Some(ix) = &o.indices {
+                let top = ix.iter().max_by(|a, b| a.total.estimate.total_cmp(&b.total.estimate));
+                if let Some(t) = top {
+                    outln!(
+                        "  {:<40} driven most by {} (total {:.2} [{:.2}, {:.2}])",
+                        o.output,
+                        t.group,
+                        t.total.estimate,
+                        t.total.ci_lo,
+                        t.total.ci_hi
+                    );
+                }
+            }
+        }
+        outln!("  outputs in {} (sensitivity.json, sensitivity.csv, fig_sensitivity_*.svg, report.html)", out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,151 @@
+//! What drives each requirement: Sobol' indices of the requirements' margins and violation
+//! indicators, and of a few flight metrics, with respect to the scenario's uncertain inputs
+//! (or groups of them), by `airship_uq::sensitivity` on the flights of the scenario's driver.
+//!
+//! The unit-cube coordinates are the design's independent uniforms; a realization's inputs are
+//! their image through the priors (and the Gaussian copula, when there is one: the indices are
+//! then those of the independent normal scores the copula correlates, not of the correlated
+//! inputs, for which Sobol' indices are not defined the usual way). The wind's turbulence is
+//! realization 0's for every flight, as in `reliability`.
+
+use super::{RealizationInput, RealizationStatus, RealizationSummary, Study};
+use airship_uq::ensemble::par_map_pieces;
+use airship_uq::sensitivity::{SobolIndices, sobol_indices_of_groups};
+
+/// The flight metrics whose indices are computed besides the requirements'.
+pub const SENSITIVITY_METRICS: [&str; 3] = ["rms_tracking_error_m", "max_inclination_deg", "max_thrust_cmd_n"];
+
+/// Sobol' indices of a study's outputs.
+#[derive(Clone, Debug)]
+pub struct Sensitivity {
+    /// The outputs: per requirement `NAME margin` and `NAME violated`, then
+    /// [`SENSITIVITY_METRICS`].
+    pub outputs: Vec<String>,
+    /// The groups: a name and the indices of its inputs in the study's input table.
+    pub groups: Vec<(String, Vec<usize>)>,
+    /// One per output (None where some flight gave a non-finite value), entries per group.
+    pub indices: Vec<Option<SobolIndices>>,
+    /// Flights flown, `n (groups + 2)`.
+    pub flights: usize,
+    /// Flights that diverged (they violate every requirement; their metrics may be non-finite).
+    pub diverged: usize,
+    /// `sobol` (scrambled Sobol' base points) or `mc` (more than 8 inputs: plain Monte Carlo).
+    pub design: &'static str,
+}
+
+impl Study {
+    /// Sobol' indices (Saltelli design of `n` base points, percentile-bootstrap intervals of
+    /// `bootstrap` resamples at 95%) of every requirement's margin and violation indicator and
+    /// of [`SENSITIVITY_METRICS`], with respect to `groups` of inputs (each `(name, input
+    /// names)`; an input in no group is a group of its own). Errors for unknown or repeated
+    /// input names, no uncertain inputs, or fewer than 2 base points.
+    pub fn sensitivity(&self, groups: &[(String, Vec<String>)], n: usize, bootstrap: usize, seed: u64) -> Result<Sensitivity, String> {
+        let table = self.input_table();
+        let dim = table.len();
+        if dim == 0 {
+            return Err("the scenario has no uncertain inputs (uq.uncertain or uq.inputs)".into());
+        }
+        if n < 2 {
+            return Err(format!("--samples {n}: out of range: >= 2 base points"));
+        }
+        let mut taken = vec![false; dim];
+        let mut out_groups: Vec<(String, Vec<usize>)> = Vec::new();
+        for (name, members) in groups {
+            let mut idx = Vec::new();
+            for m in members {
+                let i = table.iter().position(|t| &t.name == m).ok_or_else(|| {
+                    format!(
+                        "group {name}: no input named {m}; the inputs: {}",
+                        table.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", ")
+                    )
+                })?;
+                if taken[i] {
+                    return Err(format!("group {name}: input {m} is already in a group"));
+                }
+                taken[i] = true;
+                idx.push(i);
+            }
+            if idx.is_empty() {
+                return Err(format!("group {name}: no inputs"));
+            }
+            out_groups.push((name.clone(), idx));
+        }
+        for (i, t) in table.iter().enumerate() {
+            if !taken[i] {
+                out_groups.push((t.name.clone(), vec![i]));
+            }
+        }
+        let reqs = self.scenario.requirements();
+        let mut outputs: Vec<String> = Vec::new();
+        for r in reqs {
+            outputs.push(format!("{} margin", r.name));
+            outputs.push(format!("{} violated", r.name));
+        }
+        outputs.extend(SENSITIVITY_METRICS.iter().map(|s| s.to_string()));
+        let metric_at: Vec<usize> = SENSITIVITY_METRICS
+            .iter()
+            .map(|m| RealizationSummary::METRIC_COLUMNS.iter().position(|c| c == m).expect("a samples.csv metric"))
+            .collect();
+        let diverged = std::sync::atomic::AtomicUsize::new(0);
+        let refused = std::sync::Mutex::new(None::<String>);
+        let index_sets: Vec<Vec<usize>> = out_groups.iter().map(|(_, g)| g.clone()).collect();
+        let mut flights = 0usize;
+        let result = sobol_indices_of_groups(dim, &index_sets, n, seed, bootstrap, 0.95, |points| {
+            flights += points.len();
+            let inputs: Vec<RealizationInput> = points
+                .iter()
+                .map(|u| {
+                    let mut x = u.clone();
+                    self.scenario.priors().joint.values_at(&mut x);
+                    RealizationInput { index: 0, values: x }
+                })
+                .collect();
+            par_map_pieces(&inputs, self.lanes, self.threads, |chunk| {
+                self.realize_batch(chunk)
+                    .into_iter()
+                    .map(|per_ctl| {
+                        let s = &per_ctl[0].0;
+                        match &s.status {
+                            RealizationStatus::Diverged { .. } => {
+                                diverged.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                            }
+                            RealizationStatus::InputsRefused(why) => {
+                                if let Ok(mut r) = refused.lock() {
+                                    r.get_or_insert_with(|| why.clone());
+                                }
+                            }
+                            _ => {}
+                        }
+                        let mut o = Vec::with_capacity(2 * reqs.len() + metric_at.len());
+                        for v in &s.requirements {
+                            o.push(v.margin);
+                            o.push(if v.met() && s.ok() { 0.0 } else { 1.0 });
+                        }
+                        let m = s.metrics();
+                        o.extend(metric_at.iter().map(|&k| m[k]));
+                        o
+                    })
+                    .collect()
+            })
+        });
+        if let Some(why) = refused.into_inner().ok().flatten() {
+            return Err(format!("a design point's world cannot be built ({why}): Sobol' indices need every point flown"));
+        }
+        let indices = result.ok_or("the Sobol' design could not be built")?;
+        let indices = indices
+            .into_iter()
+            .map(|ix| {
+                let finite = ix.first.iter().chain(&ix.total).all(|i| i.estimate.is_finite());
+                finite.then_some(ix)
+            })
+            .collect();
+        Ok(Sensitivity {
+            outputs,
+            groups: out_groups,
+            indices,
+            flights,
+            diverged: diverged.into_inner(),
+            design: if 2 * dim <= airship_uq::sobol::MAX_DIM { "sobol" } else { "mc" },
+        })
+    }
+}
