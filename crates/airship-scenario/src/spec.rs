@@ -299,35 +299,16 @@ pub const LEGACY_POINTERS: [(&str, &str); 4] = [
     ("wind_direction_deg", "/wind/direction_deg"),
 ];
 
-/// Names an `uq.uncertain` input cannot take: the columns `samples.csv` always has, and the keys
-/// of `uq.inputs`.
-pub const RESERVED_NAMES: [&str; 25] = [
-    "realization",
-    "temperature_K",
-    "pressure_Pa",
-    "rho_air_kg_m3",
-    "rho_he_kg_m3",
-    "status",
-    "final_x_m",
-    "final_y_m",
-    "final_z_m",
-    "wind_speed_m_s",
-    "wind_direction_deg",
-    "int_position_sq_m2_s",
-    "int_attitude_sq_rad2_s",
-    "rms_tracking_error_m",
-    "max_tracking_error_m",
-    "max_error_last_quarter_m",
-    "max_inclination_deg",
-    "max_thrust_cmd_n",
-    "force_saturation_fraction",
-    "torque_saturation_fraction",
-    "rotor_saturation_fraction",
-    "temperature_k",
-    "pressure_pa",
-    "index",
-    "inputs",
-];
+/// Whether an `uq.uncertain` input may not take `name`: the columns `samples.csv` always has
+/// (`realization`, the atmosphere, `status`, the flight's metrics: the lists its writer uses),
+/// the keys of `uq.inputs`, and the words `index` and `inputs`.
+pub fn is_reserved_name(name: &str) -> bool {
+    use crate::study::RealizationSummary;
+    ["realization", "status", "index", "inputs"].contains(&name)
+        || RealizationSummary::CONDITION_COLUMNS.contains(&name)
+        || RealizationSummary::METRIC_COLUMNS.contains(&name)
+        || LEGACY_POINTERS.iter().any(|(key, _)| *key == name)
+}
 
 /// A readable name for a pointer: `/plant/inertia_kg_m2/2` -> `plant.inertia_kg_m2[2]`.
 pub fn pointer_name(pointer: &str) -> String {
@@ -519,7 +500,7 @@ impl Scenario {
             specs.push((format!("uq.uncertain[{i}]"), name, u.pointer.clone(), &u.prior, u.perturbs));
         }
         for (field, name, pointer, k, perturbs) in specs {
-            if field.starts_with("uq.uncertain") && RESERVED_NAMES.contains(&name.as_str()) {
+            if field.starts_with("uq.uncertain") && is_reserved_name(&name) {
                 return Err(ScenarioError::invalid(
                     file,
                     format!("{field}.name"),

@@ -160,20 +160,29 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
-    /// Ishigami function, a = 7, b = 0.1: analytic indices (Ishigami & Homma 1990;
-    /// Saltelli et al. 2008 sec. 4.8): V = a^2/8 + b pi^4/5 + b^2 pi^8/18 + 1/2,
+    const ISHIGAMI: (f64, f64) = (7.0, 0.1);
+
+    /// Ishigami's function (a = 7, b = 0.1) of a point of the unit cube (mapped to [-pi, pi)^3).
+    fn ishigami(u: &[f64]) -> f64 {
+        let (a, b) = ISHIGAMI;
+        let x: Vec<f64> = u.iter().map(|v| -PI + 2.0 * PI * v).collect();
+        x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin()
+    }
+
+    /// Its analytic variances (Ishigami & Homma 1990; Saltelli et al. 2008 sec. 4.8):
+    /// `(V, V1, V2, V13)` with V = a^2/8 + b pi^4/5 + b^2 pi^8/18 + 1/2,
     /// V1 = (1 + b pi^4/5)^2 / 2, V2 = a^2/8, V13 = b^2 pi^8 (1/18 - 1/50), V3 = 0.
+    fn ishigami_variances() -> (f64, f64, f64, f64) {
+        let (a, b) = ISHIGAMI;
+        let v = a * a / 8.0 + b * PI.powi(4) / 5.0 + b * b * PI.powi(8) / 18.0 + 0.5;
+        (v, (1.0 + b * PI.powi(4) / 5.0).powi(2) / 2.0, a * a / 8.0, b * b * PI.powi(8) * (1.0 / 18.0 - 1.0 / 50.0))
+    }
+
+    /// Ishigami's analytic first-order and total indices.
     #[test]
     fn ishigami_indices() {
-        let (a, b) = (7.0, 0.1);
-        let f = |u: &[f64]| {
-            let x: Vec<f64> = u.iter().map(|v| -PI + 2.0 * PI * v).collect();
-            x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin()
-        };
-        let v = a * a / 8.0 + b * PI.powi(4) / 5.0 + b * b * PI.powi(8) / 18.0 + 0.5;
-        let v1 = (1.0 + b * PI.powi(4) / 5.0).powi(2) / 2.0;
-        let v2 = a * a / 8.0;
-        let v13 = b * b * PI.powi(8) * (1.0 / 18.0 - 1.0 / 50.0);
+        let f = ishigami;
+        let (v, v1, v2, v13) = ishigami_variances();
         let exact_first = [v1 / v, v2 / v, 0.0];
         let exact_total = [(v1 + v13) / v, v2 / v, v13 / v];
         let s = sobol_indices(3, 1 << 15, 2024, 100, 0.95, f).unwrap();
@@ -190,17 +199,18 @@ mod tests {
     /// a plain Monte Carlo design) an additive `f = sum c_i x_i` has `S_i = ST_i = c_i^2 / sum c^2`.
     #[test]
     fn grouped_indices_and_the_monte_carlo_design() {
-        let (a, b) = (7.0, 0.1);
-        let f = |u: &[f64]| {
-            let x: Vec<f64> = u.iter().map(|v| -PI + 2.0 * PI * v).collect();
-            x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin()
-        };
-        let v = a * a / 8.0 + b * PI.powi(4) / 5.0 + b * b * PI.powi(8) / 18.0 + 0.5;
-        let v13 = (1.0 + b * PI.powi(4) / 5.0).powi(2) / 2.0 + b * b * PI.powi(8) * (1.0 / 18.0 - 1.0 / 50.0);
+        let f = ishigami;
+        let (v, v1, _, v13) = ishigami_variances();
+        let v_group = v1 + v13; // {x1, x3}: V1 + V3 + V13, V3 = 0
         let s =
             sobol_indices_of_groups(3, &[vec![0, 2], vec![1]], 1 << 14, 3, 100, 0.95, |p| p.iter().map(|x| vec![f(x)]).collect()).unwrap();
-        assert!((s[0].first[0].estimate - v13 / v).abs() < 0.01 && s[0].first[0].contains(v13 / v), "{:?} vs {}", s[0].first[0], v13 / v);
-        assert!((s[0].total[0].estimate - v13 / v).abs() < 0.01 && s[0].total[0].contains(v13 / v), "{:?}", s[0].total[0]);
+        assert!(
+            (s[0].first[0].estimate - v_group / v).abs() < 0.01 && s[0].first[0].contains(v_group / v),
+            "{:?} vs {}",
+            s[0].first[0],
+            v_group / v
+        );
+        assert!((s[0].total[0].estimate - v_group / v).abs() < 0.01 && s[0].total[0].contains(v_group / v), "{:?}", s[0].total[0]);
         let c: Vec<f64> = (1..=10).map(|i| i as f64).collect();
         let sum2: f64 = c.iter().map(|x| x * x).sum();
         let groups: Vec<Vec<usize>> = (0..10).map(|i| vec![i]).collect();
