@@ -284,6 +284,7 @@ pub fn requirement_figures(
     c: &ControllerResult,
     reqs: &[airship_sim::Requirement],
     docs: &[crate::summary::RequirementDoc],
+    intervals: &crate::intervals::Intervals,
 ) -> Result<Vec<Figure>> {
     let mut out = Vec::new();
     for (k, (r, d)) in reqs.iter().zip(docs).enumerate() {
@@ -308,7 +309,7 @@ pub fn requirement_figures(
         out.push(fig(
             &file,
             &format!(
-                "{}: requirement {} ({} {} {} {}): empirical CDF of the metric; violated in {} of {} flights, P(violation) {:.4} (95% Clopper-Pearson [{:.4}, {:.4}]){}.",
+                "{}: requirement {} ({} {} {} {}): empirical CDF of the metric; violated in {} of {} flights, P(violation) {:.4} (95% interval [{:.4}, {:.4}], {}){}.",
                 c.name,
                 r.name,
                 r.metric.name(),
@@ -320,52 +321,77 @@ pub fn requirement_figures(
                 p.estimate,
                 p.ci_lo,
                 p.ci_hi,
+                p.method.map_or_else(|| "Clopper-Pearson".into(), |m| m.describe()),
                 if n < d.flights { format!("; {} flights without a finite value (diverged, or never settled) are not drawn", d.flights - n) } else { String::new() }
             ),
             figure(&format!("Requirement {}", r.name), &format!("{} [{}]", r.metric.name(), r.metric.unit()), &[panel])?,
         ));
-        out.push(running_probability_figure(c, k, r, &file)?);
+        out.push(running_probability_figure(c, k, r, &file, intervals)?);
     }
     Ok(out)
 }
 
 /// The running estimate of P(requirement `k` violated) over the realizations in index order,
-/// with its 95% Clopper–Pearson band (at up to 400 values of n), so a reader sees when the
-/// estimate settles and how wide the interval still is.
-fn running_probability_figure(c: &ControllerResult, k: usize, r: &airship_sim::Requirement, ecdf_file: &str) -> Result<Figure> {
+/// with its 95% interval, so a reader sees when the estimate settles and how wide the interval
+/// still is: over independent draws, Clopper–Pearson at up to 400 values of n; over a randomized
+/// design in replicates, the Student-t interval after each complete replicate (from the second
+/// on: a single replicate has no spread), since a part of one replicate is not a design.
+fn running_probability_figure(
+    c: &ControllerResult,
+    k: usize,
+    r: &airship_sim::Requirement,
+    ecdf_file: &str,
+    intervals: &crate::intervals::Intervals,
+) -> Result<Figure> {
     // the realizations requirement_docs counts: every flown one (a diverged one violates)
-    let violated: Vec<bool> = c
+    let events: Vec<(usize, bool)> = c
         .summaries
         .iter()
         .filter(|s| !matches!(s.status, airship_scenario::study::RealizationStatus::InputsRefused(_)))
-        .map(|s| !s.requirements.get(k).is_some_and(|v| v.met()))
+        .map(|s| (s.index, !s.requirements.get(k).is_some_and(|v| v.met())))
         .collect();
-    let n = violated.len();
-    let step = n.div_ceil(400).max(1);
-    let (mut x, mut lo, mut hi, mut est) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut count = 0u64;
-    for (i, &v) in violated.iter().enumerate() {
-        count += v as u64;
-        let m = i + 1;
-        if m % step == 0 || m == n {
-            let ci = airship_uq::ci::clopper_pearson(count, m as u64, 0.95);
-            x.push(m as f64);
-            lo.push(ci.lo);
-            hi.push(ci.hi);
-            est.push((m as f64, ci.estimate));
+    let n = events.len();
+    // prefix lengths at which the interval is drawn
+    let ends: Vec<usize> = match intervals.replicated() {
+        Some(rep) => (1..rep.count())
+            .map(|q| rep.range(q).end)
+            .map(|end| events.partition_point(|e| e.0 < end))
+            .filter(|&m| m > 0)
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect(),
+        None => {
+            let step = n.div_ceil(400).max(1);
+            (1..=n).filter(|m| m % step == 0 || *m == n).collect()
         }
+    };
+    let (mut x, mut lo, mut hi, mut est) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for m in ends {
+        let ci = intervals.probability(&events[..m]);
+        x.push(m as f64);
+        lo.push(ci.ci_lo);
+        hi.push(ci.ci_hi);
+        est.push((m as f64, ci.estimate));
     }
+    let (what, label) = if intervals.replicated().is_some() {
+        (
+            "after each complete replicate of the design, and its 95% interval (Student-t over the replicates so far; Clopper–Pearson of the pooled count where they all agree)",
+            "95% interval over the replicates so far",
+        )
+    } else {
+        ("after the first n flights (in index order), and its 95% Clopper–Pearson interval", "95% Clopper–Pearson interval")
+    };
     let panel = Panel {
         y_label: "P(violation)".into(),
         x_integer: n <= 10,
-        bands: vec![Band { label: "95% Clopper–Pearson interval".into(), x, lo, hi, color: PALETTE[0], alpha: 0.25 }],
+        bands: vec![Band { label: label.into(), x, lo, hi, color: PALETTE[0], alpha: 0.25 }],
         series: vec![line("running estimate", est, 0, false)],
         ..Default::default()
     };
     Ok(fig(
         &ecdf_file.replace(".svg", "_running.svg"),
         &format!(
-            "{}: requirement {}: the estimate of P(violation) after the first n flights (in index order) and its 95% Clopper–Pearson interval; the study stops being informative when the band no longer narrows enough to matter.",
+            "{}: requirement {}: the estimate of P(violation) {what}; the study stops being informative when the band no longer narrows enough to matter.",
             c.name, r.name
         ),
         figure(&format!("Requirement {}: P(violation) as flights accrue", r.name), "flights n", &[panel])?,

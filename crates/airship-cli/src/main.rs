@@ -13,6 +13,7 @@ macro_rules! out {
 
 mod atomic;
 mod figures;
+mod intervals;
 mod output;
 mod plot;
 mod progress;

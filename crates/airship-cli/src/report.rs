@@ -18,6 +18,11 @@ fn ci(v: Option<&IntervalDoc>) -> String {
     format!("{} [{}, {}]", fmt(v.map(|i| i.estimate), 4), fmt(v.map(|i| i.ci_lo), 4), fmt(v.map(|i| i.ci_hi), 4))
 }
 
+/// Which interval `v` is, for a table cell ("Student-t over 16 replicates").
+fn method(v: &IntervalDoc) -> String {
+    v.method.map_or_else(|| "95%".into(), |m| m.describe())
+}
+
 /// The study report: scenario, priors, headline table against the paper, convergence, figures, provenance.
 pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String {
     let mut h = String::new();
@@ -48,11 +53,11 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
             esc(&rows.join("], ["))
         ));
     }
-    h.push_str("<h2>Requirements</h2><table><tr><th>controller</th><th>requirement</th><th>metric</th><th>threshold</th><th>violations</th><th>P(violation), 95% Clopper–Pearson</th></tr>");
+    h.push_str("<h2>Requirements</h2><table><tr><th>controller</th><th>requirement</th><th>metric</th><th>threshold</th><th>violations</th><th>P(violation) [95% interval]</th><th>interval</th></tr>");
     for c in &doc.controllers {
         for r in &c.requirements {
             h.push_str(&format!(
-                "<tr><td>{}</td><td>{}{}</td><td><code>{}</code></td><td>{} {}</td><td>{} of {}</td><td>{:.4} [{:.4}, {:.4}]</td></tr>",
+                "<tr><td>{}</td><td>{}{}</td><td><code>{}</code></td><td>{} {}</td><td>{} of {}</td><td>{:.4} [{:.4}, {:.4}]</td><td>{}</td></tr>",
                 esc(&c.name),
                 esc(&r.name),
                 if r.stated { "" } else { " (default)" },
@@ -63,11 +68,12 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
                 r.flights,
                 r.p_violation.estimate,
                 r.p_violation.ci_lo,
-                r.p_violation.ci_hi
+                r.p_violation.ci_hi,
+                esc(&method(&r.p_violation))
             ));
         }
     }
-    h.push_str(&format!("</table><p class=\"note\">{}. A flight that diverged violates every requirement.</p>", esc(doc.intervals)));
+    h.push_str(&format!("</table><p class=\"note\">{}. A flight that diverged violates every requirement.</p>", esc(&doc.intervals)));
     let c = doc.controllers.first();
     let lift = c.and_then(|c| c.lift_t0_mean_n.as_ref());
     h.push_str(&format!(
@@ -78,7 +84,7 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
 <tr><td>thrust-command spread</td><td>large, follows the lift</td><td>{} N (lift spread {} N)</td></tr>\
 <tr><td>largest |torque command| (x, y, z)</td><td>inside bounds with margin</td><td>{}, {}, {} N m</td></tr>\
 <tr><td>convergence of δp, δa (within 1% of final)</td><td>after about 50 realizations</td><td>n = {} and {}</td></tr>\
-<tr><td>lift at t = 0: mean and 95% CI</td><td>—</td><td>{} N [{}, {}]; closed form {} N</td></tr></table>",
+<tr><td>lift at t = 0: mean and 95% interval ({})</td><td>—</td><td>{} N [{}, {}]; closed form {} N</td></tr></table>",
         fmt(c.map(|c| c.position_envelope_max_m[0]), 4),
         fmt(c.map(|c| c.position_envelope_max_m[1]), 4),
         fmt(c.map(|c| c.position_envelope_max_m[2]), 4),
@@ -92,6 +98,7 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
         fmt(c.map(|c| c.torque_cmd_max_abs_nm[2]), 4),
         fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_p).map(|n| n as f64), 0),
         fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_a).map(|n| n as f64), 0),
+        esc(&lift.map_or_else(|| "none".into(), method)),
         fmt(lift.map(|i| i.estimate), 4),
         fmt(lift.map(|i| i.ci_lo), 4),
         fmt(lift.map(|i| i.ci_hi), 4),
@@ -103,7 +110,7 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
         if failed == 0 { "ok" } else { "note" },
         doc.completed, failed
     ));
-    h.push_str("<h2>Per controller</h2><table><tr><th>controller</th><th>RMS tracking error [m]</th><th>max error over the last quarter [m]</th><th>P(last-quarter error &lt; 0.5 m), Clopper–Pearson 95%</th><th>saturation time: force / torque / rotor</th></tr>");
+    h.push_str("<h2>Per controller</h2><table><tr><th>controller</th><th>RMS tracking error [m]</th><th>max error over the last quarter [m]</th><th>P(last-quarter error &lt; 0.5 m)</th><th>saturation time: force / torque / rotor</th></tr>");
     for c in &doc.controllers {
         h.push_str(&format!(
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} / {} / {}</td></tr>",
@@ -116,7 +123,7 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
             fmt(c.saturation_fraction_rotor.map(|i| i.estimate), 4)
         ));
     }
-    h.push_str(&format!("</table><p>Intervals: {}.</p>", esc(doc.intervals)));
+    h.push_str(&format!("</table><p>Means and probabilities with their 95% intervals, estimate [lo, hi]: {}.</p>", esc(&doc.intervals)));
     if !doc.paired_differences.is_empty() {
         h.push_str("<h2>Controller comparison (same realizations, paired)</h2><table><tr><th>difference</th><th>RMS tracking error [m]</th><th>max tracking error [m]</th><th>max inclination [deg]</th><th>max thrust [N]</th><th>last-quarter error [m]</th></tr>");
         for d in &doc.paired_differences {
@@ -131,9 +138,12 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
                 ci(d.max_error_last_quarter_m.as_ref())
             ));
         }
-        h.push_str("</table>");
+        h.push_str(&format!(
+            "</table><p>Mean paired differences with their 95% intervals, estimate [lo, hi]: {}.</p>",
+            esc(&doc.intervals)
+        ));
     }
-    h.push_str("<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, shaded) and min / max (dashed) at each output time.</p>");
+    h.push_str("<h2>Figures</h2><p>Mean (line), 95% band (2.5–97.5% quantiles, shaded) and min / max (dashed) at each output time: the bands show the spread of the realizations, not a confidence interval of the mean. Each requirement's figures state their interval.</p>");
     for f in figs {
         let body = f.svg.find("<svg").map_or(f.svg.as_str(), |i| &f.svg[i..]);
         h.push_str(&format!("<figure>{body}<figcaption>{} (<code>{}</code>)</figcaption></figure>", esc(&f.caption), esc(&f.file)));

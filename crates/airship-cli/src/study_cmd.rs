@@ -1,6 +1,7 @@
 //! `airship uq`: the Monte Carlo study, its files, figures and report.
 
 use crate::atomic::OutputSet;
+use crate::intervals::Intervals;
 use crate::output::Bands;
 use crate::plot::Figure;
 use crate::shard_io as shard;
@@ -10,8 +11,8 @@ use airship_scenario::ValidatedScenario;
 use airship_scenario::shard::Manifest;
 use airship_scenario::study::QuantileChoice;
 use airship_scenario::study::{ControllerResult, RealizationStatus, StatVar, Study, StudyOptions, StudyResult, block_range};
-use airship_uq::ci::mean_interval;
 use airship_uq::convergence::{running_rms, settled_at};
+use airship_uq::replicate::IntervalMethod;
 use airship_uq::{Prior, QuantileMode, RNG_ALGORITHM, SamplerKind};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -103,16 +104,17 @@ pub fn convergence(c: &ControllerResult) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Each requirement over the flights of one controller: the flown realizations (all but those
-/// whose inputs were refused), how many violated it, P(violation) with its Clopper–Pearson 95%
-/// interval.
-pub fn requirement_docs(scenario: &ValidatedScenario, c: &ControllerResult) -> Vec<RequirementDoc> {
+/// whose inputs were refused), how many violated it, P(violation) with its 95% interval (by the
+/// study's design, [`Intervals`]).
+pub fn requirement_docs(scenario: &ValidatedScenario, c: &ControllerResult, intervals: &Intervals) -> Vec<RequirementDoc> {
     let flown: Vec<_> = c.summaries.iter().filter(|s| !matches!(s.status, RealizationStatus::InputsRefused(_))).collect();
     scenario
         .requirements()
         .iter()
         .enumerate()
         .map(|(k, r)| {
-            let violations = flown.iter().filter(|s| !s.requirements.get(k).is_some_and(|v| v.met())).count();
+            let events: Vec<(usize, bool)> = flown.iter().map(|s| (s.index, !s.requirements.get(k).is_some_and(|v| v.met()))).collect();
+            let violations = events.iter().filter(|e| e.1).count();
             let (bound, threshold) = r.bound();
             RequirementDoc {
                 name: r.name.clone(),
@@ -122,7 +124,7 @@ pub fn requirement_docs(scenario: &ValidatedScenario, c: &ControllerResult) -> V
                 stated: !scenario.scenario().requirements.is_empty(),
                 flights: flown.len(),
                 violations,
-                p_violation: airship_uq::ci::clopper_pearson(violations as u64, flown.len() as u64, 0.95).into(),
+                p_violation: intervals.probability(&events),
             }
         })
         .collect()
@@ -130,10 +132,15 @@ pub fn requirement_docs(scenario: &ValidatedScenario, c: &ControllerResult) -> V
 
 /// Headline figures of one controller.
 pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands, scenario: &ValidatedScenario) -> ControllerHeadline {
+    let intervals = Intervals::of(res);
     let (dp, da) = convergence(c);
     let deg = 180.0 / std::f64::consts::PI;
     let lm = c.stats.moments(0, StatVar::Lift.index());
-    let lift_ci = (lm.count >= 2).then(|| airship_uq::ci::mean_interval_of(lm.mean(), lm.std(), lm.count, 0.95));
+    // the lift's per-realization values are not kept (only its folded moments): over a
+    // randomized design its interval can only be the as-if-independent one, and says so
+    let lift_method = if matches!(res.sampler.as_str(), "lhs" | "sobol") { IntervalMethod::AsIfIndependent } else { IntervalMethod::Clt };
+    let lift_ci =
+        (lm.count >= 2).then(|| IntervalDoc::by(airship_uq::ci::mean_interval_of(lm.mean(), lm.std(), lm.count, 0.95), lift_method));
     let over =
         |vars: [StatVar; 3], k: f64, f: &dyn Fn(&ControllerResult, usize, usize) -> f64| vars.map(|v| k * max_over_time(res, c, v, f));
     let pos_band = over(StatVar::POSITION, 1.0, &|_, t, v| {
@@ -151,22 +158,21 @@ pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands, scenario
     let thrust_lo = (0..res.times.len()).map(|t| c.stats.moments(t, tv).min).fold(f64::INFINITY, f64::min);
     let thrust_hi = (0..res.times.len()).map(|t| c.stats.moments(t, tv).max).fold(f64::NEG_INFINITY, f64::max);
     let ok: Vec<_> = c.summaries.iter().filter(|s| s.ok()).collect();
-    let within = ok.iter().filter(|s| s.max_error_last_quarter_m < 0.5).count() as u64;
-    let p_hold = airship_uq::ci::clopper_pearson(within, ok.len() as u64, 0.95);
+    let within: Vec<(usize, bool)> = ok.iter().map(|s| (s.index, s.max_error_last_quarter_m < 0.5)).collect();
+    let p_hold = intervals.probability(&within);
     let mean_of = |f: &dyn Fn(&airship_scenario::study::RealizationSummary) -> f64| {
-        let v: Vec<f64> = ok.iter().map(|s| f(s)).collect();
-        (v.len() >= 2).then(|| mean_interval(&v, 0.95).into())
+        intervals.mean(&ok.iter().map(|s| (s.index, f(s))).collect::<Vec<_>>())
     };
     ControllerHeadline {
         name: c.name.clone(),
         realizations_ok: ok.len(),
-        requirements: requirement_docs(scenario, c),
+        requirements: requirement_docs(scenario, c, &intervals),
         rms_tracking_error_m: mean_of(&|s| s.rms_tracking_error_m),
         max_error_last_quarter_m: mean_of(&|s| s.max_error_last_quarter_m),
         saturation_fraction_force: mean_of(&|s| s.saturation_fraction[0]),
         saturation_fraction_torque: mean_of(&|s| s.saturation_fraction[1]),
         saturation_fraction_rotor: mean_of(&|s| s.saturation_fraction[2]),
-        p_error_last_quarter_below_0_5m: p_hold.into(),
+        p_error_last_quarter_below_0_5m: p_hold,
         position_band95_max_m: pos_band,
         position_envelope_max_m: pos_env,
         attitude_error_envelope_max_deg: att_env,
@@ -175,7 +181,7 @@ pub fn headline(res: &StudyResult, c: &ControllerResult, bands: &Bands, scenario
         thrust_cmd_range_n: [thrust_lo, thrust_hi],
         torque_cmd_max_abs_nm: torque,
         lift_envelope_n: max_over_time(res, c, StatVar::Lift, envelope),
-        lift_t0_mean_n: lift_ci.map(IntervalDoc::from),
+        lift_t0_mean_n: lift_ci,
         delta_p_final: dp.last().copied(),
         delta_a_final: da.last().copied(),
         converged_within_1pct_at_n: Settled { delta_p: settled_at(&dp, 0.01), delta_a: settled_at(&da, 0.01) },
@@ -212,14 +218,20 @@ fn lift_closed_form_of(scenario: &airship_scenario::ValidatedScenario) -> Option
 
 /// Paired differences (controller j minus the primary) of per-realization metrics, on the realizations ok for both.
 pub fn paired(res: &StudyResult) -> Vec<PairedDifferences> {
+    let intervals = Intervals::of(res);
     let base = &res.controllers[0];
     res.controllers[1..]
         .iter()
         .map(|c| {
             let metric = |f: &dyn Fn(&airship_scenario::study::RealizationSummary) -> f64| {
-                let d: Vec<f64> =
-                    base.summaries.iter().zip(&c.summaries).filter(|(a, b)| a.ok() && b.ok()).map(|(a, b)| f(b) - f(a)).collect();
-                (d.len() >= 2).then(|| mean_interval(&d, 0.95).into())
+                let d: Vec<(usize, f64)> = base
+                    .summaries
+                    .iter()
+                    .zip(&c.summaries)
+                    .filter(|(a, b)| a.ok() && b.ok())
+                    .map(|(a, b)| (a.index, f(b) - f(a)))
+                    .collect();
+                intervals.mean(&d)
             };
             PairedDifferences {
                 controller: c.name.clone(),
@@ -244,6 +256,7 @@ fn write_controller(
     bands: &Bands,
 ) -> Result<Vec<Figure>, Failure> {
     let (dp, da) = convergence(c);
+    let intervals = Intervals::of(res);
     let columns = extra_columns(scenario);
     // the table (itself written in parallel blocks) beside the figures and the small files
     let (stats, (figs, conv, samples)) = rayon::join(
@@ -251,7 +264,7 @@ fn write_controller(
         || {
             let mut figs = figures::study_figures(&res.times, c, bands, &dp, &da);
             if let (Ok(f), true) = (figs.as_mut(), columns.requirements) {
-                match figures::requirement_figures(c, scenario.requirements(), &requirement_docs(scenario, c)) {
+                match figures::requirement_figures(c, scenario.requirements(), &requirement_docs(scenario, c, &intervals), &intervals) {
                     Ok(r) => f.extend(r),
                     Err(e) => figs = Err(e),
                 }
@@ -411,19 +424,24 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     };
     let study = Study::new(&scenario, &opts)?;
     let n = study.len();
-    if study.sampler() == "sobol" && !n.is_power_of_two() {
+    let reps = study.replicates();
+    if study.sampler() == "sobol" && !(n % reps == 0 && (n / reps).is_power_of_two()) {
+        // the nearest sizes whose every replicate is a power of two
+        let per = (n / reps).max(1);
+        let (lo, hi) = if per.is_power_of_two() {
+            (per * reps, 2 * per * reps)
+        } else {
+            (per.next_power_of_two() / 2 * reps, per.next_power_of_two() * reps)
+        };
+        let why = format!(
+            "--sampler sobol with {n} realizations in {reps} replicate(s): Sobol' points are balanced only in powers of two per replicate (use {} or {})",
+            lo.max(reps),
+            hi
+        );
         if o.strict {
-            return Err(Failure::Input(format!(
-                "--sampler sobol with {n} realizations, refused by --strict: Sobol' points are balanced only in powers of two (use {} or {})",
-                n.next_power_of_two() / 2,
-                n.next_power_of_two()
-            )));
+            return Err(Failure::Input(format!("{why}; refused by --strict")));
         }
-        warnings.push(format!(
-            "--sampler sobol with {n} realizations: Sobol' points are balanced only in powers of two (use {} or {})",
-            n.next_power_of_two() / 2,
-            n.next_power_of_two()
-        ));
+        warnings.push(why);
     }
     let shard = o.shard.as_deref().map(|s| parse_shard(s, |k| std::env::var(k).ok())).transpose().map_err(Failure::Input)?;
     let range = shard.map_or(0..n, |(i, k)| block_range(i, k, n));
@@ -605,18 +623,6 @@ pub struct RunMeta {
     pub warnings: Vec<String>,
 }
 
-/// What the reported 95% intervals mean for this design.
-pub fn interval_note(sampler: &str) -> &'static str {
-    match sampler {
-        "lhs" | "sobol" => {
-            "CLT and Clopper-Pearson intervals (the requirements' P(violation) included) computed as if the realizations were independent draws: for an lhs or sobol design they are not valid error estimates (usually too wide for lhs; for one scrambled Sobol' sequence a proper estimate needs independent replicates)"
-        }
-        _ => {
-            "CLT 95% intervals over independent realizations (Clopper-Pearson for probabilities, including each requirement's P(violation))"
-        }
-    }
-}
-
 /// Writes every output of a study (a single run or merged shards) and prints the headline.
 pub fn write_outputs(
     cli: &Cli,
@@ -671,7 +677,8 @@ pub fn write_outputs(
         failures,
         threads: meta.threads.clone(),
         quantiles: meta.quantiles.clone(),
-        intervals: interval_note(&res.sampler),
+        intervals: Intervals::of(res).note(),
+        replicates: res.replicates,
         warnings: meta.warnings.clone(),
         wall_time_s: meta.wall_time_s,
         lift_t0_mean_closed_form_n: closed,
@@ -753,6 +760,19 @@ fn print_headline(doc: &StudySummary, out: &Path) {
         doc.wall_time_s,
         doc.threads
     );
+    if matches!(doc.sampler.as_str(), "lhs" | "sobol") {
+        outln!(
+            "  95% intervals: {}",
+            if doc.replicates >= 2 {
+                format!(
+                    "Student-t over the design's {} independent replicates (a probability whose replicates all agree: Clopper-Pearson)",
+                    doc.replicates
+                )
+            } else {
+                "one design (uq.replicates = 1): computed as if independent, NOT error estimates".into()
+            }
+        );
+    }
     for c in &doc.controllers {
         if doc.controllers.len() > 1 {
             outln!("controller {} ({} realizations ok):", c.name, c.realizations_ok);
@@ -794,10 +814,11 @@ fn print_headline(doc: &StudySummary, out: &Path) {
         }
         if let Some(l) = &c.lift_t0_mean_n {
             outln!(
-                "  lift at t = 0: mean {} N, 95% CI [{}, {}] N; closed form {} N",
+                "  lift at t = 0: mean {} N, 95% CI [{}, {}] N{}; closed form {} N",
                 f(Some(l.estimate)),
                 f(Some(l.ci_lo)),
                 f(Some(l.ci_hi)),
+                if l.method == Some(IntervalMethod::AsIfIndependent) { " (as if independent: not an error estimate)" } else { "" },
                 f(doc.lift_t0_mean_closed_form_n)
             );
         }

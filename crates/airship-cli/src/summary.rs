@@ -6,6 +6,7 @@
 
 use airship_scenario::study::RealizationStatus;
 use airship_uq::ci::Interval;
+use airship_uq::replicate::IntervalMethod;
 use serde::Serialize;
 
 /// A 95% (or other) interval as the file writes it.
@@ -19,11 +20,22 @@ pub struct IntervalDoc {
     pub estimate: f64,
     /// Coverage, e.g. 0.95.
     pub level: f64,
+    /// How the interval was computed (a study's means and probabilities say it; see
+    /// `crate::intervals`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub method: Option<IntervalMethod>,
 }
 
 impl From<Interval> for IntervalDoc {
     fn from(i: Interval) -> Self {
-        IntervalDoc { ci_hi: i.hi, ci_lo: i.lo, estimate: i.estimate, level: i.level }
+        IntervalDoc { ci_hi: i.hi, ci_lo: i.lo, estimate: i.estimate, level: i.level, method: None }
+    }
+}
+
+impl IntervalDoc {
+    /// The interval with the method that made it.
+    pub fn by(i: Interval, method: IntervalMethod) -> Self {
+        IntervalDoc { method: Some(method), ..i.into() }
     }
 }
 
@@ -159,7 +171,7 @@ pub struct StudySummary {
     /// Which.
     pub failures: Vec<FailureDoc>,
     /// What the intervals mean for this design.
-    pub intervals: &'static str,
+    pub intervals: String,
     /// The closed-form mean lift at t = 0 for uniform T and P priors, N.
     pub lift_t0_mean_closed_form_n: Option<f64>,
     /// Each other controller minus the primary.
@@ -171,6 +183,8 @@ pub struct StudySummary {
     pub correlation: Option<airship_scenario::CorrelationSpec>,
     /// How quantiles were computed.
     pub quantiles: String,
+    /// Independent replicates of the design (1 for `mc` and `file`; see `intervals`).
+    pub replicates: usize,
     /// Realizations asked for.
     pub requested: usize,
     /// The random streams.

@@ -173,12 +173,38 @@ fn study_outputs_are_labelled_for_people() {
     assert!(html.contains("<td>threads, wall time</td><td>2,"), "threads unquoted");
     let fig11 = std::fs::read_to_string(out.join("fig11_position.svg")).unwrap();
     assert!(fig11.contains("position z [m]") && fig11.contains("time [s]"));
-    // Sobol' and LHS designs: the intervals are said not to be valid error estimates
-    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    assert!(s["intervals"].as_str().unwrap().starts_with("CLT"));
-    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--sampler", "lhs", "--out"]).arg(dir.join("lhs")).output().unwrap());
-    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("lhs/summary.json")).unwrap()).unwrap();
+    // which interval each estimate carries: CLT / Clopper-Pearson over independent draws, a
+    // Student-t over the replicates of an LHS, and "not an error estimate" for one LHS design
+    let summary = |d: &Path| -> serde_json::Value { serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap() };
+    let s = summary(&out);
+    assert!(s["intervals"].as_str().unwrap().contains("independent realizations: CLT for means"));
+    assert_eq!(s["controllers"][0]["rms_tracking_error_m"]["method"]["kind"], "clt");
+    assert_eq!(s["controllers"][0]["p_error_last_quarter_below_0_5m"]["method"]["kind"], "clopper_pearson");
+    ok(bin().arg("uq").arg(&scen).args(["--quiet", "--sampler", "lhs", "--samples", "32", "--out"]).arg(dir.join("lhs")).output().unwrap());
+    let s = summary(&dir.join("lhs"));
+    assert!(
+        s["intervals"].as_str().unwrap().contains("Student-t intervals over the design's 16 independent replicates"),
+        "{}",
+        s["intervals"]
+    );
+    assert_eq!(s["replicates"], 16);
+    assert_eq!(s["controllers"][0]["rms_tracking_error_m"]["method"], serde_json::json!({"kind": "student_t", "replicates": 16}));
+    let html = std::fs::read_to_string(dir.join("lhs/report.html")).unwrap();
+    assert!(html.contains("Student-t over 16 replicates"), "the report's tables name the interval");
+    let mut one: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&scen).unwrap()).unwrap();
+    one["uq"]["replicates"] = 1.into();
+    let one_file = dir.join("one_design.json");
+    std::fs::write(&one_file, one.to_string()).unwrap();
+    ok(bin()
+        .arg("uq")
+        .arg(&one_file)
+        .args(["--quiet", "--sampler", "lhs", "--samples", "32", "--out"])
+        .arg(dir.join("lhs1"))
+        .output()
+        .unwrap());
+    let s = summary(&dir.join("lhs1"));
     assert!(s["intervals"].as_str().unwrap().contains("not valid error estimates"));
+    assert_eq!(s["controllers"][0]["rms_tracking_error_m"]["method"]["kind"], "as_if_independent");
 }
 
 /// A balloon 20% heavier cannot hover inside the Santos–Cunha force box: `validate` warns
@@ -288,13 +314,17 @@ fn reliability_writes_its_files_and_refuses_bad_input() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("a uq block with uncertain inputs is needed"));
 }
 
-/// A Sobol' design of a size that is not a power of two: warned about, refused with --strict.
+/// A Sobol' design whose replicates (16 by default) are not powers of two: warned about,
+/// refused with --strict, with the nearest sizes that are.
 #[test]
 fn strict_refuses_a_sobol_size_that_is_not_a_power_of_two() {
-    let o =
-        bin().args(["uq", "paper_uq", "--sampler", "sobol", "--samples", "12", "--strict", "--out"]).arg(tmp("strict")).output().unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("refused by --strict"), "{}", String::from_utf8_lossy(&o.stderr));
+    for (n, advice) in [("40", "use 32 or 64"), ("48", "use 32 or 64"), ("100", "use 64 or 128")] {
+        let o =
+            bin().args(["uq", "paper_uq", "--sampler", "sobol", "--samples", n, "--strict", "--out"]).arg(tmp("strict")).output().unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("refused by --strict") && err.contains(advice), "{n}: {err}");
+    }
     let o = ok(bin()
         .args(["uq", "paper_uq", "--sampler", "sobol", "--samples", "16", "--strict", "--quiet", "--out"])
         .arg(tmp("strict_ok"))

@@ -285,7 +285,7 @@ fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
     assert!(err.contains("row 3") && err.contains("temperature_k = 350") && err.contains("outside"), "{err}");
     let s: serde_json::Value = serde_json::from_slice(&read(&dir.join("o/summary.json"))).unwrap();
     assert_eq!(s["warnings"].as_array().unwrap().len(), 2, "{}", s["warnings"]);
-    let o = ok(uq(&["--sampler", "sobol", "--samples", "6"]));
+    let o = ok(uq(&["--sampler", "sobol", "--samples", "40"]));
     assert!(String::from_utf8_lossy(&o.stderr).contains("powers of two"));
 }
 

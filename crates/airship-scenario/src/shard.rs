@@ -332,9 +332,22 @@ pub fn decode(bytes: &[u8]) -> Result<Shard, String> {
     let sampler = manifest.sampler.clone();
     let seed = manifest.seed;
     let n_total = manifest.n_total;
+    // a scenario written before `uq.replicates` existed had one design
+    let asked = manifest.scenario["uq"]["replicates"].as_u64().map_or(1, |r| r.min(u32::MAX as u64) as usize);
+    let replicates = crate::study::design_replicates(&sampler, asked, n_total);
     Ok(Shard {
         manifest,
-        result: StudyResult { times, controllers, sampler, seed, start, completed: end - start, requested: end - start, n_total },
+        result: StudyResult {
+            times,
+            controllers,
+            sampler,
+            replicates,
+            seed,
+            start,
+            completed: end - start,
+            requested: end - start,
+            n_total,
+        },
         wall_time_s: header["wall_time_s"].as_f64().unwrap_or(0.0),
     })
 }

@@ -28,6 +28,14 @@ fn default_quantile_budget() -> usize {
 fn default_chunk() -> usize {
     64
 }
+/// Replicates of a randomized design: 16 (L'Ecuyer & Lemieux's usual choice: a t-interval with
+/// 15 degrees of freedom is within 9% of the normal one).
+pub const DEFAULT_REPLICATES: usize = 16;
+/// Most replicates a design may be split into.
+pub const MAX_REPLICATES: usize = 4096;
+fn default_replicates() -> usize {
+    DEFAULT_REPLICATES
+}
 
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -177,6 +185,12 @@ pub struct UqSpec {
     /// Design: `mc` (the paper's), `lhs` or `sobol`.
     #[serde(default)]
     pub sampler: SamplerKind,
+    /// For `lhs` and `sobol`: the realizations are split into this many independent
+    /// randomizations of the design (contiguous blocks of the index), whose spread gives the
+    /// Student-t intervals of the reported means and probabilities (1..=4096; 1: one design, and
+    /// its intervals are not error estimates). Ignored by `mc`.
+    #[serde(default = "default_replicates")]
+    pub replicates: usize,
     /// The paper's uncertain inputs by key (shorthand); inputs not listed keep the scenario's value.
     #[serde(default)]
     pub inputs: UqInputs,
@@ -380,6 +394,9 @@ impl Scenario {
             }
             if uq.chunk == 0 {
                 return Err(ScenarioError::invalid(file, "uq.chunk", 0, "an integer >= 1"));
+            }
+            if !(1..=MAX_REPLICATES).contains(&uq.replicates) {
+                return Err(ScenarioError::invalid(file, "uq.replicates", uq.replicates, format!("an integer in 1..={MAX_REPLICATES}")));
             }
             (priors, value) = self.priors(file)?;
             for (i, d) in uq.compare.iter().enumerate() {

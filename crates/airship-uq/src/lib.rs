@@ -13,7 +13,8 @@
 //! - [`stats`]: mergeable per-time statistics (count, mean, variance, min, max;
 //!   exact quantiles within a memory budget, beyond it a mergeable sketch whose compactions
 //!   are fixed by the realization index, so it too is shard- and thread-independent);
-//! - [`ci`]: CLT confidence intervals; [`sensitivity`]: Sobol indices with bootstrap;
+//! - [`ci`]: CLT confidence intervals; [`replicate`]: Student-t intervals over independent
+//!   replicates of a randomized design (LHS, scrambled Sobol'); [`sensitivity`]: Sobol indices with bootstrap;
 //!   [`convergence`]: the running mean-square metrics of Santos–Cunha eqs. (61)-(62);
 //! - [`subset`]: subset simulation (Au & Beck 2001) for rare failure probabilities of any
 //!   limit state in standard-normal space, with adaptive conditional sampling; [`importance`]:
@@ -29,6 +30,7 @@ pub mod ensemble;
 pub mod error;
 pub mod importance;
 pub mod prior;
+pub mod replicate;
 pub mod rng;
 pub mod sampler;
 pub mod sensitivity;
@@ -43,6 +45,7 @@ pub use ensemble::run_chunked;
 pub use error::UqError;
 pub use importance::{ImportanceResult, design_points, importance_sampling};
 pub use prior::{Knowledge, Named, Prior};
+pub use replicate::{IntervalMethod, Replicates, block_range};
 pub use rng::{RNG_ALGORITHM, realization_rng};
 pub use sampler::{Design, SamplerKind};
 pub use stats::{Moments, QuantileMode, TimeSeriesStats};

@@ -32,12 +32,16 @@ use inputs::InputSource;
 use lanes::{LaneKernel, fly_in_lanes};
 use record::{Judge, Tally};
 
-/// Realizations `[floor(i n / k), floor((i+1) n / k))` of block `i` of `k`: contiguous,
-/// tiling `[0, n)`; with `n` and `k` powers of two (as the Sobol' sampler wants) every block
-/// is a power-of-two-aligned run.
-pub fn block_range(i: usize, k: usize, n: usize) -> std::ops::Range<usize> {
-    let edge = |j: usize| ((j as u128 * n as u128) / k as u128) as usize;
-    edge(i)..edge(i + 1)
+pub use airship_uq::block_range;
+
+/// How many independent replicates a design of `sampler` (`mc`, `lhs`, `sobol`, `file`) over
+/// `n` realizations has, for a scenario asking for `replicates`: that many (at most `n`) for the
+/// randomized designs `lhs` and `sobol`, one for independent draws (`mc`) and given rows (`file`).
+pub fn design_replicates(sampler: &str, replicates: usize, n: usize) -> usize {
+    match sampler {
+        "lhs" | "sobol" => airship_uq::Replicates::new(n, replicates).count(),
+        _ => 1,
+    }
 }
 
 /// The user's choice of quantile method (`--quantiles`).
@@ -82,6 +86,7 @@ pub struct Study {
     scenario: ValidatedScenario,
     inputs: InputSource,
     sampler: String,
+    replicates: usize,
     seed: u64,
     mode: QuantileMode,
     chunk: usize,
@@ -120,7 +125,7 @@ impl Study {
                 return Err(ScenarioError::invalid(file, "--samples", n, format!("an integer in 1..={MAX_SAMPLES} (2^48)")));
             }
             let kind = opts.sampler.unwrap_or(uq.sampler);
-            let design = Design::try_new(kind, seed, n, priors.len())
+            let design = Design::try_replicated(kind, seed, n, priors.len(), uq.replicates)
                 .map_err(|e| ScenarioError::invalid(file, "uq.sampler", kind.name(), e.to_string()))?;
             (InputSource::Design { design, priors: priors.clone() }, kind.name().to_string())
         };
@@ -141,6 +146,7 @@ impl Study {
         let threads = threads.clamp(1, inputs.len().div_ceil(lanes).max(1));
         Ok(Study {
             scenario: scenario.clone(),
+            replicates: design_replicates(&sampler, uq.replicates, inputs.len()),
             inputs,
             sampler,
             seed,
@@ -177,6 +183,10 @@ impl Study {
     /// Design name (`mc`, `lhs`, `sobol`, `file`).
     pub fn sampler(&self) -> &str {
         &self.sampler
+    }
+    /// Independent replicates of the design ([`design_replicates`]).
+    pub fn replicates(&self) -> usize {
+        self.replicates
     }
     /// Seed.
     pub fn seed(&self) -> u64 {
@@ -237,6 +247,7 @@ impl Study {
                 times: times.clone(),
                 controllers: std::mem::take(controllers),
                 sampler: self.sampler.clone(),
+                replicates: self.replicates,
                 seed: self.seed,
                 start: first,
                 completed: done,
@@ -288,6 +299,7 @@ impl Study {
             times,
             controllers,
             sampler: self.sampler.clone(),
+            replicates: self.replicates,
             seed: self.seed,
             start: first,
             completed: end - first,

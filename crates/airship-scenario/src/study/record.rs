@@ -276,6 +276,9 @@ pub struct StudyResult {
     pub controllers: Vec<ControllerResult>,
     /// Design used (`mc`, `lhs`, `sobol`, or `file`).
     pub sampler: String,
+    /// Independent replicates of the design over `n_total` realizations (contiguous blocks,
+    /// [`airship_uq::Replicates`]): `uq.replicates` for `lhs` and `sobol`, 1 for `mc` and `file`.
+    pub replicates: usize,
     /// Seed.
     pub seed: u64,
     /// First realization index covered.
