@@ -1,6 +1,7 @@
 //! Whole-system tests. One binary, one module per concern.
 
 mod closed_loop;
+mod faults;
 mod layering;
 mod requirements;
 mod uq;

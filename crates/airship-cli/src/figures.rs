@@ -17,7 +17,7 @@ fn line(label: &str, xy: Vec<(f64, f64)>, color: usize, dashed: bool) -> Series 
 }
 
 /// `(file name, SVG)` of the figures of one flight.
-pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Result<Vec<Figure>> {
+pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>, faults: &airship_plant::RotorFaults) -> Result<Vec<Figure>> {
     let t: Vec<f64> = samples.iter().map(|s| s.t_s).collect();
     let col = |f: &dyn Fn(&Sample) -> f64| t.iter().copied().zip(samples.iter().map(f)).collect::<Vec<_>>();
     let closed = samples.first().is_some_and(|s| s.control.is_some());
@@ -100,7 +100,41 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>) -> Re
         };
         out.push(fig("fig_rotors.svg", "Speeds of the six rotors (open loop).", figure("Rotor speeds", "time [s]", &[rot])?));
     }
+    if let Some(f) = fault_figure(samples, faults)? {
+        out.push(f);
+    }
     Ok(out)
+}
+
+/// With rotor faults: the six rotor speeds from 2 s before the first fault to 10 s after it,
+/// with the fault and detection instants marked (`fig_rotor_fault.svg`).
+fn fault_figure(samples: &[Sample], faults: &airship_plant::RotorFaults) -> Result<Option<Figure>> {
+    let Some(first) = faults.iter().map(|(_, f)| f.at_s).min_by(f64::total_cmp) else {
+        return Ok(None);
+    };
+    let (t0, t1) = (first - 2.0, first + 10.0);
+    let window: Vec<&Sample> = samples.iter().filter(|s| (t0..=t1).contains(&s.t_s)).collect();
+    if window.is_empty() {
+        return Ok(None);
+    }
+    let top = window.iter().flat_map(|s| s.rotor_speeds_rad_s.iter().copied()).fold(0.0, f64::max);
+    let mut series: Vec<_> =
+        (0..6).map(|i| line(&format!("ω{}", i + 1), window.iter().map(|s| (s.t_s, s.rotor_speeds_rad_s[i])).collect(), i, false)).collect();
+    let mut told = Vec::new();
+    for (i, f) in faults.iter() {
+        series.push(line(&format!("rotor {} fault", i + 1), vec![(f.at_s, 0.0), (f.at_s, top)], 6, true));
+        if let Some(d) = f.detected_at_s() {
+            told.push(format!("rotor {} at {:.2} s", i + 1, d));
+            series.push(line(&format!("rotor {} detected", i + 1), vec![(d, 0.0), (d, top)], 7, true));
+        }
+    }
+    let panel = Panel { y_label: "rotor speed [rad/s]".into(), series, ..Default::default() };
+    let caption = format!(
+        "Rotor speeds around the fault (t = {:.2} s, dashed); the controller learns of it {}. A rotor switched off spins down with its time constant; after detection the allocation works without it.",
+        first,
+        if told.is_empty() { "never (detected: false)".to_string() } else { told.join(", ") }
+    );
+    Ok(Some(fig("fig_rotor_fault.svg", &caption, figure("Rotor speeds around the fault", "time [s]", &[panel])?)))
 }
 
 fn fig(file: &str, caption: &str, svg: String) -> Figure {

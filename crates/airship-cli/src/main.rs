@@ -223,6 +223,22 @@ enum Command {
         #[arg(required = true)]
         files: Vec<String>,
     },
+    /// Hover margins after the loss of each rotor: can the vehicle still hover, and how much
+    /// torque about each body axis is left beside the hover thrust (the true plant at the
+    /// scenario's atmosphere; constrained allocation within each rotor's speed range).
+    #[command(
+        name = "hover-margins",
+        after_help = "Prints a Markdown table (or JSON with --json): a row for the healthy vehicle and one per lost rotor;
+a margin of 0 means that sense of torque is out of reach while hovering.
+
+Example:
+  airship hover-margins paper_nominal"
+    )]
+    HoverMargins {
+        /// Scenario file, or the name of a built-in (default: paper_nominal).
+        #[arg(default_value = "paper_nominal")]
+        scenario: String,
+    },
     /// Print the JSON Schema of the scenario format.
     #[command(after_help = "Example:\n  airship schema > schemas/scenario.schema.json")]
     Schema,
@@ -283,6 +299,39 @@ impl From<anyhow::Error> for Failure {
 /// Loads any scenario (airship or VTOL) from a path, or a built-in by name.
 pub fn load_any(arg: &str) -> Result<(AnyValidated, String), Failure> {
     Ok(AnyScenario::load(arg)?)
+}
+
+/// `airship hover-margins`: the table of `ValidatedScenario::hover_margins`.
+fn hover_margins(cli: &Cli, scenario: &str) -> Result<(), Failure> {
+    let (s, file) = load_scenario(scenario)?;
+    let rows = s.hover_margins().map_err(|e| Failure::Input(format!("{file}: the plant at the scenario's atmosphere: {e}")))?;
+    if cli.json {
+        let v: Vec<serde_json::Value> = rows
+                .iter()
+                .map(|(lost, m)| serde_json::json!({"lost_rotor": lost, "hover_attainable": m.hover_attainable, "torque_margin_nm": {"+x": m.torque_nm[0], "-x": m.torque_nm[1], "+y": m.torque_nm[2], "-y": m.torque_nm[3], "+z": m.torque_nm[4], "-z": m.torque_nm[5]}}))
+                .collect();
+        outln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    } else {
+        outln!("| rotor lost | hover | +x | -x | +y | -y | +z | -z | hover with yaw control both ways |");
+        outln!("|---|---|---|---|---|---|---|---|---|");
+        for (lost, m) in &rows {
+            let t = m.torque_nm.map(|x| if x < 1e-4 { "0".to_string() } else { format!("{x:.3}") });
+            outln!(
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                lost.map_or("none".to_string(), |r| r.to_string()),
+                if m.hover_attainable { "yes" } else { "no" },
+                t[0],
+                t[1],
+                t[2],
+                t[3],
+                t[4],
+                t[5],
+                if m.hover_attainable && m.torque_nm[4] > 1e-6 && m.torque_nm[5] > 1e-6 { "yes" } else { "no" }
+            );
+        }
+        outln!("Torque margins in N m beside the hover thrust, body axes, per sense (the true plant of {file}).");
+    }
+    Ok(())
 }
 
 /// Loads an airship scenario from a path, or a built-in by name.
@@ -390,6 +439,7 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
+        Command::HoverMargins { scenario } => hover_margins(&cli, scenario),
         Command::Show { name } => builtin::text(name).map(|t| out!("{t}")).map_err(Failure::from),
         Command::Validate { files } => {
             let mut bad = Vec::new();
@@ -473,7 +523,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     doc["requirements"] = serde_json::to_value(verdicts).map_err(|e| Failure::Run(e.to_string()))?;
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     // the table and the figures written side by side (two cores: the process's time is the flight's plus the longer of the two)
-    let (csv, figs) = rayon::join(|| output::timeseries_csv(samples), || figures::flight_figures(samples, tmax));
+    let (csv, figs) = rayon::join(|| output::timeseries_csv(samples), || figures::flight_figures(samples, tmax, &scenario.rotor_faults()));
     set.add("timeseries.csv", csv.as_bytes())?;
     set.add("summary.json", text.as_bytes())?;
     for f in figs? {

@@ -425,7 +425,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     let study = Study::new(&scenario, &opts)?;
     let n = study.len();
     let reps = study.replicates();
-    if study.sampler() == "sobol" && !(n % reps == 0 && (n / reps).is_power_of_two()) {
+    if study.sampler() == "sobol" && !(n.is_multiple_of(reps) && (n / reps).is_power_of_two()) {
         // the nearest sizes whose every replicate is a power of two
         let per = (n / reps).max(1);
         let (lo, hi) = if per.is_power_of_two() {

@@ -16,7 +16,7 @@
 //!   RK4 step with the measured state extrapolated at constant velocity over the period (a
 //!   discrete-time implementation; the VTOL reproduction integrates them with the plant instead).
 
-use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
+use crate::allocation::MinNormAllocator;
 use crate::hua::{
     FrameAdapter, GammaEstimate, HuaGains, HuaInternal, HuaMode, HuaReference, HuaState, Integrator, ThrustSign, hua_command,
     internal_derivative,
@@ -24,6 +24,7 @@ use crate::hua::{
 use crate::santos_cunha::{attitude_command, gyroscopic_feedforward_b, restoring_feedforward_b, signed_rotor_sum};
 use crate::{ControlError, ControlOutput, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
 use airship_math::{Real, Vec3, clamp_box_flags, euler123_from_attitude, map_lanes};
+use airship_model::allocate_rotor_commands;
 use airship_model::rk4_step;
 use nalgebra::{Matrix3, Matrix6x4, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -100,6 +101,9 @@ pub struct HuaAirship<T: Real = f64> {
     inertia: Matrix3<T>,
     trim: Vec6,
     previous_commands: Vector6<T>,
+    /// Once a rotor fault is known: the constrained allocation without it (see
+    /// `airship_model::fault_tolerant`); `None` while every rotor is believed healthy.
+    fault_tolerant: Option<airship_model::FaultTolerantAllocator>,
     internal: HuaInternal<T>,
     period_s: f64,
 }
@@ -166,7 +170,7 @@ impl HuaAirship<f64> {
         };
         let inertia = model.inertia_kg_m2;
         let internal = HuaInternal::default();
-        let mut c = HuaAirship { model, cfg, mode, pinv, inertia, trim, previous_commands: trim, internal, period_s };
+        let mut c = HuaAirship { model, cfg, mode, pinv, inertia, trim, previous_commands: trim, fault_tolerant: None, internal, period_s };
         LoopDriver::<f64>::reset(&mut c);
         Ok(c)
     }
@@ -181,6 +185,7 @@ impl HuaAirship<f64> {
             inertia: self.inertia.map(U::splat),
             trim: self.trim,
             previous_commands: self.trim.map(U::splat),
+            fault_tolerant: None,
             internal: HuaInternal::default(),
             period_s: self.period_s,
         };
@@ -239,8 +244,14 @@ impl<T: Real> HuaAirship<T> {
             + gyroscopic_feedforward_b(&self.model, &m.angular_velocity_b, signed_rotor_sum(&self.previous_commands));
         let tmax = splat(&Vec3::from(self.cfg.torque_max_nm));
         let (torque, torque_sat) = clamp_box_flags(&gamma, &(-tmax), &tmax);
-        let f = allocate_min_norm(&self.pinv, thrust, &torque);
-        let (wcmd, rotor_sat) = rotor_commands(&f, &self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+        let (wcmd, rotor_sat) = allocate_rotor_commands(
+            &self.pinv,
+            self.fault_tolerant.as_ref(),
+            thrust,
+            &torque,
+            &self.model.thrust_coeff_n_per_rad2_s2,
+            self.model.rotor_speed_max_rad_s,
+        );
         self.previous_commands = wcmd;
         // advance the integrator and the observer over one control period (one RK4 step)
         let (g, mode, est, h) = (&self.cfg.gains, &self.mode, &self.cfg.estimate, self.period_s);
@@ -274,6 +285,7 @@ impl<T: Real> LoopDriver<T> for HuaAirship<T> {
     /// first thrust command is the hover trim, not zero) and at zero velocity.
     fn reset(&mut self) {
         self.previous_commands = self.trim.map(T::splat);
+        self.fault_tolerant = None;
         let g = HuaAirship::nominal_gamma_e(&self.model);
         self.internal = HuaInternal { gamma_hat: Vector3::new(T::splat(g[0]), T::splat(g[1]), T::splat(g[2])), ..HuaInternal::default() };
     }
@@ -283,6 +295,11 @@ impl<T: Real> LoopDriver<T> for HuaAirship<T> {
     #[inline(always)]
     fn sample(&mut self, _t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
         out.insert(self.step(m, r)).rotor_commands_rad_s
+    }
+    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
+        if let Some(a) = self.model.reallocate(self.fault_tolerant.as_ref(), rotor, effectiveness) {
+            self.fault_tolerant = Some(a);
+        }
     }
 }
 

@@ -73,6 +73,9 @@ pub trait Controller: Send {
     fn reset(&mut self);
     /// The rotor commands the controller would hold before its first sample (its t = 0 trim).
     fn initial_rotor_commands(&self) -> Vec6;
+    /// The loop reports that rotor `rotor` (0-based) now gives only `effectiveness` (in
+    /// `[0, 1)`; 0: lost) of its thrust; a controller that can, re-allocates. Default: ignored.
+    fn rotor_fault_detected(&mut self, _rotor: usize, _effectiveness: f64) {}
 }
 
 /// What a sampled-data loop asks of whatever drives the rotors, for one realization
@@ -93,6 +96,9 @@ pub trait LoopDriver<T: Real> {
         reference: &ReferenceSample,
         out: &mut Option<ControlOutput<T>>,
     ) -> Vector6<T>;
+    /// The loop reports that rotor `rotor` (0-based) now gives only `effectiveness` of its
+    /// thrust (0: lost), in every lane ([`Controller::rotor_fault_detected`]). Default: ignored.
+    fn rotor_fault_detected(&mut self, _rotor: usize, _effectiveness: f64) {}
 }
 
 /// Any [`Controller`] drives one realization.
@@ -105,6 +111,9 @@ impl LoopDriver<f64> for dyn Controller {
     }
     fn sample(&mut self, t_s: f64, m: &Measurement, r: &ReferenceSample, out: &mut Option<ControlOutput>) -> Vec6 {
         out.insert(self.update(t_s, m, r)).rotor_commands_rad_s
+    }
+    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
+        Controller::rotor_fault_detected(self, rotor, effectiveness);
     }
 }
 
@@ -124,6 +133,9 @@ macro_rules! controller_of_lane_law {
             }
             fn initial_rotor_commands(&self) -> $crate::Vec6 {
                 $crate::LoopDriver::<f64>::initial_commands(self)
+            }
+            fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
+                $crate::LoopDriver::<f64>::rotor_fault_detected(self, rotor, effectiveness);
             }
         }
     };

@@ -44,6 +44,22 @@ impl NominalAirship {
         )?)
     }
 
+    /// The constrained allocator of this model once rotor `rotor` (0-based) is known to give
+    /// `effectiveness` of its thrust, on top of the faults `known` already holds (each rotor's
+    /// range `[0, k_f omegabar_max^2]`); `None` if the rotors left cannot produce the four
+    /// wrench components (then the caller keeps what it had).
+    pub fn reallocate(
+        &self,
+        known: Option<&airship_model::FaultTolerantAllocator>,
+        rotor: usize,
+        effectiveness: f64,
+    ) -> Option<airship_model::FaultTolerantAllocator> {
+        let mut e = known.map_or([1.0; 6], |a| a.effectiveness());
+        *e.get_mut(rotor)? = effectiveness.clamp(0.0, 1.0);
+        let w2 = self.rotor_speed_max_rad_s * self.rotor_speed_max_rad_s;
+        airship_model::FaultTolerantAllocator::with_effectiveness(&self.allocation, self.thrust_coeff_n_per_rad2_s2.map(|k| k * w2), e).ok()
+    }
+
     /// Checks the model's ranges.
     pub fn validate(&self) -> Result<(), ControlError> {
         let pos = |field: &str, v: f64| {

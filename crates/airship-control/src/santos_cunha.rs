@@ -5,11 +5,12 @@
 //! behind the [`Controller`](crate::Controller) interface, keeping the previous rotor commands for the
 //! gyroscopic feed-forward of eq. (38).
 
-use crate::allocation::{MinNormAllocator, allocate_min_norm, rotor_commands};
+use crate::allocation::MinNormAllocator;
 use crate::{ControlError, ControlOutput, LoopDriver, Measurement, NominalAirship, ReferenceSample, SaturationFlags, Vec6};
 use airship_math::{
     Real, Vec3, add_e3_scaled, attitude_from_euler123_sin_cos, clamp_box_flags, cross_e3_scaled, euler123_vector_of_error, mat3_mul_vec,
 };
+use airship_model::allocate_rotor_commands;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
@@ -214,6 +215,9 @@ pub struct SantosCunha<T: Real = f64> {
     lanes: LawConstants<T>,
     trim: Vec6,
     previous_commands: Vector6<T>,
+    /// Once a rotor fault is known: the constrained allocation without it (see
+    /// `airship_model::fault_tolerant`); `None` while every rotor is believed healthy.
+    fault_tolerant: Option<airship_model::FaultTolerantAllocator>,
     /// The heading of the last sample, rad, and its `(sin, cos)`.
     heading_cache: (f64, (f64, f64)),
 }
@@ -237,7 +241,16 @@ impl SantosCunha<f64> {
             inertia: model.inertia_kg_m2,
             pinv: *allocator.pseudo_inverse(),
         };
-        Ok(SantosCunha { lanes: consts, consts, model, gains, trim, previous_commands: trim, heading_cache: (0.0, (0.0, 1.0)) })
+        Ok(SantosCunha {
+            lanes: consts,
+            consts,
+            model,
+            gains,
+            trim,
+            previous_commands: trim,
+            fault_tolerant: None,
+            heading_cache: (0.0, (0.0, 1.0)),
+        })
     }
 
     /// The same law flying one realization per lane of `U`, every lane at its t = 0 state.
@@ -249,6 +262,7 @@ impl SantosCunha<f64> {
             lanes: self.consts.splat(),
             trim: self.trim,
             previous_commands: self.trim.map(U::splat),
+            fault_tolerant: None,
             heading_cache: (0.0, (0.0, 1.0)),
         }
     }
@@ -305,9 +319,15 @@ impl<T: Real> SantosCunha<T> {
             signed_rotor_sum(&self.previous_commands),
         );
         let (torque, torque_sat) = clamp_box_flags(&gamma_a, &c.t_min, &c.t_max);
-        // allocation, eq. (44), and rotor speeds
-        let f = allocate_min_norm(&c.pinv, thrust, &torque);
-        let (w, rotor_sat) = rotor_commands(&f, &self.model.thrust_coeff_n_per_rad2_s2, self.model.rotor_speed_max_rad_s);
+        // allocation, eq. (44) (constrained, without a rotor known to have failed), and rotor speeds
+        let (w, rotor_sat) = allocate_rotor_commands(
+            &c.pinv,
+            self.fault_tolerant.as_ref(),
+            thrust,
+            &torque,
+            &self.model.thrust_coeff_n_per_rad2_s2,
+            self.model.rotor_speed_max_rad_s,
+        );
         ControlOutput {
             rotor_commands_rad_s: w,
             thrust_n: thrust,
@@ -323,6 +343,7 @@ impl<T: Real> LoopDriver<T> for SantosCunha<T> {
     #[inline(always)]
     fn reset(&mut self) {
         self.previous_commands = self.trim.map(T::splat);
+        self.fault_tolerant = None;
     }
     #[inline(always)]
     fn initial_commands(&self) -> Vector6<T> {
@@ -331,6 +352,11 @@ impl<T: Real> LoopDriver<T> for SantosCunha<T> {
     #[inline(always)]
     fn sample(&mut self, _t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
         out.insert(self.step(m, r)).rotor_commands_rad_s
+    }
+    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
+        if let Some(a) = self.model.reallocate(self.fault_tolerant.as_ref(), rotor, effectiveness) {
+            self.fault_tolerant = Some(a);
+        }
     }
 }
 

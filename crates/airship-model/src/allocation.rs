@@ -11,6 +11,9 @@ pub enum AllocationError {
     /// `Gamma Gamma^T` is singular: the allocation matrix has rank < 4.
     #[error("the allocation matrix Gamma has rank < 4: Gamma Gamma^T is not invertible")]
     RankDeficient,
+    /// A rotor's effectiveness outside `[0, 1]` or its largest thrust not a positive number.
+    #[error("a rotor effectiveness outside [0, 1] or a largest thrust that is not a positive number")]
+    BadRotorRange,
 }
 
 /// `fbar = Gamma^T (Gamma Gamma^T)^{-1} [Fbar; Tbar]` (eq. 44), the rotor thrusts of least

@@ -17,6 +17,7 @@
 
 use crate::added_mass::SpheroidAddedMass;
 use crate::aerostatics::{buoyancy_n, restoring_torque_b};
+use crate::fault::RotorFaults;
 use crate::rotor::{rotor_speed_derivative, spin_sign};
 use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6};
 use airship_math::{
@@ -201,6 +202,8 @@ pub struct PlantKernel<T: Real> {
     /// `(k_lat, k_ax)` of [`hull_drag_force_b`], if the hull has drag.
     hull_drag: Option<(T, T)>,
     rotor_speed_max_rad_s: f64,
+    /// The rotor faults scheduled for the flight (the same in every lane).
+    faults: RotorFaults,
 }
 
 /// The inverse mass matrix when it decouples into heave, yaw and the two (surge, pitch) and
@@ -327,6 +330,7 @@ impl AirshipModel {
             block_inv: BlockInverse::detect(&mass_matrix_inv),
             hull_drag: params.hull_drag.map(|hd| hull_drag_coefficients(params, &hd)),
             rotor_speed_max_rad_s: params.rotor_speed_max_rad_s,
+            faults: RotorFaults::none(),
         };
         Ok(AirshipModel {
             params: params.clone(),
@@ -377,6 +381,15 @@ impl AirshipModel {
     /// What the right-hand side reads (for [`PlantKernel::gather`]).
     pub fn kernel(&self) -> &PlantKernel<f64> {
         &self.kernel
+    }
+    /// The same plant with the rotor faults `faults` scheduled (the loop applies them).
+    pub fn with_faults(mut self, faults: RotorFaults) -> Self {
+        self.kernel.faults = faults;
+        self
+    }
+    /// The rotor faults scheduled for the flight.
+    pub fn faults(&self) -> &RotorFaults {
+        &self.kernel.faults
     }
     /// The rigid-body mass matrix `blkdiag(m I, J)`.
     pub fn rigid_body_mass(&self) -> Mat6 {
@@ -479,7 +492,8 @@ impl<T: Real> PlantKernel<T> {
         if !(same(&|x| x.sparse.is_some())
             && same(&|x| x.block_inv.is_some())
             && same(&|x| x.hull_drag.is_some())
-            && all(&|x| x.rotor_speed_max_rad_s == speed_max))
+            && all(&|x| x.rotor_speed_max_rad_s == speed_max)
+            && all(&|x| x.faults == k(0).faults))
         {
             return None;
         }
@@ -523,7 +537,27 @@ impl<T: Real> PlantKernel<T> {
             }),
             hull_drag: k(0).hull_drag.map(|_| (s(&|x| x.hull_drag.unwrap().0), s(&|x| x.hull_drag.unwrap().1))),
             rotor_speed_max_rad_s: speed_max,
+            faults: k(0).faults,
         })
+    }
+
+    /// The rotor faults scheduled for the flight (the same in every lane).
+    #[inline]
+    pub fn faults(&self) -> &RotorFaults {
+        &self.faults
+    }
+    /// The rotor speed gain `k_omega` of eq. (4).
+    #[inline]
+    pub fn rotor_gain(&self) -> T {
+        self.rotor_gain
+    }
+    /// The kernel with rotor `rotor`'s (0-based) thrust and torque coefficients scaled by
+    /// `effectiveness` (a loss of effectiveness, [`crate::fault`]): `k_f` here, and so
+    /// `k_tau`, whose ratio to `k_f` Gamma's last row carries.
+    pub fn with_rotor_effectiveness(&self, rotor: usize, effectiveness: f64) -> Self {
+        let mut k = *self;
+        k.thrust_coeff[rotor] *= T::splat(effectiveness);
+        k
     }
 
     /// Buoyancy magnitude `F^b = V g rho_air`, N (eq. 7).

@@ -19,6 +19,7 @@ pub mod aerostatics;
 pub mod atmosphere;
 pub mod dynamics;
 pub mod error;
+pub mod fault;
 pub mod params;
 pub mod rotor;
 pub mod vtol;
@@ -28,6 +29,7 @@ pub use airship_model::{OdeState, allocation_matrix, rk4_step, translational_mas
 pub use atmosphere::{Atmosphere, R_AIR_J_KG_K, R_HELIUM_J_KG_K};
 pub use dynamics::{AirshipModel, AirshipState, AirshipStateDot, PlantKernel, RotorVector, clamp_rotor_commands, hull_drag_force_b};
 pub use error::PlantError;
+pub use fault::{FaultKind, RotorFault, RotorFaults};
 pub use params::{AirshipParams, HullDrag, RotorValues};
 
 /// 6-vector (rotor quantities, or a [force; torque] wrench).

@@ -25,7 +25,8 @@ pub use any::{AnyScenario, AnyValidated, schema_json};
 pub use error::ScenarioError;
 pub use flight::Flight;
 pub use spec::{
-    CorrelationSpec, DriverSpec, Perturbs, ReferenceSpec, Scenario, SimulationSpec, UncertainInput, UncertainSpec, UqInputs, UqSpec,
+    CorrelationSpec, DriverSpec, FaultSpec, FaultType, Perturbs, ReferenceSpec, Scenario, SimulationSpec, UncertainInput, UncertainSpec,
+    UqInputs, UqSpec,
 };
 pub use validated::{Priors, ValidatedDriver, ValidatedScenario};
 pub use vtol::{ValidatedVtol, VtolScenario};

@@ -76,6 +76,115 @@ pub struct Scenario {
     /// `airship_sim::Requirement::defaults`); a verdict per flight, a probability per study.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub requirements: Vec<Requirement>,
+    /// Rotor faults of the true vehicle during the flight (none: every rotor works throughout).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
+}
+
+/// What happens to a faulty rotor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultType {
+    /// Its speed command goes to zero: the rotor spins down with its time constant.
+    Off,
+    /// It keeps the speed it had at the fault, whatever is commanded.
+    Stuck,
+    /// Its thrust and drag torque are scaled by `effectiveness`.
+    LossOfEffectiveness,
+}
+
+/// One rotor fault (`faults[]`): the plant is the truth; the controller learns of it after
+/// `detection_delay_s`, or never (`detected: false`). docs/faults.md.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// The rotor, 1..=6 (one fault per rotor).
+    pub rotor: usize,
+    /// When it happens, s (>= 0; it takes effect at the first control instant at or after it).
+    pub at_s: f64,
+    /// `off`, `stuck` or `loss_of_effectiveness`.
+    #[serde(rename = "type")]
+    pub kind: FaultType,
+    /// For `loss_of_effectiveness` (and only then): the fraction of thrust and torque left, in [0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effectiveness: Option<f64>,
+    /// Whether the controller is told of the fault (default true).
+    #[serde(default = "default_true")]
+    pub detected: bool,
+    /// Seconds from the fault to the controller's knowing of it (default 0.2; >= 0).
+    #[serde(default = "default_detection_delay")]
+    pub detection_delay_s: f64,
+}
+
+fn default_true() -> bool {
+    true
+}
+/// Detection delay of a rotor fault by default, s.
+pub const DEFAULT_DETECTION_DELAY_S: f64 = 0.2;
+fn default_detection_delay() -> f64 {
+    DEFAULT_DETECTION_DELAY_S
+}
+
+impl Scenario {
+    /// The plant's fault schedule (`faults`, already validated).
+    pub fn rotor_faults(&self) -> airship_plant::RotorFaults {
+        let mut out = airship_plant::RotorFaults::none();
+        for f in &self.faults {
+            let kind = match f.kind {
+                FaultType::Off => airship_plant::FaultKind::Off,
+                FaultType::Stuck => airship_plant::FaultKind::Stuck,
+                FaultType::LossOfEffectiveness => {
+                    airship_plant::FaultKind::LossOfEffectiveness { effectiveness: f.effectiveness.unwrap_or(1.0) }
+                }
+            };
+            if let Some(slot) = out.rotors.get_mut(f.rotor.wrapping_sub(1)) {
+                *slot =
+                    Some(airship_plant::RotorFault { at_s: f.at_s, kind, detection_delay_s: f.detected.then_some(f.detection_delay_s) });
+            }
+        }
+        out
+    }
+}
+
+/// Checks `faults[]`: rotors 1..=6 once each, finite times >= 0, an effectiveness in [0, 1)
+/// exactly for a loss of effectiveness, a finite delay >= 0.
+fn validate_faults(file: &str, faults: &[FaultSpec]) -> Result<(), ScenarioError> {
+    for (i, f) in faults.iter().enumerate() {
+        let at = |k: &str| format!("faults[{i}].{k}");
+        if !(1..=6).contains(&f.rotor) {
+            return Err(ScenarioError::invalid(file, at("rotor"), f.rotor, "an integer in 1..=6"));
+        }
+        if faults[..i].iter().any(|g| g.rotor == f.rotor) {
+            return Err(ScenarioError::invalid(file, at("rotor"), f.rotor, "each rotor at most once in faults"));
+        }
+        if !(f.at_s.is_finite() && f.at_s >= 0.0) {
+            return Err(ScenarioError::invalid(file, at("at_s"), f.at_s, "a finite number >= 0"));
+        }
+        match (f.kind, f.effectiveness) {
+            (FaultType::LossOfEffectiveness, Some(e)) if (0.0..1.0).contains(&e) => {}
+            (FaultType::LossOfEffectiveness, e) => {
+                return Err(ScenarioError::invalid(
+                    file,
+                    at("effectiveness"),
+                    e.map_or("null".to_string(), |e| e.to_string()),
+                    "a number in [0, 1) for a loss_of_effectiveness",
+                ));
+            }
+            (_, Some(e)) => {
+                return Err(ScenarioError::invalid(
+                    file,
+                    at("effectiveness"),
+                    e,
+                    "only for type loss_of_effectiveness (off and stuck leave none)",
+                ));
+            }
+            (_, None) => {}
+        }
+        if !(f.detection_delay_s.is_finite() && f.detection_delay_s >= 0.0) {
+            return Err(ScenarioError::invalid(file, at("detection_delay_s"), f.detection_delay_s, "a finite number >= 0"));
+        }
+    }
+    Ok(())
 }
 
 /// The rotor driver.
@@ -359,6 +468,7 @@ impl Scenario {
     /// returned (naming `file` and the field). The only way to something runnable.
     pub fn validate(self, file: &str) -> Result<ValidatedScenario, ScenarioError> {
         self.plant.validate().map_err(|e| plant_err(file, "plant.", e))?;
+        validate_faults(file, &self.faults)?;
         for (key, atm) in [("atmosphere", &self.atmosphere), ("nominal_atmosphere", &self.nominal_atmosphere)] {
             for (f, v) in [("temperature_k", atm.temperature_k), ("pressure_pa", atm.pressure_pa)] {
                 if !(v.is_finite() && v > 0.0) {

@@ -153,6 +153,32 @@ impl ValidatedScenario {
         }
         Ok(w)
     }
+    /// The hover margins of the true plant at the scenario's atmosphere
+    /// ([`airship_model::hover_margins`]): healthy (`None`), then with each rotor lost in turn
+    /// (`Some(1..=6)`): whether hover (`m g - F^b`, zero torque) is attainable and, per body axis
+    /// and sense, the largest torque attainable beside it.
+    pub fn hover_margins(&self) -> Result<Vec<(Option<usize>, airship_model::HoverMargins)>, PlantError> {
+        let plant = self.plant()?;
+        let p = plant.params();
+        let w2 = p.rotor_speed_max_rad_s * p.rotor_speed_max_rad_s;
+        let umax = p.thrust_coeff_n_per_rad2_s2.each().map(|k| k * w2);
+        let hover = plant.mass_kg() * p.gravity_m_s2 - plant.buoyancy_n();
+        let mut out = Vec::new();
+        for lost in std::iter::once(None).chain((0..6).map(Some)) {
+            let mut e = [1.0; 6];
+            if let Some(i) = lost {
+                e[i] = 0.0;
+            }
+            // a rank-deficient remainder cannot hover with four controlled components
+            let m = match airship_model::FaultTolerantAllocator::with_effectiveness(plant.allocation(), umax, e) {
+                Ok(a) => airship_model::hover_margins(&a, hover),
+                Err(_) => airship_model::HoverMargins { hover_attainable: false, torque_nm: [0.0; 6] },
+            };
+            out.push((lost.map(|i| i + 1), m));
+        }
+        Ok(out)
+    }
+
     /// Why hover may be impossible, one warning each: at the nominal conditions, and (for a
     /// study) with each uncertain input alone at its lowest and highest draw. Hover needs the
     /// thrust `m g - F^b` (m = empty mass + helium, F^b the buoyancy, eqs. 7 and 10) to be >= 0,
@@ -201,7 +227,7 @@ impl ValidatedScenario {
     /// The true plant at conditions `atm` (fallible: a sampled atmosphere may give an
     /// impossible plant, e.g. a balloon lighter than its gas).
     pub fn plant_at(&self, atm: Atmosphere) -> Result<AirshipModel, PlantError> {
-        AirshipModel::new(&self.scenario.plant, atm)
+        Ok(AirshipModel::new(&self.scenario.plant, atm)?.with_faults(self.scenario.rotor_faults()))
     }
     /// The true plant at the scenario's `atmosphere`.
     pub fn plant(&self) -> Result<AirshipModel, PlantError> {

@@ -154,7 +154,7 @@ impl<'a> Base<'a> {
                 return Err(format!("{f} = {v}: out of range: a finite number > 0"));
             }
         }
-        let plant = AirshipModel::new(&truth_s.plant, atm).map_err(|e| e.to_string())?;
+        let plant = AirshipModel::new(&truth_s.plant, atm).map_err(|e| e.to_string())?.with_faults(truth_s.rotor_faults());
         if let Some(w) = &truth_s.wind {
             w.check().map_err(|e| format!("wind.{} = {}: out of range: {}", e.field, e.value, e.allowed))?;
         }

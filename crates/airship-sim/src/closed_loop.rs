@@ -10,7 +10,7 @@ use crate::{Reference, RotorSchedule};
 use airship_control::hua_airship::HuaAirship;
 use airship_control::{ControlOutput, Controller, LoopDriver, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
 use airship_math::{EulerAngles123, MAX_LANES as LANES, Mat3, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn, mask_from_fn};
-use airship_plant::{AirshipModel, AirshipState, PlantKernel, clamp_rotor_commands, rk4_step};
+use airship_plant::{AirshipModel, AirshipState, FaultKind, PlantKernel, clamp_rotor_commands, rk4_step};
 use nalgebra::{Matrix3, SimdBool, Vector3, Vector6};
 
 /// Timing of a run.
@@ -162,6 +162,14 @@ impl LoopDriver<f64> for Driver {
             Driver::OpenLoop(s) => LoopDriver::<f64>::sample(s, t_s, m, r, out),
         }
     }
+    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
+        match self {
+            Driver::SantosCunha(c) => LoopDriver::<f64>::rotor_fault_detected(c.as_mut(), rotor, effectiveness),
+            Driver::Hua(c) => LoopDriver::<f64>::rotor_fault_detected(c.as_mut(), rotor, effectiveness),
+            Driver::Controller(c) => c.rotor_fault_detected(rotor, effectiveness),
+            Driver::OpenLoop(_) => {}
+        }
+    }
 }
 
 /// Scalar drivers, one per lane: lane `i` is measured, commanded by `drivers[i]` and written
@@ -193,6 +201,9 @@ impl<T: Real> LoopDriver<T> for PerLane {
         }
         *out = gather_outputs::<T>(&o);
         Vector6::from_fn(|k, _| lanes_from_fn(|i| w[i][k]))
+    }
+    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
+        self.drivers.iter_mut().for_each(|d| LoopDriver::<f64>::rotor_fault_detected(d, rotor, effectiveness));
     }
 }
 
@@ -619,6 +630,60 @@ pub fn run_in_wind(
     rep
 }
 
+/// What the rotor faults of a flight have done so far (see `airship_plant::fault`).
+struct FaultState<T: Real> {
+    /// Faults that have taken effect (bit per rotor).
+    active: u8,
+    /// Faults the driver has been told of (bit per rotor).
+    told: u8,
+    /// Per rotor, the command that replaces the controller's once the fault is active (off:
+    /// zero; stuck: the speed at the fault over `k_omega`).
+    command: [Option<T>; 6],
+    /// The plant with the lost effectiveness, once a rotor has lost some.
+    plant: Option<PlantKernel<T>>,
+}
+
+impl<T: Real> Default for FaultState<T> {
+    fn default() -> Self {
+        FaultState { active: 0, told: 0, command: [None; 6], plant: None }
+    }
+}
+
+impl<T: Real> FaultState<T> {
+    /// At the control instant `t`: the faults whose time has come take effect (the state `x`
+    /// gives a stuck rotor's speed), and the driver learns of those whose detection time has come.
+    #[inline(never)]
+    fn advance<D: LoopDriver<T> + ?Sized>(&mut self, plant: &PlantKernel<T>, t: f64, x: &AirshipState<T>, driver: &mut D) {
+        for (i, f) in plant.faults().iter() {
+            let bit = 1u8 << i;
+            if self.active & bit == 0 && t >= f.at_s {
+                self.active |= bit;
+                match f.kind {
+                    FaultKind::Off => self.command[i] = Some(T::zero()),
+                    FaultKind::Stuck => self.command[i] = Some(x.rotor_speeds_rad_s[i] / plant.rotor_gain()),
+                    FaultKind::LossOfEffectiveness { effectiveness } => {
+                        self.plant = Some(self.plant.as_ref().unwrap_or(plant).with_rotor_effectiveness(i, effectiveness));
+                    }
+                }
+            }
+            if self.told & bit == 0 && f.detected_at_s().is_some_and(|d| t >= d) {
+                self.told |= bit;
+                driver.rotor_fault_detected(i, f.kind.usable_effectiveness());
+            }
+        }
+    }
+
+    /// The commands the rotors receive: the controller's, except where a fault overrides them.
+    #[inline(always)]
+    fn override_commands(&self, hold: &mut Vector6<T>) {
+        for (h, c) in hold.iter_mut().zip(&self.command) {
+            if let Some(c) = c {
+                *h = *c;
+            }
+        }
+    }
+}
+
 /// The Euler angles of an output sample in lanes: out of line, as they are computed once per
 /// output sample (not per step), and inlined into the lanes' step loop they cost it registers
 /// (the 100-realization study's flights took 24% more instructions).
@@ -634,6 +699,25 @@ fn sample_attitude<T: Real>(d: &nalgebra::Matrix3<T>) -> EulerAngles123<T> {
 /// beyond `T::LANES` are copies of lane 0.
 #[inline(always)]
 pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: impl FnMut(&Sample<T>, u64),
+) -> [RunReport; LANES] {
+    // a flight with rotor faults gets its own copy of the loop, so the others carry none of it
+    if plant.faults().any() {
+        run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
+    } else {
+        run_lanes_impl::<T, D, W, false>(plant, driver, reference, cfg, x0, wind, observe)
+    }
+}
+
+/// [`run_lanes`], with the rotor faults' bookkeeping compiled in only when `FAULTS`.
+#[inline(always)]
+fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS: bool>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -661,6 +745,9 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     };
     let mut reports: [RunReport; LANES] = std::array::from_fn(|_| blank());
     let mut wind_g = Vector3::zeros();
+    // rotor faults (none in most flights: then nothing below changes a bit)
+    let has_faults = FAULTS;
+    let mut faults = FaultState::<T>::default();
     let mut k = 0;
     loop {
         let t = k as f64 * dt;
@@ -668,6 +755,9 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
         if k % cfg.substeps == 0 {
             if let Some(w) = wind.as_deref_mut() {
                 wind_g = w.sample(t, cfg.control_period_s);
+            }
+            if has_faults {
+                faults.advance(plant, t, &x, driver);
             }
             let r = reference.sample(t);
             hold = driver.sample(t, &measure(&x), &r, &mut control);
@@ -698,7 +788,12 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
         }
         if k % cfg.substeps == 0 {
             hold = clamp_rotor_commands(&hold, plant.rotor_speed_max_rad_s());
+            if has_faults {
+                faults.override_commands(&mut hold);
+            }
         }
+        // the plant of this step: a rotor that lost effectiveness flies on a scaled copy
+        let plant = if FAULTS { faults.plant.as_ref().unwrap_or(plant) } else { plant };
         x = if wind.is_some() {
             rk4_step(
                 &x,

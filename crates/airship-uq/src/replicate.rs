@@ -66,7 +66,7 @@ impl Replicates {
     }
     /// True if every replicate holds exactly as many points (`R` divides `n`).
     pub fn equal_sizes(&self) -> bool {
-        self.n % self.r == 0
+        self.n.is_multiple_of(self.r)
     }
 
     /// Per-replicate sums and counts of `items` (`(point index, value)`; indices `>= n` are
