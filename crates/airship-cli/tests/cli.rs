@@ -361,3 +361,67 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `airship hover-margins`: the healthy row and one per lost rotor; rotor 1's row has the zero
+/// margins the hand derivation gives (+x, -y, +z; docs/faults.md), and a scenario that cannot
+/// be built is refused with its file named.
+#[test]
+fn hover_margins_prints_a_row_per_lost_rotor() {
+    let o = ok(bin().args(["hover-margins", "paper_nominal"]).output().unwrap());
+    let text = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| rotor")).collect();
+    assert_eq!(rows.len(), 7, "{text}");
+    assert!(rows[0].starts_with("| none | yes |") && rows[0].ends_with("| yes |"), "{}", rows[0]);
+    let cells: Vec<&str> = rows[1].split('|').map(str::trim).collect();
+    assert_eq!(&cells[1..4], ["1", "yes", "0"], "{}", rows[1]);
+    assert_eq!((cells[6], cells[7]), ("0", "0"), "-y and +z lost: {}", rows[1]);
+    assert!(cells[4].parse::<f64>().unwrap() > 1.0 && cells[8].parse::<f64>().unwrap() > 0.1, "{}", rows[1]);
+    assert_eq!(cells[9], "no");
+    let o = bin().args(["hover-margins", "no_such_scenario"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// A fault entry out of range is refused naming its field and the allowed range.
+#[test]
+fn bad_faults_are_refused_with_their_field() {
+    let dir = tmp("bad_faults");
+    let base: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join("scenarios/rotor_failure.json")).unwrap()).unwrap();
+    for (fault, needle) in [
+        (serde_json::json!({"rotor": 7, "at_s": 1.0, "type": "off"}), "faults[0].rotor"),
+        (serde_json::json!({"rotor": 2, "at_s": -1.0, "type": "off"}), "faults[0].at_s"),
+        (serde_json::json!({"rotor": 2, "at_s": 1.0, "type": "loss_of_effectiveness"}), "in [0, 1)"),
+        (serde_json::json!({"rotor": 2, "at_s": 1.0, "type": "stuck", "effectiveness": 0.5}), "only for type loss_of_effectiveness"),
+        (serde_json::json!({"rotor": 2, "at_s": 1.0, "type": "off", "detection_delay_s": -0.1}), "faults[0].detection_delay_s"),
+        (serde_json::json!({"rotor": 2, "at_s": 1.0, "type": "melted"}), "unknown variant"),
+    ] {
+        let mut s = base.clone();
+        s["faults"] = serde_json::json!([fault]);
+        let f = dir.join("s.json");
+        std::fs::write(&f, s.to_string()).unwrap();
+        let o = bin().arg("validate").arg(&f).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{fault}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("s.json") && err.contains(needle), "{fault}: {err}");
+    }
+    // two faults on one rotor
+    let mut s = base.clone();
+    s["faults"] = serde_json::json!([{"rotor": 2, "at_s": 1.0, "type": "off"}, {"rotor": 2, "at_s": 2.0, "type": "stuck"}]);
+    let f = dir.join("s.json");
+    std::fs::write(&f, s.to_string()).unwrap();
+    let o = bin().arg("validate").arg(&f).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).contains("each rotor at most once"));
+}
+
+/// `simulate` of a scenario with a fault writes the rotor-speed figure around it.
+#[test]
+fn a_faulty_flight_draws_its_rotor_speeds_around_the_fault() {
+    let out = tmp("rotor_failure");
+    ok(bin().args(["simulate", "--quiet"]).arg(root().join("scenarios/rotor_failure.json")).arg("--out").arg(&out).output().unwrap());
+    let svg = std::fs::read_to_string(out.join("fig_rotor_fault.svg")).unwrap();
+    assert!(svg.contains("rotor 1 fault") && svg.contains("rotor 1 detected"));
+    // a flight without faults writes no such figure (its outputs are those it always had)
+    let healthy = tmp("healthy");
+    ok(bin().args(["simulate", "--quiet", "paper_nominal", "--out"]).arg(&healthy).output().unwrap());
+    assert!(!healthy.join("fig_rotor_fault.svg").exists());
+}
