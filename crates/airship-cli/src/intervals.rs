@@ -56,11 +56,7 @@ impl Intervals {
         match self.rule {
             Rule::Independent => plain().map(|i| IntervalDoc::by(i, IntervalMethod::Clt)),
             Rule::Single => plain().map(|i| IntervalDoc::by(i, IntervalMethod::AsIfIndependent)),
-            Rule::Replicated(r) => {
-                let i = r.mean_interval(items.iter().copied(), LEVEL)?;
-                let held = items.iter().map(|p| r.of(p.0)).collect::<std::collections::BTreeSet<_>>().len();
-                Some(IntervalDoc::by(i, IntervalMethod::StudentT { replicates: held }))
-            }
+            Rule::Replicated(r) => r.mean_interval(items.iter().copied(), LEVEL).map(|(i, m)| IntervalDoc::by(i, m)),
         }
     }
 

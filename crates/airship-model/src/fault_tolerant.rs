@@ -21,7 +21,7 @@
 //! increase `|A u - w|`, so the result is never worse than clipping the unconstrained solution.
 
 use crate::allocation::{allocate_min_norm, rotor_commands};
-use crate::{AllocationError, Mat4x6, Vec6};
+use crate::{AllocationError, Mat4x6, MinNormAllocator, Vec6};
 use airship_math::{MAX_LANES, Real, lane, lanes_from_fn, mask_from_fn};
 use nalgebra::{Matrix4x6, Matrix6x4, Vector3, Vector4, Vector6};
 
@@ -32,7 +32,6 @@ const MAX_ITERATIONS: usize = 64;
 /// The constrained allocator of one vehicle with its current effectiveness per rotor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaultTolerantAllocator {
-    gamma: Mat4x6,
     effectiveness: [f64; 6],
     thrust_max_n: [f64; 6],
     /// Effective matrix `A = Gamma diag(e)`.
@@ -73,8 +72,8 @@ impl FaultTolerantAllocator {
         if sv.min().is_nan() || sv.min() <= 1e-9 * sv.max() {
             return Err(AllocationError::RankDeficient);
         }
-        let inv = (a * a.transpose()).try_inverse().ok_or(AllocationError::RankDeficient)?;
-        Ok(FaultTolerantAllocator { gamma: *gamma, effectiveness, thrust_max_n, a, pinv: a.transpose() * inv })
+        let pinv = *MinNormAllocator::try_new(&a)?.pseudo_inverse();
+        Ok(FaultTolerantAllocator { effectiveness, thrust_max_n, a, pinv })
     }
 
     /// The effectiveness per rotor.

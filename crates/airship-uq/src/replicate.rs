@@ -87,14 +87,12 @@ impl Replicates {
     }
 
     /// The pooled mean of `items` with the Student-t interval of the replicate means (see the
-    /// module). `None` when fewer than two replicates hold an item.
-    pub fn mean_interval(&self, items: impl Iterator<Item = (usize, f64)>, level: f64) -> Option<Interval> {
+    /// module), and the method (how many replicates held an item). `None` when fewer than two do.
+    pub fn mean_interval(&self, items: impl Iterator<Item = (usize, f64)>, level: f64) -> Option<(Interval, IntervalMethod)> {
         let (means, pooled, _) = self.replicate_means(items);
-        (means.len() >= 2).then(|| student_t_half_width(&means, level)).map(|h| Interval {
-            estimate: pooled,
-            lo: pooled - h,
-            hi: pooled + h,
-            level,
+        (means.len() >= 2).then(|| {
+            let h = student_t_half_width(&means, level);
+            (Interval { estimate: pooled, lo: pooled - h, hi: pooled + h, level }, IntervalMethod::StudentT { replicates: means.len() })
         })
     }
 
@@ -217,7 +215,8 @@ mod tests {
     fn a_mean_needs_two_replicates_and_is_pooled() {
         let rep = Replicates::new(10, 5);
         assert!(rep.mean_interval([(0, 1.0), (1, 3.0)].into_iter(), 0.95).is_none(), "one replicate only");
-        let i = rep.mean_interval((0..10).map(|i| (i, i as f64)), 0.95).unwrap();
+        let (i, m) = rep.mean_interval((0..10).map(|i| (i, i as f64)), 0.95).unwrap();
+        assert_eq!(m, IntervalMethod::StudentT { replicates: 5 });
         assert_eq!(i.estimate, 4.5);
         // replicate means 0.5, 2.5, ..., 8.5: s = sqrt(10), t_{4} = 2.776
         assert!((i.hi - 4.5 - 2.776_4 * 10f64.sqrt() / 5f64.sqrt()).abs() < 1e-3, "{i:?}");

@@ -35,7 +35,7 @@ fn coverage(kind: SamplerKind, n: usize, replicates: usize, f: fn(&[f64]) -> f64
                 (i, f(&x))
             })
             .collect();
-        let ci = d.replicates().mean_interval(values.iter().copied(), 0.95).unwrap();
+        let (ci, _) = d.replicates().mean_interval(values.iter().copied(), 0.95).unwrap();
         covered += ci.contains(1.0) as usize;
         width += (ci.hi - ci.lo) / 2.0 / 100.0;
         let v: Vec<f64> = values.iter().map(|p| p.1).collect();
