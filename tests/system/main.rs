@@ -4,5 +4,6 @@ mod closed_loop;
 mod faults;
 mod layering;
 mod requirements;
+mod sensing;
 mod uq;
 mod wind;

@@ -106,6 +106,49 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>, fault
     Ok(out)
 }
 
+/// With sensors: the estimation error of position and velocity per axis with the Kalman
+/// filter's 3-sigma bound, and of attitude (`fig_estimation_error.svg`).
+pub fn estimation_figure(records: &[airship_sim::sensing::EstimateRecord]) -> Result<Option<Figure>> {
+    if records.is_empty() {
+        return Ok(None);
+    }
+    let axes = ["x", "y", "z"];
+    let col = |f: &dyn Fn(&airship_sim::sensing::EstimateRecord) -> f64| records.iter().map(|r| (r.t_s, f(r))).collect::<Vec<_>>();
+    let mut panels = Vec::new();
+    for i in 0..3 {
+        panels.push(Panel {
+            y_label: format!("position {} error [m]", axes[i]),
+            series: vec![
+                line("estimate − truth", col(&|r| r.position_error_g[i]), i, false),
+                line("±3σ (filter)", col(&|r| 3.0 * r.position_std_g[i]), 0, true),
+                line("", col(&|r| -3.0 * r.position_std_g[i]), 0, true),
+            ],
+            ..Default::default()
+        });
+    }
+    for i in 0..3 {
+        panels.push(Panel {
+            y_label: format!("velocity {} error [m/s]", axes[i]),
+            series: vec![
+                line("estimate − truth", col(&|r| r.velocity_error_g[i]), i, false),
+                line("±3σ (filter)", col(&|r| 3.0 * r.velocity_std_g[i]), 0, true),
+                line("", col(&|r| -3.0 * r.velocity_std_g[i]), 0, true),
+            ],
+            ..Default::default()
+        });
+    }
+    panels.push(Panel {
+        y_label: "attitude error [deg]".into(),
+        series: (0..3).map(|i| line(&format!("about body {}", axes[i]), col(&|r| r.attitude_error_b[i].to_degrees()), i, false)).collect(),
+        ..Default::default()
+    });
+    Ok(Some(fig(
+        "fig_estimation_error.svg",
+        "What the controller flies on against the truth: the Kalman filter's position and velocity errors with its own 3-sigma bound (about 99.7% of the error should lie inside), and the complementary filter's attitude error.",
+        figure("Estimation error", "time [s]", &panels)?,
+    )))
+}
+
 /// With rotor faults: the six rotor speeds from 2 s before the first fault to 10 s after it,
 /// with the fault and detection instants marked (`fig_rotor_fault.svg`).
 fn fault_figure(samples: &[Sample], faults: &airship_plant::RotorFaults) -> Result<Option<Figure>> {

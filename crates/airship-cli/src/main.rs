@@ -529,6 +529,12 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     for f in figs? {
         set.add(&f.file, f.svg.as_bytes())?;
     }
+    if !flight.estimates.is_empty() {
+        set.add("estimation.csv", output::estimation_csv(&flight.estimates).as_bytes())?;
+        if let Some(f) = figures::estimation_figure(&flight.estimates).map_err(|e| Failure::Run(e.to_string()))? {
+            set.add(&f.file, f.svg.as_bytes())?;
+        }
+    }
     set.commit()?;
     if cli.json {
         out!("{text}");

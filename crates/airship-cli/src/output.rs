@@ -65,6 +65,53 @@ fn timeseries_row(x: &Sample, s: &mut String) {
     s.push('\n');
 }
 
+/// The columns of `estimation.csv`: estimate minus truth in G (position, velocity) and as a
+/// body rotation vector (attitude), the Kalman filter's standard deviations, and its NEES.
+pub const ESTIMATION_COLUMNS: [&str; 17] = [
+    "t_s",
+    "x_err_m",
+    "y_err_m",
+    "z_err_m",
+    "vx_err_m_s",
+    "vy_err_m_s",
+    "vz_err_m_s",
+    "att_err_x_rad",
+    "att_err_y_rad",
+    "att_err_z_rad",
+    "x_std_m",
+    "y_std_m",
+    "z_std_m",
+    "vx_std_m_s",
+    "vy_std_m_s",
+    "vz_std_m_s",
+    "nees",
+];
+
+/// `estimation.csv`: one row per output sample of a flight with sensors (an empty NEES without GNSS).
+pub fn estimation_csv(records: &[airship_sim::sensing::EstimateRecord]) -> String {
+    csv_in_parallel(&ESTIMATION_COLUMNS.join(","), records.len(), |i, s| {
+        let r = &records[i];
+        let v = [r.t_s]
+            .into_iter()
+            .chain(r.position_error_g.iter().copied())
+            .chain(r.velocity_error_g.iter().copied())
+            .chain(r.attitude_error_b.iter().copied())
+            .chain(r.position_std_g.iter().copied())
+            .chain(r.velocity_std_g.iter().copied());
+        for (k, x) in v.enumerate() {
+            if k > 0 {
+                s.push(',');
+            }
+            push_num(s, x);
+        }
+        s.push(',');
+        if r.nees.is_finite() {
+            push_num(s, r.nees);
+        }
+        s.push('\n');
+    })
+}
+
 /// The quantile levels of `stats.csv`.
 pub const QUANTILES: [f64; 2] = [0.025, 0.975];
 

@@ -11,12 +11,15 @@
 //! - [`allocation`]: minimum-norm allocation (eq. 44) and conversion to clamped rotor speeds
 //!   (from `airship-model`, which the plant shares).
 //! - [`hua`], [`hua_airship`]: the Hua–Hamel–Morin–Samson family and its airship adaptation.
+//! - [`estimation`]: the Kalman filter on position and velocity and the complementary filter
+//!   on attitude a controller flies on when sensing is not perfect.
 //! - [`Controller`]: the interface every law implements; [`LoopDriver`]: what a closed loop
 //!   asks of a law, for one realization or one per SIMD lane.
 
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod estimation;
 pub mod hua;
 pub mod hua_airship;
 pub mod interface;

@@ -42,8 +42,8 @@ pub use euler::{
 pub use lanes::{F64x4, F64x8, MAX_LANES, Real, lane, lanes_from_fn, map_lanes, mask_from_fn};
 pub use saturation::{ball_saturate, clamp_box, clamp_box_flags};
 pub use so3::{
-    add_e3_scaled, cross_e3_scaled, e3_cross_scaled, euler123_rate_matrix, mat_mul_vec, mat3_mul, mat3_mul_vec, neg_skew_mul,
-    orthonormalize, skew,
+    add_e3_scaled, body_rotation_between, cross_e3_scaled, e3_cross_scaled, euler123_rate_matrix, mat_mul_vec, mat3_mul, mat3_mul_vec,
+    neg_skew_mul, orthonormalize, rotate_body, skew,
 };
 pub use trig::{asin, atan2};
 

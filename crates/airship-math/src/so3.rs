@@ -79,6 +79,39 @@ pub fn orthonormalize<T: Real>(d: &Matrix3<T>) -> Matrix3<T> {
     mat3_mul(d, &c) * T::splat(0.5)
 }
 
+/// The attitude after the body turns by the rotation vector `phi_b` (rad, in B):
+/// `exp(-[phi_b x]) D`, the exact solution of `Ddot = -[Omega x] D` (Santos–Cunha eq. 14) over
+/// a time `t` with a constant body rate `Omega = phi_b / t` (`D = D^{B/G}`, passive).
+pub fn rotate_body(d: &Mat3, phi_b: &Vec3) -> Mat3 {
+    nalgebra::Rotation3::new(-phi_b).matrix() * d
+}
+
+/// The rotation vector `e` (rad, in B) that takes attitude `from` to attitude `to`:
+/// `to = exp(-[e x]) from` ([`rotate_body`]`(from, e) == to`), `|e| <= pi`. For small errors,
+/// `e ~ -vex(to from^T - I)`.
+pub fn body_rotation_between(from: &Mat3, to: &Mat3) -> Vec3 {
+    -rotation_log(&(to * from.transpose()))
+}
+
+/// The rotation vector `a` of a rotation matrix `R = exp([a x])`, `|a| <= pi`: the angle from
+/// `atan2(|v|, (tr R - 1) / 2)` with `v = vex(R - R^T) / 2 = sin(angle) axis` (no `acos`, so a
+/// matrix a rounding error off SO(3) near the identity gives no NaN); near a half turn the axis
+/// from the symmetric part, `n n^T = ((R + R^T) / 2 - cos(angle) I) / (1 - cos(angle))`.
+fn rotation_log(r: &Mat3) -> Vec3 {
+    let v = Vec3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let (s, c) = (v.norm(), 0.5 * (r.trace() - 1.0));
+    let angle = s.atan2(c);
+    if c > -0.99 {
+        // angle / sin(angle), 1 at the identity
+        return if s < 1e-300 { v } else { v * (angle / s) };
+    }
+    let b = ((r + r.transpose()) * 0.5 - Mat3::identity() * c) / (1.0 - c);
+    let k = (0..3).max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)])).unwrap_or(0);
+    let n = b.column(k) / b[(k, k)].max(f64::MIN_POSITIVE).sqrt();
+    let n = if n.dot(&v) < 0.0 { -n } else { n.into_owned() };
+    n.normalize() * angle
+}
+
 /// Euler 1-2-3 angle-rate matrix `A(eps)` of Santos–Cunha eq. (53):
 /// `eps_dot = A(eps) Omega_b` for a constant command attitude. For small angles
 /// `A -> I`, which is eq. (54), the small-angle error kinematics the attitude law is designed on.
@@ -112,6 +145,38 @@ mod tests {
         r = orthonormalize(&r);
         assert_relative_eq!(r.transpose() * r, Mat3::identity(), epsilon = 1e-14);
         assert_relative_eq!(r, d, epsilon = 1e-5);
+    }
+
+    /// `rotate_body` integrates `Ddot = -[Omega x] D` (fine RK4 as the truth) and
+    /// `body_rotation_between` inverts it.
+    #[test]
+    fn body_rotation_matches_kinematics_and_inverts() {
+        let d0 = attitude_from_euler123(0.2, -0.35, 0.7);
+        let omega = Vec3::new(0.4, -0.3, 0.9);
+        let (n, t) = (2000, 0.8);
+        let h = t / n as f64;
+        let f = |d: &Mat3| -skew(&omega) * d;
+        let mut d = d0;
+        for _ in 0..n {
+            let k1 = f(&d);
+            let k2 = f(&(d + k1 * (h / 2.0)));
+            let k3 = f(&(d + k2 * (h / 2.0)));
+            let k4 = f(&(d + k3 * h));
+            d += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        }
+        let r = rotate_body(&d0, &(omega * t));
+        assert_relative_eq!(r, d, epsilon = 1e-12);
+        assert_relative_eq!(body_rotation_between(&d0, &r), omega * t, epsilon = 1e-12);
+        // small errors: -vex(to from^T - I)
+        let e = Vec3::new(1e-5, -2e-5, 3e-5);
+        let m = rotate_body(&d0, &e) * d0.transpose() - Mat3::identity();
+        let vex = Vec3::new(m[(2, 1)], m[(0, 2)], m[(1, 0)]);
+        assert_relative_eq!(-vex, e, epsilon = 1e-9);
+        // the identity a rounding error off SO(3), and near a half turn
+        let off = Mat3::identity() * (1.0 + 1e-15);
+        assert_eq!(body_rotation_between(&off, &Mat3::identity()).map(f64::is_finite), nalgebra::Vector3::repeat(true));
+        let big = Vec3::new(0.3, -2.0, 2.2).normalize() * (std::f64::consts::PI - 1e-3);
+        assert_relative_eq!(body_rotation_between(&d0, &rotate_body(&d0, &big)), big, epsilon = 1e-9);
     }
 
     /// eq (52)-(53): differentiate the Euler angles of `exp(-[Omega x] t) D0` numerically

@@ -3,6 +3,7 @@
 //! summary and its requirements judged. The CLI writes it; other front ends (Python) read it.
 
 use crate::{ScenarioError, ValidatedScenario};
+use airship_sim::sensing::EstimateRecord;
 use airship_sim::{FlightMetrics, FlightSummary, MetricContext, RequirementResult, RunReport, Sample, Verdict};
 use std::time::Instant;
 
@@ -17,6 +18,8 @@ pub struct Flight {
     pub summary: FlightSummary,
     /// Every requirement (stated, or the defaults) judged on this flight.
     pub requirements: Vec<RequirementResult>,
+    /// The estimate against the truth at each output sample (empty with perfect sensing).
+    pub estimates: Vec<EstimateRecord>,
 }
 
 impl Flight {
@@ -44,7 +47,11 @@ impl ValidatedScenario {
             .map_err(|e| unbuildable("wind", e.to_string()))?;
         let mut samples: Vec<Sample> = Vec::with_capacity(cfg.n_samples());
         let start = Instant::now();
-        let report = airship_sim::run_in_wind(&plant, &mut driver, reference, &cfg, x0, wind.as_mut(), |s| samples.push(*s));
+        // the estimates logged at the output samples (every output interval's control periods)
+        let per_output = (cfg.output_interval_s() / cfg.control_period_s()).round() as usize;
+        let mut sensors = self.sensor_suite(0).map(|s| s.with_log(per_output));
+        let report =
+            airship_sim::run_sensed(&plant, &mut driver, reference, &cfg, x0, wind.as_mut(), sensors.as_mut(), |s| samples.push(*s));
         let wall = start.elapsed().as_secs_f64();
         let mut summary = airship_sim::summarize(&samples, reference, &report);
         summary.wall_time_s = wall;
@@ -57,6 +64,7 @@ impl ValidatedScenario {
             torque_coeff_nm_per_rad2_s2: self.plant.torque_coeff_nm_per_rad2_s2.each(),
         };
         let requirements = metrics.evaluate(self.requirements(), &ctx);
-        Ok(Flight { samples, report, summary, requirements })
+        let estimates = sensors.map(|s| s.log().to_vec()).unwrap_or_default();
+        Ok(Flight { samples, report, summary, requirements, estimates })
     }
 }

@@ -7,6 +7,7 @@ use airship_control::{ControlError, SantosCunha, SantosCunhaGains};
 use airship_math::Vec3;
 use airship_plant::{AirshipParams, Atmosphere, PlantError};
 use airship_sim::Requirement;
+use airship_sim::SensorSpec;
 use airship_sim::wind::WindSpec;
 use airship_sim::{Reference, RotorSchedule, RotorStep, SimConfig, SimError, Waypoint, WaypointPath, nominal_model};
 use airship_uq::{GaussianCopula, JointPrior, Knowledge, Prior, SamplerKind};
@@ -79,6 +80,10 @@ pub struct Scenario {
     /// Rotor faults of the true vehicle during the flight (none: every rotor works throughout).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FaultSpec>,
+    /// What the controllers measure and the estimator they fly on (none: the true state, as in
+    /// both papers). docs/sensing.md.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<SensorSpec>,
 }
 
 /// What happens to a faulty rotor.
@@ -148,7 +153,7 @@ impl Scenario {
 
 /// Checks `faults[]`: rotors 1..=6 once each, finite times >= 0, an effectiveness in [0, 1)
 /// exactly for a loss of effectiveness, a finite delay >= 0.
-fn validate_faults(file: &str, faults: &[FaultSpec]) -> Result<(), ScenarioError> {
+pub(crate) fn validate_faults(file: &str, faults: &[FaultSpec]) -> Result<(), ScenarioError> {
     for (i, f) in faults.iter().enumerate() {
         let at = |k: &str| format!("faults[{i}].{k}");
         if !(1..=6).contains(&f.rotor) {
@@ -351,8 +356,9 @@ impl Perturbs {
 #[serde(deny_unknown_fields)]
 pub struct UncertainSpec {
     /// A JSON Pointer (RFC 6901) to a number of the scenario under `/plant`, `/atmosphere`,
-    /// `/nominal_atmosphere`, `/wind` or `/driver`, e.g. `/plant/empty_mass_kg`,
-    /// `/driver/gains/k1_per_s2/2`.
+    /// `/nominal_atmosphere`, `/wind`, `/driver`, `/faults` or `/sensors`, e.g.
+    /// `/plant/empty_mass_kg`, `/driver/gains/k1_per_s2/2`, `/faults/0/rotor` (a whole number
+    /// for an integer field: a discrete prior), `/sensors/gnss/position_noise_m/2`.
     pub pointer: String,
     /// Its name in outputs (default: the pointer as a path, e.g. `plant.empty_mass_kg`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -541,7 +547,14 @@ impl Scenario {
             }
             r.check(&config, &reference).map_err(|e| sim_err_in(file, &format!("requirements[{i}]."), e))?;
         }
-        Ok(ValidatedScenario::new(self, file, config, reference, drivers, priors, requirements, value))
+        let sensors = match &self.sensors {
+            None => None,
+            Some(spec) => Some(
+                spec.plan(config.control_period_s())
+                    .map_err(|e| ScenarioError::invalid(file, format!("sensors.{}", e.field), e.value, e.allowed))?,
+            ),
+        };
+        Ok(ValidatedScenario::new(self, file, config, reference, drivers, priors, requirements, value).with_sensors(sensors))
     }
 
     /// Checks a driver and builds it with the controller's nominal model (`prefix`: its field

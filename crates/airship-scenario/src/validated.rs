@@ -9,7 +9,7 @@ use airship_control::hua_airship::HuaAirship;
 use airship_math::Vec3;
 use airship_plant::{AirshipModel, AirshipState, Atmosphere, PlantError};
 use airship_sim::Requirement;
-use airship_sim::{Driver, Reference, RotorSchedule, SimConfig};
+use airship_sim::{Driver, Reference, RotorSchedule, SensorPlan, SensorSuite, SimConfig};
 use airship_uq::{JointPrior, Prior};
 
 /// A study's uncertain inputs and their joint prior, in design order.
@@ -90,6 +90,7 @@ pub struct ValidatedScenario {
     priors: Priors,
     requirements: Vec<Requirement>,
     value: serde_json::Value,
+    sensors: Option<SensorPlan>,
 }
 
 impl ValidatedScenario {
@@ -103,7 +104,19 @@ impl ValidatedScenario {
         requirements: Vec<Requirement>,
         value: serde_json::Value,
     ) -> Self {
-        ValidatedScenario { scenario, file: file.to_string(), config, reference, drivers, priors, requirements, value }
+        ValidatedScenario { scenario, file: file.to_string(), config, reference, drivers, priors, requirements, value, sensors: None }
+    }
+    pub(crate) fn with_sensors(mut self, sensors: Option<SensorPlan>) -> Self {
+        self.sensors = sensors;
+        self
+    }
+    /// The sensors and estimator, checked against the timing (None: perfect sensing).
+    pub fn sensor_plan(&self) -> Option<&SensorPlan> {
+        self.sensors.as_ref()
+    }
+    /// The sensor suite of realization `stream` (0 for a single flight), if the scenario has sensors.
+    pub fn sensor_suite(&self, stream: u64) -> Option<SensorSuite> {
+        self.sensors.as_ref().map(|p| p.suite(stream))
     }
     /// The scenario as written (after defaults).
     pub fn scenario(&self) -> &Scenario {

@@ -13,7 +13,7 @@ use airship_sim::wind::WindSpec;
 use serde_json::Value;
 
 /// The parts of a scenario a realization may change.
-const ROOTS: [&str; 5] = ["plant", "atmosphere", "nominal_atmosphere", "wind", "driver"];
+const ROOTS: [&str; 7] = ["plant", "atmosphere", "nominal_atmosphere", "wind", "driver", "faults", "sensors"];
 
 /// A scenario as a JSON value, ready to take realized values.
 #[derive(Clone, Debug)]
@@ -36,6 +36,8 @@ pub struct World {
     pub wind: Option<WindSpec>,
     /// The primary and comparison drivers on the realized belief (`None`: the validated ones).
     pub drivers: Option<Vec<ValidatedDriver>>,
+    /// The sensors of a realization whose inputs touch the truth (`None`: the validated plan).
+    pub sensors: Option<airship_sim::SensorPlan>,
 }
 
 fn root_of(pointer: &str) -> &str {
@@ -86,6 +88,9 @@ impl<'a> Base<'a> {
         if root == "wind" && self.scenario.wind.is_none() {
             return Err("a wind field needs a top-level wind block".into());
         }
+        if root == "sensors" && self.scenario.sensors.is_none() {
+            return Err("a sensor field needs a top-level sensors block".into());
+        }
         match self.value.pointer(pointer) {
             Some(Value::Number(_)) => {}
             Some(other) => {
@@ -124,6 +129,10 @@ impl<'a> Base<'a> {
             (Some(p @ (Perturbs::Controller | Perturbs::Both)), false, "wind") => {
                 Err(format!("perturbs '{}': the controllers have no wind model: perturbs plant", name_of(p)))
             }
+            (Some(p @ (Perturbs::Controller | Perturbs::Both)), false, "faults" | "sensors") => Err(format!(
+                "perturbs '{}': /{root} is the true vehicle's (the controller learns of a fault by detection; the estimator is tuned from the sensors it has): perturbs plant",
+                name_of(p)
+            )),
             (Some(p), false, _) => Ok(p),
         }
     }
@@ -154,7 +163,12 @@ impl<'a> Base<'a> {
                 return Err(format!("{f} = {v}: out of range: a finite number > 0"));
             }
         }
+        crate::spec::validate_faults("<realization>", &truth_s.faults).map_err(|e| e.to_string())?;
         let plant = AirshipModel::new(&truth_s.plant, atm).map_err(|e| e.to_string())?.with_faults(truth_s.rotor_faults());
+        let sensors = match (&truth_s.sensors, t.is_some()) {
+            (Some(spec), true) => Some(spec.plan(s.simulation.control_period_s).map_err(|e| e.to_string())?),
+            _ => None,
+        };
         if let Some(w) = &truth_s.wind {
             w.check().map_err(|e| format!("wind.{} = {}: out of range: {}", e.field, e.value, e.allowed))?;
         }
@@ -164,7 +178,7 @@ impl<'a> Base<'a> {
             let b = self.patched(belief.iter().map(|(p, x)| (p.as_str(), *x)))?;
             Some(b.drivers_on_belief().map_err(|e| e.to_string())?)
         };
-        Ok(World { atmosphere: atm, plant, params: truth_s.plant.clone(), wind: truth_s.wind.clone(), drivers })
+        Ok(World { atmosphere: atm, plant, params: truth_s.plant.clone(), wind: truth_s.wind.clone(), drivers, sensors })
     }
 
     /// The scenario with each `(pointer, value)` written: only the parts touched are
@@ -182,7 +196,14 @@ impl<'a> Base<'a> {
                 }
             };
             let slot = parts[k].1.pointer_mut(&p[root.len() + 1..]).ok_or_else(|| format!("{p}: no such field"))?;
-            *slot = serde_json::Number::from_f64(x).map(Value::Number).ok_or_else(|| format!("{p} = {x}: not a finite number"))?;
+            // a whole number is written as an integer, so integer fields (a fault's rotor) take it;
+            // read back as a double it is the same double
+            let number = if x.fract() == 0.0 && x.abs() < 9.0e15 {
+                Some(serde_json::Number::from(x as i64))
+            } else {
+                serde_json::Number::from_f64(x)
+            };
+            *slot = number.map(Value::Number).ok_or_else(|| format!("{p} = {x}: not a finite number"))?;
         }
         let err = |root: &str, e: serde_json::Error| format!("/{root}: {e}");
         for (root, v) in parts {
@@ -192,6 +213,8 @@ impl<'a> Base<'a> {
                 "nominal_atmosphere" => out.nominal_atmosphere = serde_json::from_value(v).map_err(|e| err(root, e))?,
                 "wind" => out.wind = Some(serde_json::from_value(v).map_err(|e| err(root, e))?),
                 "driver" => out.driver = serde_json::from_value(v).map_err(|e| err(root, e))?,
+                "faults" => out.faults = serde_json::from_value(v).map_err(|e| err(root, e))?,
+                "sensors" => out.sensors = Some(serde_json::from_value(v).map_err(|e| err(root, e))?),
                 other => return Err(format!("/{other} cannot be uncertain")),
             }
         }

@@ -6,6 +6,7 @@
 //! at `t_k` holds that state and those commands. At `t_f` the driver is evaluated once
 //! more for the last sample, though that command is never applied.
 
+use crate::sensing::{Sensed, SensorSuite};
 use crate::{Reference, RotorSchedule};
 use airship_control::hua_airship::HuaAirship;
 use airship_control::{ControlOutput, Controller, LoopDriver, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
@@ -282,6 +283,30 @@ impl<T: Real> LaneDriver<T> {
             LaneDriver::PerLane(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
             LaneDriver::OpenLoop(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
         }
+    }
+
+    /// [`LaneDriver::fly`] on estimates: lane `i`'s true state goes through `sensors[i]`
+    /// (a [`Sensed`] driver); `None` is [`LaneDriver::fly`] (the true state, the same bits).
+    pub fn fly_sensed<W: WindSource<T>>(
+        &mut self,
+        plant: &PlantKernel<T>,
+        reference: &Reference,
+        cfg: &SimConfig,
+        x0: AirshipState<T>,
+        wind: Option<&mut W>,
+        sensors: Option<&mut [SensorSuite]>,
+        observe: impl FnMut(&Sample<T>, u64),
+    ) -> [RunReport; LANES] {
+        let Some(suites) = sensors else { return self.fly(plant, reference, cfg, x0, wind, observe) };
+        let inner: &mut dyn LoopDriver<T> = match self {
+            LaneDriver::SantosCunha(d) => d.as_mut(),
+            LaneDriver::Hua(d) => d.as_mut(),
+            LaneDriver::PerLane(d) => d,
+            LaneDriver::OpenLoop(d) => d,
+        };
+        // the build's baseline loop, not one per CPU extension: the estimators run one lane at a
+        // time anyway, and four more copies of the loop cost minutes of compile time
+        run_lanes(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, observe)
     }
 }
 
@@ -627,6 +652,25 @@ pub fn run_in_wind(
         Driver::Controller(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
         Driver::OpenLoop(c) => run_lanes_dispatch(k, c, reference, cfg, x0, wind, |s, _| observe(s)),
     };
+    rep
+}
+
+/// [`run_in_wind`] with the driver flying on `sensors`' estimates of the state
+/// ([`crate::sensing`]); `None` is [`run_in_wind`] (the true state, the same bits).
+pub fn run_sensed(
+    plant: &AirshipModel,
+    driver: &mut Driver,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState,
+    wind: Option<&mut crate::wind::WindField>,
+    sensors: Option<&mut SensorSuite>,
+    mut observe: impl FnMut(&Sample),
+) -> RunReport {
+    let Some(suite) = sensors else { return run_in_wind(plant, driver, reference, cfg, x0, wind, observe) };
+    let inner: &mut dyn LoopDriver<f64> = driver;
+    let mut sensed = Sensed { inner, suites: std::slice::from_mut(suite) };
+    let [rep, ..] = run_lanes(plant.kernel(), &mut sensed, reference, cfg, x0, wind, |s, _| observe(s));
     rep
 }
 

@@ -18,6 +18,7 @@ pub mod nominal;
 pub mod open_loop;
 pub mod reference;
 pub mod requirements;
+pub mod sensing;
 pub mod vtol;
 pub mod wind;
 
@@ -25,10 +26,11 @@ pub use airship_control::LoopDriver;
 pub use closed_loop::{
     DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneDriver, LaneWinds, PerLane, RunOutcome, RunReport,
     SO3_TOLERANCE, Sample, SaturationCounts, SimConfig, SimError, WindSource, divergence_of, initial_state, preferred_lanes, run,
-    run_in_wind, run_lanes, run_lanes_dispatch,
+    run_in_wind, run_lanes, run_lanes_dispatch, run_sensed,
 };
 pub use metrics::{FlightMetrics, FlightSummary, MetricContext, summarize};
 pub use nominal::nominal_model;
 pub use open_loop::{RotorSchedule, RotorStep};
 pub use reference::{Reference, Waypoint, WaypointPath};
 pub use requirements::{Channel, Metric, Requirement, RequirementResult, Verdict};
+pub use sensing::{SensorPlan, SensorSpec, SensorSuite};

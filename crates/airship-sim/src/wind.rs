@@ -119,7 +119,8 @@ pub struct Dryden {
     airspeed: f64,
 }
 
-fn normal(rng: &mut Pcg64Mcg) -> f64 {
+/// A standard normal draw (Box–Muller), shared by the turbulence and the sensors' noise.
+pub(crate) fn normal(rng: &mut Pcg64Mcg) -> f64 {
     // Box–Muller on two open-interval uniforms
     let u1 = ((rng.next_u64() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0;
     let u2 = ((rng.next_u64() >> 11) as f64 + 0.5) / 9_007_199_254_740_992.0;

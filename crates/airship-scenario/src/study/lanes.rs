@@ -5,7 +5,7 @@ use airship_math::Real;
 use airship_math::{F64x4, F64x8};
 use airship_plant::{AirshipState, PlantKernel};
 use airship_sim::wind::WindField;
-use airship_sim::{LaneDriver, LaneWinds, RunReport};
+use airship_sim::{LaneDriver, LaneWinds, RunReport, SensorSuite};
 
 /// The plants of a lane batch.
 pub(super) enum LaneKernel {
@@ -13,7 +13,7 @@ pub(super) enum LaneKernel {
     Four(Box<PlantKernel<F64x4>>),
 }
 
-/// Flies the realizations `x0s` (with their plants in `kernel`'s lanes and their winds, if any)
+/// Flies the realizations `x0s` (with their plants in `kernel`'s lanes, their winds and sensors, if any)
 /// in SIMD lanes under `driver` (a [`LaneDriver`] of `T`'s lanes): one tally and report per
 /// realization.
 pub(super) fn fly_in_lanes<T: Real>(
@@ -23,11 +23,12 @@ pub(super) fn fly_in_lanes<T: Real>(
     cfg: &airship_sim::SimConfig,
     x0s: &[AirshipState],
     winds: &mut [WindField],
+    sensors: Option<&mut [SensorSuite]>,
 ) -> Vec<(Tally, RunReport)> {
     let mut t: Vec<Tally> = x0s.iter().map(|_| Tally::new(cfg)).collect();
     let mut wind = LaneWinds::try_new(winds);
     let x0 = AirshipState::try_gather(x0s).expect("a lane batch holds 1..=MAX_LANES realizations");
-    let reps = driver.fly(kernel, reference, cfg, x0, wind.as_mut(), |s, alive| {
+    let reps = driver.fly_sensed(kernel, reference, cfg, x0, wind.as_mut(), sensors, |s, alive| {
         for (l, tally) in t.iter_mut().enumerate() {
             if alive & (1 << l) != 0 {
                 tally.observe(&s.lane(l));

@@ -26,7 +26,7 @@ use crate::{ScenarioError, ValidatedScenario};
 use airship_math::{F64x4, F64x8, MAX_LANES};
 use airship_plant::{AirshipModel, AirshipState, PlantKernel};
 use airship_sim::wind::WindField;
-use airship_sim::{Driver, LaneDriver, RunReport, run_in_wind};
+use airship_sim::{Driver, LaneDriver, RunReport, run_sensed};
 use airship_uq::{Design, QuantileMode, SamplerKind, TimeSeriesStats, run_chunked};
 use inputs::InputSource;
 use lanes::{LaneKernel, fly_in_lanes};
@@ -354,16 +354,34 @@ impl Study {
                 x0
             };
             let mut winds: Vec<WindField> = built.iter().filter_map(|(_, w)| w.clone()).collect();
+            // each realization's sensors, seeded from its index
+            // (on the realization's own sensor plan when an input changes it)
+            let mut sensors: Option<Vec<_>> = self
+                .scenario
+                .sensor_plan()
+                .map(|p| ok.iter().zip(&built).map(|(&i, (w, _))| w.sensors.as_ref().unwrap_or(p).suite(inputs[i].index as u64)).collect());
             match &kernel {
                 Some(kernel) => {
                     let x0s: Vec<AirshipState> = ok.iter().enumerate().map(|(j, &i)| x0(i, &driver_of(j).build())).collect();
                     let flown = match kernel {
-                        LaneKernel::Eight(k) => {
-                            fly_in_lanes(k, lane_driver(believed, &driver_of, ok.len()), reference, &cfg, &x0s, &mut winds)
-                        }
-                        LaneKernel::Four(k) => {
-                            fly_in_lanes(k, lane_driver(believed, &driver_of, ok.len()), reference, &cfg, &x0s, &mut winds)
-                        }
+                        LaneKernel::Eight(k) => fly_in_lanes(
+                            k,
+                            lane_driver(believed, &driver_of, ok.len()),
+                            reference,
+                            &cfg,
+                            &x0s,
+                            &mut winds,
+                            sensors.as_deref_mut(),
+                        ),
+                        LaneKernel::Four(k) => fly_in_lanes(
+                            k,
+                            lane_driver(believed, &driver_of, ok.len()),
+                            reference,
+                            &cfg,
+                            &x0s,
+                            &mut winds,
+                            sensors.as_deref_mut(),
+                        ),
                     };
                     for (&i, (tally, rep)) in ok.iter().zip(flown) {
                         tallies[i] = Some(tally);
@@ -376,7 +394,8 @@ impl Study {
                         let x = x0(i, &driver);
                         let mut tally = Tally::new(&cfg);
                         let wind = winds.get_mut(j);
-                        let rep = run_in_wind(models[j], &mut driver, reference, &cfg, x, wind, |s| tally.observe(s));
+                        let suite = sensors.as_mut().map(|s| &mut s[j]);
+                        let rep = run_sensed(models[j], &mut driver, reference, &cfg, x, wind, suite, |s| tally.observe(s));
                         tallies[i] = Some(tally);
                         reports[i] = Some(rep);
                     }
