@@ -244,3 +244,55 @@ fn hover_altitude_variance_matches_the_lyapunov_equation() {
     eprintln!("altitude error variance: Lyapunov {lyap:.4e} m^2, Monte Carlo {mc:.4e} +- {se:.1e} m^2 (ratio {:.3})", mc / lyap);
     assert!((mc / lyap - 1.0).abs() <= 0.10, "Monte Carlo {mc} vs Lyapunov {lyap}");
 }
+
+/// Fault and sensor fields as uncertain inputs (`scenarios/sensor_noise_uq.json`: the failed
+/// rotor on a discrete prior, its time, two GNSS noise levels): the rotor is drawn as a whole
+/// number in 1..=6; realization 0 is the scenario with its drawn values written in, flown alone;
+/// realizations flown in a batch equal those flown alone; and the statistics have the same bits
+/// for one and two threads.
+#[test]
+fn fault_and_sensor_fields_are_uncertain_inputs() {
+    use airship_scenario::study::{Study, StudyOptions};
+    let mut s = raw("sensor_noise_uq");
+    s.simulation.t_final_s = 20.0;
+    s.requirements.retain(|r| r.name != "hold");
+    s.uq.as_mut().expect("a study").uncertain[1].prior = airship_uq::Knowledge { support: Some([5.0, 15.0]), ..Default::default() };
+    let v = valid(s.clone());
+    let study = Study::new(&v, &StudyOptions { samples: Some(8), threads: 2, ..Default::default() }).expect("study");
+    let drawn = |i: &airship_scenario::study::RealizationInput, p: &str| study.input_value(i, p).expect("an uncertain input");
+    let rotors: Vec<f64> = study.inputs().iter().map(|i| drawn(i, "/faults/0/rotor")).collect();
+    assert!(rotors.iter().all(|r| r.fract() == 0.0 && (1.0..=6.0).contains(r)), "{rotors:?}");
+    assert!(rotors.iter().any(|r| *r != rotors[0]), "{rotors:?}");
+    let first = &study.inputs()[0];
+    let mut alone = s.clone();
+    alone.atmosphere.temperature_k = drawn(first, "/atmosphere/temperature_k");
+    alone.atmosphere.pressure_pa = drawn(first, "/atmosphere/pressure_pa");
+    alone.faults[0].rotor = rotors[0] as usize;
+    alone.faults[0].at_s = drawn(first, "/faults/0/at_s");
+    let g = alone.sensors.as_mut().and_then(|s| s.gnss.as_mut()).expect("gnss");
+    g.position_noise_m[0] = drawn(first, "/sensors/gnss/position_noise_m/0");
+    g.position_noise_m[2] = drawn(first, "/sensors/gnss/position_noise_m/2");
+    let flight = valid(alone).fly().expect("flies");
+    let realized = study.realize(first);
+    let final_g: [f64; 3] = flight.report.final_state.position_g.into();
+    assert_eq!(realized[0].0.final_position_m.map(f64::to_bits), final_g.map(f64::to_bits));
+    let batched = study.realize_batch(&study.inputs());
+    for (input, b) in study.inputs().iter().zip(&batched) {
+        let a = study.realize(input);
+        assert_eq!(format!("{:?}", a[0].0), format!("{:?}", b[0].0), "realization {}", input.index);
+        assert_eq!(a[0].1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b[0].1.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    }
+    let stats = |threads| {
+        let r = Study::new(&v, &StudyOptions { samples: Some(8), threads, ..Default::default() }).expect("study").run(
+            None,
+            |_, _| {},
+            || false,
+        );
+        let c = &r.controllers[0];
+        (0..r.times.len())
+            .flat_map(|t| (0..airship_scenario::study::StatVar::COUNT).map(move |k| (t, k)))
+            .map(|(t, k)| c.stats.moments(t, k).mean().to_bits())
+            .collect::<Vec<u64>>()
+    };
+    assert_eq!(stats(1), stats(2));
+}
