@@ -23,6 +23,7 @@ mod sensitivity_cmd;
 mod shard_io;
 mod study_cmd;
 mod summary;
+mod tune_cmd;
 mod vtol_cmd;
 
 use airship_scenario::{AnyScenario, AnyValidated, ScenarioError, ValidatedScenario, builtin};
@@ -125,6 +126,40 @@ enum Command {
         /// Test hook: make these realization indices diverge (NaN initial velocity).
         #[arg(long, hide = true, value_delimiter = ',')]
         inject_fault: Vec<usize>,
+    },
+    /// Tune a scenario's gains (any fields) for the whole envelope: minimise a risk measure of a
+    /// requirement's metric over the uncertain inputs under chance constraints (the scenario's
+    /// `tune` block). Writes tuned.json, tune.json, trials.csv, fig_tune_convergence.svg, report.html.
+    #[command(
+        after_help = "Every candidate flies the same realizations (the study's first tune.samples at uq.seed); the search is a particle swarm then Nelder-Mead on the candidates' risk measure plus a penalty on the chance constraints' shortfall; the start design (the scenario's own values) and the chosen one then fly an independent validation sample (tune.validation_samples at tune.validation_seed). Every candidate is saved in DIR/tune_journal.json as it is flown; --resume replays it. docs/tuning.md.\n\nExamples:\n  airship tune scenarios/tune_santos_cunha.json --out out/tune\n  airship tune my.json --budget 4000 --samples 50 --validation-samples 500 --threads 2"
+    )]
+    Tune {
+        /// Scenario file or built-in name (it needs uq and tune blocks).
+        scenario: String,
+        /// Output directory (created if needed).
+        #[arg(long, default_value = "out/tune")]
+        out: PathBuf,
+        /// Flights the search may spend (overrides tune.budget_flights).
+        #[arg(long)]
+        budget: Option<usize>,
+        /// Realizations per candidate (overrides tune.samples).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Realizations of the validation sample (overrides tune.validation_samples).
+        #[arg(long)]
+        validation_samples: Option<usize>,
+        /// Worker threads (0: all cores). Results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Realizations flown together in SIMD lanes, 1-8. Results do not depend on it.
+        #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
+        lanes: Option<u8>,
+        /// Continue an interrupted search from DIR/tune_journal.json (same scenario and options).
+        #[arg(long)]
+        resume: bool,
+        /// Replace another search's journal found in DIR (without it, such a directory is refused).
+        #[arg(long)]
+        force: bool,
     },
     /// P(a requirement is violated) by subset simulation: rare events (1e-3 to 1e-7) in a few
     /// thousand flights, with an interval. Writes reliability.json, levels.csv,
@@ -404,6 +439,22 @@ fn main() -> ExitCode {
         Command::Sensitivity { scenario, samples, group, bootstrap, seed, threads, out } => {
             sensitivity_cmd::sensitivity(&cli, scenario, group, *samples, *bootstrap, *seed, *threads, out)
         }
+        Command::Tune { scenario, out, budget, samples, validation_samples, threads, lanes, resume, force } => tune_cmd::tune(
+            &cli,
+            tune_cmd::TuneArgs {
+                scenario,
+                opts: airship_scenario::tune::TuneOptions {
+                    budget_flights: *budget,
+                    samples: *samples,
+                    validation_samples: *validation_samples,
+                    threads: *threads,
+                    lanes: lanes.map(usize::from),
+                },
+                resume: *resume,
+                force: *force,
+                out,
+            },
+        ),
         Command::Reliability { scenario, requirement, per_level, p0, max_levels, seed, importance, threads, out } => {
             reliability_cmd::reliability(
                 &cli,

@@ -4,7 +4,8 @@
 //! validation (every error names the file, the field path and the allowed range, or the
 //! line and column of a syntax error), its JSON Schema, the built-in scenarios embedded
 //! in the binary, and the assembly of a scenario into the closed loop of `airship-sim`
-//! and the Monte Carlo study of `airship-uq` ([`study`]).
+//! and the Monte Carlo study of `airship-uq` ([`study`]), and the design search over it
+//! ([`tune`], with `airship-opt`).
 //!
 //! This crate does no file output: writing CSV, figures and reports is the CLI's job.
 
@@ -17,6 +18,7 @@ pub mod flight;
 pub mod shard;
 pub mod spec;
 pub mod study;
+pub mod tune;
 pub mod validated;
 pub mod vtol;
 pub mod world;

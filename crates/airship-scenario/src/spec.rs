@@ -84,6 +84,9 @@ pub struct Scenario {
     /// both papers). docs/sensing.md.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensors: Option<SensorSpec>,
+    /// Gains (or any fields) to tune for the whole envelope (for `airship tune`; docs/tuning.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tune: Option<crate::tune::TuneSpec>,
 }
 
 /// What happens to a faulty rotor.
@@ -554,7 +557,12 @@ impl Scenario {
                     .map_err(|e| ScenarioError::invalid(file, format!("sensors.{}", e.field), e.value, e.allowed))?,
             ),
         };
-        Ok(ValidatedScenario::new(self, file, config, reference, drivers, priors, requirements, value).with_sensors(sensors))
+        let has_tune = self.tune.is_some();
+        let validated = ValidatedScenario::new(self, file, config, reference, drivers, priors, requirements, value).with_sensors(sensors);
+        if has_tune {
+            crate::tune::check(&validated)?;
+        }
+        Ok(validated)
     }
 
     /// Checks a driver and builds it with the controller's nominal model (`prefix`: its field

@@ -18,7 +18,9 @@
 //!   [`convergence`]: the running mean-square metrics of Santos–Cunha eqs. (61)-(62);
 //! - [`subset`]: subset simulation (Au & Beck 2001) for rare failure probabilities of any
 //!   limit state in standard-normal space, with adaptive conditional sampling; [`importance`]:
-//!   importance sampling around design points (e.g. the subset levels' nearest failures).
+//!   importance sampling around design points (e.g. the subset levels' nearest failures);
+//!   [`risk`]: risk measures of a loss (mean, value at risk, CVaR) with intervals, and chance
+//!   constraints as margins an optimizer can follow.
 
 #![deny(missing_docs)]
 
@@ -31,6 +33,7 @@ pub mod error;
 pub mod importance;
 pub mod prior;
 pub mod replicate;
+pub mod risk;
 pub mod rng;
 pub mod sampler;
 pub mod sensitivity;
@@ -46,6 +49,7 @@ pub use error::UqError;
 pub use importance::{ImportanceResult, design_points, importance_sampling};
 pub use prior::{Knowledge, Named, Prior};
 pub use replicate::{IntervalMethod, Replicates, block_range};
+pub use risk::{RiskMeasure, chance_margin, violation_probability};
 pub use rng::{RNG_ALGORITHM, realization_rng};
 pub use sampler::{Design, SamplerKind};
 pub use stats::{Moments, QuantileMode, TimeSeriesStats};
