@@ -14,7 +14,7 @@ fn deps_of(package: &str) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-/// math <- model <- plant, control (model also under control); uq on its own; plant, control and uq never import each other <- sim <- scenario <- cli.
+/// math <- model <- plant, control (model also under control); uq and opt each on its own; plant, control and uq never import each other <- sim <- scenario <- cli.
 #[test]
 fn dependencies_point_one_way() {
     let forbidden: &[(&str, &[&str])] = &[
@@ -23,7 +23,12 @@ fn dependencies_point_one_way() {
         ("airship-plant", &["airship-control", "airship-uq", "airship-sim", "airship-scenario"]),
         ("airship-control", &["airship-plant", "airship-uq", "airship-sim", "airship-scenario"]),
         ("airship-uq", &["airship-math", "airship-model", "airship-plant", "airship-control", "airship-sim", "airship-scenario"]),
-        ("airship-sim", &["airship-uq", "airship-scenario"]),
+        (
+            "airship-opt",
+            &["airship-math", "airship-model", "airship-plant", "airship-control", "airship-uq", "airship-sim", "airship-scenario"],
+        ),
+        ("airship-uq", &["airship-opt"]),
+        ("airship-sim", &["airship-uq", "airship-opt", "airship-scenario"]),
     ];
     for (pkg, bad) in forbidden {
         let tree = deps_of(pkg);

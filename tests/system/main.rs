@@ -5,5 +5,6 @@ mod faults;
 mod layering;
 mod requirements;
 mod sensing;
+mod tune;
 mod uq;
 mod wind;

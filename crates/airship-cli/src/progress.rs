@@ -27,6 +27,7 @@ enum Kind {
 /// Progress over `total` items (realizations).
 pub struct Progress {
     kind: Kind,
+    unit: &'static str,
     total: u64,
     first: u64,
     start: Instant,
@@ -46,14 +47,19 @@ impl Progress {
     /// Progress over `total` realizations, `done` of them already done (a resumed run);
     /// hidden when `hidden` (`--quiet`, `--json`).
     pub fn new(total: u64, done: u64, hidden: bool) -> Progress {
+        Progress::of(total, done, hidden, "realizations")
+    }
+
+    /// [`Progress::new`] over items named `unit` (e.g. `candidates`).
+    pub fn of(total: u64, done: u64, hidden: bool, unit: &'static str) -> Progress {
         let kind = if hidden {
             Kind::Hidden
         } else if std::io::stderr().is_terminal() {
             let bar = indicatif::ProgressBar::new(total);
             bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {pos}/{len} realizations ({percent}%)  {msg}  elapsed {elapsed}  ETA {eta}",
-                )
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{{bar:40}} {{pos}}/{{len}} {unit} ({{percent}}%)  {{msg}}  elapsed {{elapsed}}  ETA {{eta}}"
+                ))
                 .expect("a valid template"),
             );
             bar.set_position(done);
@@ -61,7 +67,7 @@ impl Progress {
         } else {
             Kind::Lines { last: Mutex::new(Instant::now()), every: line_every() }
         };
-        Progress { kind, total, first: done, start: Instant::now() }
+        Progress { kind, unit, total, first: done, start: Instant::now() }
     }
 
     /// `done` realizations are done.
@@ -80,8 +86,9 @@ impl Progress {
                     *last = Instant::now();
                     let eta = if rate > 0.0 { human_duration((self.total - done) as f64 / rate) } else { "unknown".into() };
                     eprintln!(
-                        "progress: {done}/{} realizations ({:.0}%), {rate:.0}/s, elapsed {}, ETA {eta}",
+                        "progress: {done}/{} {} ({:.0}%), {rate:.1}/s, elapsed {}, ETA {eta}",
                         self.total,
+                        self.unit,
                         100.0 * done as f64 / self.total.max(1) as f64,
                         human_duration(elapsed)
                     );

@@ -222,11 +222,14 @@ fn convergence_figure(out: &Outcome, tuning: &Tuning) -> anyhow::Result<Figure> 
     let n = tuning.samples() as f64;
     let best = out.best_so_far();
     let x = |i: usize| (i + 1) as f64 * n;
+    // candidates far worse than both the start and the answer would squash the scale
+    let cap = 2.0 * out.trials[0].evaluation.objective.max(out.best().evaluation.objective);
+    let cap = if cap.is_finite() && cap > 0.0 { cap } else { f64::INFINITY };
     let dots = |feasible: bool| -> Vec<(f64, f64)> {
         out.trials
             .iter()
             .enumerate()
-            .filter(|(_, t)| t.evaluation.feasible() == feasible && t.evaluation.objective.is_finite())
+            .filter(|(_, t)| t.evaluation.feasible() == feasible && t.evaluation.objective.is_finite() && t.evaluation.objective <= cap)
             .map(|(i, t)| (x(i), t.evaluation.objective))
             .collect()
     };
@@ -241,7 +244,7 @@ fn convergence_figure(out: &Outcome, tuning: &Tuning) -> anyhow::Result<Figure> 
         series: vec![Series { label: "best feasible so far".into(), xy: line, color: line_color(0), dashed: false }],
         scatter: vec![
             Series { label: "feasible candidate".into(), xy: dots(true), color: line_color(1), dashed: false },
-            Series { label: "infeasible candidate".into(), xy: dots(false), color: line_color(3), dashed: false },
+            Series { label: "infeasible candidate".into(), xy: dots(false), color: crate::plot::GREY, dashed: false },
         ],
         ..Default::default()
     };
@@ -271,9 +274,10 @@ fn convergence_figure(out: &Outcome, tuning: &Tuning) -> anyhow::Result<Figure> 
     Ok(Figure {
         file: "fig_tune_convergence.svg".into(),
         caption: format!(
-            "Every candidate's {} on the {} common realizations (dots; infeasible ones in their own colour) and the best feasible so far (line), against the flights spent; below, the chance constraints' empirical probability at the best so far and their limits.",
+            "Every candidate's {} on the {} common realizations (dots, infeasible ones grey; those above {} not shown) and the best feasible so far (line), against the flights spent; below, the chance constraints' empirical probability at the best so far and their limits.",
             tuning.objective_label(),
-            tuning.samples()
+            tuning.samples(),
+            num(cap)
         ),
         svg,
     })
@@ -355,9 +359,21 @@ fn report(doc: &TuneDoc, fig: &Figure) -> String {
     h.push_str("</table>");
     let _ = write!(
         h,
-        "<p>Out of sample the tuned design's objective interval lies {} the start's.</p>",
+        "<p>Out of sample the tuned design's objective interval lies {} the start's.",
         if doc.objective_improved_out_of_sample { "<b>entirely below</b>" } else { "<b>not entirely below</b>" }
     );
+    let violated = |d: &DesignDoc| d.constraints.iter().filter(|c| !c.met_in_sample).map(|c| c.requirement.clone()).collect::<Vec<_>>();
+    let (vs, vt) = (violated(&doc.validation_start), violated(&doc.validation_tuned));
+    if !vs.is_empty() && vt.is_empty() {
+        let _ = write!(
+            h,
+            " The start design violates {} in the validation sample and the tuned one meets every constraint: the difference in the objective is the price of feasibility.",
+            esc(&vs.join(", "))
+        );
+    } else if !vt.is_empty() {
+        let _ = write!(h, " <span class=\"bad\">The tuned design violates {} out of sample.</span>", esc(&vt.join(", ")));
+    }
+    h.push_str("</p>");
     let _ = write!(h, "<figure>{}<figcaption>{}</figcaption></figure>", fig.svg, esc(&fig.caption));
     let _ = writeln!(
         h,
@@ -386,7 +402,7 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     };
     std::fs::create_dir_all(a.out).map_err(|e| Failure::Run(format!("{}: cannot create: {e}", a.out.display())))?;
     let start_time = Instant::now();
-    let bar = crate::progress::Progress::new(tuning.candidates() as u64, journal.len() as u64, cli.quiet || cli.json);
+    let bar = crate::progress::Progress::of(tuning.candidates() as u64, journal.len() as u64, cli.quiet || cli.json, "candidates");
     let mut saved: Vec<TrialBits> = journal.iter().map(to_bits).collect();
     let mut write_error = None;
     let outcome = tuning.run(&journal, |t| {

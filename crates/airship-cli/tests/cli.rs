@@ -425,3 +425,66 @@ fn a_faulty_flight_draws_its_rotor_speeds_around_the_fault() {
     ok(bin().args(["simulate", "--quiet", "paper_nominal", "--out"]).arg(&healthy).output().unwrap());
     assert!(!healthy.join("fig_rotor_fault.svg").exists());
 }
+
+/// `airship tune`: its files; the same tuned values for one and two threads; an interrupted
+/// search resumed from its journal ends as the whole one did; a foreign journal is refused.
+#[test]
+fn tune_writes_its_files_resumes_and_refuses_a_foreign_journal() {
+    let dir = tmp("tune_in");
+    let text = std::fs::read_to_string(root().join("scenarios/tune_santos_cunha.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["tune"]["decisions"] = serde_json::json!([
+        {"pointer": "/driver/gains/k1_per_s2/2", "min": 0.2, "max": 3.0},
+        {"pointer": "/driver/gains/k2_per_s/2", "min": 0.5, "max": 6.0}
+    ]);
+    v["tune"]["particles"] = 4.into();
+    let file = dir.join("tune.json");
+    std::fs::write(&file, v.to_string()).unwrap();
+    let run = |out: &Path, threads: &str, extra: &[&str]| {
+        let mut c = bin();
+        c.args(["tune", file.to_str().unwrap(), "--budget", "60", "--samples", "5", "--validation-samples", "6", "--threads", threads]);
+        c.args(extra).arg("--out").arg(out).output().unwrap()
+    };
+    let (a, b) = (tmp("tune_1"), tmp("tune_2"));
+    ok(run(&a, "1", &[]));
+    ok(run(&b, "2", &[]));
+    for f in ["tuned.json", "tune.json", "trials.csv", "fig_tune_convergence.svg", "report.html", "tune_journal.json"] {
+        assert!(a.join(f).exists(), "{f}");
+    }
+    assert_eq!(read(&a.join("trials.csv")), read(&b.join("trials.csv")), "the same candidates for 1 and 2 threads");
+    assert_eq!(read(&a.join("tuned.json")), read(&b.join("tuned.json")));
+    // the tuned scenario flies, and holds the tuned values
+    let doc: serde_json::Value = serde_json::from_slice(&read(&a.join("tune.json"))).unwrap();
+    let tuned: serde_json::Value = serde_json::from_slice(&read(&a.join("tuned.json"))).unwrap();
+    assert_eq!(tuned["driver"]["gains"]["k1_per_s2"][2], doc["decisions"][0]["tuned"]);
+    assert_eq!(doc["candidates_evaluated"], 12);
+    // a journal cut after 5 candidates resumes to the same search
+    let journal: serde_json::Value = serde_json::from_slice(&read(&a.join("tune_journal.json"))).unwrap();
+    let mut cut = journal.clone();
+    cut["trials"] = serde_json::Value::Array(journal["trials"].as_array().unwrap()[..5].to_vec());
+    let c = tmp("tune_resumed");
+    std::fs::write(c.join("tune_journal.json"), cut.to_string()).unwrap();
+    ok(run(&c, "2", &["--resume"]));
+    assert_eq!(read(&c.join("trials.csv")), read(&a.join("trials.csv")));
+    // another search's journal (another budget) is refused, naming the file; --force replaces it
+    let err = fails(
+        {
+            let mut c = bin();
+            c.args(["tune", file.to_str().unwrap(), "--budget", "50", "--samples", "5", "--validation-samples", "6", "--resume", "--out"]);
+            c.arg(&a).output().unwrap()
+        },
+        2,
+    );
+    assert!(err.contains("tune_journal.json") && err.contains("another search"), "{err}");
+    let err = fails(run(&tmp("tune_none"), "2", &["--resume"]), 2);
+    assert!(err.contains("no ") && err.contains("to resume"), "{err}");
+    // a damaged journal is refused
+    std::fs::write(c.join("tune_journal.json"), b"{\"format\": \"airship-tune-journal/1\", \"identity\": ").unwrap();
+    let err = fails(run(&c, "2", &["--resume"]), 2);
+    assert!(err.contains("damaged or foreign"), "{err}");
+    // a bad tune block names its field
+    v["tune"]["decisions"][0]["max"] = 0.0.into();
+    std::fs::write(&file, v.to_string()).unwrap();
+    let err = fails(run(&tmp("tune_bad"), "1", &[]), 2);
+    assert!(err.contains("tune.decisions[0].max"), "{err}");
+}

@@ -19,6 +19,8 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ("hua_sim1_integral", include_str!("../../../scenarios/hua_sim1_integral.json")),
     ("hua_sim1_observer", include_str!("../../../scenarios/hua_sim1_observer.json")),
     ("hua_sim2_spiral", include_str!("../../../scenarios/hua_sim2_spiral.json")),
+    ("tune_santos_cunha", include_str!("../../../scenarios/tune_santos_cunha.json")),
+    ("tune_hua", include_str!("../../../scenarios/tune_hua.json")),
 ];
 
 /// The default scenario of `airship uq` with no file: the paper's study.

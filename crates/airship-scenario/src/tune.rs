@@ -25,12 +25,43 @@ use serde_json::Value;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DecisionSpec {
-    /// The field, by JSON Pointer (RFC 6901), e.g. `/driver/gains/k1_per_s2/2`.
+    /// The field, by JSON Pointer (RFC 6901), e.g. `/driver/gains/k1_per_s2/2`; it takes the
+    /// decision's value `v`.
     pub pointer: String,
     /// Lower bound.
     pub min: f64,
     /// Upper bound (> min).
     pub max: f64,
+    /// Further fields set from the same value, each to `coefficient * v^power` (e.g. the gains a
+    /// tuning rule derives from one parameter: Hua's A.10 from lambda_0, docs/tuning.md).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub also: Vec<LinkedField>,
+}
+
+/// A field that follows a decision: `coefficient * v^power`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LinkedField {
+    /// The field, by JSON Pointer.
+    pub pointer: String,
+    /// The coefficient (default 1).
+    #[serde(default = "one")]
+    pub coefficient: f64,
+    /// The power of the decision's value (default 1).
+    #[serde(default = "one")]
+    pub power: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl DecisionSpec {
+    /// Every field the decision sets at value `v`, the primary first.
+    pub fn fields(&self, v: f64) -> impl Iterator<Item = (&str, f64)> {
+        std::iter::once((self.pointer.as_str(), v))
+            .chain(self.also.iter().map(move |l| (l.pointer.as_str(), l.coefficient * v.powf(l.power))))
+    }
 }
 
 /// What to make small: a risk measure of a requirement's metric.
@@ -220,28 +251,38 @@ impl Tuning {
             return bad("tune.decisions".into(), &"[]", "at least one decision");
         }
         let mut base = crate::world::Base::of(scenario.scenario());
-        for d in &spec.decisions {
-            base.spread_rotor_value(&d.pointer);
+        for (p, _) in spec.decisions.iter().flat_map(|d| d.fields(1.0)) {
+            base.spread_rotor_value(p);
         }
         let mut base = base.into_value();
         if let Some(c) = base.pointer_mut("/uq/compare") {
             // only the primary controller is tuned: the comparisons would fly for nothing
             *c = Value::Array(Vec::new());
         }
+        let mut seen: Vec<&str> = Vec::new();
         for (i, d) in spec.decisions.iter().enumerate() {
-            let field = format!("tune.decisions[{i}].pointer");
-            let root = d.pointer.split('/').nth(1).unwrap_or("");
-            if !d.pointer.starts_with('/') || ["uq", "tune", "name", "description", "requirements"].contains(&root) {
-                return bad(field, &d.pointer, "a JSON Pointer to a number of the scenario outside /uq, /tune and /requirements");
+            let fields = std::iter::once((format!("tune.decisions[{i}].pointer"), d.pointer.as_str()))
+                .chain(d.also.iter().enumerate().map(|(j, l)| (format!("tune.decisions[{i}].also[{j}].pointer"), l.pointer.as_str())));
+            for (field, pointer) in fields {
+                let root = pointer.split('/').nth(1).unwrap_or("");
+                if !pointer.starts_with('/') || ["uq", "tune", "name", "description", "requirements"].contains(&root) {
+                    return bad(field, &pointer, "a JSON Pointer to a number of the scenario outside /uq, /tune and /requirements");
+                }
+                if !base.pointer(pointer).is_some_and(Value::is_number) {
+                    return bad(field, &pointer, "a pointer to a number of the scenario (after defaults)");
+                }
+                if scenario.priors().at(pointer).is_some() {
+                    return bad(field, &pointer, "a field that is not an uncertain input (a decision is chosen, not drawn)");
+                }
+                if seen.contains(&pointer) {
+                    return bad(field, &pointer, "each field set by one decision, once");
+                }
+                seen.push(pointer);
             }
-            if !base.pointer(&d.pointer).is_some_and(Value::is_number) {
-                return bad(field, &d.pointer, "a pointer to a number of the scenario (after defaults)");
-            }
-            if scenario.priors().at(&d.pointer).is_some() {
-                return bad(field, &d.pointer, "a field that is not an uncertain input (a decision is chosen, not drawn)");
-            }
-            if spec.decisions[..i].iter().any(|o| o.pointer == d.pointer) {
-                return bad(field, &d.pointer, "each field once");
+            for (j, l) in d.also.iter().enumerate() {
+                if !(l.coefficient.is_finite() && l.power.is_finite()) {
+                    return bad(format!("tune.decisions[{i}].also[{j}].coefficient"), &l.coefficient, "a finite coefficient and power");
+                }
             }
             if !(d.min.is_finite() && d.max.is_finite() && d.min < d.max) {
                 return bad(format!("tune.decisions[{i}].max"), &d.max, "finite bounds with min < max");
@@ -348,11 +389,7 @@ impl Tuning {
     pub fn scenario_at(&self, x: &[f64]) -> Result<ValidatedScenario, ScenarioError> {
         let file = self.scenario.file();
         let mut value = self.base.clone();
-        for (d, &v) in self.spec.decisions.iter().zip(x) {
-            if let (Some(slot), Some(n)) = (value.pointer_mut(&d.pointer), serde_json::Number::from_f64(v)) {
-                *slot = Value::Number(n);
-            }
-        }
+        self.write(&mut value, x)?;
         let s: Scenario =
             serde_json::from_value(value).map_err(|e| ScenarioError::invalid(file, "tune.decisions", format!("{x:?}"), e.to_string()))?;
         s.validate(file)
@@ -361,20 +398,32 @@ impl Tuning {
     /// The scenario as a user flies it with the decisions at `x` (comparisons kept), as JSON.
     pub fn tuned_scenario(&self, x: &[f64]) -> Result<Value, ScenarioError> {
         let mut value = crate::world::Base::of(self.scenario.scenario());
-        for d in &self.spec.decisions {
-            value.spread_rotor_value(&d.pointer);
+        for (p, _) in self.spec.decisions.iter().flat_map(|d| d.fields(1.0)) {
+            value.spread_rotor_value(p);
         }
         let mut value = value.into_value();
-        for (d, &v) in self.spec.decisions.iter().zip(x) {
-            if let (Some(slot), Some(n)) = (value.pointer_mut(&d.pointer), serde_json::Number::from_f64(v)) {
-                *slot = Value::Number(n);
-            }
-        }
+        self.write(&mut value, x)?;
         // refuse what would not fly
         let s: Scenario =
             serde_json::from_value(value.clone()).map_err(|e| ScenarioError::invalid(self.scenario.file(), "tune", "", e.to_string()))?;
         s.validate(self.scenario.file())?;
         Ok(value)
+    }
+
+    /// Writes the fields of design `x` into a scenario's value; a field whose value is not a
+    /// finite number (a negative value to a fractional power) is refused, naming it.
+    fn write(&self, value: &mut Value, x: &[f64]) -> Result<(), ScenarioError> {
+        for (d, &v) in self.spec.decisions.iter().zip(x) {
+            for (p, f) in d.fields(v) {
+                let n = serde_json::Number::from_f64(f).ok_or_else(|| {
+                    ScenarioError::invalid(self.scenario.file(), format!("tune: {p}"), f, "a finite number at this design")
+                })?;
+                if let Some(slot) = value.pointer_mut(p) {
+                    *slot = Value::Number(n);
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Flies the design `x` on realizations `0..n` of the study at `seed` (the scenario's own
