@@ -49,7 +49,7 @@ fn candidates_fly_common_random_numbers() {
     let t = tuning(&s, 2);
     let start = t.start();
     // the search's view of a design is its report on the same realizations: recomputed, equal
-    let e = t.evaluate(&start);
+    let e = t.evaluate(&start, None);
     let r = t.report_in_sample(&start);
     assert_eq!(e.objective, r.objective.estimate);
     // two designs differ only by their design: the realized conditions are the same for both,
@@ -98,4 +98,36 @@ fn refuses_what_it_cannot_tune_naming_the_field() {
     s.tune.as_mut().unwrap().objective.requirement = "floor".into();
     let err = s.validate("t.json").unwrap_err().to_string();
     assert!(err.contains("tune.objective.requirement") && err.contains("below"), "{err}");
+}
+
+#[test]
+fn pareto_searches_minimise_the_weighted_sum_of_both_objectives() {
+    let mut s = small();
+    s.tune.as_mut().unwrap().pareto = Some(airship_scenario::tune::ParetoSpec {
+        objective: airship_scenario::tune::ObjectiveSpec {
+            requirement: "inclination".into(),
+            risk: airship_uq::RiskMeasure::Quantile { level: 0.5 },
+        },
+        points: 3,
+    });
+    let t = tuning(&s, 2);
+    assert_eq!(t.sweep_weight(1), Some(0.5));
+    let scales = t.sweep_scales();
+    let o = t.fly(&t.start(), 6, 20190310).unwrap();
+    // by hand: J1 = CVaR_0.9 of 6 losses = the largest; J2 = the median (rank ceil(3) = 3)
+    let mut l1 = o.losses.clone();
+    l1.sort_by(f64::total_cmp);
+    let mut l2 = o.second_losses.clone();
+    l2.sort_by(f64::total_cmp);
+    let (j1, j2) = (l1[5], l2[2]);
+    assert_eq!(scales, [j1.abs(), j2.abs()]);
+    let e = t.evaluation(&o, Some((0.25, scales)));
+    assert_eq!(e.objective, 0.75 * j1 / scales[0] + 0.25 * j2 / scales[1]);
+    assert_eq!(&e.extra[2..], &[j1, j2]);
+    // each search spends its share of the budget (16 candidates / 3 searches)
+    let out = t.run_sweep(2, scales, &[], |_| {}).unwrap();
+    assert_eq!(out.trials.len(), 5);
+    // the last search (w = 1) minimises the second objective alone: its answer is no worse in J2
+    // than the start's
+    assert!(out.best().evaluation.extra[3] <= j2);
 }

@@ -130,6 +130,8 @@ struct DesignDoc {
     flown: usize,
     diverged: usize,
     objective: IntervalDoc,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    second: Option<IntervalDoc>,
     constraints: Vec<ConstraintDoc>,
     #[serde(skip_serializing_if = "Option::is_none")]
     invalid: Option<String>,
@@ -141,6 +143,7 @@ impl From<&DesignReport> for DesignDoc {
             flown: r.flown,
             diverged: r.diverged,
             objective: r.objective.into(),
+            second: r.second.map(Into::into),
             constraints: r
                 .constraints
                 .iter()
@@ -184,7 +187,31 @@ struct TuneDoc {
     objective_improved_out_of_sample: bool,
     threads: usize,
     wall_time_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pareto: Option<ParetoDoc>,
 }
+
+#[derive(Serialize)]
+struct ParetoDoc {
+    second_objective: String,
+    second_unit: String,
+    method: &'static str,
+    scales: [f64; 2],
+    points: Vec<ParetoPointDoc>,
+    non_dominated_candidates: usize,
+}
+
+#[derive(Serialize)]
+struct ParetoPointDoc {
+    search: usize,
+    weight: f64,
+    x: Vec<f64>,
+    candidates: usize,
+    in_sample: [f64; 2],
+    validation: DesignDoc,
+}
+
+const PARETO_METHOD: &str = "weighted-sum sweep: search j minimises (1 - w) J1/|J1(start)| + w J2/|J2(start)|, w = j/(points - 1), under the chance constraints, on its share of the budget; the front is the non-dominated feasible candidates of all searches";
 
 const METHOD: &str = "particle swarm (argmin) then Nelder-Mead (argmin) on common random numbers; chance constraints as margin quantiles in an exact penalty; the answer by the feasibility rule among every candidate";
 
@@ -283,11 +310,112 @@ fn convergence_figure(out: &Outcome, tuning: &Tuning) -> anyhow::Result<Figure> 
     })
 }
 
+/// The feasible candidates of every search as `(J1, J2)` on the common realizations, and which
+/// of them no other candidate dominates (lower or equal in both, lower in one).
+/// Points of the objective plane: `(J1, J2)`.
+type Points = Vec<(f64, f64)>;
+
+fn front(tuning: &Tuning, sweeps: &[Outcome]) -> (Points, Points) {
+    let n = tuning.constraint_names().len();
+    let all: Points = sweeps
+        .iter()
+        .flat_map(|o| &o.trials)
+        .filter(|t| t.evaluation.feasible())
+        .filter_map(|t| Some((*t.evaluation.extra.get(n)?, *t.evaluation.extra.get(n + 1)?)))
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .collect();
+    let mut nd: Points = all.iter().copied().filter(|&(a, b)| !all.iter().any(|&(c, d)| c <= a && d <= b && (c < a || d < b))).collect();
+    nd.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.total_cmp(&q.1)));
+    nd.dedup();
+    (all, nd)
+}
+
+/// pareto.csv: each search's answer, its weight and decisions, both objectives on the common
+/// realizations and, with intervals, on the validation sample.
+fn pareto_csv(tuning: &Tuning, doc: &ParetoDoc) -> String {
+    let mut s = String::from("search,weight");
+    for d in &tuning.spec().decisions {
+        let _ = write!(s, ",{}", d.pointer);
+    }
+    s.push_str(",j1_search,j2_search,j1_validation,j1_lo,j1_hi,j2_validation,j2_lo,j2_hi");
+    for c in tuning.constraint_names() {
+        let _ = write!(s, ",{c}_violations_validation");
+    }
+    s.push_str(",feasible_validation\n");
+    for p in &doc.points {
+        let _ = write!(s, "{},{}", p.search, num(p.weight));
+        for v in &p.x {
+            let _ = write!(s, ",{}", num(*v));
+        }
+        let v = &p.validation;
+        let j2 = v.second.as_ref();
+        let _ = write!(
+            s,
+            ",{},{},{},{},{},{},{},{}",
+            num(p.in_sample[0]),
+            num(p.in_sample[1]),
+            num(v.objective.estimate),
+            num(v.objective.ci_lo),
+            num(v.objective.ci_hi),
+            num(j2.map_or(f64::NAN, |i| i.estimate)),
+            num(j2.map_or(f64::NAN, |i| i.ci_lo)),
+            num(j2.map_or(f64::NAN, |i| i.ci_hi))
+        );
+        for c in &v.constraints {
+            let _ = write!(s, ",{}", c.violations);
+        }
+        let _ = writeln!(s, ",{}", v.constraints.iter().all(|c| c.met_in_sample));
+    }
+    s
+}
+
+/// The front: every feasible candidate, the non-dominated ones joined, and each search's
+/// answer on the validation sample with its intervals as a cross.
+fn pareto_figure(tuning: &Tuning, sweeps: &[Outcome], doc: &ParetoDoc) -> anyhow::Result<Figure> {
+    let (all, nd) = front(tuning, sweeps);
+    let mut series = vec![Series { label: "non-dominated candidates (search sample)".into(), xy: nd, color: line_color(0), dashed: false }];
+    for p in &doc.points {
+        let (o, t) = (&p.validation.objective, p.validation.second.as_ref());
+        if let Some(t) = t {
+            series.push(Series {
+                label: format!("search {} (w = {}), validation 95%", p.search, num(p.weight)),
+                xy: vec![
+                    (o.ci_lo, t.estimate),
+                    (o.ci_hi, t.estimate),
+                    (o.estimate, t.estimate),
+                    (o.estimate, t.ci_lo),
+                    (o.estimate, t.ci_hi),
+                ],
+                color: line_color(p.search + 1),
+                dashed: false,
+            });
+        }
+    }
+    // the answers also as dots of their own colour (their intervals are often smaller than a dot)
+    let mut scatter = vec![Series { label: "feasible candidate".into(), xy: all, color: crate::plot::GREY, dashed: false }];
+    for p in &doc.points {
+        if let Some(t) = &p.validation.second {
+            let xy = vec![(p.validation.objective.estimate, t.estimate); 4];
+            scatter.push(Series { label: String::new(), xy, color: line_color(p.search + 1), dashed: false });
+        }
+    }
+    let panel = Panel { y_label: format!("{} [{}]", doc.second_objective, doc.second_unit), series, scatter, ..Default::default() };
+    let svg = figure("Pareto front", &format!("{} [{}]", tuning.objective_label(), tuning.objective_unit()), &[panel])?;
+    Ok(Figure {
+        file: "fig_pareto_front.svg".into(),
+        caption: format!(
+            "Both objectives of every feasible candidate of the {} weighted-sum searches on the common realizations (grey), the non-dominated ones joined, and each search's answer on the validation sample (crosses: 95% intervals of each objective).",
+            doc.points.len()
+        ),
+        svg,
+    })
+}
+
 fn interval_text(i: &IntervalDoc) -> String {
     format!("{:.5} [{:.5}, {:.5}]", i.estimate, i.ci_lo, i.ci_hi)
 }
 
-fn report(doc: &TuneDoc, fig: &Figure) -> String {
+fn report(doc: &TuneDoc, fig: &Figure, pareto_fig: Option<&Figure>) -> String {
     let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
     let mut h = String::new();
     h.push_str("<!doctype html><html><head><meta charset=\"utf-8\"><title>");
@@ -375,6 +503,31 @@ fn report(doc: &TuneDoc, fig: &Figure) -> String {
     }
     h.push_str("</p>");
     let _ = write!(h, "<figure>{}<figcaption>{}</figcaption></figure>", fig.svg, esc(&fig.caption));
+    if let (Some(p), Some(pf)) = (&doc.pareto, pareto_fig) {
+        let _ = write!(
+            h,
+            "<h2>Pareto front: {} against {}</h2><p>{}. {} non-dominated candidates.</p><table><tr><th>search</th><th>w</th><th>{} (validation)</th><th>{} (validation)</th><th>constraints met</th></tr>",
+            esc(&doc.objective),
+            esc(&p.second_objective),
+            esc(p.method),
+            p.non_dominated_candidates,
+            esc(&doc.objective),
+            esc(&p.second_objective)
+        );
+        for q in &p.points {
+            let v = &q.validation;
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                q.search,
+                num(q.weight),
+                interval_text(&v.objective),
+                v.second.as_ref().map_or("–".into(), interval_text),
+                if v.constraints.iter().all(|c| c.met_in_sample) { "yes" } else { "<span class=\"bad\">no</span>" }
+            );
+        }
+        let _ = write!(h, "</table><figure>{}<figcaption>{}</figcaption></figure>", pf.svg, esc(&pf.caption));
+    }
     let _ = writeln!(
         h,
         "<p>Wall time {:.1} s on {} threads. airship {} · scenario sha256 <code>{}</code></p></body></html>",
@@ -386,28 +539,36 @@ fn report(doc: &TuneDoc, fig: &Figure) -> String {
     h
 }
 
-/// `airship tune`.
-pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
-    let (scenario, file) = load_scenario(a.scenario)?;
-    let tuning = Tuning::new(&scenario, &a.opts)?;
-    let identity = tuning.identity();
-    let journal_path = a.out.join(JOURNAL);
+/// One search (the whole one, or search `j` of a Pareto sweep), saved in its journal as it
+/// goes: the journal is replayed with `--resume`, refused when foreign unless `--force`.
+fn search(
+    a: &TuneArgs,
+    tuning: &Tuning,
+    sweep: Option<(usize, [f64; 2])>,
+    bar: &crate::progress::Progress,
+    done_before: u64,
+) -> Result<Result<Outcome, airship_opt::OptError>, Failure> {
+    let (journal_path, identity) = match sweep {
+        None => (a.out.join(JOURNAL), tuning.identity()),
+        Some((j, _)) => (a.out.join(format!("tune_journal_{j}.json")), format!("{}:sweep {j}", tuning.identity())),
+    };
     let journal = match read_journal(&journal_path, &identity) {
         Ok(Some(j)) if a.resume => j,
-        Ok(None) if a.resume => return Err(Failure::Input(format!("--resume: no {} to resume from", journal_path.display()))),
+        // a sweep's later searches may not have started before the interruption
+        Ok(None) if a.resume && sweep.is_none_or(|(j, _)| j == 0) => {
+            return Err(Failure::Input(format!("--resume: no {} to resume from", journal_path.display())));
+        }
         Ok(_) => Vec::new(),
         // --force: another search's (or a damaged) journal is replaced
         Err(_) if a.force && !a.resume => Vec::new(),
         Err(e) => return Err(e),
     };
-    std::fs::create_dir_all(a.out).map_err(|e| Failure::Run(format!("{}: cannot create: {e}", a.out.display())))?;
-    let start_time = Instant::now();
-    let bar = crate::progress::Progress::of(tuning.candidates() as u64, journal.len() as u64, cli.quiet || cli.json, "candidates");
     let mut saved: Vec<TrialBits> = journal.iter().map(to_bits).collect();
+    bar.set(done_before + saved.len() as u64);
     let mut write_error = None;
-    let outcome = tuning.run(&journal, |t| {
+    let on_trial = |t: &Trial| {
         saved.push(to_bits(t));
-        bar.set(saved.len() as u64);
+        bar.set(done_before + saved.len() as u64);
         let doc = JournalDoc { format: JOURNAL_FORMAT.into(), identity: identity.clone(), trials: std::mem::take(&mut saved) };
         let r = serde_json::to_vec(&doc)
             .map_err(std::io::Error::other)
@@ -418,11 +579,40 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
             Ok(Err(e)) => write_error = Some(e.to_string()),
             Err(e) => write_error = Some(e.to_string()),
         }
-    });
-    bar.finish();
+    };
+    let outcome = match sweep {
+        None => tuning.run(&journal, on_trial),
+        Some((j, scales)) => tuning.run_sweep(j, scales, &journal, on_trial),
+    };
     if let Some(e) = write_error {
-        return Err(Failure::Run(format!("journal: {e}")));
+        return Err(Failure::Run(format!("journal {}: {e}", journal_path.display())));
     }
+    Ok(outcome)
+}
+
+/// `airship tune`.
+pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
+    let (scenario, file) = load_scenario(a.scenario)?;
+    let tuning = Tuning::new(&scenario, &a.opts)?;
+    std::fs::create_dir_all(a.out).map_err(|e| Failure::Run(format!("{}: cannot create: {e}", a.out.display())))?;
+    let start_time = Instant::now();
+    let bar = crate::progress::Progress::of(tuning.candidates() as u64, 0, cli.quiet || cli.json, "candidates");
+    // one search, or the Pareto sweep whose first search (the main objective alone) is the answer
+    let (outcome, sweeps) = if tuning.sweep_points() == 0 {
+        (search(&a, &tuning, None, &bar, 0)?, Vec::new())
+    } else {
+        let scales = tuning.sweep_scales();
+        let mut outs = Vec::new();
+        let mut done = 0;
+        for j in 0..tuning.sweep_points() {
+            let o =
+                search(&a, &tuning, Some((j, scales)), &bar, done)?.map_err(|e| Failure::Run(format!("{file}: tune: sweep {j}: {e}")))?;
+            done += o.trials.len() as u64;
+            outs.push(o);
+        }
+        (Ok(outs[0].clone()), outs)
+    };
+    bar.finish();
     let outcome = outcome.map_err(|e| Failure::Run(format!("{file}: tune: {e}")))?;
     let best = outcome.best().x.clone();
     let start = tuning.start();
@@ -430,9 +620,37 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     let in_tuned = tuning.report_in_sample(&best);
     let val_start = tuning.report_validation(&start);
     let val_tuned = tuning.report_validation(&best);
-    let wall = start_time.elapsed().as_secs_f64();
     let tuned_json = tuning.tuned_scenario(&best)?;
     let improved = val_tuned.objective.hi < val_start.objective.lo;
+    let pareto = if sweeps.is_empty() {
+        None
+    } else {
+        let n = tuning.constraint_names().len();
+        let points = sweeps
+            .iter()
+            .enumerate()
+            .map(|(j, o)| {
+                let e = &o.best().evaluation;
+                ParetoPointDoc {
+                    search: j,
+                    weight: tuning.sweep_weight(j).unwrap_or(0.0),
+                    x: o.best().x.clone(),
+                    candidates: o.trials.len(),
+                    in_sample: [e.extra.get(n).copied().unwrap_or(f64::NAN), e.extra.get(n + 1).copied().unwrap_or(f64::NAN)],
+                    validation: (&tuning.report_validation(&o.best().x)).into(),
+                }
+            })
+            .collect();
+        Some(ParetoDoc {
+            second_objective: tuning.second_label().unwrap_or_default(),
+            second_unit: tuning.second_unit().unwrap_or("").into(),
+            method: PARETO_METHOD,
+            scales: tuning.sweep_scales(),
+            points,
+            non_dominated_candidates: front(&tuning, &sweeps).1.len(),
+        })
+    };
+    let wall = start_time.elapsed().as_secs_f64();
     let doc = TuneDoc {
         scenario: scenario.name.clone(),
         scenario_file: file.clone(),
@@ -451,8 +669,9 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
         seed: tuning.spec().seed,
         samples_per_candidate: tuning.samples(),
         candidates_budget: tuning.candidates(),
-        candidates_evaluated: outcome.trials.len(),
-        flights_search: outcome.trials.len() * tuning.samples(),
+        candidates_evaluated: if sweeps.is_empty() { outcome.trials.len() } else { sweeps.iter().map(|o| o.trials.len()).sum() },
+        flights_search: tuning.samples()
+            * if sweeps.is_empty() { outcome.trials.len() } else { sweeps.iter().map(|o| o.trials.len()).sum() },
         stop: match outcome.stop {
             airship_opt::StopReason::BudgetSpent => "budget spent",
             airship_opt::StopReason::Converged => "Nelder-Mead converged",
@@ -467,6 +686,7 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
         objective_improved_out_of_sample: improved,
         threads: if a.opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.opts.threads },
         wall_time_s: wall,
+        pareto,
     };
     let fig = convergence_figure(&outcome, &tuning).map_err(|e| Failure::Run(format!("figure: {e}")))?;
     let json = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
@@ -476,7 +696,19 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     set.add("tune.json", json.as_bytes())?;
     set.add("trials.csv", trials_csv(&outcome, &tuning).as_bytes())?;
     set.add(&fig.file, fig.svg.as_bytes())?;
-    set.add("report.html", report(&doc, &fig).as_bytes())?;
+    let pareto_fig = match &doc.pareto {
+        Some(p) => Some(pareto_figure(&tuning, &sweeps, p).map_err(|e| Failure::Run(format!("figure: {e}")))?),
+        None => None,
+    };
+    if let (Some(p), Some(pf)) = (&doc.pareto, &pareto_fig) {
+        set.add("pareto.csv", pareto_csv(&tuning, p).as_bytes())?;
+        set.add(&pf.file, pf.svg.as_bytes())?;
+        for q in &p.points {
+            let text = serde_json::to_string_pretty(&tuning.tuned_scenario(&q.x)?).map_err(|e| Failure::Run(e.to_string()))? + "\n";
+            set.add(&format!("pareto/tuned_{}.json", q.search), text.as_bytes())?;
+        }
+    }
+    set.add("report.html", report(&doc, &fig, pareto_fig.as_ref()).as_bytes())?;
     set.commit()?;
     if cli.json {
         outln!("{json}");
@@ -517,7 +749,22 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
                 }
             );
         }
-        outln!("  outputs in {} (tuned.json, tune.json, trials.csv, fig_tune_convergence.svg, report.html; {JOURNAL})", a.out.display());
+        if let Some(p) = &doc.pareto {
+            outln!("  Pareto front ({} searches, {} non-dominated candidates), validation:", p.points.len(), p.non_dominated_candidates);
+            for q in &p.points {
+                outln!(
+                    "    w = {}: {} {}, {} {}",
+                    num(q.weight),
+                    doc.objective,
+                    interval_text(&q.validation.objective),
+                    p.second_objective,
+                    q.validation.second.as_ref().map_or("-".into(), interval_text)
+                );
+            }
+        }
+        let files =
+            if doc.pareto.is_some() { "pareto.csv, fig_pareto_front.svg, pareto/tuned_J.json, tune_journal_J.json" } else { JOURNAL };
+        outln!("  outputs in {} (tuned.json, tune.json, trials.csv, fig_tune_convergence.svg, report.html; {files})", a.out.display());
     }
     Ok(())
 }

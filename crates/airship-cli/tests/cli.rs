@@ -482,6 +482,23 @@ fn tune_writes_its_files_resumes_and_refuses_a_foreign_journal() {
     std::fs::write(c.join("tune_journal.json"), b"{\"format\": \"airship-tune-journal/1\", \"identity\": ").unwrap();
     let err = fails(run(&c, "2", &["--resume"]), 2);
     assert!(err.contains("damaged or foreign"), "{err}");
+    // the Pareto mode: two searches, their answers in pareto.csv and pareto/, a journal each
+    let mut pv = v.clone();
+    pv["tune"]["pareto"] =
+        serde_json::json!({"objective": {"requirement": "inclination", "risk": {"type": "quantile", "level": 0.9}}, "points": 2});
+    let pfile = dir.join("pareto.json");
+    std::fs::write(&pfile, pv.to_string()).unwrap();
+    let p = tmp("tune_pareto");
+    let mut c = bin();
+    c.args(["tune", pfile.to_str().unwrap(), "--budget", "60", "--samples", "5", "--validation-samples", "6", "--threads", "2", "--out"]);
+    ok(c.arg(&p).output().unwrap());
+    let csv = String::from_utf8(read(&p.join("pareto.csv"))).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    for f in ["fig_pareto_front.svg", "pareto/tuned_0.json", "pareto/tuned_1.json", "tune_journal_0.json", "tune_journal_1.json"] {
+        assert!(p.join(f).exists(), "{f}");
+    }
+    // search 0 minimises the main objective alone: it is the answer of tuned.json
+    assert_eq!(read(&p.join("pareto/tuned_0.json")), read(&p.join("tuned.json")));
     // a bad tune block names its field
     v["tune"]["decisions"][0]["max"] = 0.0.into();
     std::fs::write(&file, v.to_string()).unwrap();

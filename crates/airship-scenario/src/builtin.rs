@@ -21,6 +21,7 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ("hua_sim2_spiral", include_str!("../../../scenarios/hua_sim2_spiral.json")),
     ("tune_santos_cunha", include_str!("../../../scenarios/tune_santos_cunha.json")),
     ("tune_hua", include_str!("../../../scenarios/tune_hua.json")),
+    ("tune_pareto", include_str!("../../../scenarios/tune_pareto.json")),
 ];
 
 /// The default scenario of `airship uq` with no file: the paper's study.

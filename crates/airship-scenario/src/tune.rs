@@ -124,6 +124,26 @@ pub struct TuneSpec {
     /// Coverage of the reported intervals, in (0, 1).
     #[serde(default = "default_confidence")]
     pub confidence: f64,
+    /// Two objectives: the Pareto front of `objective` and this one by a weighted-sum sweep.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pareto: Option<ParetoSpec>,
+}
+
+/// The multi-objective mode: `points` searches, the `j`-th minimising
+/// `(1 - w) J1 / |J1(start)| + w J2 / |J2(start)|` with `w = j / (points - 1)`, under the same
+/// chance constraints, each on `budget_flights / points` flights (the swarm's seed `seed + j`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoSpec {
+    /// The second objective.
+    pub objective: ObjectiveSpec,
+    /// Points of the sweep, 2..=21 (the first is the main objective alone, the last the second alone).
+    #[serde(default = "default_points")]
+    pub points: usize,
+}
+
+fn default_points() -> usize {
+    5
 }
 
 fn default_samples() -> usize {
@@ -173,6 +193,8 @@ pub struct SampleOutcome {
     pub losses: Vec<f64>,
     /// Per constraint, the margin per realization flown (`-inf` if diverged).
     pub margins: Vec<Vec<f64>>,
+    /// The second objective's loss per realization flown (empty without `pareto`).
+    pub second_losses: Vec<f64>,
     /// Realizations that diverged.
     pub diverged: usize,
     /// Realizations whose world could not be built (not flown), and the first reason.
@@ -190,6 +212,8 @@ pub struct DesignReport {
     pub diverged: usize,
     /// The objective's risk measure with its interval, in the metric's unit.
     pub objective: Interval,
+    /// The second objective's (with `pareto`).
+    pub second: Option<Interval>,
     /// Per constraint: violations, and the Clopper–Pearson interval on their probability.
     pub constraints: Vec<ConstraintReport>,
     /// Why the design could not be flown at all (its scenario is invalid), if so.
@@ -220,6 +244,7 @@ pub struct Tuning {
     base: Value,
     bounds: SearchBox,
     objective: usize,
+    second: Option<usize>,
     constraints: Vec<(usize, f64)>,
     samples: usize,
     budget: usize,
@@ -240,7 +265,8 @@ impl Tuning {
     /// The tuning problem of `scenario`'s `tune` block with `opts`; errors name the field.
     pub fn new(scenario: &ValidatedScenario, opts: &TuneOptions) -> Result<Tuning, ScenarioError> {
         let file = scenario.file();
-        let bad = |field: String, value: &dyn ToString, allowed: &str| Err(ScenarioError::invalid(file, field, value.to_string(), allowed));
+        let invalid = |field: String, value: &dyn ToString, allowed: &str| ScenarioError::invalid(file, field, value.to_string(), allowed);
+        let bad = |field: String, value: &dyn ToString, allowed: &str| Err(invalid(field, value, allowed));
         let Some(spec) = scenario.scenario().tune.clone() else {
             return bad("tune".into(), &"null", "a tune block (decisions, objective, constraints): docs/tuning.md");
         };
@@ -294,17 +320,18 @@ impl Tuning {
                 ScenarioError::invalid(file, field, name, format!("the name of a requirement of the scenario: {}", names.join(", ")))
             })
         };
-        let objective = req(&spec.objective.requirement, "tune.objective.requirement".into())?;
-        if scenario.requirements()[objective].below.is_none() {
-            return bad(
-                "tune.objective.requirement".into(),
-                &spec.objective.requirement,
-                "a requirement with `below` (a loss to make small)",
-            );
-        }
-        if let Err(allowed) = spec.objective.risk.check() {
-            return bad("tune.objective.risk.level".into(), &spec.objective.risk.label(), allowed);
-        }
+        // an objective names a `below` requirement and a risk measure with its level in range
+        let objective_of = |o: &ObjectiveSpec, at: &str| -> Result<usize, ScenarioError> {
+            let k = req(&o.requirement, format!("{at}.requirement"))?;
+            if scenario.requirements()[k].below.is_none() {
+                return Err(invalid(format!("{at}.requirement"), &o.requirement, "a requirement with `below` (a loss to make small)"));
+            }
+            if let Err(allowed) = o.risk.check() {
+                return Err(invalid(format!("{at}.risk.level"), &o.risk.label(), allowed));
+            }
+            Ok(k)
+        };
+        let objective = objective_of(&spec.objective, "tune.objective")?;
         let mut constraints = Vec::new();
         for (i, c) in spec.constraints.iter().enumerate() {
             let k = req(&c.requirement, format!("tune.constraints[{i}].requirement"))?;
@@ -312,6 +339,14 @@ impl Tuning {
                 return bad(format!("tune.constraints[{i}].max_probability"), &c.max_probability, "a probability in [0, 1)");
             }
             constraints.push((k, c.max_probability));
+        }
+        let mut second = None;
+        if let Some(p) = &spec.pareto {
+            let k = objective_of(&p.objective, "tune.pareto.objective")?;
+            if !(2..=21).contains(&p.points) {
+                return bad("tune.pareto.points".into(), &p.points, "an integer in 2..=21");
+            }
+            second = Some(k);
         }
         let samples = opts.samples.unwrap_or(spec.samples);
         let validation_samples = opts.validation_samples.unwrap_or(spec.validation_samples);
@@ -322,8 +357,13 @@ impl Tuning {
         }
         let budget_flights = opts.budget_flights.unwrap_or(spec.budget_flights);
         let budget = budget_flights / samples;
-        if budget < 2 {
-            return bad("tune.budget_flights".into(), &budget_flights, "at least two candidates' flights (2 x tune.samples)");
+        let points = spec.pareto.as_ref().map_or(1, |p| p.points);
+        if budget / points < 2 {
+            return bad(
+                "tune.budget_flights".into(),
+                &budget_flights,
+                "at least two candidates' flights (2 x tune.samples) per search (tune.pareto.points searches with pareto)",
+            );
         }
         let aopts = airship_opt::Options { budget, ..optimizer_options(&spec, budget) };
         if let Err(airship_opt::OptError::Option { field, value, allowed }) = airship_opt::check_options(&aopts) {
@@ -343,6 +383,7 @@ impl Tuning {
             base,
             bounds,
             objective,
+            second,
             constraints,
             samples,
             budget,
@@ -439,6 +480,7 @@ impl Tuning {
         let mut out = SampleOutcome {
             losses: Vec::with_capacity(n),
             margins: vec![Vec::with_capacity(n); self.constraints.len()],
+            second_losses: Vec::new(),
             diverged: 0,
             refused: (0, None),
         };
@@ -452,6 +494,9 @@ impl Tuning {
                 RealizationStatus::Diverged { .. } => {
                     out.diverged += 1;
                     out.losses.push(f64::INFINITY);
+                    if self.second.is_some() {
+                        out.second_losses.push(f64::INFINITY);
+                    }
                     for m in &mut out.margins {
                         m.push(f64::NEG_INFINITY);
                     }
@@ -459,8 +504,14 @@ impl Tuning {
                 }
                 RealizationStatus::Ok | RealizationStatus::Rejected => {}
             }
-            let loss = s.requirements[self.objective].value;
-            out.losses.push(if loss.is_nan() { f64::INFINITY } else { loss });
+            let loss = |k: usize| {
+                let v = s.requirements[k].value;
+                if v.is_nan() { f64::INFINITY } else { v }
+            };
+            out.losses.push(loss(self.objective));
+            if let Some(k) = self.second {
+                out.second_losses.push(loss(k));
+            }
             for (m, &(k, _)) in out.margins.iter_mut().zip(&self.constraints) {
                 let v = s.requirements[k].margin;
                 m.push(if v.is_nan() { f64::NEG_INFINITY } else { v });
@@ -469,11 +520,14 @@ impl Tuning {
         Ok(out)
     }
 
-    /// The search's view of a sample: the objective, each constraint's relative shortfall of its
-    /// margin quantile (`> 0`: violated in the sample), and, kept beside, each constraint's
-    /// empirical probability of violation.
-    pub fn evaluation(&self, outcome: &SampleOutcome) -> Evaluation {
-        let objective = self.spec.objective.risk.of(&outcome.losses);
+    /// The search's view of a sample: the objective (with `weight = Some((w, [s1, s2]))`, the
+    /// weighted sum `(1 - w) J1 / s1 + w J2 / s2` of the two), each constraint's relative
+    /// shortfall of its margin quantile (`> 0`: violated in the sample), and, kept beside, each
+    /// constraint's empirical probability of violation, then `J1` (and `J2` with `pareto`).
+    pub fn evaluation(&self, outcome: &SampleOutcome, weight: Option<(f64, [f64; 2])>) -> Evaluation {
+        let inf_if_nan = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
+        let j1 = inf_if_nan(self.spec.objective.risk.of(&outcome.losses));
+        let j2 = self.spec.pareto.as_ref().map(|p| inf_if_nan(p.objective.risk.of(&outcome.second_losses)));
         let mut violations = Vec::new();
         let mut extra = Vec::new();
         for (m, &(k, alpha)) in outcome.margins.iter().zip(&self.constraints) {
@@ -482,19 +536,24 @@ impl Tuning {
             violations.push(-chance_margin(m, alpha) / scale);
             extra.push(violation_probability(m, 0.95).0 as f64 / m.len().max(1) as f64);
         }
-        Evaluation { objective: if objective.is_nan() { f64::INFINITY } else { objective }, violations, extra }
+        extra.push(j1);
+        extra.extend(j2);
+        let objective = match (weight, j2) {
+            (Some((w, [s1, s2])), Some(j2)) => (1.0 - w) * j1 / s1 + w * j2 / s2,
+            _ => j1,
+        };
+        Evaluation { objective: inf_if_nan(objective), violations, extra }
     }
 
     /// What the search calls: design `x` on the common realizations. A design whose scenario
     /// does not validate is as bad as can be (its reason is not an error of the search).
-    pub fn evaluate(&self, x: &[f64]) -> Evaluation {
+    pub fn evaluate(&self, x: &[f64], weight: Option<(f64, [f64; 2])>) -> Evaluation {
         match self.fly(x, self.samples, self.seed()) {
-            Ok(o) => self.evaluation(&o),
-            Err(_) => Evaluation {
-                objective: f64::INFINITY,
-                violations: vec![f64::INFINITY; self.constraints.len()],
-                extra: vec![f64::NAN; self.constraints.len()],
-            },
+            Ok(o) => self.evaluation(&o, weight),
+            Err(_) => {
+                let k = self.constraints.len() + 1 + usize::from(self.second.is_some());
+                Evaluation { objective: f64::INFINITY, violations: vec![f64::INFINITY; self.constraints.len()], extra: vec![f64::NAN; k] }
+            }
         }
     }
 
@@ -506,7 +565,56 @@ impl Tuning {
     pub fn run(&self, journal: &[Trial], on_trial: impl FnMut(&Trial)) -> Result<airship_opt::Outcome, airship_opt::OptError> {
         let start = self.start();
         let start = self.bounds.contains(&start).then_some(start);
-        airship_opt::minimize(&self.bounds, start.as_deref(), &self.optimizer_options(), journal, |x| Ok(self.evaluate(x)), on_trial)
+        airship_opt::minimize(&self.bounds, start.as_deref(), &self.optimizer_options(), journal, |x| Ok(self.evaluate(x, None)), on_trial)
+    }
+
+    /// The weight of search `j` of the Pareto sweep, `j / (points - 1)` (None without `pareto`).
+    pub fn sweep_weight(&self, j: usize) -> Option<f64> {
+        self.spec.pareto.as_ref().map(|p| j as f64 / (p.points - 1) as f64)
+    }
+
+    /// The objectives' scales of the sweep: `|J1|`, `|J2|` of the start design on the common
+    /// realizations (1 where that is 0 or not finite).
+    pub fn sweep_scales(&self) -> [f64; 2] {
+        let e = self.evaluate(&self.start(), None);
+        let n = self.constraints.len();
+        let scale = |v: Option<&f64>| v.map(|v| v.abs()).filter(|v| v.is_finite() && *v > 0.0).unwrap_or(1.0);
+        [scale(e.extra.get(n)), scale(e.extra.get(n + 1))]
+    }
+
+    /// Search `j` of the Pareto sweep (`pareto.points` of them), on its share of the budget, with
+    /// the swarm's seed `seed + j`; like [`Tuning::run`] otherwise.
+    pub fn run_sweep(
+        &self,
+        j: usize,
+        scales: [f64; 2],
+        journal: &[Trial],
+        on_trial: impl FnMut(&Trial),
+    ) -> Result<airship_opt::Outcome, airship_opt::OptError> {
+        let points = self.spec.pareto.as_ref().map_or(1, |p| p.points);
+        let w = self.sweep_weight(j).unwrap_or(0.0);
+        let opts =
+            airship_opt::Options { seed: self.spec.seed.wrapping_add(j as u64), budget: self.budget / points, ..self.optimizer_options() };
+        let start = self.start();
+        let start = self.bounds.contains(&start).then_some(start);
+        airship_opt::minimize(&self.bounds, start.as_deref(), &opts, journal, |x| Ok(self.evaluate(x, Some((w, scales)))), on_trial)
+    }
+
+    /// The Pareto mode's searches (`pareto.points`), 0 without it.
+    pub fn sweep_points(&self) -> usize {
+        self.spec.pareto.as_ref().map_or(0, |p| p.points)
+    }
+
+    /// The second objective's label (with `pareto`).
+    pub fn second_label(&self) -> Option<String> {
+        let (p, k) = (self.spec.pareto.as_ref()?, self.second?);
+        let r = &self.scenario.requirements()[k];
+        Some(format!("{} of {} ({})", p.objective.risk.label(), r.name, r.metric.name()))
+    }
+
+    /// The second objective's unit (with `pareto`).
+    pub fn second_unit(&self) -> Option<&'static str> {
+        self.second.map(|k| self.scenario.requirements()[k].metric.unit())
     }
 
     /// Design `x` judged on `n` realizations at `seed` (the validation sample, or the search's).
@@ -518,6 +626,7 @@ impl Tuning {
                 flown: o.losses.len(),
                 diverged: o.diverged,
                 objective: self.spec.objective.risk.estimate(&o.losses, confidence),
+                second: self.spec.pareto.as_ref().map(|p| p.objective.risk.estimate(&o.second_losses, confidence)),
                 constraints: o
                     .margins
                     .iter()
@@ -538,7 +647,15 @@ impl Tuning {
             },
             Err(e) => {
                 let nan = Interval { estimate: f64::NAN, lo: f64::NAN, hi: f64::NAN, level: confidence };
-                DesignReport { x: x.to_vec(), flown: 0, diverged: 0, objective: nan, constraints: Vec::new(), invalid: Some(e.to_string()) }
+                DesignReport {
+                    x: x.to_vec(),
+                    flown: 0,
+                    diverged: 0,
+                    objective: nan,
+                    second: None,
+                    constraints: Vec::new(),
+                    invalid: Some(e.to_string()),
+                }
             }
         }
     }
