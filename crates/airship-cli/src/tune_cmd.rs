@@ -411,6 +411,17 @@ fn pareto_figure(tuning: &Tuning, sweeps: &[Outcome], doc: &ParetoDoc) -> anyhow
     })
 }
 
+/// A chance constraint's verdict on a sample.
+fn verdict(c: &ConstraintDoc) -> &'static str {
+    if c.demonstrated {
+        "demonstrated"
+    } else if c.met_in_sample {
+        "met in sample, not demonstrated"
+    } else {
+        "violated"
+    }
+}
+
 fn interval_text(i: &IntervalDoc) -> String {
     format!("{:.5} [{:.5}, {:.5}]", i.estimate, i.ci_lo, i.ci_hi)
 }
@@ -468,13 +479,7 @@ fn report(doc: &TuneDoc, fig: &Figure, pareto_fig: Option<&Figure>) -> String {
     ] {
         let _ = write!(h, "<tr><td>{sample}</td><td>{design}</td><td>{}</td>", interval_text(&d.objective));
         for c in &d.constraints {
-            let verdict = if c.demonstrated {
-                "demonstrated"
-            } else if c.met_in_sample {
-                "met in sample, not demonstrated"
-            } else {
-                "violated"
-            };
+            let verdict = verdict(c);
             let class = if c.met_in_sample { "" } else { " class=\"bad\"" };
             let _ = write!(
                 h,
@@ -598,19 +603,20 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     let start_time = Instant::now();
     let bar = crate::progress::Progress::of(tuning.candidates() as u64, 0, cli.quiet || cli.json, "candidates");
     // one search, or the Pareto sweep whose first search (the main objective alone) is the answer
-    let (outcome, sweeps) = if tuning.sweep_points() == 0 {
-        (search(&a, &tuning, None, &bar, 0)?, Vec::new())
-    } else {
-        let scales = tuning.sweep_scales();
-        let mut outs = Vec::new();
-        let mut done = 0;
-        for j in 0..tuning.sweep_points() {
-            let o =
-                search(&a, &tuning, Some((j, scales)), &bar, done)?.map_err(|e| Failure::Run(format!("{file}: tune: sweep {j}: {e}")))?;
-            done += o.trials.len() as u64;
-            outs.push(o);
+    let scales = (tuning.sweep_points() > 0).then(|| tuning.sweep_scales());
+    let (outcome, sweeps) = match scales {
+        None => (search(&a, &tuning, None, &bar, 0)?, Vec::new()),
+        Some(scales) => {
+            let mut outs = Vec::new();
+            let mut done = 0;
+            for j in 0..tuning.sweep_points() {
+                let o = search(&a, &tuning, Some((j, scales)), &bar, done)?
+                    .map_err(|e| Failure::Run(format!("{file}: tune: sweep {j}: {e}")))?;
+                done += o.trials.len() as u64;
+                outs.push(o);
+            }
+            (Ok(outs[0].clone()), outs)
         }
-        (Ok(outs[0].clone()), outs)
     };
     bar.finish();
     let outcome = outcome.map_err(|e| Failure::Run(format!("{file}: tune: {e}")))?;
@@ -645,7 +651,7 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
             second_objective: tuning.second_label().unwrap_or_default(),
             second_unit: tuning.second_unit().unwrap_or("").into(),
             method: PARETO_METHOD,
-            scales: tuning.sweep_scales(),
+            scales: scales.unwrap_or([1.0, 1.0]),
             points,
             non_dominated_candidates: front(&tuning, &sweeps).1.len(),
         })
@@ -740,13 +746,7 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
                 c.p_violation.ci_lo,
                 c.p_violation.ci_hi,
                 c.max_probability,
-                if c.demonstrated {
-                    "demonstrated"
-                } else if c.met_in_sample {
-                    "met in sample, not demonstrated"
-                } else {
-                    "violated"
-                }
+                verdict(c)
             );
         }
         if let Some(p) = &doc.pareto {

@@ -276,11 +276,7 @@ impl Tuning {
         if spec.decisions.is_empty() {
             return bad("tune.decisions".into(), &"[]", "at least one decision");
         }
-        let mut base = crate::world::Base::of(scenario.scenario());
-        for (p, _) in spec.decisions.iter().flat_map(|d| d.fields(1.0)) {
-            base.spread_rotor_value(p);
-        }
-        let mut base = base.into_value();
+        let mut base = value_with_fields(scenario, &spec);
         if let Some(c) = base.pointer_mut("/uq/compare") {
             // only the primary controller is tuned: the comparisons would fly for nothing
             *c = Value::Array(Vec::new());
@@ -365,8 +361,8 @@ impl Tuning {
                 "at least two candidates' flights (2 x tune.samples) per search (tune.pareto.points searches with pareto)",
             );
         }
-        let aopts = airship_opt::Options { budget, ..optimizer_options(&spec, budget) };
-        if let Err(airship_opt::OptError::Option { field, value, allowed }) = airship_opt::check_options(&aopts) {
+        if let Err(airship_opt::OptError::Option { field, value, allowed }) = airship_opt::check_options(&optimizer_options(&spec, budget))
+        {
             return bad(format!("tune.{field}"), &value, allowed);
         }
         if !(spec.confidence > 0.0 && spec.confidence < 1.0) {
@@ -438,11 +434,7 @@ impl Tuning {
 
     /// The scenario as a user flies it with the decisions at `x` (comparisons kept), as JSON.
     pub fn tuned_scenario(&self, x: &[f64]) -> Result<Value, ScenarioError> {
-        let mut value = crate::world::Base::of(self.scenario.scenario());
-        for (p, _) in self.spec.decisions.iter().flat_map(|d| d.fields(1.0)) {
-            value.spread_rotor_value(p);
-        }
-        let mut value = value.into_value();
+        let mut value = value_with_fields(&self.scenario, &self.spec);
         self.write(&mut value, x)?;
         // refuse what would not fly
         let s: Scenario =
@@ -691,6 +683,16 @@ impl Tuning {
     pub fn identity(&self) -> String {
         crate::sha256_of_json(&(self.scenario.scenario().hash(), &self.spec, self.samples, self.budget))
     }
+}
+
+/// The scenario's value with every field a decision sets made addressable (a shared rotor
+/// parameter spread into its six values).
+fn value_with_fields(scenario: &ValidatedScenario, spec: &TuneSpec) -> Value {
+    let mut base = crate::world::Base::of(scenario.scenario());
+    for (p, _) in spec.decisions.iter().flat_map(|d| d.fields(1.0)) {
+        base.spread_rotor_value(p);
+    }
+    base.into_value()
 }
 
 fn optimizer_options(spec: &TuneSpec, budget: usize) -> airship_opt::Options {
