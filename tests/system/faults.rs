@@ -75,3 +75,82 @@ fn losing_rotor_1_is_survived_with_detection_and_not_without() {
     let worst = after(&blind).iter().map(|x| x.attitude.as_vector()[0].abs().to_degrees()).fold(0.0, f64::max);
     assert!(worst > 90.0, "undetected, the Santos–Cunha flight turns over (roll reached {worst} deg)");
 }
+
+/// Flights with different fault schedules share a batch of SIMD lanes (a faulty realization
+/// beside a healthy one, each lane with its own faults, detections and re-allocation), and each
+/// lane carries the bits of its flight alone: every output sample up to its own end, and how it
+/// ended. For both laws in lanes, the Santos–Cunha law also as one scalar law per lane
+/// (`PerLane`), in four and in eight lanes. An undetected loss tilts its own lane, not the
+/// healthy ones.
+#[test]
+fn lanes_with_different_faults_have_the_bits_of_flights_alone() {
+    use FaultType::*;
+    use airship_math::{F64x4, F64x8, Real};
+    use airship_plant::{AirshipModel, AirshipState, PlantKernel};
+    use airship_scenario::ValidatedScenario;
+    use airship_sim::{Driver, LaneDriver, LaneWinds, RunOutcome, Sample};
+    let schedules: Vec<Vec<FaultSpec>> = vec![
+        vec![],
+        vec![fault(1, 5.0, Off, true)],
+        vec![fault(3, 3.0, Stuck, false)],
+        vec![fault(5, 4.0, LossOfEffectiveness, true)],
+        vec![fault(2, 2.0, Off, false)],
+        vec![fault(6, 2.0, LossOfEffectiveness, true), fault(4, 7.0, Off, true)],
+        vec![fault(1, 1.0, Stuck, true)],
+        vec![],
+    ];
+    /// Each lane's outcome and peak |roll|, |pitch| (deg).
+    fn check<T: Real>(name: &str, per_lane: bool, schedules: &[Vec<FaultSpec>]) -> Vec<(RunOutcome, f64)> {
+        let scenarios: Vec<ValidatedScenario> = schedules[..T::LANES]
+            .iter()
+            .map(|f| {
+                let mut s = raw(name);
+                s.simulation.t_final_s = 12.0;
+                s.faults = f.clone();
+                valid(s)
+            })
+            .collect();
+        let alone: Vec<airship_scenario::flight::Flight> = scenarios.iter().map(|s| s.fly().expect("flies")).collect();
+        let models: Vec<AirshipModel> = scenarios.iter().map(|s| s.plant().unwrap()).collect();
+        let kernel = PlantKernel::<T>::gather(&models.iter().collect::<Vec<_>>()).expect("lanes with different faults gather");
+        assert!(kernel.any_fault());
+        let s = &scenarios[0];
+        let x0 = AirshipState::try_gather(&vec![s.initial_state(&s.driver()); T::LANES]).unwrap();
+        let mut driver = LaneDriver::<T>::per_lane(|l| {
+            let d = scenarios[l].driver();
+            match d {
+                Driver::SantosCunha(c) if per_lane => Driver::Controller(c),
+                d => d,
+            }
+        });
+        if !per_lane {
+            driver = LaneDriver::<T>::new(|| s.driver());
+            assert!(!matches!(driver, LaneDriver::PerLane(_)));
+        }
+        let mut lanes: Vec<Vec<Sample>> = vec![Vec::new(); T::LANES];
+        let reports = driver.fly(&kernel, s.reference(), &s.sim_config(), x0, None::<&mut LaneWinds>, |x, alive| {
+            for (l, v) in lanes.iter_mut().enumerate().filter(|(l, _)| alive & (1 << l) != 0) {
+                v.push(x.lane(l));
+            }
+        });
+        for l in 0..T::LANES {
+            assert_eq!(reports[l].outcome, alone[l].report.outcome, "{name} lane {l} of {}: outcome", T::LANES);
+            assert_eq!(lanes[l].len(), alone[l].samples.len(), "{name} lane {l}: samples");
+            assert!(lanes[l] == alone[l].samples, "{name} lane {l} of {} (per lane {per_lane}): samples differ", T::LANES);
+        }
+        let peak =
+            |v: &[Sample]| v.iter().map(|x| x.attitude.roll_rad.abs().max(x.attitude.pitch_rad.abs()).to_degrees()).fold(0.0, f64::max);
+        (0..T::LANES).map(|l| (reports[l].outcome.clone(), peak(&lanes[l]))).collect()
+    }
+    for name in ["paper_nominal", "paper_nominal_hua"] {
+        check::<F64x4>(name, false, &schedules);
+        let outcomes = check::<F64x8>(name, false, &schedules);
+        if name == "paper_nominal" {
+            check::<F64x8>(name, true, &schedules);
+            // rotor 2 lost unseen at 2 s: that lane tilts (7.3 deg by 12 s), the two healthy lanes
+            // beside it fly the healthy flight (2.5 deg)
+            assert!(outcomes[4].1 > 2.0 * outcomes[0].1 && outcomes[0].1 == outcomes[7].1 && outcomes[0].1 < 3.0, "{outcomes:?}");
+            assert!(outcomes.iter().all(|o| matches!(o.0, RunOutcome::Completed)), "{outcomes:?}");
+        }
+    }
+}

@@ -101,9 +101,9 @@ pub struct HuaAirship<T: Real = f64> {
     inertia: Matrix3<T>,
     trim: Vec6,
     previous_commands: Vector6<T>,
-    /// Once a rotor fault is known: the constrained allocation without it (see
-    /// `airship_model::fault_tolerant`); `None` while every rotor is believed healthy.
-    fault_tolerant: Option<airship_model::FaultTolerantAllocator>,
+    /// Per lane, once a rotor fault is known there: the constrained allocation without it (see
+    /// `airship_model::fault_tolerant`); none in a lane whose rotors are all believed healthy.
+    fault_tolerant: airship_model::LaneAllocators,
     internal: HuaInternal<T>,
     period_s: f64,
 }
@@ -170,7 +170,18 @@ impl HuaAirship<f64> {
         };
         let inertia = model.inertia_kg_m2;
         let internal = HuaInternal::default();
-        let mut c = HuaAirship { model, cfg, mode, pinv, inertia, trim, previous_commands: trim, fault_tolerant: None, internal, period_s };
+        let mut c = HuaAirship {
+            model,
+            cfg,
+            mode,
+            pinv,
+            inertia,
+            trim,
+            previous_commands: trim,
+            fault_tolerant: airship_model::LaneAllocators::none(),
+            internal,
+            period_s,
+        };
         LoopDriver::<f64>::reset(&mut c);
         Ok(c)
     }
@@ -185,7 +196,7 @@ impl HuaAirship<f64> {
             inertia: self.inertia.map(U::splat),
             trim: self.trim,
             previous_commands: self.trim.map(U::splat),
-            fault_tolerant: None,
+            fault_tolerant: airship_model::LaneAllocators::none(),
             internal: HuaInternal::default(),
             period_s: self.period_s,
         };
@@ -246,7 +257,7 @@ impl<T: Real> HuaAirship<T> {
         let (torque, torque_sat) = clamp_box_flags(&gamma, &(-tmax), &tmax);
         let (wcmd, rotor_sat) = allocate_rotor_commands(
             &self.pinv,
-            self.fault_tolerant.as_ref(),
+            &self.fault_tolerant,
             thrust,
             &torque,
             &self.model.thrust_coeff_n_per_rad2_s2,
@@ -285,7 +296,7 @@ impl<T: Real> LoopDriver<T> for HuaAirship<T> {
     /// first thrust command is the hover trim, not zero) and at zero velocity.
     fn reset(&mut self) {
         self.previous_commands = self.trim.map(T::splat);
-        self.fault_tolerant = None;
+        self.fault_tolerant = airship_model::LaneAllocators::none();
         let g = HuaAirship::nominal_gamma_e(&self.model);
         self.internal = HuaInternal { gamma_hat: Vector3::new(T::splat(g[0]), T::splat(g[1]), T::splat(g[2])), ..HuaInternal::default() };
     }
@@ -296,10 +307,9 @@ impl<T: Real> LoopDriver<T> for HuaAirship<T> {
     fn sample(&mut self, _t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
         out.insert(self.step(m, r)).rotor_commands_rad_s
     }
-    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
-        if let Some(a) = self.model.reallocate(self.fault_tolerant.as_ref(), rotor, effectiveness) {
-            self.fault_tolerant = Some(a);
-        }
+    fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
+        let model = &self.model;
+        self.fault_tolerant.learn(lanes, |known| model.reallocate(known, rotor, effectiveness));
     }
 }
 

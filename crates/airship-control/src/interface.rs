@@ -97,8 +97,9 @@ pub trait LoopDriver<T: Real> {
         out: &mut Option<ControlOutput<T>>,
     ) -> Vector6<T>;
     /// The loop reports that rotor `rotor` (0-based) now gives only `effectiveness` of its
-    /// thrust (0: lost), in every lane ([`Controller::rotor_fault_detected`]). Default: ignored.
-    fn rotor_fault_detected(&mut self, _rotor: usize, _effectiveness: f64) {}
+    /// thrust (0: lost) in the lanes of the bit mask `lanes` (bit `l`: lane `l`; for `f64`,
+    /// bit 0), see [`Controller::rotor_fault_detected`]. Default: ignored.
+    fn rotor_fault_detected(&mut self, _lanes: u64, _rotor: usize, _effectiveness: f64) {}
 }
 
 /// Any [`Controller`] drives one realization.
@@ -112,8 +113,10 @@ impl LoopDriver<f64> for dyn Controller {
     fn sample(&mut self, t_s: f64, m: &Measurement, r: &ReferenceSample, out: &mut Option<ControlOutput>) -> Vec6 {
         out.insert(self.update(t_s, m, r)).rotor_commands_rad_s
     }
-    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
-        Controller::rotor_fault_detected(self, rotor, effectiveness);
+    fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
+        if lanes & 1 != 0 {
+            Controller::rotor_fault_detected(self, rotor, effectiveness);
+        }
     }
 }
 
@@ -135,7 +138,7 @@ macro_rules! controller_of_lane_law {
                 $crate::LoopDriver::<f64>::initial_commands(self)
             }
             fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
-                $crate::LoopDriver::<f64>::rotor_fault_detected(self, rotor, effectiveness);
+                $crate::LoopDriver::<f64>::rotor_fault_detected(self, 1, rotor, effectiveness);
             }
         }
     };

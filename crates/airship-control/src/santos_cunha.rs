@@ -215,9 +215,9 @@ pub struct SantosCunha<T: Real = f64> {
     lanes: LawConstants<T>,
     trim: Vec6,
     previous_commands: Vector6<T>,
-    /// Once a rotor fault is known: the constrained allocation without it (see
-    /// `airship_model::fault_tolerant`); `None` while every rotor is believed healthy.
-    fault_tolerant: Option<airship_model::FaultTolerantAllocator>,
+    /// Per lane, once a rotor fault is known there: the constrained allocation without it (see
+    /// `airship_model::fault_tolerant`); none in a lane whose rotors are all believed healthy.
+    fault_tolerant: airship_model::LaneAllocators,
     /// The heading of the last sample, rad, and its `(sin, cos)`.
     heading_cache: (f64, (f64, f64)),
 }
@@ -248,7 +248,7 @@ impl SantosCunha<f64> {
             gains,
             trim,
             previous_commands: trim,
-            fault_tolerant: None,
+            fault_tolerant: airship_model::LaneAllocators::none(),
             heading_cache: (0.0, (0.0, 1.0)),
         })
     }
@@ -262,7 +262,7 @@ impl SantosCunha<f64> {
             lanes: self.consts.splat(),
             trim: self.trim,
             previous_commands: self.trim.map(U::splat),
-            fault_tolerant: None,
+            fault_tolerant: airship_model::LaneAllocators::none(),
             heading_cache: (0.0, (0.0, 1.0)),
         }
     }
@@ -322,7 +322,7 @@ impl<T: Real> SantosCunha<T> {
         // allocation, eq. (44) (constrained, without a rotor known to have failed), and rotor speeds
         let (w, rotor_sat) = allocate_rotor_commands(
             &c.pinv,
-            self.fault_tolerant.as_ref(),
+            &self.fault_tolerant,
             thrust,
             &torque,
             &self.model.thrust_coeff_n_per_rad2_s2,
@@ -343,7 +343,7 @@ impl<T: Real> LoopDriver<T> for SantosCunha<T> {
     #[inline(always)]
     fn reset(&mut self) {
         self.previous_commands = self.trim.map(T::splat);
-        self.fault_tolerant = None;
+        self.fault_tolerant = airship_model::LaneAllocators::none();
     }
     #[inline(always)]
     fn initial_commands(&self) -> Vector6<T> {
@@ -353,10 +353,9 @@ impl<T: Real> LoopDriver<T> for SantosCunha<T> {
     fn sample(&mut self, _t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
         out.insert(self.step(m, r)).rotor_commands_rad_s
     }
-    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
-        if let Some(a) = self.model.reallocate(self.fault_tolerant.as_ref(), rotor, effectiveness) {
-            self.fault_tolerant = Some(a);
-        }
+    fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
+        let model = &self.model;
+        self.fault_tolerant.learn(lanes, |known| model.reallocate(known, rotor, effectiveness));
     }
 }
 

@@ -38,6 +38,10 @@ pub struct FaultTolerantAllocator {
     a: Mat4x6,
     /// Its pseudo-inverse (minimum-norm least squares).
     pinv: Matrix6x4<f64>,
+    /// For each set of free rotors (bit `i`: rotor `i` free), the pseudo-inverse of `A` with
+    /// the other columns zeroed: what the active set solves with, computed once per fault
+    /// rather than at every control sample.
+    free_pinv: Box<[Matrix6x4<f64>; 64]>,
 }
 
 /// An allocation: the healthy-equivalent thrusts `u` (N; the rotor speed command is
@@ -73,7 +77,8 @@ impl FaultTolerantAllocator {
             return Err(AllocationError::RankDeficient);
         }
         let pinv = *MinNormAllocator::try_new(&a)?.pseudo_inverse();
-        Ok(FaultTolerantAllocator { effectiveness, thrust_max_n, a, pinv })
+        let free_pinv = Box::new(std::array::from_fn(|mask| pseudo_inverse(&free_columns(&a, mask))));
+        Ok(FaultTolerantAllocator { effectiveness, thrust_max_n, a, pinv, free_pinv })
     }
 
     /// The effectiveness per rotor.
@@ -135,13 +140,10 @@ impl FaultTolerantAllocator {
         for _ in 0..MAX_ITERATIONS {
             // least squares on the free rotors, the others held
             let free: [bool; 6] = std::array::from_fn(|i| state[i] == State::Free);
-            let mut a_free = Matrix4x6::zeros();
-            for i in (0..6).filter(|&i| free[i]) {
-                a_free.set_column(i, &self.a.column(i));
-            }
+            let mask = (0..6).filter(|&i| free[i]).fold(0, |m, i| m | (1 << i));
             let held: Vec6 = Vec6::from_fn(|i, _| if free[i] { 0.0 } else { u[i] });
             let r = w - self.a * held;
-            let z = pseudo_inverse(&a_free) * r;
+            let z = self.free_pinv[mask] * r;
             // the free solution inside the box?
             let mut alpha = 1.0;
             let mut hit = None;
@@ -188,30 +190,76 @@ impl FaultTolerantAllocator {
     }
 }
 
+/// The constrained allocators of a law's lanes: lane `l` holds one once a rotor fault is known
+/// in that lane's flight (each lane of a batch may have its own faults, or none), and none while
+/// every rotor of that lane is believed healthy. For `T = f64` only lane 0 is used.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LaneAllocators {
+    /// Bit `l` set: lane `l` has an allocator.
+    known: u8,
+    per_lane: [Option<FaultTolerantAllocator>; MAX_LANES],
+}
+
+impl LaneAllocators {
+    /// No fault known in any lane.
+    pub fn none() -> Self {
+        LaneAllocators::default()
+    }
+    /// True if some lane knows of a fault.
+    #[inline(always)]
+    pub fn any(&self) -> bool {
+        self.known != 0
+    }
+    /// Lane `l`'s allocator, if a fault is known there.
+    pub fn lane(&self, l: usize) -> Option<&FaultTolerantAllocator> {
+        self.per_lane.get(l)?.as_ref()
+    }
+    /// Each lane of the bit mask `lanes` learns of a fault: its allocator becomes
+    /// `reallocate(its allocator so far)`, unless that is `None` (the lane keeps what it had).
+    pub fn learn(&mut self, lanes: u64, reallocate: impl Fn(Option<&FaultTolerantAllocator>) -> Option<FaultTolerantAllocator>) {
+        for l in (0..MAX_LANES).filter(|l| lanes & (1 << l) != 0) {
+            if let Some(a) = reallocate(self.lane(l)) {
+                self.set(l, a);
+            }
+        }
+    }
+    /// Sets lane `l`'s allocator (`l < MAX_LANES`; ignored otherwise).
+    pub fn set(&mut self, l: usize, a: FaultTolerantAllocator) {
+        if let Some(slot) = self.per_lane.get_mut(l) {
+            *slot = Some(a);
+            self.known |= 1 << l;
+        }
+    }
+}
+
 /// Rotor speed commands (rad/s) for the wrench `(thrust_n, torque_b_nm)` in every lane, and
-/// whether some rotor is at a bound: for a healthy vehicle (`fault_tolerant` is `None`) eq. (44)
-/// with `pinv` and [`rotor_commands`] (the paper's allocation, bit for bit); once a fault is
-/// known, the constrained allocation of `fault_tolerant`, lane by lane, then
+/// whether some rotor is at a bound: in a lane where every rotor is believed healthy, eq. (44)
+/// with `pinv` and [`rotor_commands`] (the paper's allocation, bit for bit); in a lane where a
+/// fault is known (`fault_tolerant`), that lane's constrained allocation, then
 /// `omegabar_i = sqrt(u_i / k_f,i)`.
 #[inline(always)]
 pub fn allocate_rotor_commands<T: Real>(
     pinv: &Matrix6x4<T>,
-    fault_tolerant: Option<&FaultTolerantAllocator>,
+    fault_tolerant: &LaneAllocators,
     thrust_n: T,
     torque_b_nm: &Vector3<T>,
     thrust_coeff: &[f64; 6],
     speed_max_rad_s: f64,
 ) -> (Vector6<T>, T::SimdBool) {
-    match fault_tolerant {
-        None => rotor_commands(&allocate_min_norm(pinv, thrust_n, torque_b_nm), thrust_coeff, speed_max_rad_s),
-        Some(a) => allocate_lanes(a, thrust_n, torque_b_nm, thrust_coeff, speed_max_rad_s),
+    if fault_tolerant.any() {
+        allocate_lanes(pinv, fault_tolerant, thrust_n, torque_b_nm, thrust_coeff, speed_max_rad_s)
+    } else {
+        rotor_commands(&allocate_min_norm(pinv, thrust_n, torque_b_nm), thrust_coeff, speed_max_rad_s)
     }
 }
 
-/// [`FaultTolerantAllocator::allocate`] in each lane (out of line: only faulty flights call it).
+/// [`allocate_rotor_commands`] once some lane knows of a fault, lane by lane: that lane's
+/// [`FaultTolerantAllocator::allocate`], or eq. (44) on the lane's own `pinv` (the operations of
+/// the lane-wise product, so the same bits). Out of line: only faulty flights call it.
 #[inline(never)]
 fn allocate_lanes<T: Real>(
-    a: &FaultTolerantAllocator,
+    pinv: &Matrix6x4<T>,
+    fault_tolerant: &LaneAllocators,
     thrust_n: T,
     torque_b_nm: &Vector3<T>,
     thrust_coeff: &[f64; 6],
@@ -220,9 +268,17 @@ fn allocate_lanes<T: Real>(
     let mut thrusts = [Vec6::zeros(); MAX_LANES];
     let mut constrained = [false; MAX_LANES];
     for l in 0..T::LANES {
-        let w = Vector4::new(lane(thrust_n, l), lane(torque_b_nm.x, l), lane(torque_b_nm.y, l), lane(torque_b_nm.z, l));
-        let alloc = a.allocate(&w);
-        (thrusts[l], constrained[l]) = (alloc.thrusts_n, alloc.constrained);
+        let torque = Vector3::new(lane(torque_b_nm.x, l), lane(torque_b_nm.y, l), lane(torque_b_nm.z, l));
+        match fault_tolerant.lane(l) {
+            Some(a) => {
+                let alloc = a.allocate(&Vector4::new(lane(thrust_n, l), torque.x, torque.y, torque.z));
+                (thrusts[l], constrained[l]) = (alloc.thrusts_n, alloc.constrained);
+            }
+            None => {
+                let pinv_l = Matrix6x4::<f64>::from_fn(|r, c| lane(pinv[(r, c)], l));
+                thrusts[l] = allocate_min_norm(&pinv_l, lane(thrust_n, l), &torque);
+            }
+        }
     }
     let u: Vector6<T> = Vector6::from_fn(|r, _| lanes_from_fn(|l| thrusts[l][r]));
     let (w, clamped) = rotor_commands(&u, thrust_coeff, speed_max_rad_s);
@@ -236,6 +292,15 @@ pub fn effective_matrix(gamma: &Mat4x6, effectiveness: &[f64; 6]) -> Mat4x6 {
         a.column_mut(i).scale_mut(*e);
     }
     a
+}
+
+/// `a` with the columns of the rotors not in `mask` (bit `i`: rotor `i`) zeroed.
+fn free_columns(a: &Mat4x6, mask: usize) -> Mat4x6 {
+    let mut f = Matrix4x6::zeros();
+    for i in (0..6).filter(|&i| mask & (1 << i) != 0) {
+        f.set_column(i, &a.column(i));
+    }
+    f
 }
 
 /// Minimum-norm least-squares inverse of a 4x6 matrix of any rank: `A^T (A A^T)^-1` when `A`

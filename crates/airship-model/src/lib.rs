@@ -19,7 +19,7 @@ pub mod mass;
 pub mod ode;
 
 pub use allocation::{AllocationError, MinNormAllocator, allocate_min_norm, hover_trim, rotor_commands};
-pub use fault_tolerant::{Allocation, FaultTolerantAllocator, HoverMargins, allocate_rotor_commands, hover_margins};
+pub use fault_tolerant::{Allocation, FaultTolerantAllocator, HoverMargins, LaneAllocators, allocate_rotor_commands, hover_margins};
 pub use geometry::{allocation_matrix, allocation_matrix_per_rotor};
 pub use mass::{buoyancy_n, translational_mass_kg};
 pub use ode::{OdeState, rk4_step};

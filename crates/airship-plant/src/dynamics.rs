@@ -21,7 +21,8 @@ use crate::fault::RotorFaults;
 use crate::rotor::{rotor_speed_derivative, spin_sign};
 use crate::{AirshipParams, Atmosphere, Mat4x6, Mat6, OdeState, PlantError, Vec6};
 use airship_math::{
-    Mat3, Real, Vec3, add_e3_scaled, cross_e3_scaled, e3_cross_scaled, lane, lanes_from_fn, mat3_mul_vec, neg_skew_mul, orthonormalize,
+    MAX_LANES, Mat3, Real, Vec3, add_e3_scaled, cross_e3_scaled, e3_cross_scaled, lane, lanes_from_fn, mat3_mul_vec, neg_skew_mul,
+    orthonormalize,
 };
 use nalgebra::{Matrix3, Matrix4x6, Matrix6, Vector3, Vector6};
 use std::ops::{Add, Mul};
@@ -202,8 +203,8 @@ pub struct PlantKernel<T: Real> {
     /// `(k_lat, k_ax)` of [`hull_drag_force_b`], if the hull has drag.
     hull_drag: Option<(T, T)>,
     rotor_speed_max_rad_s: f64,
-    /// The rotor faults scheduled for the flight (the same in every lane).
-    faults: RotorFaults,
+    /// The rotor faults scheduled for each lane's flight (for `f64`, entry 0).
+    faults: [RotorFaults; MAX_LANES],
 }
 
 /// The inverse mass matrix when it decouples into heave, yaw and the two (surge, pitch) and
@@ -330,7 +331,7 @@ impl AirshipModel {
             block_inv: BlockInverse::detect(&mass_matrix_inv),
             hull_drag: params.hull_drag.map(|hd| hull_drag_coefficients(params, &hd)),
             rotor_speed_max_rad_s: params.rotor_speed_max_rad_s,
-            faults: RotorFaults::none(),
+            faults: [RotorFaults::none(); MAX_LANES],
         };
         Ok(AirshipModel {
             params: params.clone(),
@@ -384,12 +385,12 @@ impl AirshipModel {
     }
     /// The same plant with the rotor faults `faults` scheduled (the loop applies them).
     pub fn with_faults(mut self, faults: RotorFaults) -> Self {
-        self.kernel.faults = faults;
+        self.kernel.faults[0] = faults;
         self
     }
     /// The rotor faults scheduled for the flight.
     pub fn faults(&self) -> &RotorFaults {
-        &self.kernel.faults
+        &self.kernel.faults[0]
     }
     /// The rigid-body mass matrix `blkdiag(m I, J)`.
     pub fn rigid_body_mass(&self) -> Mat6 {
@@ -492,8 +493,7 @@ impl<T: Real> PlantKernel<T> {
         if !(same(&|x| x.sparse.is_some())
             && same(&|x| x.block_inv.is_some())
             && same(&|x| x.hull_drag.is_some())
-            && all(&|x| x.rotor_speed_max_rad_s == speed_max)
-            && all(&|x| x.faults == k(0).faults))
+            && all(&|x| x.rotor_speed_max_rad_s == speed_max))
         {
             return None;
         }
@@ -537,14 +537,19 @@ impl<T: Real> PlantKernel<T> {
             }),
             hull_drag: k(0).hull_drag.map(|_| (s(&|x| x.hull_drag.unwrap().0), s(&|x| x.hull_drag.unwrap().1))),
             rotor_speed_max_rad_s: speed_max,
-            faults: k(0).faults,
+            faults: std::array::from_fn(|i| k(i).faults[0]),
         })
     }
 
-    /// The rotor faults scheduled for the flight (the same in every lane).
+    /// The rotor faults scheduled for lane `lane`'s flight (`lane < T::LANES`; for `f64`, 0).
     #[inline]
-    pub fn faults(&self) -> &RotorFaults {
-        &self.faults
+    pub fn lane_faults(&self, lane: usize) -> &RotorFaults {
+        &self.faults[lane]
+    }
+    /// True if some lane's flight has a rotor fault scheduled.
+    #[inline]
+    pub fn any_fault(&self) -> bool {
+        self.faults[..T::LANES].iter().any(RotorFaults::any)
     }
     /// The rotor speed gain `k_omega` of eq. (4).
     #[inline]
@@ -552,11 +557,12 @@ impl<T: Real> PlantKernel<T> {
         self.rotor_gain
     }
     /// The kernel with rotor `rotor`'s (0-based) thrust and torque coefficients scaled by
-    /// `effectiveness` (a loss of effectiveness, [`crate::fault`]): `k_f` here, and so
-    /// `k_tau`, whose ratio to `k_f` Gamma's last row carries.
-    pub fn with_rotor_effectiveness(&self, rotor: usize, effectiveness: f64) -> Self {
+    /// `effectiveness` in lane `in_lane` only (a loss of effectiveness, [`crate::fault`]): `k_f`
+    /// here, and so `k_tau`, whose ratio to `k_f` Gamma's last row carries.
+    pub fn with_rotor_effectiveness(&self, rotor: usize, in_lane: usize, effectiveness: f64) -> Self {
         let mut k = *self;
-        k.thrust_coeff[rotor] *= T::splat(effectiveness);
+        let c = self.thrust_coeff[rotor];
+        k.thrust_coeff[rotor] = lanes_from_fn(|l| if l == in_lane { lane(c, l) * effectiveness } else { lane(c, l) });
         k
     }
 

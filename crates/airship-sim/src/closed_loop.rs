@@ -163,11 +163,11 @@ impl LoopDriver<f64> for Driver {
             Driver::OpenLoop(s) => LoopDriver::<f64>::sample(s, t_s, m, r, out),
         }
     }
-    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
+    fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
         match self {
-            Driver::SantosCunha(c) => LoopDriver::<f64>::rotor_fault_detected(c.as_mut(), rotor, effectiveness),
-            Driver::Hua(c) => LoopDriver::<f64>::rotor_fault_detected(c.as_mut(), rotor, effectiveness),
-            Driver::Controller(c) => c.rotor_fault_detected(rotor, effectiveness),
+            Driver::SantosCunha(c) => LoopDriver::<f64>::rotor_fault_detected(c.as_mut(), lanes, rotor, effectiveness),
+            Driver::Hua(c) => LoopDriver::<f64>::rotor_fault_detected(c.as_mut(), lanes, rotor, effectiveness),
+            Driver::Controller(c) => LoopDriver::<f64>::rotor_fault_detected(c.as_mut(), lanes, rotor, effectiveness),
             Driver::OpenLoop(_) => {}
         }
     }
@@ -203,8 +203,11 @@ impl<T: Real> LoopDriver<T> for PerLane {
         *out = gather_outputs::<T>(&o);
         Vector6::from_fn(|k, _| lanes_from_fn(|i| w[i][k]))
     }
-    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
-        self.drivers.iter_mut().for_each(|d| LoopDriver::<f64>::rotor_fault_detected(d, rotor, effectiveness));
+    /// Lane `l`'s driver is told of the faults of the lanes of `lanes` that are its own.
+    fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
+        for (_, d) in self.drivers.iter_mut().enumerate().filter(|(l, _)| lanes & (1 << l) != 0) {
+            LoopDriver::<f64>::rotor_fault_detected(d, 1, rotor, effectiveness);
+        }
     }
 }
 
@@ -674,55 +677,67 @@ pub fn run_sensed(
     rep
 }
 
-/// What the rotor faults of a flight have done so far (see `airship_plant::fault`).
+/// What the rotor faults of a flight have done so far, lane by lane (each lane's flight has its
+/// own schedule, `PlantKernel::lane_faults`; see `airship_plant::fault`).
 struct FaultState<T: Real> {
-    /// Faults that have taken effect (bit per rotor).
-    active: u8,
-    /// Faults the driver has been told of (bit per rotor).
-    told: u8,
-    /// Per rotor, the command that replaces the controller's once the fault is active (off:
-    /// zero; stuck: the speed at the fault over `k_omega`).
-    command: [Option<T>; 6],
-    /// The plant with the lost effectiveness, once a rotor has lost some.
+    /// Per lane, the faults that have taken effect (bit per rotor).
+    active: [u8; LANES],
+    /// Per lane, the faults the driver has been told of (bit per rotor).
+    told: [u8; LANES],
+    /// Per rotor, the lanes (bit per lane) where a fault replaces the controller's command,
+    /// and the command there (off: zero; stuck: the speed at the fault over `k_omega`).
+    overridden: [u64; 6],
+    command: [[f64; LANES]; 6],
+    /// The plant with the lost effectiveness, once a rotor has lost some in some lane.
     plant: Option<PlantKernel<T>>,
 }
 
 impl<T: Real> Default for FaultState<T> {
     fn default() -> Self {
-        FaultState { active: 0, told: 0, command: [None; 6], plant: None }
+        FaultState { active: [0; LANES], told: [0; LANES], overridden: [0; 6], command: [[0.0; LANES]; 6], plant: None }
     }
 }
 
 impl<T: Real> FaultState<T> {
-    /// At the control instant `t`: the faults whose time has come take effect (the state `x`
-    /// gives a stuck rotor's speed), and the driver learns of those whose detection time has come.
+    /// At the control instant `t`, in each lane: the faults whose time has come take effect
+    /// (the state `x` gives a stuck rotor's speed), and the driver learns of those whose
+    /// detection time has come (in that lane only), rotor by rotor as a flight alone would.
     #[inline(never)]
     fn advance<D: LoopDriver<T> + ?Sized>(&mut self, plant: &PlantKernel<T>, t: f64, x: &AirshipState<T>, driver: &mut D) {
-        for (i, f) in plant.faults().iter() {
-            let bit = 1u8 << i;
-            if self.active & bit == 0 && t >= f.at_s {
-                self.active |= bit;
-                match f.kind {
-                    FaultKind::Off => self.command[i] = Some(T::zero()),
-                    FaultKind::Stuck => self.command[i] = Some(x.rotor_speeds_rad_s[i] / plant.rotor_gain()),
-                    FaultKind::LossOfEffectiveness { effectiveness } => {
-                        self.plant = Some(self.plant.as_ref().unwrap_or(plant).with_rotor_effectiveness(i, effectiveness));
+        for l in 0..T::LANES {
+            for (i, f) in plant.lane_faults(l).iter() {
+                let bit = 1u8 << i;
+                if self.active[l] & bit == 0 && t >= f.at_s {
+                    self.active[l] |= bit;
+                    match f.kind {
+                        FaultKind::Off => self.set_command(i, l, 0.0),
+                        FaultKind::Stuck => self.set_command(i, l, lane(x.rotor_speeds_rad_s[i] / plant.rotor_gain(), l)),
+                        FaultKind::LossOfEffectiveness { effectiveness } => {
+                            self.plant = Some(self.plant.as_ref().unwrap_or(plant).with_rotor_effectiveness(i, l, effectiveness));
+                        }
                     }
                 }
-            }
-            if self.told & bit == 0 && f.detected_at_s().is_some_and(|d| t >= d) {
-                self.told |= bit;
-                driver.rotor_fault_detected(i, f.kind.usable_effectiveness());
+                if self.told[l] & bit == 0 && f.detected_at_s().is_some_and(|d| t >= d) {
+                    self.told[l] |= bit;
+                    driver.rotor_fault_detected(1 << l, i, f.kind.usable_effectiveness());
+                }
             }
         }
+    }
+
+    fn set_command(&mut self, rotor: usize, l: usize, command: f64) {
+        self.overridden[rotor] |= 1 << l;
+        self.command[rotor][l] = command;
     }
 
     /// The commands the rotors receive: the controller's, except where a fault overrides them.
     #[inline(always)]
     fn override_commands(&self, hold: &mut Vector6<T>) {
-        for (h, c) in hold.iter_mut().zip(&self.command) {
-            if let Some(c) = c {
-                *h = *c;
+        for (i, h) in hold.iter_mut().enumerate() {
+            let mask = self.overridden[i];
+            if mask != 0 {
+                let c = &self.command[i];
+                *h = lanes_from_fn(|l| if mask & (1 << l) != 0 { c[l] } else { lane(*h, l) });
             }
         }
     }
@@ -751,8 +766,9 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     wind: Option<&mut W>,
     observe: impl FnMut(&Sample<T>, u64),
 ) -> [RunReport; LANES] {
-    // a flight with rotor faults gets its own copy of the loop, so the others carry none of it
-    if plant.faults().any() {
+    // a flight with rotor faults (in some lane) gets its own copy of the loop, so the others
+    // carry none of it
+    if plant.any_fault() {
         run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
     } else {
         run_lanes_impl::<T, D, W, false>(plant, driver, reference, cfg, x0, wind, observe)

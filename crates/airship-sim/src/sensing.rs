@@ -471,7 +471,7 @@ impl<T: Real> LoopDriver<T> for Sensed<'_, T> {
         };
         self.inner.sample(t_s, &gathered, r, out)
     }
-    fn rotor_fault_detected(&mut self, rotor: usize, effectiveness: f64) {
-        self.inner.rotor_fault_detected(rotor, effectiveness);
+    fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
+        self.inner.rotor_fault_detected(lanes, rotor, effectiveness);
     }
 }
