@@ -521,6 +521,10 @@ struct FuzzArgs {
     /// Only this target (default: all).
     #[arg(long, value_parser = FUZZ_TARGETS)]
     target: Option<String>,
+    /// Build the targets with 16 codegen units instead of cargo fuzz's one: a much shorter
+    /// build for somewhat fewer executions per second (what CI's short campaign uses).
+    #[arg(long)]
+    fast_build: bool,
 }
 
 /// The fuzz targets of `fuzz/fuzz_targets/`.
@@ -595,7 +599,9 @@ fn fuzz(a: &FuzzArgs) -> Result<(), String> {
         let out = Command::new(cargo())
             .current_dir(&fuzz_dir)
             .env("RUSTC_BOOTSTRAP", "1")
-            .args(["fuzz", "run", "--sanitizer", "none", "--release", t])
+            .args(["fuzz", "run", "--sanitizer", "none", "--release"])
+            .args(if a.fast_build { &["--codegen-units", "16"][..] } else { &[][..] })
+            .arg(t)
             .arg(&corpus)
             .arg(seeds.join(t))
             .arg("--")
