@@ -116,17 +116,15 @@ fn lanes_with_different_faults_have_the_bits_of_flights_alone() {
         assert!(kernel.any_fault());
         let s = &scenarios[0];
         let x0 = AirshipState::try_gather(&vec![s.initial_state(&s.driver()); T::LANES]).unwrap();
-        let mut driver = LaneDriver::<T>::per_lane(|l| {
-            let d = scenarios[l].driver();
-            match d {
-                Driver::SantosCunha(c) if per_lane => Driver::Controller(c),
+        let mut driver = if per_lane {
+            LaneDriver::<T>::per_lane(|_| match s.driver() {
+                Driver::SantosCunha(c) => Driver::Controller(c),
                 d => d,
-            }
-        });
-        if !per_lane {
-            driver = LaneDriver::<T>::new(|| s.driver());
-            assert!(!matches!(driver, LaneDriver::PerLane(_)));
-        }
+            })
+        } else {
+            LaneDriver::<T>::new(|| s.driver())
+        };
+        assert_eq!(matches!(driver, LaneDriver::PerLane(_)), per_lane);
         let mut lanes: Vec<Vec<Sample>> = vec![Vec::new(); T::LANES];
         let reports = driver.fly(&kernel, s.reference(), &s.sim_config(), x0, None::<&mut LaneWinds>, |x, alive| {
             for (l, v) in lanes.iter_mut().enumerate().filter(|(l, _)| alive & (1 << l) != 0) {

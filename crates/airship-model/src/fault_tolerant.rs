@@ -224,7 +224,7 @@ impl LaneAllocators {
         }
     }
     /// Sets lane `l`'s allocator (`l < MAX_LANES`; ignored otherwise).
-    pub fn set(&mut self, l: usize, a: FaultTolerantAllocator) {
+    fn set(&mut self, l: usize, a: FaultTolerantAllocator) {
         if let Some(slot) = self.per_lane.get_mut(l) {
             *slot = Some(a);
             self.known |= 1 << l;

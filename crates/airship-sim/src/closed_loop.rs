@@ -203,10 +203,12 @@ impl<T: Real> LoopDriver<T> for PerLane {
         *out = gather_outputs::<T>(&o);
         Vector6::from_fn(|k, _| lanes_from_fn(|i| w[i][k]))
     }
-    /// Lane `l`'s driver is told of the faults of the lanes of `lanes` that are its own.
+    /// The driver of each lane in `lanes` is told (as a flight alone: its bit 0).
     fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
-        for (_, d) in self.drivers.iter_mut().enumerate().filter(|(l, _)| lanes & (1 << l) != 0) {
-            LoopDriver::<f64>::rotor_fault_detected(d, 1, rotor, effectiveness);
+        for (l, d) in self.drivers.iter_mut().enumerate() {
+            if lanes & (1 << l) != 0 {
+                LoopDriver::<f64>::rotor_fault_detected(d, 1, rotor, effectiveness);
+            }
         }
     }
 }
