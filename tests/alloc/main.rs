@@ -96,7 +96,7 @@ fn a_lane_flight_allocates_nothing() {
     let x0 = AirshipState::try_gather(&[initial_state(&driver, airship_math::Vec3::zeros()); 4]).unwrap();
     let mut seen = 0usize;
     let (n, reps) = allocations_during(|| {
-        run_lanes_dispatch(&kernel, &mut lanes, &reference, &cfg, x0, None::<&mut airship_sim::LaneWinds>, |_, alive| {
+        run_lanes_dispatch(&kernel, &mut lanes, &reference, &cfg, x0, None::<&mut airship_sim::LaneWinds>, &mut |_, alive| {
             seen += alive as usize
         })
     });

@@ -280,8 +280,9 @@ impl<T: Real> LaneDriver<T> {
         cfg: &SimConfig,
         x0: AirshipState<T>,
         wind: Option<&mut W>,
-        observe: impl FnMut(&Sample<T>, u64),
+        mut observe: impl FnMut(&Sample<T>, u64),
     ) -> [RunReport; LANES] {
+        let observe: &mut Observer<'_, T> = &mut observe;
         match self {
             LaneDriver::SantosCunha(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
             LaneDriver::Hua(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
@@ -300,7 +301,7 @@ impl<T: Real> LaneDriver<T> {
         x0: AirshipState<T>,
         wind: Option<&mut W>,
         sensors: Option<&mut [SensorSuite]>,
-        observe: impl FnMut(&Sample<T>, u64),
+        mut observe: impl FnMut(&Sample<T>, u64),
     ) -> [RunReport; LANES] {
         let Some(suites) = sensors else { return self.fly(plant, reference, cfg, x0, wind, observe) };
         let inner: &mut dyn LoopDriver<T> = match self {
@@ -311,9 +312,14 @@ impl<T: Real> LaneDriver<T> {
         };
         // the build's baseline loop, not one per CPU extension: the estimators run one lane at a
         // time anyway, and four more copies of the loop cost minutes of compile time
-        run_lanes(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, observe)
+        run_lanes(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, &mut observe)
     }
 }
+
+/// What the loops hand each output sample to, with the bit mask of the lanes still flying: a
+/// trait object, so that a loop is compiled once per plant, driver and wind type rather than
+/// once per caller's closure.
+pub type Observer<'a, T = f64> = dyn FnMut(&Sample<T>, u64) + 'a;
 
 /// One output sample (a `timeseries.csv` row); `T = F64x4` holds four realizations in lanes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -650,12 +656,35 @@ pub fn run_in_wind(
     wind: Option<&mut crate::wind::WindField>,
     mut observe: impl FnMut(&Sample),
 ) -> RunReport {
+    fly_one(plant, driver, reference, cfg, x0, wind, None, &mut |s, _| observe(s))
+}
+
+/// The body of [`run_in_wind`] and [`run_sensed`], not generic: the loops are compiled once,
+/// here, instead of once per caller's observer (each copy is the whole flight, in four CPU
+/// variants).
+#[allow(clippy::too_many_arguments)]
+fn fly_one(
+    plant: &AirshipModel,
+    driver: &mut Driver,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState,
+    wind: Option<&mut crate::wind::WindField>,
+    sensors: Option<&mut SensorSuite>,
+    observe: &mut Observer<'_, f64>,
+) -> RunReport {
     let k = plant.kernel();
+    if let Some(suite) = sensors {
+        let inner: &mut dyn LoopDriver<f64> = driver;
+        let mut sensed = Sensed { inner, suites: std::slice::from_mut(suite) };
+        let [rep, ..] = run_lanes(k, &mut sensed, reference, cfg, x0, wind, observe);
+        return rep;
+    }
     let [rep, ..] = match driver {
-        Driver::SantosCunha(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
-        Driver::Hua(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
-        Driver::Controller(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, |s, _| observe(s)),
-        Driver::OpenLoop(c) => run_lanes_dispatch(k, c, reference, cfg, x0, wind, |s, _| observe(s)),
+        Driver::SantosCunha(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, observe),
+        Driver::Hua(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, observe),
+        Driver::Controller(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, observe),
+        Driver::OpenLoop(c) => run_lanes_dispatch(k, c, reference, cfg, x0, wind, observe),
     };
     rep
 }
@@ -672,11 +701,7 @@ pub fn run_sensed(
     sensors: Option<&mut SensorSuite>,
     mut observe: impl FnMut(&Sample),
 ) -> RunReport {
-    let Some(suite) = sensors else { return run_in_wind(plant, driver, reference, cfg, x0, wind, observe) };
-    let inner: &mut dyn LoopDriver<f64> = driver;
-    let mut sensed = Sensed { inner, suites: std::slice::from_mut(suite) };
-    let [rep, ..] = run_lanes(plant.kernel(), &mut sensed, reference, cfg, x0, wind, |s, _| observe(s));
-    rep
+    fly_one(plant, driver, reference, cfg, x0, wind, sensors, &mut |s, _| observe(s))
 }
 
 /// What the rotor faults of a flight have done so far, lane by lane (each lane's flight has its
@@ -766,7 +791,7 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     cfg: &SimConfig,
     x0: AirshipState<T>,
     wind: Option<&mut W>,
-    observe: impl FnMut(&Sample<T>, u64),
+    observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
     // a flight with rotor faults (in some lane) gets its own copy of the loop, so the others
     // carry none of it
@@ -786,7 +811,7 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
     cfg: &SimConfig,
     x0: AirshipState<T>,
     mut wind: Option<&mut W>,
-    mut observe: impl FnMut(&Sample<T>, u64),
+    observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
     driver.reset();
     let dt = cfg.dt_s();
@@ -922,7 +947,7 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     cfg: &SimConfig,
     x0: AirshipState<T>,
     wind: Option<&mut W>,
-    observe: impl FnMut(&Sample<T>, u64),
+    observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
     #[cfg(target_arch = "x86_64")]
     if T::LANES == 8 && std::arch::is_x86_feature_detected!("avx512f") {
@@ -957,7 +982,7 @@ macro_rules! run_lanes_with_features {
             cfg: &SimConfig,
             x0: AirshipState<T>,
             wind: Option<&mut W>,
-            observe: impl FnMut(&Sample<T>, u64),
+            observe: &mut Observer<'_, T>,
         ) -> [RunReport; LANES] {
             run_lanes(plant, driver, reference, cfg, x0, wind, observe)
         }
