@@ -469,8 +469,8 @@ enum Task {
         #[arg(long)]
         processes_only: bool,
     },
-    /// Run the coverage-guided fuzz targets (cargo fuzz / libFuzzer, on the stable toolchain
-    /// through RUSTC_BOOTSTRAP=1, no sanitizer) for --minutes each; seeds from the shipped
+    /// Run the coverage-guided fuzz targets (libFuzzer, built with cargo fuzz's instrumentation
+    /// on the stable toolchain, no sanitizer; cargo fuzz itself is not needed) for --minutes each; seeds from the shipped
     /// scenarios and a small study's shards; a crash, hang (> 10 s) or allocation over 512 MB
     /// fails the task with the input saved under fuzz/artifacts/.
     #[command(after_help = "Examples:\n  cargo xtask fuzz --minutes 10\n  cargo xtask fuzz --minutes 0.5 --target shard_decode")]
@@ -521,7 +521,7 @@ struct FuzzArgs {
     /// Only this target (default: all).
     #[arg(long, value_parser = FUZZ_TARGETS)]
     target: Option<String>,
-    /// Build the targets with 16 codegen units instead of cargo fuzz's one: a much shorter
+    /// Build the targets with 16 codegen units instead of one (cargo fuzz's choice): a much shorter
     /// build for somewhat fewer executions per second (what CI's short campaign uses).
     #[arg(long)]
     fast_build: bool,
@@ -575,39 +575,85 @@ fn fuzz_seeds() -> Result<PathBuf, String> {
     Ok(seeds)
 }
 
+/// The rustc flags of a libFuzzer build without sanitizer: the coverage instrumentation
+/// cargo fuzz (0.12-0.13) passes by default (inline 8-bit counters, PC table, traced
+/// comparisons, stack depth, branch folding off) and `--cfg fuzzing`. All are stable `-C`
+/// options, so the targets build with a plain `cargo build` on the stable toolchain and nothing
+/// has to be installed.
+const FUZZ_RUSTFLAGS: [&str; 9] = [
+    "-Cpasses=sancov-module",
+    "-Cllvm-args=-sanitizer-coverage-level=4",
+    "-Cllvm-args=-sanitizer-coverage-inline-8bit-counters",
+    "-Cllvm-args=-sanitizer-coverage-pc-table",
+    "-Cllvm-args=-sanitizer-coverage-trace-compares",
+    "-Cllvm-args=-simplifycfg-branch-fold-threshold=0",
+    "-Cllvm-args=-sanitizer-coverage-stack-depth",
+    "--cfg",
+    "fuzzing",
+];
+
+/// Builds the fuzz targets (release, line tables; one codegen unit as cargo fuzz does, or 16
+/// with `fast_build`) into TARGET_DIR/fuzz-build and returns the directory of the binaries.
+fn build_fuzz_targets(a: &FuzzArgs, targets: &[&str]) -> Result<PathBuf, String> {
+    let triple = host_triple()?;
+    let dir = target_dir().join("fuzz-build");
+    let mut flags = FUZZ_RUSTFLAGS.join(" ");
+    flags.push_str(if a.fast_build { " -Ccodegen-units=16" } else { " -Ccodegen-units=1" });
+    if let Ok(more) = std::env::var("RUSTFLAGS") {
+        flags.push(' ');
+        flags.push_str(&more);
+    }
+    let mut cmd = Command::new(cargo());
+    cmd.current_dir(root().join("fuzz"))
+        .env("RUSTFLAGS", flags)
+        .env_remove("CARGO_ENCODED_RUSTFLAGS")
+        .args(["build", "--quiet", "--release", "--config", "profile.release.debug=\"line-tables-only\"", "--target", &triple])
+        .arg("--target-dir")
+        .arg(&dir);
+    for t in targets {
+        cmd.args(["--bin", t]);
+    }
+    run(&mut cmd).map_err(|e| format!("the fuzz targets do not build: {e}"))?;
+    Ok(dir.join(triple).join("release"))
+}
+
+/// The host's target triple, from `rustc -vV` (the targets are built with `--target`, so that
+/// the instrumentation flags reach neither build scripts nor proc macros).
+fn host_triple() -> Result<String, String> {
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let out = Command::new(&rustc).arg("-vV").output().map_err(|e| format!("cannot start {rustc} -vV: {e}"))?;
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+        .ok_or_else(|| format!("{rustc} -vV did not name the host triple"))
+}
+
 fn fuzz(a: &FuzzArgs) -> Result<(), String> {
     if !(a.minutes.is_finite() && a.minutes > 0.0) {
         return Err(format!("--minutes {}: expected a number of minutes > 0", a.minutes));
     }
-    let has_fuzz = Command::new(cargo()).args(["fuzz", "--version"]).output().is_ok_and(|o| o.status.success());
-    if !has_fuzz {
-        eprintln!("xtask fuzz: installing cargo-fuzz (cargo install cargo-fuzz --locked)");
-        run(Command::new(cargo()).args(["install", "cargo-fuzz", "--locked", "--quiet"]))?;
-    }
-    let seeds = fuzz_seeds()?;
-    let fuzz_dir = root().join("fuzz");
     let targets: Vec<&str> = match &a.target {
         Some(t) => vec![t.as_str()],
         None => FUZZ_TARGETS.to_vec(),
     };
+    let bins = build_fuzz_targets(a, &targets)?;
+    let seeds = fuzz_seeds()?;
+    let fuzz_dir = root().join("fuzz");
     let seconds = (a.minutes * 60.0).round().max(1.0) as u64;
     let mut rows = Vec::new();
     for t in targets {
         let corpus = target_dir().join("fuzz-corpus").join(t);
         std::fs::create_dir_all(&corpus).map_err(|e| e.to_string())?;
+        let artifacts = fuzz_dir.join("artifacts").join(t);
+        std::fs::create_dir_all(&artifacts).map_err(|e| format!("{}: {e}", artifacts.display()))?;
         eprintln!("xtask fuzz: {t} for {seconds} s");
-        let out = Command::new(cargo())
-            .current_dir(&fuzz_dir)
-            .env("RUSTC_BOOTSTRAP", "1")
-            .args(["fuzz", "run", "--sanitizer", "none", "--release"])
-            .args(if a.fast_build { &["--codegen-units", "16"][..] } else { &[][..] })
-            .arg(t)
+        let out = Command::new(bins.join(t))
+            .arg(format!("-artifact_prefix={}/", artifacts.display()))
+            .args([format!("-max_total_time={seconds}"), "-timeout=10".into(), "-rss_limit_mb=2048".into(), "-malloc_limit_mb=512".into()])
             .arg(&corpus)
             .arg(seeds.join(t))
-            .arg("--")
-            .args([format!("-max_total_time={seconds}"), "-timeout=10".into(), "-rss_limit_mb=2048".into(), "-malloc_limit_mb=512".into()])
             .output()
-            .map_err(|e| format!("cannot start cargo fuzz: {e}"))?;
+            .map_err(|e| format!("cannot start the fuzz target {t}: {e}"))?;
         let err = String::from_utf8_lossy(&out.stderr);
         let runs = err.lines().rev().find_map(|l| l.strip_prefix("Done ").and_then(|r| r.split_whitespace().next()).map(str::to_string));
         if !out.status.success() {
@@ -625,12 +671,7 @@ fn fuzz(a: &FuzzArgs) -> Result<(), String> {
                 })
                 .map(|l| l.chars().take(300).collect())
                 .collect();
-            let what = if tail.iter().any(|l| l.starts_with("error")) {
-                "the fuzz target does not build".to_string()
-            } else {
-                format!("the fuzzer found a failure (input under fuzz/artifacts/{t}/)")
-            };
-            return Err(format!("{t}: {what}:\n{}", tail.join("\n")));
+            return Err(format!("{t}: the fuzzer found a failure (input under fuzz/artifacts/{t}/):\n{}", tail.join("\n")));
         }
         let corpus_len = std::fs::read_dir(&corpus).map_or(0, |d| d.count());
         let runs = runs.unwrap_or_else(|| "?".into());
