@@ -312,7 +312,7 @@ impl<T: Real> LaneDriver<T> {
         };
         // the build's baseline loop, not one per CPU extension: the estimators run one lane at a
         // time anyway, and four more copies of the loop cost minutes of compile time
-        run_lanes(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, &mut observe)
+        run_lanes_one_copy(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, &mut observe)
     }
 }
 
@@ -677,7 +677,7 @@ fn fly_one(
     if let Some(suite) = sensors {
         let inner: &mut dyn LoopDriver<f64> = driver;
         let mut sensed = Sensed { inner, suites: std::slice::from_mut(suite) };
-        let [rep, ..] = run_lanes(k, &mut sensed, reference, cfg, x0, wind, observe);
+        let [rep, ..] = run_lanes_one_copy(k, &mut sensed, reference, cfg, x0, wind, observe);
         return rep;
     }
     let [rep, ..] = match driver {
@@ -800,6 +800,23 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     } else {
         run_lanes_impl::<T, D, W, false>(plant, driver, reference, cfg, x0, wind, observe)
     }
+}
+
+/// [`run_lanes`] with the rotor faults' bookkeeping compiled in whether or not the plant has
+/// faults (with none it changes no bit, tested): one copy of the loop instead of two, for the
+/// paths where the loop's speed matters less than its compile time (the build's baseline on a
+/// CPU without the extensions of [`run_lanes_dispatch`], and flights on estimates, whose
+/// estimators dominate).
+fn run_lanes_one_copy<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: &mut Observer<'_, T>,
+) -> [RunReport; LANES] {
+    run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
 }
 
 /// [`run_lanes`], with the rotor faults' bookkeeping compiled in only when `FAULTS`.
@@ -967,7 +984,7 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
         #[allow(unsafe_code)]
         return unsafe { run_lanes_avx2(plant, driver, reference, cfg, x0, wind, observe) };
     }
-    run_lanes(plant, driver, reference, cfg, x0, wind, observe)
+    run_lanes_one_copy(plant, driver, reference, cfg, x0, wind, observe)
 }
 
 /// `run_lanes` compiled with extra target features (inlined into it, so every equation is).
