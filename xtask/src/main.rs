@@ -470,8 +470,8 @@ enum Task {
         processes_only: bool,
     },
     /// Run the coverage-guided fuzz targets (libFuzzer, built with cargo fuzz's instrumentation
-    /// on the stable toolchain, no sanitizer; cargo fuzz itself is not needed) for --minutes each; seeds from the shipped
-    /// scenarios and a small study's shards; a crash, hang (> 10 s) or allocation over 512 MB
+    /// on the stable toolchain, no sanitizer; cargo fuzz itself is not needed) for --minutes
+    /// each; seeds from the shipped scenarios and a small study's shards; a crash, hang (> 10 s) or allocation over 512 MB
     /// fails the task with the input saved under fuzz/artifacts/.
     #[command(after_help = "Examples:\n  cargo xtask fuzz --minutes 10\n  cargo xtask fuzz --minutes 0.5 --target shard_decode")]
     Fuzz(FuzzArgs),
@@ -662,8 +662,6 @@ fn fuzz(a: &FuzzArgs) -> Result<(), String> {
                 .lines()
                 .filter(|l| {
                     l.contains("panicked")
-                        || l.starts_with("error")
-                        || l.contains("-->")
                         || l.contains("ERROR")
                         || l.contains("SUMMARY")
                         || l.contains("artifact")
