@@ -8,12 +8,18 @@
 //! ([`tune`], with `airship-opt`).
 //!
 //! This crate does no file output: writing CSV, figures and reports is the CLI's job.
+//!
+//! Feature `fly` (default): the flying ([`flight`], a study's runs, reliability, sensitivity,
+//! the design search's flights). Without it the crate parses, validates, prepares studies and
+//! draws their inputs, and reads, writes and merges shards; the fuzz targets build it so (the
+//! flight loops, compiled for every lane width and CPU variant, are most of its build time).
 
 #![deny(missing_docs)]
 
 pub mod any;
 pub mod builtin;
 pub mod error;
+#[cfg(feature = "fly")]
 pub mod flight;
 pub mod shard;
 pub mod spec;
@@ -25,6 +31,7 @@ pub mod world;
 
 pub use any::{AnyScenario, AnyValidated, schema_json};
 pub use error::ScenarioError;
+#[cfg(feature = "fly")]
 pub use flight::Flight;
 pub use spec::{
     CorrelationSpec, DriverSpec, FaultSpec, FaultType, Perturbs, ReferenceSpec, Scenario, SimulationSpec, UncertainInput, UncertainSpec,

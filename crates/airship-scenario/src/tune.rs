@@ -12,9 +12,12 @@
 //! improvement and the constraints hold out of sample.
 
 use crate::spec::Scenario;
+#[cfg(feature = "fly")]
 use crate::study::{RealizationInput, RealizationStatus, Study, StudyOptions};
 use crate::{ScenarioError, ValidatedScenario};
-use airship_opt::{Evaluation, SearchBox, Trial};
+#[cfg(feature = "fly")]
+use airship_opt::Trial;
+use airship_opt::{Evaluation, SearchBox};
 use airship_uq::ci::Interval;
 use airship_uq::{RiskMeasure, chance_margin, violation_probability};
 use schemars::JsonSchema;
@@ -238,6 +241,7 @@ pub struct ConstraintReport {
 }
 
 /// A tuning problem ready to run.
+#[cfg_attr(not(feature = "fly"), allow(dead_code))]
 pub struct Tuning {
     scenario: ValidatedScenario,
     spec: TuneSpec,
@@ -459,6 +463,7 @@ impl Tuning {
         Ok(())
     }
 
+    #[cfg(feature = "fly")]
     /// Flies the design `x` on realizations `0..n` of the study at `seed` (the scenario's own
     /// sampler and inputs): the objective's losses and the constraints' margins.
     pub fn fly(&self, x: &[f64], n: usize, seed: u64) -> Result<SampleOutcome, ScenarioError> {
@@ -537,6 +542,7 @@ impl Tuning {
         Evaluation { objective: inf_if_nan(objective), violations, extra }
     }
 
+    #[cfg(feature = "fly")]
     /// What the search calls: design `x` on the common realizations. A design whose scenario
     /// does not validate is as bad as can be (its reason is not an error of the search).
     pub fn evaluate(&self, x: &[f64], weight: Option<(f64, [f64; 2])>) -> Evaluation {
@@ -549,10 +555,12 @@ impl Tuning {
         }
     }
 
+    #[cfg(feature = "fly")]
     fn seed(&self) -> u64 {
         self.scenario.scenario().uq.as_ref().map_or(0, |u| u.seed)
     }
 
+    #[cfg(feature = "fly")]
     /// Runs the search, replaying `journal` first; `on_trial` sees each new trial (to save them).
     pub fn run(&self, journal: &[Trial], on_trial: impl FnMut(&Trial)) -> Result<airship_opt::Outcome, airship_opt::OptError> {
         let start = self.start();
@@ -565,6 +573,7 @@ impl Tuning {
         self.spec.pareto.as_ref().map(|p| j as f64 / (p.points - 1) as f64)
     }
 
+    #[cfg(feature = "fly")]
     /// The objectives' scales of the sweep: `|J1|`, `|J2|` of the start design on the common
     /// realizations (1 where that is 0 or not finite).
     pub fn sweep_scales(&self) -> [f64; 2] {
@@ -574,6 +583,7 @@ impl Tuning {
         [scale(e.extra.get(n)), scale(e.extra.get(n + 1))]
     }
 
+    #[cfg(feature = "fly")]
     /// Search `j` of the Pareto sweep (`pareto.points` of them), on its share of the budget, with
     /// the swarm's seed `seed + j`; like [`Tuning::run`] otherwise.
     pub fn run_sweep(
@@ -609,6 +619,7 @@ impl Tuning {
         self.second.map(|k| self.scenario.requirements()[k].metric.unit())
     }
 
+    #[cfg(feature = "fly")]
     /// Design `x` judged on `n` realizations at `seed` (the validation sample, or the search's).
     pub fn report(&self, x: &[f64], n: usize, seed: u64) -> DesignReport {
         let confidence = self.spec.confidence;
@@ -652,11 +663,13 @@ impl Tuning {
         }
     }
 
+    #[cfg(feature = "fly")]
     /// [`Tuning::report`] on the search's own realizations.
     pub fn report_in_sample(&self, x: &[f64]) -> DesignReport {
         self.report(x, self.samples, self.seed())
     }
 
+    #[cfg(feature = "fly")]
     /// [`Tuning::report`] on the validation sample.
     pub fn report_validation(&self, x: &[f64]) -> DesignReport {
         self.report(x, self.validation_samples, self.validation_seed())

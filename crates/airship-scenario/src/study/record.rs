@@ -2,9 +2,13 @@
 //! status and scalar summary, the per-controller and whole results, and the tally that turns a
 //! flight's samples into a record and a summary.
 
+#[cfg(feature = "fly")]
 use airship_plant::Atmosphere;
-use airship_sim::{DivergenceReason, FlightMetrics, MetricContext, RunOutcome, RunReport, Sample};
+use airship_sim::{DivergenceReason, RunOutcome};
+#[cfg(feature = "fly")]
+use airship_sim::{FlightMetrics, MetricContext, RunReport, Sample};
 use airship_uq::TimeSeriesStats;
+#[cfg(feature = "fly")]
 use airship_uq::convergence::trapezoid;
 use serde::Serialize;
 
@@ -317,6 +321,7 @@ impl StudyResult {
     }
 }
 
+#[cfg(feature = "fly")]
 impl RealizationSummary {
     /// The inputs of a realization in its world (or, when that could not be built, the
     /// scenario's conditions), outcome fields not yet known (NaN), status `ok`.
@@ -347,6 +352,7 @@ impl RealizationSummary {
 
 /// What a realization's flight is judged by: its timing, reference, requirements and true rotor
 /// drag coefficient.
+#[cfg(feature = "fly")]
 pub(crate) struct Judge<'a> {
     pub(crate) cfg: &'a airship_sim::SimConfig,
     pub(crate) reference: &'a airship_sim::Reference,
@@ -356,11 +362,13 @@ pub(crate) struct Judge<'a> {
 
 /// What one realization's samples add up to: the statistics record (the [`StatVar`]s at each
 /// output time) and the flight's running metrics.
+#[cfg(feature = "fly")]
 pub(crate) struct Tally {
     record: Vec<f64>,
     metrics: FlightMetrics,
 }
 
+#[cfg(feature = "fly")]
 impl Tally {
     pub(crate) fn new(cfg: &airship_sim::SimConfig) -> Self {
         Tally { record: Vec::with_capacity(cfg.n_samples() * StatVar::COUNT), metrics: FlightMetrics::new(cfg) }
