@@ -632,7 +632,7 @@ fn host_triple() -> Result<String, String> {
 }
 
 fn fuzz(a: &FuzzArgs) -> Result<(), String> {
-    if !a.build_only && !(a.minutes.is_finite() && a.minutes > 0.0) {
+    if !(a.build_only || a.minutes.is_finite() && a.minutes > 0.0) {
         return Err(format!("--minutes {}: expected a number of minutes > 0", a.minutes));
     }
     let targets: Vec<&str> = match &a.target {
