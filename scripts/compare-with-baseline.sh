@@ -9,10 +9,6 @@
 #
 # REL, ABS: a column passes if max |new - old| <= REL x (its largest |old|) + ABS
 # (defaults 1e-12 and 1e-14; see docs/performance.md for why the absolute floor).
-#
-# AIRSHIP_BASELINE_WORK=DIR keeps the baseline's worktree and build in DIR (reused by the next
-# run, left in place) instead of a temporary directory; AIRSHIP_BASELINE_BUILD_ONLY=1 stops
-# after building both (CI builds them ahead, while its tests run).
 # Columns are matched by position: builds before the unit-suffixed column names (x -> x_m, ...)
 # write the same columns in the same order under the old names.
 set -euo pipefail
@@ -25,20 +21,9 @@ if ! git cat-file -e "$base^{commit}" 2>/dev/null; then
   echo "compare-with-baseline: SKIPPED: commit $base is not in this clone (shallow, and it cannot be fetched)" >&2
   exit 0
 fi
-if [ -n "${AIRSHIP_BASELINE_WORK:-}" ]; then
-  work=$AIRSHIP_BASELINE_WORK
-  mkdir -p "$work"
-  rm -rf "$work/old" "$work/new"
-  [ "$(git -C "$work/src" rev-parse HEAD 2>/dev/null)" = "$(git rev-parse "$base^{commit}")" ] || {
-    git worktree remove --force "$work/src" >/dev/null 2>&1 || rm -rf "$work/src"
-    git worktree prune
-    git worktree add --detach "$work/src" "$base" >/dev/null
-  }
-else
-  work=$(mktemp -d /tmp/airship-baseline.XXXXXX)
-  trap 'git worktree remove --force "$work/src" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-  git worktree add --detach "$work/src" "$base" >/dev/null
-fi
+work=$(mktemp -d /tmp/airship-baseline.XXXXXX)
+trap 'git worktree remove --force "$work/src" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
+git worktree add --detach "$work/src" "$base" >/dev/null
 echo "== building $base and this checkout"
 # The baseline at opt-level 1, without LTO, in 16 codegen units and without debug info: a
 # fraction of the release build time on 2 cores (its flights run slower, which matters little
@@ -48,7 +33,6 @@ echo "== building $base and this checkout"
 (cd "$work/src" && CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_OPT_LEVEL=1 \
   CARGO_TARGET_DIR="$work/target" cargo build --release --quiet -p airship-cli)
 cargo build --release --quiet -p airship-cli
-[ -z "${AIRSHIP_BASELINE_BUILD_ONLY:-}" ] || { echo "== built; outputs not compared (AIRSHIP_BASELINE_BUILD_ONLY)"; exit 0; }
 old="$work/target/release/airship"; new=target/release/airship
 status=0
 for s in paper_nominal paper_nominal_hua paper_nominal_wind; do

@@ -525,9 +525,6 @@ struct FuzzArgs {
     /// build for somewhat fewer executions per second (what CI's short campaign uses).
     #[arg(long)]
     fast_build: bool,
-    /// Only build the targets, run nothing (CI builds them ahead, while its tests run).
-    #[arg(long)]
-    build_only: bool,
 }
 
 /// The fuzz targets of `fuzz/fuzz_targets/`.
@@ -632,7 +629,7 @@ fn host_triple() -> Result<String, String> {
 }
 
 fn fuzz(a: &FuzzArgs) -> Result<(), String> {
-    if !(a.build_only || a.minutes.is_finite() && a.minutes > 0.0) {
+    if !(a.minutes.is_finite() && a.minutes > 0.0) {
         return Err(format!("--minutes {}: expected a number of minutes > 0", a.minutes));
     }
     let targets: Vec<&str> = match &a.target {
@@ -640,10 +637,6 @@ fn fuzz(a: &FuzzArgs) -> Result<(), String> {
         None => FUZZ_TARGETS.to_vec(),
     };
     let bins = build_fuzz_targets(a, &targets)?;
-    if a.build_only {
-        eprintln!("xtask fuzz: built {} into {}", targets.join(", "), bins.display());
-        return Ok(());
-    }
     let seeds = fuzz_seeds()?;
     let fuzz_dir = root().join("fuzz");
     let seconds = (a.minutes * 60.0).round().max(1.0) as u64;
