@@ -188,6 +188,17 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
             p.peak_rss_kb.map_or("null".into(), |k| k.to_string()),
         ));
     }
+    // the shipped binary against the benchmarks of the same work (issue 22: within 5%)
+    for (process, bench) in [
+        ("process/simulate_paper_nominal", "sim/paper_flight_60s_steps60000"),
+        ("process/uq_paper_n100_threads2", "study/paper_uq_n100_threads2_steps6000000"),
+    ] {
+        let inside = processes.iter().find(|p| p.name == process).and_then(|p| p.in_process_s);
+        let bench_ns = rows.iter().find(|(name, _)| name == bench).map(|(_, ns)| *ns);
+        if let (Some(t), Some(ns)) = (inside, bench_ns) {
+            println!("{process}: in-process {} against {bench} {}: {:+.1}%", human(t * 1e9), human(ns), (t * 1e9 / ns - 1.0) * 100.0);
+        }
+    }
     if json.ends_with(",\n") {
         json.truncate(json.len() - 2);
         json.push('\n');

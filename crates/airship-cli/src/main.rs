@@ -379,7 +379,27 @@ pub fn load_scenario(arg: &str) -> Result<(ValidatedScenario, String), Failure> 
     }
 }
 
+/// Tells glibc's allocator to keep the memory a run frees for the run's later allocations: by
+/// default it returns every freed block of over 128 KiB (and the freed top of each thread's heap)
+/// to the OS, so each realization's record and series (0.5-0.7 MB) land on fresh pages, a page
+/// fault per 4 KiB. The paper study took 45 000 minor faults, now 30 000; a benchmark iteration,
+/// which runs in a process that already has those pages, takes 17 000 (`docs/performance.md`).
+/// Blocks over 32 MiB (an exact quantile store) are still mapped and unmapped on their own.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn keep_freed_memory() {
+    #[allow(unsafe_code)]
+    // SAFETY: `mallopt` only sets two of the allocator's parameters; it is called at the start
+    // of `main`, before any other thread exists, and a value it refuses leaves the default.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+    }
+}
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn keep_freed_memory() {}
+
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
