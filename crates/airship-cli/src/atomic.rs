@@ -28,14 +28,14 @@ fn err(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
 
 /// Writes `bytes` to `path` and flushes them to disk (no rename).
 fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    write_unsynced(path, bytes)?;
+    write_unsynced(path, &[bytes])?;
     sync_file(path)
 }
 
 /// Writes `bytes` to `path`, leaving them to the page cache.
-fn write_unsynced(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+fn write_unsynced(path: &Path, parts: &[impl AsRef<[u8]>]) -> Result<(), WriteError> {
     let mut f = std::fs::File::create(path).map_err(err(path))?;
-    f.write_all(bytes).map_err(err(path))
+    parts.iter().try_for_each(|p| f.write_all(p.as_ref())).map_err(err(path))
 }
 
 /// Flushes a written file's data to disk.
@@ -75,7 +75,12 @@ pub fn write_file_with(path: &Path, fill: impl FnOnce(&mut std::fs::File) -> std
 
 /// SHA-256 of `bytes`, lower-case hex (the form `sha256sum` prints).
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    hex(&sha2::Sha256::digest(bytes))
+}
+
+/// Lower-case hex of a digest.
+fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// The name of the checksum listing a committed [`OutputSet`] leaves in its directory.
@@ -102,12 +107,19 @@ impl OutputSet {
     /// Stages `rel` (a path relative to `out`, e.g. `stats.csv` or `hua/stats.csv`); it is
     /// flushed to disk with the others at [`OutputSet::commit`], before anything is moved.
     pub fn add(&mut self, rel: &str, bytes: &[u8]) -> Result<(), WriteError> {
+        self.add_pieces(rel, &[bytes])
+    }
+
+    /// [`OutputSet::add`] for a file given in pieces (written, and hashed, one after the other).
+    pub fn add_pieces(&mut self, rel: &str, parts: &[impl AsRef<[u8]>]) -> Result<(), WriteError> {
         let staged = self.staging.join(rel);
         if let Some(dir) = staged.parent() {
             std::fs::create_dir_all(dir).map_err(err(dir))?;
         }
-        write_unsynced(&staged, bytes).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
-        self.files.push((PathBuf::from(rel), sha256_hex(bytes)));
+        write_unsynced(&staged, parts).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
+        let mut hash = sha2::Sha256::new();
+        parts.iter().for_each(|p| hash.update(p.as_ref()));
+        self.files.push((PathBuf::from(rel), hex(&hash.finalize())));
         Ok(())
     }
 
@@ -160,5 +172,25 @@ impl Drop for OutputSet {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A file added in pieces is the pieces one after the other, and its listed checksum is the
+    /// SHA-256 of that whole text (the digest of "abc" is the standard's test vector, FIPS 180-2).
+    #[test]
+    fn a_file_added_in_pieces_is_written_and_listed_whole() {
+        let dir = std::env::temp_dir().join(format!("airship-pieces-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut set = OutputSet::new(&dir).unwrap();
+        set.add_pieces("t.csv", &["a", "", "bc"]).unwrap();
+        set.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(dir.join("t.csv")).unwrap(), "abc");
+        let listing = std::fs::read_to_string(dir.join(LISTING)).unwrap();
+        assert_eq!(listing, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad  t.csv\n");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -380,11 +380,11 @@ pub fn load_scenario(arg: &str) -> Result<(ValidatedScenario, String), Failure> 
 }
 
 /// Tells glibc's allocator to keep the memory a run frees for the run's later allocations: by
-/// default it returns every freed block of over 128 KiB (and the freed top of each thread's heap)
-/// to the OS, so each realization's record and series (0.5-0.7 MB) land on fresh pages, a page
-/// fault per 4 KiB. The paper study took 45 000 minor faults, now 30 000; a benchmark iteration,
-/// which runs in a process that already has those pages, takes 17 000 (`docs/performance.md`).
-/// Blocks over 32 MiB (an exact quantile store) are still mapped and unmapped on their own.
+/// default it maps every block of over 128 KiB on its own and unmaps it when freed (and trims
+/// each thread's heap), so each realization's record and series (0.5-0.7 MB) landed on fresh
+/// pages, a page fault per 4 KiB. Now blocks up to 32 MiB come from the heap and a heap is
+/// trimmed only beyond 64 MiB free: the paper study's minor faults 52 700 -> about 33 000, at
+/// about 30 MB more peak memory (`docs/performance.md`, session 16).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn keep_freed_memory() {
     #[allow(unsafe_code)]
@@ -392,7 +392,7 @@ fn keep_freed_memory() {
     // of `main`, before any other thread exists, and a value it refuses leaves the default.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
     }
 }
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
@@ -595,13 +595,13 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     // the table and the figures written side by side (two cores: the process's time is the flight's plus the longer of the two)
     let (csv, figs) = rayon::join(|| output::timeseries_csv(samples), || figures::flight_figures(samples, tmax, &scenario.rotor_faults()));
-    set.add("timeseries.csv", csv.as_bytes())?;
+    set.add_pieces("timeseries.csv", csv.parts())?;
     set.add("summary.json", text.as_bytes())?;
     for f in figs? {
         set.add(&f.file, f.svg.as_bytes())?;
     }
     if !flight.estimates.is_empty() {
-        set.add("estimation.csv", output::estimation_csv(&flight.estimates).as_bytes())?;
+        set.add_pieces("estimation.csv", output::estimation_csv(&flight.estimates).parts())?;
         if let Some(f) = figures::estimation_figure(&flight.estimates).map_err(|e| Failure::Run(e.to_string()))? {
             set.add(&f.file, f.svg.as_bytes())?;
         }

@@ -27,28 +27,46 @@ pub fn num(x: f64) -> String {
     s
 }
 
+/// A text made of pieces kept in order and never joined: a table of megabytes is written to its
+/// file piece by piece, instead of being copied once more into a single string (the copy's fresh
+/// pages cost a page fault each, several microseconds on a VM, more than the copy itself).
+pub struct Pieces(Vec<String>);
+
+impl Pieces {
+    /// The pieces, in order.
+    pub fn parts(&self) -> &[String] {
+        &self.0
+    }
+    /// The whole text as one string (for the rare reader that needs it whole).
+    #[cfg(test)]
+    pub fn joined(&self) -> String {
+        self.0.concat()
+    }
+}
+
 /// `header`, a newline, then rows `0..n_rows` written by `row(i, &mut text)` in blocks of 256
-/// rows in parallel (on the caller's rayon pool) and joined in order.
-fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String) + Sync) -> String {
+/// rows in parallel (on the caller's rayon pool), in order. Each block is sized from its first
+/// row, so it is not grown (and copied) row by row.
+fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String) + Sync) -> Pieces {
     use rayon::prelude::*;
     const ROWS: usize = 256;
-    let blocks: Vec<String> = (0..n_rows.div_ceil(ROWS))
-        .into_par_iter()
-        .map(|b| {
-            let mut s = String::new();
-            (b * ROWS..((b + 1) * ROWS).min(n_rows)).for_each(|i| row(i, &mut s));
-            s
-        })
-        .collect();
-    let mut s = String::with_capacity(header.len() + 1 + blocks.iter().map(String::len).sum::<usize>());
-    s.push_str(header);
-    s.push('\n');
-    blocks.iter().for_each(|b| s.push_str(b));
-    s
+    let blocks = (0..n_rows.div_ceil(ROWS)).into_par_iter().map(|b| {
+        let rows = b * ROWS..((b + 1) * ROWS).min(n_rows);
+        let mut s = String::new();
+        for i in rows.clone() {
+            row(i, &mut s);
+            if i == rows.start {
+                // numbers differ in length: a quarter more than the first row's, then as needed
+                s.reserve(s.len() * (rows.len() - 1) * 5 / 4);
+            }
+        }
+        s
+    });
+    Pieces(std::iter::once(format!("{header}\n")).chain(blocks.collect::<Vec<String>>()).collect())
 }
 
 /// `timeseries.csv` text of a run.
-pub fn timeseries_csv(samples: &[Sample]) -> String {
+pub fn timeseries_csv(samples: &[Sample]) -> Pieces {
     csv_in_parallel(&Sample::COLUMNS.join(","), samples.len(), |i, s| timeseries_row(&samples[i], s))
 }
 
@@ -88,7 +106,7 @@ pub const ESTIMATION_COLUMNS: [&str; 17] = [
 ];
 
 /// `estimation.csv`: one row per output sample of a flight with sensors (an empty NEES without GNSS).
-pub fn estimation_csv(records: &[airship_sim::sensing::EstimateRecord]) -> String {
+pub fn estimation_csv(records: &[airship_sim::sensing::EstimateRecord]) -> Pieces {
     csv_in_parallel(&ESTIMATION_COLUMNS.join(","), records.len(), |i, s| {
         let r = &records[i];
         let v = [r.t_s]
@@ -135,7 +153,7 @@ impl Bands {
 }
 
 /// `stats.csv` text: per time, mean, std (n-1), q025, q975, min, max of each variable.
-pub fn stats_csv(times: &[f64], c: &ControllerResult, bands: &Bands) -> String {
+pub fn stats_csv(times: &[f64], c: &ControllerResult, bands: &Bands) -> Pieces {
     let mut header = String::from("t_s");
     for v in StatVar::ALL {
         for k in ["mean", "std", "q025", "q975", "min", "max"] {
@@ -242,6 +260,22 @@ mod tests {
             // every other value has a magnitude of 1e-30 to 1e12, where the fast path and its edges are
             let v = if i % 2 == 0 { ((x >> 11) as f64 / (1u64 << 53) as f64) * 10f64.powi((i % 42) - 30) } else { v };
             assert_eq!(num(v), format!("{v:?}"), "bits {:#x}", v.to_bits());
+        }
+    }
+
+    /// The table in blocks is the table written row after row (rows of every length, block
+    /// edges included), and its pieces are what the file gets.
+    #[test]
+    fn a_table_in_blocks_is_the_table_written_row_by_row() {
+        let row = |i: usize, s: &mut String| {
+            let _ = writeln!(s, "{i},{}", "x".repeat(i % 37));
+        };
+        for n in [0, 1, 255, 256, 257, 1000] {
+            let mut plain = String::from("a,b\n");
+            (0..n).for_each(|i| row(i, &mut plain));
+            let table = csv_in_parallel("a,b", n, row);
+            assert_eq!(table.joined(), plain, "{n} rows");
+            assert_eq!(table.parts().len(), 1 + n.div_ceil(256));
         }
     }
 }
