@@ -13,9 +13,39 @@ fn fmt(v: impl Into<Option<f64>>, digits: usize) -> String {
     v.into().map_or_else(|| "–".into(), |x| format!("{x:.digits$}"))
 }
 
+/// Three per-axis values with their digits, `sep` between them and `unit` after the last
+/// (dashes when there is no value).
+fn axes(v: Option<[f64; 3]>, digits: [usize; 3], sep: &str, unit: &str) -> String {
+    let cell = |k: usize| fmt(v.map(|v| v[k]), digits[k]);
+    format!("{}{sep}{}{sep}{}{unit}", cell(0), cell(1), cell(2))
+}
+
 /// `estimate [lo, hi]`, dashes when there is no interval.
 fn ci(v: Option<&IntervalDoc>) -> String {
     format!("{} [{}, {}]", fmt(v.map(|i| i.estimate), 4), fmt(v.map(|i| i.ci_lo), 4), fmt(v.map(|i| i.ci_hi), 4))
+}
+
+/// Whether the study flies the paper's sec. 5 study (Santos & Cunha 2019; the built-in
+/// `paper_uq`): the same vehicle, atmospheres, first controller, reference, timing, wind, faults,
+/// sensing and uncertain inputs, whatever its name, sample count, seed, sampler or compared
+/// controllers. Only then are the paper's headline values a yardstick for the study's.
+fn flies_the_papers_study(s: &Scenario) -> bool {
+    let Ok(paper) = airship_scenario::builtin::load(airship_scenario::builtin::DEFAULT_UQ) else { return false };
+    let p = paper.scenario();
+    let same_inputs = match (&s.uq, &p.uq) {
+        (Some(a), Some(b)) => a.inputs == b.inputs && a.uncertain == b.uncertain && a.correlation == b.correlation,
+        _ => false,
+    };
+    same_inputs
+        && s.plant == p.plant
+        && s.atmosphere == p.atmosphere
+        && s.nominal_atmosphere == p.nominal_atmosphere
+        && s.driver == p.driver
+        && s.reference == p.reference
+        && s.simulation == p.simulation
+        && s.wind == p.wind
+        && s.faults == p.faults
+        && s.sensors == p.sensors
 }
 
 /// Which interval `v` is, for a table cell ("Student-t over 16 replicates").
@@ -76,34 +106,69 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
     h.push_str(&format!("</table><p class=\"note\">{}. A flight that diverged violates every requirement.</p>", esc(&doc.intervals)));
     let c = doc.controllers.first();
     let lift = c.and_then(|c| c.lift_t0_mean_n.as_ref());
-    h.push_str(&format!(
-        "<h2>Headline figures against the paper (sec. 5)</h2><table><tr><th>quantity</th><th>paper</th><th>this study</th></tr>\
-<tr><td>spread of r1, r2 (max over t of max−min)</td><td>less than 5 cm</td><td>{} m, {} m</td></tr>\
-<tr><td>spread of r3</td><td>about 70 cm</td><td>{} m</td></tr>\
-<tr><td>attitude-error spread (roll, pitch, yaw)</td><td>under 0.3°, largest in transients</td><td>{}°, {}°, {}°</td></tr>\
-<tr><td>thrust-command spread</td><td>large, follows the lift</td><td>{} N (lift spread {} N)</td></tr>\
-<tr><td>largest |torque command| (x, y, z)</td><td>inside bounds with margin</td><td>{}, {}, {} N m</td></tr>\
-<tr><td>convergence of δp, δa (within 1% of final)</td><td>after about 50 realizations</td><td>n = {} and {}</td></tr>\
-<tr><td>lift at t = 0: mean and 95% interval ({})</td><td>—</td><td>{} N [{}, {}]; closed form {} N</td></tr></table>",
-        fmt(c.map(|c| c.position_envelope_max_m[0]), 4),
-        fmt(c.map(|c| c.position_envelope_max_m[1]), 4),
-        fmt(c.map(|c| c.position_envelope_max_m[2]), 4),
-        fmt(c.map(|c| c.attitude_error_envelope_max_deg[0]), 4),
-        fmt(c.map(|c| c.attitude_error_envelope_max_deg[1]), 4),
-        fmt(c.map(|c| c.attitude_error_envelope_max_deg[2]), 4),
-        fmt(c.map(|c| c.thrust_cmd_envelope_max_n), 3),
-        fmt(c.map(|c| c.lift_envelope_n), 3),
-        fmt(c.map(|c| c.torque_cmd_max_abs_nm[0]), 3),
-        fmt(c.map(|c| c.torque_cmd_max_abs_nm[1]), 3),
-        fmt(c.map(|c| c.torque_cmd_max_abs_nm[2]), 4),
-        fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_p).map(|n| n as f64), 0),
-        fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_a).map(|n| n as f64), 0),
-        esc(&lift.map_or_else(|| "none".into(), method)),
-        fmt(lift.map(|i| i.estimate), 4),
-        fmt(lift.map(|i| i.ci_lo), 4),
-        fmt(lift.map(|i| i.ci_hi), 4),
-        fmt(doc.lift_t0_mean_closed_form_n, 4),
-    ));
+    let rows: [(&str, &str, String); 7] = [
+        (
+            "spread of r1, r2 (max over t of max−min)",
+            "less than 5 cm",
+            format!("{} m, {} m", fmt(c.map(|c| c.position_envelope_max_m[0]), 4), fmt(c.map(|c| c.position_envelope_max_m[1]), 4)),
+        ),
+        ("spread of r3", "about 70 cm", format!("{} m", fmt(c.map(|c| c.position_envelope_max_m[2]), 4))),
+        (
+            "attitude-error spread (roll, pitch, yaw)",
+            "under 0.3°, largest in transients",
+            axes(c.map(|c| c.attitude_error_envelope_max_deg), [4, 4, 4], "°, ", "°"),
+        ),
+        (
+            "thrust-command spread",
+            "large, follows the lift",
+            format!("{} N (lift spread {} N)", fmt(c.map(|c| c.thrust_cmd_envelope_max_n), 3), fmt(c.map(|c| c.lift_envelope_n), 3)),
+        ),
+        (
+            "largest |torque command| (x, y, z)",
+            "inside bounds with margin",
+            axes(c.map(|c| c.torque_cmd_max_abs_nm), [3, 3, 4], ", ", " N m"),
+        ),
+        (
+            "convergence of δp, δa (within 1% of final)",
+            "after about 50 realizations",
+            format!(
+                "n = {} and {}",
+                fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_p).map(|n| n as f64), 0),
+                fmt(c.and_then(|c| c.converged_within_1pct_at_n.delta_a).map(|n| n as f64), 0)
+            ),
+        ),
+        (
+            "lift at t = 0: mean and 95% interval",
+            "—",
+            format!(
+                "{} N [{}, {}] ({}); closed form {} N",
+                fmt(lift.map(|i| i.estimate), 4),
+                fmt(lift.map(|i| i.ci_lo), 4),
+                fmt(lift.map(|i| i.ci_hi), 4),
+                esc(&lift.map_or_else(|| "none".into(), method)),
+                fmt(doc.lift_t0_mean_closed_form_n, 4)
+            ),
+        ),
+    ];
+    let paper = flies_the_papers_study(s);
+    if paper {
+        h.push_str(
+            "<h2>Headline figures against the paper (sec. 5)</h2><table><tr><th>quantity</th><th>paper</th><th>this study</th></tr>",
+        );
+    } else {
+        h.push_str("<h2>Headline figures</h2><table><tr><th>quantity</th><th>this study</th></tr>");
+    }
+    for (quantity, in_paper, here) in &rows {
+        let paper_cell = if paper { format!("<td>{in_paper}</td>") } else { String::new() };
+        h.push_str(&format!("<tr><td>{quantity}</td>{paper_cell}<td>{here}</td></tr>"));
+    }
+    h.push_str("</table>");
+    if !paper {
+        h.push_str(&format!(
+            "<p class=\"note\">The paper's sec. 5 values are shown only for its own study (the built-in <code>{}</code>: the same vehicle, atmosphere, controller, reference, timing, wind, faults, sensing and uncertain inputs, whatever the sample count, seed or sampler); this scenario differs from it, so they are no yardstick here.</p>",
+            airship_scenario::builtin::DEFAULT_UQ
+        ));
+    }
     let failed = doc.failed;
     h.push_str(&format!(
         "<p class=\"{}\">{} realizations completed, {} failed (failed realizations are listed in <code>summary.json</code> and excluded from every statistic).</p>",
@@ -155,4 +220,40 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
     ));
     h.push_str("</body></html>\n");
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::flies_the_papers_study;
+
+    /// A shipped scenario file, as written (`scenarios/NAME.json`).
+    fn scenario(name: &str) -> airship_scenario::Scenario {
+        let path = format!("{}/../../scenarios/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn the_papers_values_are_a_yardstick_for_its_study_only() {
+        assert!(flies_the_papers_study(&scenario("paper_uq")));
+        // the same world with the Hua law compared beside it
+        assert!(flies_the_papers_study(&scenario("paper_uq_compare")));
+        // another name, sample count, seed and sampler: still the paper's study
+        let mut mine = scenario("paper_uq");
+        mine.name = "mine".into();
+        let uq = mine.uq.as_mut().unwrap();
+        uq.samples = 1000;
+        uq.seed = 7;
+        uq.sampler = airship_uq::SamplerKind::Sobol;
+        assert!(flies_the_papers_study(&mine));
+        // a heavier hull, a shorter flight, wind, sensors, rotor faults: other studies
+        let mut heavier = scenario("paper_uq");
+        heavier.plant.volume_m3 *= 1.01;
+        assert!(!flies_the_papers_study(&heavier));
+        let mut shorter = scenario("paper_uq");
+        shorter.simulation.t_final_s = 10.0;
+        assert!(!flies_the_papers_study(&shorter));
+        for other in ["paper_uq_wind", "sensor_noise_uq", "rare_altitude_offset", "design_envelope", "rotor_failure"] {
+            assert!(!flies_the_papers_study(&scenario(other)), "{other}");
+        }
+    }
 }

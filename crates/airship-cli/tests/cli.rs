@@ -78,6 +78,9 @@ fn uq_is_reproducible_across_threads_and_replays() {
     assert_eq!(conv.lines().count(), 9);
     let report = std::fs::read_to_string(a.join("report.html")).unwrap();
     assert!(report.contains("<svg") && report.contains("Provenance"));
+    // a shortened flight is not the paper's study: no column of the paper's values beside it
+    assert!(report.contains("<h2>Headline figures</h2>") && !report.contains("<th>paper</th>"));
+    assert!(report.contains("shown only for its own study"));
 }
 
 #[test]
