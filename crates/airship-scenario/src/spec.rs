@@ -320,7 +320,8 @@ pub struct UqSpec {
     /// Memory budget for exact per-time quantiles, MiB; beyond it the quantile sketch is used.
     #[serde(default = "default_quantile_budget")]
     pub quantile_budget_mib: usize,
-    /// Realizations evaluated per parallel batch (memory: one batch of trajectories).
+    /// Realizations evaluated per parallel batch (memory: two batches of trajectories, one
+    /// folded into the statistics while the next is flown).
     #[serde(default = "default_chunk")]
     pub chunk: usize,
     /// Further controllers flown on the same realizations, for paired comparison.

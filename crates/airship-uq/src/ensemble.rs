@@ -6,10 +6,16 @@ use rayon::prelude::*;
 /// consecutive indices at a time, and hands each chunk's results **in index order** to
 /// `consume(pool, chunk_range, results)`. Whatever `threads` is, `consume` sees the same
 /// sequence, so anything it accumulates is bit-identical; it gets the pool so that it can fold
-/// the results in parallel on the same workers (`pool.install`). Memory: one chunk of results.
+/// the results in parallel on the same workers (`pool.install`).
 ///
-/// `should_stop` is polled between chunks (for interruption); the index of the first
-/// realization not run is returned (`range.end` if all ran).
+/// The chunks are pipelined: while the calling thread hands chunk k to `consume`, the workers
+/// already evaluate chunk k + 1, so no worker idles at a chunk's end waiting for the other's
+/// last piece or for the fold (whose parallel work the workers pick up as they free). Memory:
+/// two chunks of results.
+///
+/// `should_stop` is polled before each chunk is started (for interruption); a chunk started is
+/// also consumed. The index of the first realization not run is returned (`range.end` if all
+/// ran).
 pub fn run_chunked<R: Send>(
     range: std::ops::Range<usize>,
     threads: usize,
@@ -23,18 +29,30 @@ pub fn run_chunked<R: Send>(
     let build = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build();
     let pool = build(threads.max(1)).or_else(|_| build(1)).expect("the OS refused to start even one worker thread");
     let chunk = chunk.max(1);
-    let mut start = range.start;
-    while start < range.end {
-        if should_stop() {
-            return start;
-        }
-        let end = (start + chunk).min(range.end);
-        // one index per task: realizations differ in cost, so none waits behind a long piece
-        let results: Vec<R> = pool.install(|| (start..end).into_par_iter().with_max_len(1).map(&model).collect());
-        consume(&pool, start..end, results);
-        start = end;
+    let next_chunk = |start: usize| start..(start + chunk).min(range.end);
+    // one index per task: realizations differ in cost, so none waits behind a long piece
+    let evaluate = |r: std::ops::Range<usize>| -> Vec<R> { pool.install(|| r.into_par_iter().with_max_len(1).map(&model).collect()) };
+    if range.is_empty() || should_stop() {
+        return range.start;
     }
-    range.end
+    let mut current = next_chunk(range.start);
+    let mut results = evaluate(current.clone());
+    loop {
+        let next = next_chunk(current.end);
+        let go_on = !next.is_empty() && !should_stop();
+        let mut ahead = None;
+        pool.in_place_scope(|scope| {
+            if go_on {
+                let (ahead, next, evaluate) = (&mut ahead, next.clone(), &evaluate);
+                scope.spawn(move |_| *ahead = Some(evaluate(next)));
+            }
+            consume(&pool, current.clone(), std::mem::take(&mut results));
+        });
+        match ahead {
+            Some(r) => (current, results) = (next, r),
+            None => return current.end,
+        }
+    }
 }
 
 /// `f` of each piece of `items` cut in pieces of `piece` (the last shorter), on `threads`
