@@ -100,4 +100,26 @@ mod tests {
             assert_eq!(seen, (5..105).map(|i| (i, i * i)).collect::<Vec<_>>());
         }
     }
+
+    #[test]
+    fn a_stop_returns_the_first_index_not_consumed() {
+        assert_eq!(run_chunked(7..7, 2, 4, |i| i, |_, _, _| panic!("nothing to consume"), || false), 7);
+        // the stop is asked for at the k-th poll: chunks started before it are all consumed, in
+        // order, none after it, and the index returned is where the consumed ones end
+        for polls_before_stop in 1..6 {
+            for threads in [1, 2] {
+                let polls = std::sync::atomic::AtomicUsize::new(0);
+                let stop = || polls.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 > polls_before_stop;
+                let mut consumed = Vec::new();
+                let end = run_chunked(3..40, threads, 10, |i| i + 1, |_, r, out| consumed.push((r, out)), stop);
+                let chunks = polls_before_stop.min(4);
+                assert_eq!(end, (3 + 10 * chunks).min(40), "stop at poll {polls_before_stop}, {threads} threads");
+                assert_eq!(consumed.len(), chunks);
+                for (k, (r, out)) in consumed.iter().enumerate() {
+                    assert_eq!(*r, 3 + 10 * k..(13 + 10 * k).min(40));
+                    assert_eq!(*out, r.clone().map(|i| i + 1).collect::<Vec<_>>());
+                }
+            }
+        }
+    }
 }
