@@ -62,7 +62,9 @@ fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String)
         }
         s
     });
-    Pieces(std::iter::once(format!("{header}\n")).chain(blocks.collect::<Vec<String>>()).collect())
+    let mut pieces = vec![format!("{header}\n")];
+    pieces.par_extend(blocks);
+    Pieces(pieces)
 }
 
 /// `timeseries.csv` text of a run.
