@@ -42,6 +42,20 @@ fn benches(c: &mut Criterion) {
             BatchSize::PerIteration,
         )
     });
+    // the sketch of a 1 000-realization study (one compacting level of 256): its first 256
+    // realizations, whose level is sorted and halved once
+    g.bench_function("fold_sketch_256records_horizon1000", |b| {
+        b.iter_batched(
+            || TimeSeriesStats::new(TIMES, VARS, QuantileMode::Sketch { k: 256, horizon: 1000 }),
+            |mut st| {
+                for k in 0..4 {
+                    st.fold((k * CHUNK) as u64, &view).unwrap();
+                }
+                st
+            },
+            BatchSize::PerIteration,
+        )
+    });
     // the sketch in its steady state: 1 024 realizations already in, then chunk after chunk
     let mut st = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Sketch { k: 256, horizon: 1 << 24 });
     let warm = if quick { 64 } else { 1024 };

@@ -23,8 +23,9 @@
 //! the count: with the default `k = 256`, 0.45% of `n` at `n = 10^3`, 0.9% at `10^4`, 1.5% at
 //! `10^5` and `10^6`. Horizons up to `2k` keep every value (no compaction: the quantiles are exact). Items
 //! are stored as `f32` (relative precision 6e-8 of the value), far below that rank error, in
-//! the integer form of their total order, and spans of up to 32 items are sorted by a sorting
-//! network over whole rows of cells.
+//! the integer form of their total order, and spans of up to 1 024 items (every span of the
+//! default `k`) are sorted by a sorting network, over whole rows of cells up to 32 items and in
+//! tiles of 16 cells beyond, eight cells to an AVX2 instruction where the CPU has it.
 //! Memory: [`Schedule::items_per_cell`] items of 4 bytes per cell, e.g. 904 at `10^5` (3.6 KB).
 //! A shard whose first index is not on a span boundary holds up to twice that (the partial
 //! spans at both of its ends, completed when shards are merged).
@@ -209,19 +210,118 @@ fn batcher_pairs(n: usize) -> Vec<(usize, usize)> {
     pairs
 }
 
-/// Largest span count sorted by a network over whole rows (beyond it, cell by cell).
+/// Largest span count sorted by a network over whole rows (beyond it, in tiles of [`TILE`]
+/// cells).
 const NETWORK_MAX: usize = 32;
 
-/// Sorts each cell's `count` items (rows of `width`) in place by a sorting network applied to
-/// whole rows: branch-free, every cell at once.
-fn sort_rows(items: &mut [u32], count: usize, width: usize) {
-    for (a, b) in batcher_pairs(count) {
-        let (head, tail) = items.split_at_mut(b * width);
-        let (ra, rb) = (&mut head[a * width..(a + 1) * width], &mut tail[..width]);
-        for (x, y) in ra.iter_mut().zip(rb.iter_mut()) {
-            let (lo, hi) = ((*x).min(*y), (*x).max(*y));
-            *x = lo;
-            *y = hi;
+/// Largest span count sorted by a network at all (beyond it, cell by cell by `sort_unstable`).
+/// Counts are powers of two (a complete span holds its level's capacity); up to 1 024 the
+/// network's `n log^2 n` compare-exchanges, eight cells to an AVX2 instruction and none of them
+/// a branch, cost less than sorting each cell: 4 ns against 13 ns per item at 256 on the
+/// machine of docs/performance.md.
+const TILE_NETWORK_MAX: usize = 1024;
+
+/// Sorts each cell's items in place by applying the network `pairs` to whole rows (`items`
+/// holds one row of `width` cells per item): branch-free, every cell at once. Compiled for AVX2
+/// as well (eight cells per `vpminud`/`vpmaxud`), chosen at run time; a sort has one result, so
+/// the bits are the same either way.
+fn sort_rows(items: &mut [u32], width: usize, pairs: &[(usize, usize)]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        #[allow(unsafe_code)]
+        return unsafe { sort_rows_avx2(items, width, pairs) };
+    }
+    sort_rows_any(items, width, pairs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sort_rows_avx2(items: &mut [u32], width: usize, pairs: &[(usize, usize)]) {
+    sort_rows_any(items, width, pairs)
+}
+
+#[inline(always)]
+fn sort_rows_any(items: &mut [u32], width: usize, pairs: &[(usize, usize)]) {
+    if width == TILE {
+        // a tile: rows of a known length, two vectors each
+        for &(a, b) in pairs {
+            let (head, tail) = items.split_at_mut(b * TILE);
+            let ra: &mut [u32; TILE] = (&mut head[a * TILE..(a + 1) * TILE]).try_into().expect("a row of the tile");
+            let rb: &mut [u32; TILE] = (&mut tail[..TILE]).try_into().expect("a row of the tile");
+            compare_exchange(ra, rb);
+        }
+    } else {
+        for &(a, b) in pairs {
+            let (head, tail) = items.split_at_mut(b * width);
+            compare_exchange(&mut head[a * width..(a + 1) * width], &mut tail[..width]);
+        }
+    }
+}
+
+/// Cell by cell, the lesser item into `ra` and the greater into `rb`.
+#[inline(always)]
+fn compare_exchange(ra: &mut [u32], rb: &mut [u32]) {
+    for (x, y) in ra.iter_mut().zip(rb.iter_mut()) {
+        let (lo, hi) = ((*x).min(*y), (*x).max(*y));
+        *x = lo;
+        *y = hi;
+    }
+}
+
+/// Items a compaction of `count` items keeps: every other one from `offset` (0 or 1).
+fn kept_of(count: usize, offset: usize) -> usize {
+    (count + 1 - offset.min(count)) / 2
+}
+
+/// The compaction of one span: sorts each cell's `count` items of `items` (one row of `width`
+/// cells per item) and appends every other item from `offset` (0 or 1), as rows of `width`, to
+/// `out`. Powers of two up to [`TILE_NETWORK_MAX`] are sorted by a network (whole rows up to
+/// [`NETWORK_MAX`], tiles of [`TILE`] cells beyond), any other count cell by cell.
+fn halve_into(items: &mut [u32], count: usize, width: usize, offset: usize, out: &mut Vec<u32>) {
+    let base = out.len();
+    let kept = kept_of(count, offset);
+    if count.is_power_of_two() && count <= NETWORK_MAX {
+        // sorted in place, row-wise; the kept items are whole rows
+        sort_rows(items, width, &batcher_pairs(count));
+        for row in items.chunks_exact(width).skip(offset).step_by(2) {
+            out.extend_from_slice(row);
+        }
+    } else if count.is_power_of_two() && count <= TILE_NETWORK_MAX {
+        // TILE cells at a time gathered into a tile (in L1), sorted row-wise there
+        out.resize(base + kept * width, 0);
+        let pairs = batcher_pairs(count);
+        let mut tile = vec![0u32; count * TILE];
+        for c0 in (0..width).step_by(TILE) {
+            let g = TILE.min(width - c0);
+            // in a last, narrower tile the columns from g on hold the previous tile's
+            // items: sorted with the rest (each column on its own) and not copied back
+            for (t, row) in tile.chunks_exact_mut(TILE).zip(items.chunks_exact(width)) {
+                t[..g].copy_from_slice(&row[c0..c0 + g]);
+            }
+            sort_rows(&mut tile, TILE, &pairs);
+            for (m, t) in tile.chunks_exact(TILE).skip(offset).step_by(2).enumerate() {
+                out[base + m * width + c0..][..g].copy_from_slice(&t[..g]);
+            }
+        }
+    } else {
+        out.resize(base + kept * width, 0);
+        let mut column = vec![0u32; count * GATHER];
+        for c0 in (0..width).step_by(GATHER) {
+            let g = GATHER.min(width - c0);
+            for j in 0..count {
+                let row = &items[j * width + c0..j * width + c0 + g];
+                for (d, &x) in row.iter().enumerate() {
+                    column[d * count + j] = x;
+                }
+            }
+            for d in 0..g {
+                let col = &mut column[d * count..(d + 1) * count];
+                col.sort_unstable();
+                for (j, &x) in col.iter().skip(offset).step_by(2).enumerate() {
+                    out[base + j * width + c0 + d] = x;
+                }
+            }
         }
     }
 }
@@ -235,6 +335,9 @@ pub struct SketchGroup {
 
 /// Cells gathered together when a level is sorted (one cache line of `f32` per item row).
 const GATHER: usize = 16;
+
+/// Cells of a tile sorted by a network (two AVX2 vectors per item row; 32 measured no faster).
+const TILE: usize = 16;
 
 impl SketchGroup {
     /// Empty sketches of `width` cells.
@@ -283,40 +386,14 @@ impl SketchGroup {
     /// span's offset) and adds them to the parent span of level `h + 1`.
     fn compact(&mut self, schedule: &Schedule, h: usize, mut done: OpenSpan) {
         let offset = Schedule::offset(h, done.span);
-        let kept = (done.count + 1 - offset.min(done.count)) / 2;
+        let kept = kept_of(done.count, offset);
         if kept == 0 {
             return;
         }
         let (a, _) = schedule.span_range(h, done.span);
         let width = self.width;
         let parent = self.span_mut(h + 1, schedule.span_of(h + 1, a));
-        let base = parent.count * width;
-        if done.count.is_power_of_two() && done.count <= NETWORK_MAX {
-            // sorted in place, row-wise; the kept items are whole rows
-            sort_rows(&mut done.items, done.count, width);
-            for row in done.items.chunks_exact(width).skip(offset).step_by(2) {
-                parent.items.extend_from_slice(row);
-            }
-        } else {
-            parent.items.resize(base + kept * width, 0);
-            let mut column = vec![0u32; done.count * GATHER];
-            for c0 in (0..width).step_by(GATHER) {
-                let g = GATHER.min(width - c0);
-                for j in 0..done.count {
-                    let row = &done.items[j * width + c0..j * width + c0 + g];
-                    for (d, &x) in row.iter().enumerate() {
-                        column[d * done.count + j] = x;
-                    }
-                }
-                for d in 0..g {
-                    let col = &mut column[d * done.count..(d + 1) * done.count];
-                    col.sort_unstable();
-                    for (j, &x) in col.iter().skip(offset).step_by(2).enumerate() {
-                        parent.items[base + j * width + c0 + d] = x;
-                    }
-                }
-            }
-        }
+        halve_into(&mut done.items, done.count, width, offset, &mut parent.items);
         parent.count += kept;
     }
 
@@ -457,9 +534,47 @@ mod tests {
             .collect();
         let mut expect: Vec<Vec<u32>> = (0..width).map(|c| (0..32).map(|j| rows[j * width + c]).collect()).collect();
         expect.iter_mut().for_each(|e| e.sort());
-        sort_rows(&mut rows, 32, width);
+        let mut portable = rows.clone();
+        sort_rows(&mut rows, width, &batcher_pairs(32));
+        // the build's baseline code (what a CPU without AVX2 runs) sorts alike
+        sort_rows_any(&mut portable, width, &batcher_pairs(32));
+        assert_eq!(portable, rows);
         for (c, e) in expect.iter().enumerate() {
             assert_eq!(&(0..32).map(|j| rows[j * width + c]).collect::<Vec<_>>(), e);
+        }
+    }
+
+    /// A compaction keeps every other item of each cell's sorted items, whichever way it sorts
+    /// (network on whole rows, network in tiles with a narrower last tile, or cell by cell):
+    /// against `sort` column by column, for widths around the tile's and counts from 1 to 2 048.
+    #[test]
+    fn halving_keeps_every_other_sorted_item() {
+        let mut x = 0x2545_f491u32;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            // few distinct high bits, as the keys of values of one magnitude
+            x % 5000 + 0x8000_0000
+        };
+        for width in [1usize, 15, 16, 37] {
+            for count in [1usize, 2, 8, 32, 48, 64, 100, 256, 1024, 2048] {
+                let items: Vec<u32> = (0..count * width).map(|_| next()).collect();
+                for offset in [0usize, 1] {
+                    let mut out = vec![7u32; 3 * width]; // rows already in the parent stay
+                    halve_into(&mut items.clone(), count, width, offset, &mut out);
+                    let kept = kept_of(count, offset);
+                    assert_eq!(out.len(), (3 + kept) * width, "width {width} count {count}");
+                    assert!(out[..3 * width].iter().all(|&v| v == 7));
+                    for c in 0..width {
+                        let mut col: Vec<u32> = (0..count).map(|j| items[j * width + c]).collect();
+                        col.sort();
+                        let expect: Vec<u32> = col.into_iter().skip(offset).step_by(2).collect();
+                        let got: Vec<u32> = (0..kept).map(|m| out[(3 + m) * width + c]).collect();
+                        assert_eq!(got, expect, "width {width} count {count} offset {offset} cell {c}");
+                    }
+                }
+            }
         }
     }
 
