@@ -145,6 +145,20 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
         rows = criterion_benches(quick)?;
     }
     let processes = process_timings(quick, scale)?;
+    if !processes_only && !quick {
+        // the benchmarks the binary is compared with, measured again right after it: this VM's
+        // speed drifts over the ten minutes of the full run (the binary timed just after it
+        // read 20-30% slower than 2 minutes later), so the comparison takes neighbours in time
+        for (_, bench, package, target) in COMPARED {
+            let mut cmd = Command::new(cargo());
+            cmd.current_dir(root()).args(["bench", "-p", package, "--bench", target, "--", &format!("^{bench}$")]);
+            run(&mut cmd)?;
+        }
+        let crit = target_dir().join("criterion");
+        rows.clear();
+        collect_estimates(&crit, &crit, &mut rows);
+        rows.sort_by(|a, b| a.0.cmp(&b.0));
+    }
     let mut json = String::from("{\n  \"benchmarks\": [\n");
     println!("{:<48} {:>14} {:>16} {:>22}", "benchmark", "median", "steps/s", "realization-steps/s/core");
     for (name, median_ns) in rows.iter() {
@@ -189,14 +203,17 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
         ));
     }
     // the shipped binary against the benchmarks of the same work (issue 22: within 5%)
-    for (process, bench) in [
-        ("process/simulate_paper_nominal", "sim/paper_flight_60s_steps60000"),
-        ("process/uq_paper_n100_threads2", "study/paper_uq_n100_threads2_steps6000000"),
-    ] {
+    for (process, bench, _, _) in COMPARED {
         let inside = processes.iter().find(|p| p.name == process).and_then(|p| p.in_process_s);
         let bench_ns = rows.iter().find(|(name, _)| name == bench).map(|(_, ns)| *ns);
         if let (Some(t), Some(ns)) = (inside, bench_ns) {
-            println!("{process}: in-process {} against {bench} {}: {:+.1}%", human(t * 1e9), human(ns), (t * 1e9 / ns - 1.0) * 100.0);
+            println!(
+                "{process}: in-process {} against {bench} {}{}: {:+.1}%",
+                human(t * 1e9),
+                human(ns),
+                if processes_only || quick { "" } else { " (measured again just after the binary)" },
+                (t * 1e9 / ns - 1.0) * 100.0
+            );
         }
     }
     if json.ends_with(",\n") {
@@ -209,6 +226,13 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
     println!("wrote {}", path.display());
     Ok(())
 }
+
+/// The shipped binary's runs and the benchmarks of the same work they are compared with (issue
+/// 22 item 5): process, benchmark, and the package and bench target holding the benchmark.
+const COMPARED: [(&str, &str, &str, &str); 2] = [
+    ("process/simulate_paper_nominal", "sim/paper_flight_60s_steps60000", "airship-sim", "closed_loop"),
+    ("process/uq_paper_n100_threads2", "study/paper_uq_n100_threads2_steps6000000", "airship-scenario", "study"),
+];
 
 /// One whole-process benchmark: the median wall time of `runs` runs of the release binary, the
 /// study's own time (`wall_time_s` of summary.json) and per realization, the peak RSS.
