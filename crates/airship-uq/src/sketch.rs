@@ -486,8 +486,9 @@ impl SketchGroup {
     }
 }
 
-/// An item of a quantile query: its [`key`] in the high bits, its level `h` (weight `2^h`) in
-/// the low 8, so that sorting the integers sorts by value.
+/// An item of a quantile query: its order key (the `f32` as an integer in `total_cmp` order) in
+/// the high bits, its level `h` (weight `2^h`) in the low 8, so that sorting the integers sorts
+/// by value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Weighted(u64);
 
