@@ -69,7 +69,13 @@ fn benches(c: &mut Criterion) {
             next += CHUNK as u64;
         })
     });
-    g.bench_function("quantile_table_sketch", |b| b.iter(|| st.quantile_table(&[0.025, 0.975])));
+    // the quantile table of a 1 000-study's sketch near its end (960 realizations in): a state
+    // of its own, not the one above, whose size depends on how many iterations criterion ran
+    let mut end = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Sketch { k: 256, horizon: 1000 });
+    for k in 0..if quick { 1 } else { 15 } {
+        end.fold((k * CHUNK) as u64, &view).unwrap();
+    }
+    g.bench_function("quantile_table_sketch_960records_horizon1000", |b| b.iter(|| end.quantile_table(&[0.025, 0.975])));
     let mut ex = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Exact);
     ex.fold(0, &view).unwrap();
     let more = records(100 - CHUNK, CHUNK);
