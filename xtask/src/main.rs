@@ -154,10 +154,7 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
             cmd.current_dir(root()).args(["bench", "-p", package, "--bench", target, "--", &format!("^{bench}$")]);
             run(&mut cmd)?;
         }
-        let crit = target_dir().join("criterion");
-        rows.clear();
-        collect_estimates(&crit, &crit, &mut rows);
-        rows.sort_by(|a, b| a.0.cmp(&b.0));
+        rows = criterion_estimates();
     }
     let mut json = String::from("{\n  \"benchmarks\": [\n");
     println!("{:<48} {:>14} {:>16} {:>22}", "benchmark", "median", "steps/s", "realization-steps/s/core");
@@ -342,11 +339,16 @@ fn criterion_benches(quick: bool) -> Result<Vec<(String, f64)>, String> {
         cmd.args(["--warm-up-time", "0.1", "--measurement-time", "0.3", "--sample-size", "10"]);
     }
     run(&mut cmd)?;
+    Ok(criterion_estimates())
+}
+
+/// Every benchmark's median under `target/criterion`, by name.
+fn criterion_estimates() -> Vec<(String, f64)> {
     let crit = target_dir().join("criterion");
     let mut rows = Vec::new();
     collect_estimates(&crit, &crit, &mut rows);
     rows.sort_by(|a, b| a.0.cmp(&b.0));
-    Ok(rows)
+    rows
 }
 
 /// RK4 steps done by one iteration of a benchmark, from its name (`..._steps<N>...`).

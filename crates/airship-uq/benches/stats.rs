@@ -22,6 +22,13 @@ fn records(n: usize, seed: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Folds the same chunk of records `chunks` times, as realizations `0..chunks * CHUNK`.
+fn fold_chunks(st: &mut TimeSeriesStats, view: &[Option<&[f64]>], chunks: usize) {
+    for k in 0..chunks {
+        st.fold((k * CHUNK) as u64, view).unwrap();
+    }
+}
+
 fn benches(c: &mut Criterion) {
     let quick = std::env::var_os("AIRSHIP_BENCH_QUICK").is_some();
     let recs = records(CHUNK, 0);
@@ -48,9 +55,7 @@ fn benches(c: &mut Criterion) {
         b.iter_batched(
             || TimeSeriesStats::new(TIMES, VARS, QuantileMode::Sketch { k: 256, horizon: 1000 }),
             |mut st| {
-                for k in 0..4 {
-                    st.fold((k * CHUNK) as u64, &view).unwrap();
-                }
+                fold_chunks(&mut st, &view, 4);
                 st
             },
             BatchSize::PerIteration,
@@ -59,9 +64,7 @@ fn benches(c: &mut Criterion) {
     // the sketch in its steady state: 1 024 realizations already in, then chunk after chunk
     let mut st = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Sketch { k: 256, horizon: 1 << 24 });
     let warm = if quick { 64 } else { 1024 };
-    for k in 0..warm / CHUNK {
-        st.fold((k * CHUNK) as u64, &view).unwrap();
-    }
+    fold_chunks(&mut st, &view, warm / CHUNK);
     let mut next = warm as u64;
     g.bench_function("fold_sketch_64records", |b| {
         b.iter(|| {
@@ -72,9 +75,7 @@ fn benches(c: &mut Criterion) {
     // the quantile table of a 1 000-study's sketch near its end (960 realizations in): a state
     // of its own, not the one above, whose size depends on how many iterations criterion ran
     let mut end = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Sketch { k: 256, horizon: 1000 });
-    for k in 0..if quick { 1 } else { 15 } {
-        end.fold((k * CHUNK) as u64, &view).unwrap();
-    }
+    fold_chunks(&mut end, &view, if quick { 1 } else { 15 });
     g.bench_function("quantile_table_sketch_960records_horizon1000", |b| b.iter(|| end.quantile_table(&[0.025, 0.975])));
     let mut ex = TimeSeriesStats::new(TIMES, VARS, QuantileMode::Exact);
     ex.fold(0, &view).unwrap();
