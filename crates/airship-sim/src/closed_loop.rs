@@ -597,6 +597,11 @@ fn measure<T: Real>(x: &AirshipState<T>) -> Measurement<T> {
 
 /// A wind source for the loop: one field, or one per lane.
 pub trait WindSource<T: Real> {
+    /// True only for [`Calm`]: the loop compiled for it has no wind path, and every loop
+    /// compiled for another source has only the wind's (the entry points send a flight
+    /// without wind to the `Calm` loop).
+    const STILL: bool = false;
+
     /// The wind at `t` after advancing by `dt` (once per control period, in order), m/s, G.
     fn sample(&mut self, t: f64, dt: f64) -> Vector3<T>;
 }
@@ -604,6 +609,21 @@ pub trait WindSource<T: Real> {
 impl WindSource<f64> for crate::wind::WindField {
     fn sample(&mut self, t: f64, dt: f64) -> Vec3 {
         crate::wind::WindField::sample(self, t, dt)
+    }
+}
+
+/// Still air as a type: a wind source that cannot exist. A flight without wind runs the loop
+/// compiled for it, which carries none of the wind's code, and a flight in wind one without
+/// the still-air path. Before, one loop held both RK4 steps whenever the program also flew in
+/// wind: in the CLI the paper flight's loop was 120 KB of machine code instead of 65 KB, and
+/// flew 13% slower than the same loop in a program that never flies in wind (docs/performance.md).
+pub enum Calm {}
+
+impl<T: Real> WindSource<T> for Calm {
+    const STILL: bool = true;
+
+    fn sample(&mut self, _t: f64, _dt: f64) -> Vector3<T> {
+        match *self {}
     }
 }
 
@@ -778,13 +798,10 @@ fn sample_attitude<T: Real>(d: &nalgebra::Matrix3<T>) -> EulerAngles123<T> {
     euler123_from_attitude(d)
 }
 
-/// The loop for one realization per lane of `T` (for `f64`, [`run_in_wind`]): every lane
-/// runs exactly the operations of its own scalar run. `observe(sample, alive)` gets each
-/// output sample with the bit mask of the lanes that have not diverged; a diverged lane is
-/// reported (its [`RunReport`]) and left out of later samples, the others go on. Reports
-/// beyond `T::LANES` are copies of lane 0.
+/// The loop of [`run_lanes_dispatch`], inlined into its copies for each CPU. The wind is
+/// `Some` unless `W` is [`Calm`] (the dispatch sees to it).
 #[inline(always)]
-pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -808,6 +825,23 @@ pub fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
 /// CPU without the extensions of [`run_lanes_dispatch`], and flights on estimates, whose
 /// estimators dominate).
 fn run_lanes_one_copy<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: &mut Observer<'_, T>,
+) -> [RunReport; LANES] {
+    match wind {
+        Some(w) => run_lanes_one_copy_in(plant, driver, reference, cfg, x0, Some(w), observe),
+        None => run_lanes_one_copy_in::<T, D, Calm>(plant, driver, reference, cfg, x0, None, observe),
+    }
+}
+
+/// [`run_lanes_one_copy`] for one wind case (`Some` unless `W` is [`Calm`]).
+#[inline(never)]
+fn run_lanes_one_copy_in<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -898,7 +932,8 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
         }
         // the plant of this step: a rotor that lost effectiveness flies on a scaled copy
         let plant = if FAULTS { faults.plant.as_ref().unwrap_or(plant) } else { plant };
-        x = if wind.is_some() {
+        // one of the two, fixed by the type (the wind is `Some` unless `W` is `Calm`)
+        x = if !W::STILL {
             rk4_step(
                 &x,
                 t,
@@ -952,12 +987,35 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
     reports
 }
 
-/// [`run_lanes`] compiled for the CPU's extensions (checked at run time): AVX-512 for eight
+/// The loop for one realization per lane of `T` (for `f64`, [`run_in_wind`]): every lane
+/// runs exactly the operations of its own scalar run. `observe(sample, alive)` gets each
+/// output sample with the bit mask of the lanes that have not diverged; a diverged lane is
+/// reported (its [`RunReport`]) and left out of later samples, the others go on. Reports
+/// beyond `T::LANES` are copies of lane 0.
+///
+/// The loop is compiled for the CPU's extensions (checked at run time): AVX-512 for eight
 /// lanes, AVX2 for four, SSE4.1 for one realization (its blends shorten the selects and clamps
-/// on the scalar loop's critical path; AVX2 measured slower there), else the build's baseline.
-/// Only the speed differs: Rust never contracts `a * b + c` into an FMA, so every build carries
-/// out the same IEEE operations and gives the same bits.
+/// on the scalar loop's critical path; AVX2 measured slower there), else the build's baseline;
+/// and for the wind case (a flight without wind flies the loop of [`Calm`]). Only the speed
+/// differs: Rust never contracts `a * b + c` into an FMA, so every build carries out the same
+/// IEEE operations and gives the same bits.
 pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut D,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: &mut Observer<'_, T>,
+) -> [RunReport; LANES] {
+    match wind {
+        Some(w) => run_lanes_for_cpu(plant, driver, reference, cfg, x0, Some(w), observe),
+        None => run_lanes_for_cpu::<T, D, Calm>(plant, driver, reference, cfg, x0, None, observe),
+    }
+}
+
+/// [`run_lanes_dispatch`] for one wind case (`Some` unless `W` is [`Calm`]).
+fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -984,7 +1042,7 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
         #[allow(unsafe_code)]
         return unsafe { run_lanes_avx2(plant, driver, reference, cfg, x0, wind, observe) };
     }
-    run_lanes_one_copy(plant, driver, reference, cfg, x0, wind, observe)
+    run_lanes_one_copy_in(plant, driver, reference, cfg, x0, wind, observe)
 }
 
 /// `run_lanes` compiled with extra target features (inlined into it, so every equation is).
