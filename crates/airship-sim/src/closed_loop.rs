@@ -521,6 +521,40 @@ pub fn divergence_of(finite: bool, attitude: &Mat3, position_m: &Vec3, rate_rad_
     (position_m.amax() > DIVERGED_POSITION_M || rate_rad_s.amax() > DIVERGED_RATE_RAD_S).then_some(DivergenceReason::LeftEnvelope)
 }
 
+/// The lanes (bit per lane) that surely pass [`divergence_of`]: every component of the state
+/// finite, position and angular rate within the envelope, and every entry of `D^T D - I` within
+/// half of [`SO3_TOLERANCE`] (the exact test forms that matrix with its own rounding, a few
+/// units of 1e-16 away, so half the tolerance is margin enough). Computed in the lanes at once,
+/// so that at an output sample only a lane outside the mask needs the exact, lane-by-lane test:
+/// the reasons reported and the steps at which they are found are those of the exact test.
+/// Out of line, like [`sample_attitude`]: it runs once per output sample, and inlined into the
+/// step loop it cost the loop registers (the 200-realization study took 60% longer).
+#[inline(never)]
+fn surely_inside<T: Real>(x: &AirshipState<T>) -> u64 {
+    let within = |v: T, bound: f64| v.simd_abs().simd_le(T::splat(bound));
+    let mut ok = within(x.position_g[0], DIVERGED_POSITION_M);
+    for i in 1..3 {
+        ok = ok & within(x.position_g[i], DIVERGED_POSITION_M);
+    }
+    for i in 0..3 {
+        ok = ok & within(x.angular_velocity_b[i], DIVERGED_RATE_RAD_S) & within(x.velocity_g[i], f64::MAX);
+    }
+    for w in x.rotor_speeds_rad_s.iter() {
+        ok = ok & within(*w, f64::MAX);
+    }
+    // (D^T D - I)_ij for j >= i (symmetric); a non-finite D makes some entry non-finite, which
+    // fails the comparison (NaN compares false)
+    let d = &x.attitude;
+    for i in 0..3 {
+        for j in i..3 {
+            let g = d[(0, i)] * d[(0, j)] + d[(1, i)] * d[(1, j)] + d[(2, i)] * d[(2, j)];
+            let e = if i == j { g - T::one() } else { g };
+            ok = ok & within(e, 0.5 * SO3_TOLERANCE);
+        }
+    }
+    ok.bitmask()
+}
+
 /// What a run did, beyond its samples.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunReport {
@@ -952,7 +986,9 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
         };
         k += 1;
         // checked at every output sample (10 ms in the paper), before the sample is handed out
-        if k % cfg.output_stride == 0 || k == cfg.n_steps {
+        // (the lanes surely inside the envelope first, all at once: the exact test runs only
+        // for a live lane that is not)
+        if (k % cfg.output_stride == 0 || k == cfg.n_steps) && alive & !surely_inside(&x) != 0 {
             for l in 0..lanes {
                 if alive & (1 << l) == 0 {
                     continue;
@@ -1071,4 +1107,87 @@ run_lanes_with_features!(run_lanes_avx512, "avx512f");
 /// Eight lanes compiled for AVX-512 measured slower on the project's Xeon (docs/performance.md).
 pub fn preferred_lanes() -> usize {
     4
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use airship_math::{F64x4, attitude_from_euler123};
+
+    fn exact(x: &AirshipState) -> Option<DivergenceReason> {
+        divergence_of(x.is_finite(), &x.attitude, &x.position_g, &x.angular_velocity_b)
+    }
+
+    /// A flying state: tilted, moving, rotors spinning.
+    fn flying() -> AirshipState {
+        let mut x = AirshipState::at_rest(Vec3::new(4.0, -2.0, 7.5), airship_plant::RotorVector::repeat(310.0));
+        x.attitude = attitude_from_euler123(0.3, -1.2, 2.9);
+        x.velocity_g = Vec3::new(0.4, -0.1, 1.3);
+        x.angular_velocity_b = Vec3::new(0.02, -0.5, 0.1);
+        x
+    }
+
+    /// Each way out of the envelope, one component at a time, and the near misses on both
+    /// sides of every bound: (state, whether the exact test must find it diverged).
+    fn cases() -> Vec<(AirshipState, bool)> {
+        let mut v = vec![(flying(), false)];
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for c in 0..24 {
+                let mut x = flying();
+                match c {
+                    0..3 => x.position_g[c] = bad,
+                    3..6 => x.velocity_g[c - 3] = bad,
+                    6..15 => x.attitude[c - 6] = bad,
+                    15..18 => x.angular_velocity_b[c - 15] = bad,
+                    _ => x.rotor_speeds_rad_s[c - 18] = bad,
+                }
+                v.push((x, true));
+            }
+        }
+        for (i, s) in [(0, 1.0), (1, -1.0), (2, 1.0)] {
+            let mut x = flying();
+            x.position_g[i] = s * DIVERGED_POSITION_M * (1.0 + 1e-12);
+            v.push((x, true));
+            x.position_g[i] = s * DIVERGED_POSITION_M;
+            v.push((x, false));
+            let mut x = flying();
+            x.angular_velocity_b[i] = s * DIVERGED_RATE_RAD_S * (1.0 + 1e-12);
+            v.push((x, true));
+            x.angular_velocity_b[i] = s * DIVERGED_RATE_RAD_S;
+            v.push((x, false));
+        }
+        // D scaled by (1 + e): D^T D - I is 2e on the diagonal; off SO(3) beyond 1e-6 only
+        for (e, off) in [(1e-3, true), (0.6e-6, true), (0.45e-6, false), (0.2e-6, false), (1e-9, false)] {
+            let mut x = flying();
+            x.attitude *= 1.0 + e;
+            v.push((x, off));
+        }
+        v
+    }
+
+    /// The lanes' quick test never passes a lane the exact test would stop (so the exact test,
+    /// run on every other live lane, decides every outcome), and it does pass a healthy flight.
+    #[test]
+    fn a_lane_surely_inside_passes_the_exact_test() {
+        let cases = cases();
+        let mut passed = 0;
+        for (x, diverged) in &cases {
+            assert_eq!(exact(x).is_some(), *diverged, "{x:?}");
+            let quick = surely_inside(x) == 1;
+            assert!(!(quick && *diverged), "the quick test passed a diverged state: {x:?}");
+            passed += quick as usize;
+        }
+        assert!(surely_inside(&flying()) == 1, "a flying state is surely inside");
+        // every lane arrangement of four cases gives each lane the scalar answer
+        for w in cases.windows(4) {
+            let states: Vec<AirshipState> = w.iter().map(|(x, _)| *x).collect();
+            let lanes = AirshipState::<F64x4>::try_gather(&states).unwrap();
+            let mask = surely_inside(&lanes);
+            for (l, x) in states.iter().enumerate() {
+                assert_eq!((mask >> l) & 1, surely_inside(x), "lane {l} of {states:?}");
+            }
+        }
+        // the near misses inside the envelope pass it (a deviation of 0.9e-6 is left to the exact test)
+        assert_eq!(passed, 1 + 6 + 2, "{passed} of {} cases passed", cases.len());
+    }
 }
