@@ -986,9 +986,9 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
         };
         k += 1;
         // checked at every output sample (10 ms in the paper), before the sample is handed out
-        // (the lanes surely inside the envelope first, all at once: the exact test runs only
-        // for a live lane that is not)
-        if (k % cfg.output_stride == 0 || k == cfg.n_steps) && alive & !surely_inside(&x) != 0 {
+        // (in lanes, those surely inside the envelope first, all at once: the exact test runs
+        // only for a live lane that is not; one lane goes straight to the exact test)
+        if (k % cfg.output_stride == 0 || k == cfg.n_steps) && (lanes == 1 || alive & !surely_inside(&x) != 0) {
             for l in 0..lanes {
                 if alive & (1 << l) == 0 {
                     continue;
