@@ -523,8 +523,8 @@ pub fn divergence_of(finite: bool, attitude: &Mat3, position_m: &Vec3, rate_rad_
 
 /// The lanes (bit per lane) that surely pass [`divergence_of`]: every component of the state
 /// finite, position and angular rate within the envelope, and every entry of `D^T D - I` within
-/// half of [`SO3_TOLERANCE`] (the exact test forms that matrix with its own rounding, a few
-/// units of 1e-16 away, so half the tolerance is margin enough). Computed in the lanes at once,
+/// half of [`SO3_TOLERANCE`] (formed in the lanes by the exact test's expression; half the
+/// tolerance leaves margin should the lanes' rounding differ, by a few units of 1e-16). Computed in the lanes at once,
 /// so that at an output sample only a lane outside the mask needs the exact, lane-by-lane test:
 /// the reasons reported and the steps at which they are found are those of the exact test.
 /// Out of line, like [`sample_attitude`]: it runs once per output sample, and inlined into the
@@ -542,15 +542,11 @@ fn surely_inside<T: Real>(x: &AirshipState<T>) -> u64 {
     for w in x.rotor_speeds_rad_s.iter() {
         ok = ok & within(*w, f64::MAX);
     }
-    // (D^T D - I)_ij for j >= i (symmetric); a non-finite D makes some entry non-finite, which
+    // D^T D - I as divergence_of forms it; a non-finite D makes some entry non-finite, which
     // fails the comparison (NaN compares false)
     let d = &x.attitude;
-    for i in 0..3 {
-        for j in i..3 {
-            let g = d[(0, i)] * d[(0, j)] + d[(1, i)] * d[(1, j)] + d[(2, i)] * d[(2, j)];
-            let e = if i == j { g - T::one() } else { g };
-            ok = ok & within(e, 0.5 * SO3_TOLERANCE);
-        }
+    for e in (d.transpose() * d - Matrix3::identity()).iter() {
+        ok = ok & within(*e, 0.5 * SO3_TOLERANCE);
     }
     ok.bitmask()
 }
