@@ -28,19 +28,7 @@ fn err(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
 
 /// Writes `bytes` to `path` and flushes them to disk (no rename).
 fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    write_unsynced(path, &[bytes])?;
-    sync_file(path)
-}
-
-/// Writes `bytes` to `path`, leaving them to the page cache.
-fn write_unsynced(path: &Path, parts: &[impl AsRef<[u8]>]) -> Result<(), WriteError> {
-    let mut f = std::fs::File::create(path).map_err(err(path))?;
-    parts.iter().try_for_each(|p| f.write_all(p.as_ref())).map_err(err(path))
-}
-
-/// Flushes a written file's data to disk.
-fn sync_file(path: &Path) -> Result<(), WriteError> {
-    std::fs::File::options().write(true).open(path).and_then(|f| f.sync_all()).map_err(err(path))
+    stage(path, &[bytes]).map(drop).map_err(err(path))
 }
 
 /// Flushes a directory's entries (renames into it) to disk; best effort where unsupported.
@@ -86,11 +74,39 @@ fn hex(digest: &[u8]) -> String {
 /// The name of the checksum listing a committed [`OutputSet`] leaves in its directory.
 pub const LISTING: &str = "outputs.sha256";
 
+/// What staging a file gives: its SHA-256, once it is written and flushed to disk.
+type Staging = std::thread::JoinHandle<Result<String, WriteError>>;
+
+/// The work of staging one file.
+type Job = Box<dyn FnOnce() -> Result<String, WriteError> + Send>;
+
+/// A staged file's digest, or the work that will give it.
+enum Staged {
+    Done(Result<String, WriteError>),
+    Pending(Staging),
+}
+
+impl Staged {
+    fn wait(self, out: &Path) -> Result<String, WriteError> {
+        match self {
+            Staged::Done(r) => r,
+            Staged::Pending(h) => h.join().unwrap_or_else(|_| {
+                Err(WriteError { path: out.to_path_buf(), source: std::io::Error::other("a staging thread panicked") })
+            }),
+        }
+    }
+}
+
 /// A set of output files staged together and committed all at once.
+///
+/// Each file is written, hashed and flushed to disk on a thread of its own as soon as it is
+/// added, so that the caller goes on making the next file meanwhile (a table of megabytes
+/// takes as long to hash and flush as a figure takes to draw); [`OutputSet::commit`] waits for
+/// every one before it moves anything, and reports the first failure in the order added.
 pub struct OutputSet {
     out: PathBuf,
     staging: PathBuf,
-    files: Vec<(PathBuf, String)>,
+    files: Vec<(PathBuf, Staged)>,
     committed: bool,
 }
 
@@ -104,56 +120,65 @@ impl OutputSet {
         Ok(OutputSet { out: out.to_path_buf(), staging, files: Vec::new(), committed: false })
     }
 
-    /// Stages `rel` (a path relative to `out`, e.g. `stats.csv` or `hua/stats.csv`); it is
-    /// flushed to disk with the others at [`OutputSet::commit`], before anything is moved.
+    /// Stages `rel` (a path relative to `out`, e.g. `stats.csv` or `hua/stats.csv`), a copy of
+    /// `bytes`; it is on disk before [`OutputSet::commit`] moves anything.
     pub fn add(&mut self, rel: &str, bytes: &[u8]) -> Result<(), WriteError> {
-        self.add_pieces(rel, &[bytes])
+        self.add_pieces(rel, vec![bytes.to_vec()])
     }
 
-    /// [`OutputSet::add`] for a file given in pieces (written, and hashed, one after the other).
-    pub fn add_pieces(&mut self, rel: &str, parts: &[impl AsRef<[u8]>]) -> Result<(), WriteError> {
+    /// [`OutputSet::add`] for a file given in pieces, taken as they are (written, and hashed,
+    /// one after the other).
+    pub fn add_pieces<P: AsRef<[u8]> + Send + 'static>(&mut self, rel: &str, parts: Vec<P>) -> Result<(), WriteError> {
         let staged = self.staging.join(rel);
         if let Some(dir) = staged.parent() {
             std::fs::create_dir_all(dir).map_err(err(dir))?;
         }
-        write_unsynced(&staged, parts).map_err(|e| WriteError { path: self.out.join(rel), source: e.source })?;
-        let mut hash = sha2::Sha256::new();
-        parts.iter().for_each(|p| hash.update(p.as_ref()));
-        self.files.push((PathBuf::from(rel), hex(&hash.finalize())));
+        let out = self.out.join(rel);
+        let out_for_lost = out.clone();
+        let job = move || stage(&staged, &parts).map_err(|source| WriteError { path: out, source });
+        // a thread the OS refuses: the caller does the work itself
+        let (tx, rx) = std::sync::mpsc::channel::<Job>();
+        let lost = out_for_lost;
+        let spawned = std::thread::Builder::new().spawn(move || match rx.recv() {
+            Ok(job) => job(),
+            Err(_) => Err(WriteError { path: lost, source: std::io::Error::other("a staging thread got no work") }),
+        });
+        let state = match spawned {
+            Ok(h) => match tx.send(Box::new(job)) {
+                Ok(()) => Staged::Pending(h),
+                Err(e) => Staged::Done((e.0)()),
+            },
+            Err(_) => Staged::Done(job()),
+        };
+        self.files.push((PathBuf::from(rel), state));
         Ok(())
     }
 
-    /// Moves every staged file into place, then writes the checksum listing.
+    /// Waits for every staged file to be on disk, then moves them into place and writes the
+    /// checksum listing.
     pub fn commit(mut self) -> Result<(), WriteError> {
+        // every staged file on disk before the first rename (a full disk or an I/O error shows
+        // here, while the previous outputs are still whole)
         let mut listing = String::new();
-        for (rel, digest) in &self.files {
-            listing.push_str(&format!("{digest}  {}\n", rel.display()));
+        let mut failure = None;
+        for (rel, state) in std::mem::take(&mut self.files) {
+            match state.wait(&self.out.join(&rel)) {
+                Ok(digest) => listing.push_str(&format!("{digest}  {}\n", rel.display())),
+                Err(e) => failure = failure.or(Some(e)),
+            }
+            self.files.push((rel, Staged::Done(Ok(String::new()))));
+        }
+        if let Some(e) = failure {
+            return Err(e);
         }
         let staged_listing = self.staging.join(LISTING);
         write_synced(&staged_listing, listing.as_bytes())?;
-        // every staged file on disk before the first rename (a full disk or an I/O error shows
-        // here, while the previous outputs are still whole)
-        // side by side: the file system can then commit them in one journal transaction
-        std::thread::scope(|scope| {
-            let pending: Vec<_> = self
-                .files
-                .iter()
-                .map(|(rel, _)| {
-                    let (staged, out) = (self.staging.join(rel), self.out.join(rel));
-                    scope.spawn(move || sync_file(&staged).map_err(|e| WriteError { path: out, source: e.source }))
-                })
-                .collect();
-            pending.into_iter().try_for_each(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(WriteError { path: self.out.clone(), source: std::io::Error::other("fsync thread panicked") }))
-            })
-        })?;
         // the old listing goes first: a crash during the renames leaves no listing that vouches
         // for a mixture
         let _ = std::fs::remove_file(self.out.join(LISTING));
         for (rel, _) in &self.files {
             let to = self.out.join(rel);
-            if let Some(dir) = to.parent() {
+            if let Some(dir) = to.parent().filter(|d| *d != self.out) {
                 std::fs::create_dir_all(dir).map_err(err(dir))?;
             }
             std::fs::rename(self.staging.join(rel), &to).map_err(err(&to))?;
@@ -167,9 +192,26 @@ impl OutputSet {
     }
 }
 
+/// Writes `parts` one after the other to a new file `path`, flushes it to disk, and gives the
+/// SHA-256 of the whole (lower-case hex).
+fn stage(path: &Path, parts: &[impl AsRef<[u8]>]) -> std::io::Result<String> {
+    let mut f = std::fs::File::create(path)?;
+    let mut hash = sha2::Sha256::new();
+    for p in parts {
+        f.write_all(p.as_ref())?;
+        hash.update(p.as_ref());
+    }
+    f.sync_all()?;
+    Ok(hex(&hash.finalize()))
+}
+
 impl Drop for OutputSet {
     fn drop(&mut self) {
         if !self.committed {
+            // no staging thread may still be writing into the directory removed
+            for (rel, state) in self.files.drain(..) {
+                let _ = state.wait(&rel);
+            }
             let _ = std::fs::remove_dir_all(&self.staging);
         }
     }
@@ -186,11 +228,36 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("airship-pieces-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let mut set = OutputSet::new(&dir).unwrap();
-        set.add_pieces("t.csv", &["a", "", "bc"]).unwrap();
+        set.add_pieces("t.csv", vec!["a", "", "bc"]).unwrap();
         set.commit().unwrap();
         assert_eq!(std::fs::read_to_string(dir.join("t.csv")).unwrap(), "abc");
         let listing = std::fs::read_to_string(dir.join(LISTING)).unwrap();
         assert_eq!(listing, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad  t.csv\n");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A file whose staging fails on its own thread (here: its name is taken by a directory)
+    /// fails the commit with that file's name; nothing of the set is moved, the outputs
+    /// committed before stay whole with their listing, and the staging directory is gone.
+    #[test]
+    fn a_file_that_cannot_be_staged_fails_the_commit_and_moves_nothing() {
+        let dir = std::env::temp_dir().join(format!("airship-stage-fail-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut first = OutputSet::new(&dir).unwrap();
+        first.add("a.csv", b"old").unwrap();
+        first.commit().unwrap();
+        let listing = std::fs::read_to_string(dir.join(LISTING)).unwrap();
+        let mut set = OutputSet::new(&dir).unwrap();
+        set.add("a.csv", b"new").unwrap();
+        set.add("d/x.svg", b"<svg/>").unwrap();
+        set.add_pieces("d", vec!["a file where a directory is"]).unwrap();
+        let e = set.commit().unwrap_err();
+        assert_eq!(e.path, dir.join("d"), "{e}");
+        assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "old");
+        assert_eq!(std::fs::read_to_string(dir.join(LISTING)).unwrap(), listing);
+        assert!(!dir.join("d").exists());
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left.len(), 2, "{left:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -595,13 +595,13 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
     // the table and the figures written side by side (two cores: the process's time is the flight's plus the longer of the two)
     let (csv, figs) = rayon::join(|| output::timeseries_csv(samples), || figures::flight_figures(samples, tmax, &scenario.rotor_faults()));
-    set.add_pieces("timeseries.csv", csv.parts())?;
+    set.add_pieces("timeseries.csv", csv.into_parts())?;
     set.add("summary.json", text.as_bytes())?;
     for f in figs? {
         set.add(&f.file, f.svg.as_bytes())?;
     }
     if !flight.estimates.is_empty() {
-        set.add_pieces("estimation.csv", output::estimation_csv(&flight.estimates).parts())?;
+        set.add_pieces("estimation.csv", output::estimation_csv(&flight.estimates).into_parts())?;
         if let Some(f) = figures::estimation_figure(&flight.estimates).map_err(|e| Failure::Run(e.to_string()))? {
             set.add(&f.file, f.svg.as_bytes())?;
         }

@@ -34,8 +34,8 @@ pub struct Pieces(Vec<String>);
 
 impl Pieces {
     /// The pieces, in order.
-    pub fn parts(&self) -> &[String] {
-        &self.0
+    pub fn into_parts(self) -> Vec<String> {
+        self.0
     }
     /// The whole text as one string (for the rare reader that needs it whole).
     #[cfg(test)]
@@ -277,7 +277,7 @@ mod tests {
             (0..n).for_each(|i| row(i, &mut plain));
             let table = csv_in_parallel("a,b", n, row);
             assert_eq!(table.joined(), plain, "{n} rows");
-            assert_eq!(table.parts().len(), 1 + n.div_ceil(256));
+            assert_eq!(table.into_parts().len(), 1 + n.div_ceil(256));
         }
     }
 }

@@ -272,7 +272,7 @@ fn write_controller(
             (figs, output::convergence_csv(&dp, &da), output::samples_csv(c, &columns))
         },
     );
-    set.add_pieces(&format!("{prefix}stats.csv"), stats.parts())?;
+    set.add_pieces(&format!("{prefix}stats.csv"), stats.into_parts())?;
     set.add(&format!("{prefix}convergence.csv"), conv.as_bytes())?;
     set.add(&format!("{prefix}samples.csv"), samples.as_bytes())?;
     let figs = figs?;

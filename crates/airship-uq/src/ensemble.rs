@@ -10,8 +10,9 @@ use rayon::prelude::*;
 ///
 /// The chunks are pipelined: while the calling thread hands chunk k to `consume`, the workers
 /// already evaluate chunk k + 1, so no worker idles at a chunk's end waiting for the other's
-/// last piece or for the fold (whose parallel work the workers pick up as they free). Memory:
-/// two chunks of results.
+/// last piece or for the fold (whose parallel work the workers pick up as they free). Only the
+/// last chunk's consumption has nothing to overlap, so the range's last `threads` indices (one
+/// per worker) are a chunk of their own, cut from the one before. Memory: two chunks of results.
 ///
 /// `should_stop` is polled before each chunk is started (for interruption); a chunk started is
 /// also consumed. The index of the first realization not run is returned (`range.end` if all
@@ -29,7 +30,7 @@ pub fn run_chunked<R: Send>(
     let build = |n: usize| rayon::ThreadPoolBuilder::new().num_threads(n).build();
     let pool = build(threads.max(1)).or_else(|_| build(1)).expect("the OS refused to start even one worker thread");
     let chunk = chunk.max(1);
-    let next_chunk = |start: usize| start..(start + chunk).min(range.end);
+    let next_chunk = |start: usize| tail_cut(start..(start + chunk).min(range.end), range.end, threads.max(1));
     // one index per task: realizations differ in cost, so none waits behind a long piece
     let evaluate = |r: std::ops::Range<usize>| -> Vec<R> { pool.install(|| r.into_par_iter().with_max_len(1).map(&model).collect()) };
     if range.is_empty() || should_stop() {
@@ -53,6 +54,14 @@ pub fn run_chunked<R: Send>(
             None => return current.end,
         }
     }
+}
+
+/// The chunk `c` as run: the last chunk of a range ending at `end`, if longer than `tail`, is cut
+/// in two, its last `tail` indices (one per worker) run apart. No evaluation can hide the
+/// consumption of the last chunk, so it is kept as short as it can be with every worker busy;
+/// the part before it is consumed while the last `tail` are evaluated.
+fn tail_cut(c: std::ops::Range<usize>, end: usize, tail: usize) -> std::ops::Range<usize> {
+    if c.end == end && c.len() > tail { c.start..end - tail } else { c }
 }
 
 /// `f` of each piece of `items` cut in pieces of `piece` (the last shorter), on `threads`
@@ -112,11 +121,13 @@ mod tests {
                 let stop = || polls.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 > polls_before_stop;
                 let mut consumed = Vec::new();
                 let end = run_chunked(3..40, threads, 10, |i| i + 1, |_, r, out| consumed.push((r, out)), stop);
-                let chunks = polls_before_stop.min(4);
-                assert_eq!(end, (3 + 10 * chunks).min(40), "stop at poll {polls_before_stop}, {threads} threads");
+                // chunks of 10 from 3, the last (33..40) cut before its last `threads` indices
+                let bounds = [3, 13, 23, 33, 40 - threads, 40];
+                let chunks = polls_before_stop.min(5);
+                assert_eq!(end, bounds[chunks], "stop at poll {polls_before_stop}, {threads} threads");
                 assert_eq!(consumed.len(), chunks);
                 for (k, (r, out)) in consumed.iter().enumerate() {
-                    assert_eq!(*r, 3 + 10 * k..(13 + 10 * k).min(40));
+                    assert_eq!(*r, bounds[k]..bounds[k + 1]);
                     assert_eq!(*out, r.clone().map(|i| i + 1).collect::<Vec<_>>());
                 }
             }

@@ -558,6 +558,98 @@ fn keep_extreme(buf: &mut Vec<f64>, k: usize, x: f64, greatest: bool) {
     buf.truncate(k);
 }
 
+/// The integer whose order is `f64::total_cmp`'s order of `x` (the transformation the standard
+/// library's `total_cmp` applies to both sides before comparing).
+#[inline]
+fn total_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ (((b >> 63) as u64) >> 1) as i64
+}
+
+/// The `k_lo` least and `k_hi` greatest values of each of `w` cells over the rows of a
+/// row-major table (`rows[r * w + c]`), under `f64::total_cmp`, each cell's least ascending and
+/// greatest descending: the values [`keep_extreme`] keeps, for every cell at once. Each cell's
+/// current k-th least and greatest are kept apart, side by side, as integer keys, so a row is
+/// mostly a pass of two comparisons per cell over contiguous memory; a value inside both is
+/// dropped without touching the cell's lists.
+struct CellEnds {
+    k_lo: usize,
+    k_hi: usize,
+    /// Values kept per cell (every row gives one value to every cell): `min(rows, k)`.
+    len_lo: usize,
+    len_hi: usize,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl CellEnds {
+    fn of(rows: &[f64], w: usize, k_lo: usize, k_hi: usize) -> CellEnds {
+        let mut e = CellEnds { k_lo, k_hi, len_lo: 0, len_hi: 0, lo: vec![0.0; w * k_lo], hi: vec![0.0; w * k_hi] };
+        if w == 0 {
+            return e;
+        }
+        let mut rows = rows.chunks_exact(w);
+        // the first rows fill the lists (the same length in every cell); a list already full
+        // takes a value only if it is past the list's last
+        for row in rows.by_ref().take(k_lo.max(k_hi)) {
+            for (c, &x) in row.iter().enumerate() {
+                Self::offer(&mut e.lo[c * k_lo..(c + 1) * k_lo], e.len_lo, x, false);
+                Self::offer(&mut e.hi[c * k_hi..(c + 1) * k_hi], e.len_hi, x, true);
+            }
+            e.len_lo = (e.len_lo + 1).min(k_lo);
+            e.len_hi = (e.len_hi + 1).min(k_hi);
+        }
+        // then each list is full: a value enters only past its cell's current k-th
+        let key_at = |v: &[f64], k: usize| -> Vec<i64> { (0..w).map(|c| if k == 0 { 0 } else { total_key(v[c * k + k - 1]) }).collect() };
+        let (mut bound_lo, mut bound_hi) = (key_at(&e.lo, k_lo), key_at(&e.hi, k_hi));
+        for row in rows {
+            for (c, &x) in row.iter().enumerate() {
+                let key = total_key(x);
+                if k_lo > 0 && key < bound_lo[c] {
+                    let cell = &mut e.lo[c * k_lo..(c + 1) * k_lo];
+                    Self::insert(cell, x, false);
+                    bound_lo[c] = total_key(cell[k_lo - 1]);
+                }
+                if k_hi > 0 && key > bound_hi[c] {
+                    let cell = &mut e.hi[c * k_hi..(c + 1) * k_hi];
+                    Self::insert(cell, x, true);
+                    bound_hi[c] = total_key(cell[k_hi - 1]);
+                }
+            }
+        }
+        e
+    }
+
+    /// Offers `x` to a cell's list of which `len` slots are filled: taken while the list is not
+    /// full, then only if it comes before the list's last (which it then pushes out).
+    #[inline]
+    fn offer(list: &mut [f64], len: usize, x: f64, greatest: bool) {
+        let k = list.len();
+        if len < k {
+            Self::insert(&mut list[..len + 1], x, greatest);
+        } else if k > 0 && if greatest { total_key(x) > total_key(list[k - 1]) } else { total_key(x) < total_key(list[k - 1]) } {
+            Self::insert(list, x, greatest);
+        }
+    }
+
+    /// Puts `x` into `cell` (ordered from the extreme inwards, its last slot free or the one to
+    /// drop) after the values ordered before it or equal to it, as [`keep_extreme`] does.
+    #[inline]
+    fn insert(cell: &mut [f64], x: f64, greatest: bool) {
+        let key = total_key(x);
+        let before = |y: f64| if greatest { total_key(y) >= key } else { total_key(y) <= key };
+        let last = cell.len() - 1;
+        let at = cell[..last].iter().position(|&y| !before(y)).unwrap_or(last);
+        cell.copy_within(at..last, at + 1);
+        cell[at] = x;
+    }
+
+    /// Cell `c`'s least values (ascending) and greatest (descending).
+    fn cell(&self, c: usize) -> (&[f64], &[f64]) {
+        (&self.lo[c * self.k_lo..c * self.k_lo + self.len_lo], &self.hi[c * self.k_hi..c * self.k_hi + self.len_hi])
+    }
+}
+
 /// Cells per group: the statistics are folded group by group, in parallel.
 pub const GROUP_CELLS: usize = 2048;
 
@@ -588,16 +680,9 @@ impl Group {
                 // values): one pass over the records keeps each cell's few least and greatest values
                 let n = self.exact.len() / self.width();
                 let (k_lo, k_hi) = ends_only(n, ps).expect("checked");
-                let w = self.width();
-                let mut ext: Vec<(Vec<f64>, Vec<f64>)> =
-                    (0..w).map(|_| (Vec::with_capacity(k_lo + 1), Vec::with_capacity(k_hi + 1))).collect();
-                for row in self.exact.chunks_exact(w) {
-                    for (e, &x) in ext.iter_mut().zip(row) {
-                        keep_extreme(&mut e.0, k_lo, x, false);
-                        keep_extreme(&mut e.1, k_hi, x, true);
-                    }
-                }
-                for (lo, hi) in &ext {
+                let ends = CellEnds::of(&self.exact, self.width(), k_lo, k_hi);
+                for c in 0..self.width() {
+                    let (lo, hi) = ends.cell(c);
                     // rank r from the bottom: lo[r] if r < k_lo, else hi[n - 1 - r] (hi is greatest first)
                     let at = |r: usize| if r < lo.len() { lo[r] } else { hi[n - 1 - r] };
                     out.extend(ps.iter().map(|&p| {
@@ -1218,17 +1303,27 @@ mod tests {
     }
 
     /// The exact quantile table by extremes (levels near the ends) and by selection equals
-    /// numpy's linear quantiles of each cell's sorted values, bit for bit, with ties and zeros.
+    /// numpy's linear quantiles of each cell's sorted values, bit for bit, with ties and zeros,
+    /// and with distinct values of both signs and many magnitudes; also for levels that need
+    /// more values at one end than at the other, or none at one end.
     #[test]
     fn exact_table_equals_sorted_values() {
-        for n in [1usize, 2, 5, 40, 100, 799] {
+        let ties = |r: usize, c: usize| if (r + c).is_multiple_of(9) { [0.0, -0.0][r % 2] } else { ((r * 31 + c * 17) % 23) as f64 - 11.0 };
+        let distinct = |r: usize, c: usize| {
+            let u = ((r as u64).wrapping_mul(6_364_136_223_846_793_005).wrapping_add((c as u64).wrapping_mul(1_442_695_040_888_963_407))
+                >> 11) as f64
+                / (1u64 << 53) as f64;
+            (u - 0.5) * 10f64.powi((r * 7 + c) as i32 % 13 - 6)
+        };
+        for (n, value) in
+            [1usize, 2, 5, 40, 100, 799].into_iter().flat_map(|n| [(n, &ties as &dyn Fn(usize, usize) -> f64), (n, &distinct)])
+        {
             let mut st = TimeSeriesStats::new(3, 5, QuantileMode::Exact);
             for r in 0..n {
-                let rec: Vec<f64> =
-                    (0..15).map(|c| if (r + c) % 9 == 0 { [0.0, -0.0][r % 2] } else { ((r * 31 + c * 17) % 23) as f64 - 11.0 }).collect();
+                let rec: Vec<f64> = (0..15).map(|c| value(r, c)).collect();
                 assert!(st.push(&rec));
             }
-            for ps in [&[0.025, 0.975][..], &[0.0, 0.01, 0.99, 1.0], &[0.025, 0.5, 0.975]] {
+            for ps in [&[0.025, 0.975][..], &[0.0, 0.01, 0.99, 1.0], &[0.025, 0.5, 0.975], &[0.0, 0.05], &[0.96, 1.0], &[0.01, 0.97]] {
                 let table = st.quantile_table(ps);
                 for c in 0..15 {
                     let mut v = st.values(c / 5, c % 5).unwrap();
