@@ -16,94 +16,110 @@ fn line(label: &str, xy: Vec<(f64, f64)>, color: usize, dashed: bool) -> Series 
     Series { label: label.into(), xy, color: if dashed { GREY } else { PALETTE[color] }, dashed }
 }
 
-/// `(file name, SVG)` of the figures of one flight.
+/// A figure to draw: its panels are gathered and drawn by one call.
+type FigureJob<'a> = Box<dyn Fn() -> Result<Option<Figure>> + Send + Sync + 'a>;
+
+/// `(file name, SVG)` of the figures of one flight, drawn side by side (on the caller's rayon
+/// pool), in a fixed order.
 pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>, faults: &airship_plant::RotorFaults) -> Result<Vec<Figure>> {
+    use rayon::prelude::*;
     let t: Vec<f64> = samples.iter().map(|s| s.t_s).collect();
-    let col = |f: &dyn Fn(&Sample) -> f64| t.iter().copied().zip(samples.iter().map(f)).collect::<Vec<_>>();
+    let t = &t;
+    let col = move |f: &dyn Fn(&Sample) -> f64| t.iter().copied().zip(samples.iter().map(f)).collect::<Vec<_>>();
     let closed = samples.first().is_some_and(|s| s.control.is_some());
     let axes = ["x", "y", "z"];
-    let mut out = Vec::new();
-    let pos: Vec<Panel> = (0..3)
-        .map(|i| {
-            let mut series = vec![line(&format!("r{} ({})", i + 1, axes[i]), col(&|s| s.position_g[i]), i, false)];
-            if closed {
-                series.push(line("command", col(&|s| s.reference_g.map_or(f64::NAN, |r| r[i])), 0, true));
-            }
-            Panel { y_label: format!("position {} [m]", axes[i]), series, ..Default::default() }
-        })
-        .collect();
-    out.push(fig(
-        "fig06_position.svg",
-        "Position of the centre of buoyancy in the ground frame (z up), with the reference it is commanded to follow.",
-        figure("Position (Santos–Cunha Fig. 6)", "time [s]", &pos)?,
-    ));
-    let names = ["roll φ", "pitch θ", "yaw ψ"];
-    let att: Vec<Panel> = (0..3)
-        .map(|i| {
-            let mut series = vec![line(names[i], col(&|s| s.attitude.as_vector()[i].to_degrees()), i, false)];
-            if closed {
-                series.push(line(
-                    "command",
-                    col(&|s| s.control.map_or(f64::NAN, |c| euler123_from_attitude(&c.attitude_command).as_vector()[i].to_degrees())),
-                    0,
-                    true,
-                ));
-            }
-            Panel { y_label: format!("{} angle [deg]", names[i]), series, ..Default::default() }
-        })
-        .collect();
-    out.push(fig(
-        "fig07_attitude.svg",
-        "Euler 1-2-3 attitude angles and the attitude the position controller commands.",
-        figure("Attitude, Euler 1-2-3 (Santos–Cunha Fig. 7)", "time [s]", &att)?,
-    ));
-    if closed {
-        let thrust = Panel {
-            y_label: "thrust command [N]".into(),
-            series: vec![line("F̄ᶜ", col(&|s| s.control.map_or(f64::NAN, |c| c.thrust_n)), 0, false)],
-            ..Default::default()
-        };
-        out.push(fig(
-            "fig08_thrust.svg",
-            "Magnitude of the force the controller commands from the rotors.",
-            figure("Force magnitude command (Santos–Cunha Fig. 8)", "time [s]", &[thrust])?,
-        ));
-        let torque: Vec<Panel> = (0..3)
+    let position: FigureJob = Box::new(move || {
+        let pos: Vec<Panel> = (0..3)
             .map(|i| {
-                let mut series = vec![line(&format!("T̄ᶜ{}", i + 1), col(&|s| s.control.map_or(f64::NAN, |c| c.torque_b_nm[i])), i, false)];
-                if let Some(tm) = torque_max_nm {
-                    series.push(line("±Tmax", t.iter().map(|&x| (x, tm[i])).collect(), 0, true));
-                    series.push(line("", t.iter().map(|&x| (x, -tm[i])).collect(), 0, true));
+                let mut series = vec![line(&format!("r{} ({})", i + 1, axes[i]), col(&|s| s.position_g[i]), i, false)];
+                if closed {
+                    series.push(line("command", col(&|s| s.reference_g.map_or(f64::NAN, |r| r[i])), 0, true));
                 }
-                let mut p = Panel { y_label: format!("torque about body {} [N m]", axes[i]), series, ..Default::default() };
-                // bounds far outside the signal flatten it: show the signal, note the bound in the legend
-                if let Some(tm) = torque_max_nm {
-                    let peak = samples.iter().filter_map(|s| s.control).map(|c| c.torque_b_nm[i].abs()).fold(0.0, f64::max);
-                    if tm[i] > 5.0 * peak {
-                        p.series.truncate(1);
-                        p.series[0].label = format!("T̄ᶜ{} (bound ±{} N m)", i + 1, tm[i]);
-                    }
-                }
-                p
+                Panel { y_label: format!("position {} [m]", axes[i]), series, ..Default::default() }
             })
             .collect();
-        out.push(fig(
-            "fig09_torque.svg",
-            "Body-frame torque the controller commands, with its saturation bounds where they are near the signal.",
-            figure("Torque command (Santos–Cunha Fig. 9)", "time [s]", &torque)?,
-        ));
+        Ok(Some(fig(
+            "fig06_position.svg",
+            "Position of the centre of buoyancy in the ground frame (z up), with the reference it is commanded to follow.",
+            figure("Position (Santos–Cunha Fig. 6)", "time [s]", &pos)?,
+        )))
+    });
+    let attitude: FigureJob = Box::new(move || {
+        let names = ["roll φ", "pitch θ", "yaw ψ"];
+        let att: Vec<Panel> = (0..3)
+            .map(|i| {
+                let mut series = vec![line(names[i], col(&|s| s.attitude.as_vector()[i].to_degrees()), i, false)];
+                if closed {
+                    series.push(line(
+                        "command",
+                        col(&|s| s.control.map_or(f64::NAN, |c| euler123_from_attitude(&c.attitude_command).as_vector()[i].to_degrees())),
+                        0,
+                        true,
+                    ));
+                }
+                Panel { y_label: format!("{} angle [deg]", names[i]), series, ..Default::default() }
+            })
+            .collect();
+        Ok(Some(fig(
+            "fig07_attitude.svg",
+            "Euler 1-2-3 attitude angles and the attitude the position controller commands.",
+            figure("Attitude, Euler 1-2-3 (Santos–Cunha Fig. 7)", "time [s]", &att)?,
+        )))
+    });
+    let mut jobs = vec![position, attitude];
+    if closed {
+        jobs.push(Box::new(move || {
+            let thrust = Panel {
+                y_label: "thrust command [N]".into(),
+                series: vec![line("F̄ᶜ", col(&|s| s.control.map_or(f64::NAN, |c| c.thrust_n)), 0, false)],
+                ..Default::default()
+            };
+            Ok(Some(fig(
+                "fig08_thrust.svg",
+                "Magnitude of the force the controller commands from the rotors.",
+                figure("Force magnitude command (Santos–Cunha Fig. 8)", "time [s]", &[thrust])?,
+            )))
+        }));
+        jobs.push(Box::new(move || {
+            let torque: Vec<Panel> = (0..3)
+                .map(|i| {
+                    let mut series =
+                        vec![line(&format!("T̄ᶜ{}", i + 1), col(&|s| s.control.map_or(f64::NAN, |c| c.torque_b_nm[i])), i, false)];
+                    if let Some(tm) = torque_max_nm {
+                        series.push(line("±Tmax", t.iter().map(|&x| (x, tm[i])).collect(), 0, true));
+                        series.push(line("", t.iter().map(|&x| (x, -tm[i])).collect(), 0, true));
+                    }
+                    let mut p = Panel { y_label: format!("torque about body {} [N m]", axes[i]), series, ..Default::default() };
+                    // bounds far outside the signal flatten it: show the signal, note the bound in the legend
+                    if let Some(tm) = torque_max_nm {
+                        let peak = samples.iter().filter_map(|s| s.control).map(|c| c.torque_b_nm[i].abs()).fold(0.0, f64::max);
+                        if tm[i] > 5.0 * peak {
+                            p.series.truncate(1);
+                            p.series[0].label = format!("T̄ᶜ{} (bound ±{} N m)", i + 1, tm[i]);
+                        }
+                    }
+                    p
+                })
+                .collect();
+            Ok(Some(fig(
+                "fig09_torque.svg",
+                "Body-frame torque the controller commands, with its saturation bounds where they are near the signal.",
+                figure("Torque command (Santos–Cunha Fig. 9)", "time [s]", &torque)?,
+            )))
+        }));
     } else {
-        let rot = Panel {
-            y_label: "rotor speed [rad/s]".into(),
-            series: (0..6).map(|i| line(&format!("ω{}", i + 1), col(&|s| s.rotor_speeds_rad_s[i]), i, false)).collect(),
-            ..Default::default()
-        };
-        out.push(fig("fig_rotors.svg", "Speeds of the six rotors (open loop).", figure("Rotor speeds", "time [s]", &[rot])?));
+        jobs.push(Box::new(move || {
+            let rot = Panel {
+                y_label: "rotor speed [rad/s]".into(),
+                series: (0..6).map(|i| line(&format!("ω{}", i + 1), col(&|s| s.rotor_speeds_rad_s[i]), i, false)).collect(),
+                ..Default::default()
+            };
+            Ok(Some(fig("fig_rotors.svg", "Speeds of the six rotors (open loop).", figure("Rotor speeds", "time [s]", &[rot])?)))
+        }));
     }
-    if let Some(f) = fault_figure(samples, faults)? {
-        out.push(f);
-    }
-    Ok(out)
+    jobs.push(Box::new(move || fault_figure(samples, faults)));
+    let drawn: Vec<Option<Figure>> = jobs.par_iter().with_max_len(1).map(|job| job()).collect::<Result<_>>()?;
+    Ok(drawn.into_iter().flatten().collect())
 }
 
 /// With sensors: the estimation error of position and velocity per axis with the Kalman

@@ -578,7 +578,10 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
             eprintln!("warning: {}: {w}", scenario.file());
         }
     }
-    let flight = scenario.fly().map_err(|e| Failure::Input(e.to_string()))?;
+    // timeseries.csv formatted on the second core while the first flies
+    let mut csv = output::timeseries_stream();
+    let flight = scenario.fly_observed(|s| csv.push(s)).map_err(|e| Failure::Input(e.to_string()))?;
+    let csv = csv.finish();
     let (samples, report, summary, verdicts) = (&flight.samples, &flight.report, &flight.summary, &flight.requirements);
     let wall = summary.wall_time_s;
     let mut set = atomic::OutputSet::new(out)?;
@@ -593,11 +596,11 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     doc["version"] = LONG_VERSION.into();
     doc["requirements"] = serde_json::to_value(verdicts).map_err(|e| Failure::Run(e.to_string()))?;
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
-    // the table and the figures written side by side (two cores: the process's time is the flight's plus the longer of the two)
-    let (csv, figs) = rayon::join(|| output::timeseries_csv(samples), || figures::flight_figures(samples, tmax, &scenario.rotor_faults()));
+    let csv = csv.unwrap_or_else(|| output::timeseries_csv(samples));
+    // written, hashed and flushed on its own thread while the figures are drawn
     set.add_pieces("timeseries.csv", csv.into_parts())?;
     set.add("summary.json", text.as_bytes())?;
-    for f in figs? {
+    for f in figures::flight_figures(samples, tmax, &scenario.rotor_faults())? {
         set.add(&f.file, f.svg.as_bytes())?;
     }
     if !flight.estimates.is_empty() {

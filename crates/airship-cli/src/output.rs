@@ -44,32 +44,103 @@ impl Pieces {
     }
 }
 
-/// `header`, a newline, then rows `0..n_rows` written by `row(i, &mut text)` in blocks of 256
-/// rows in parallel (on the caller's rayon pool), in order. Each block is sized from its first
-/// row, so it is not grown (and copied) row by row.
+/// Rows per block of a table written in blocks.
+const ROWS: usize = 256;
+
+/// Rows `0..n` written by `row(i, &mut text)` into one string, sized from its first row so it
+/// is not grown (and copied) row by row.
+fn block_text(n: usize, mut row: impl FnMut(usize, &mut String)) -> String {
+    let mut s = String::new();
+    for i in 0..n {
+        row(i, &mut s);
+        if i == 0 {
+            // numbers differ in length: a quarter more than the first row's, then as needed
+            s.reserve(s.len() * (n - 1) * 5 / 4);
+        }
+    }
+    s
+}
+
+/// `header`, a newline, then rows `0..n_rows` written by `row(i, &mut text)` in blocks of
+/// [`ROWS`] rows in parallel (on the caller's rayon pool), in order.
 fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String) + Sync) -> Pieces {
     use rayon::prelude::*;
-    const ROWS: usize = 256;
     let blocks = (0..n_rows.div_ceil(ROWS)).into_par_iter().map(|b| {
-        let rows = b * ROWS..((b + 1) * ROWS).min(n_rows);
-        let mut s = String::new();
-        for i in rows.clone() {
-            row(i, &mut s);
-            if i == rows.start {
-                // numbers differ in length: a quarter more than the first row's, then as needed
-                s.reserve(s.len() * (rows.len() - 1) * 5 / 4);
-            }
-        }
-        s
+        let first = b * ROWS;
+        block_text(ROWS.min(n_rows - first), |i, s| row(first + i, s))
     });
     let mut pieces = vec![format!("{header}\n")];
     pieces.par_extend(blocks);
     Pieces(pieces)
 }
 
+/// A table formatted on a thread of its own while its rows still arrive (a flight's samples as
+/// it flies them), in blocks of [`ROWS`] rows: the text [`csv_in_parallel`] gives for the same
+/// header and rows, ready when the last row is in.
+pub struct RowStream<T: Send + 'static> {
+    block: Vec<T>,
+    tx: Option<std::sync::mpsc::Sender<Vec<T>>>,
+    worker: Option<std::thread::JoinHandle<Vec<String>>>,
+}
+
+impl<T: Copy + Send + 'static> RowStream<T> {
+    /// Starts the formatting thread; without one (the OS refused it) the rows are not kept and
+    /// [`RowStream::finish`] gives `None`.
+    pub fn start(header: &str, row: fn(&T, &mut String)) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel::<Vec<T>>();
+        let header = format!("{header}\n");
+        let worker = std::thread::Builder::new()
+            .name("csv".into())
+            .spawn(move || {
+                let mut pieces = vec![header];
+                pieces.extend(rx.iter().map(|rows: Vec<T>| block_text(rows.len(), |i, s| row(&rows[i], s))));
+                pieces
+            })
+            .ok();
+        let tx = worker.as_ref().map(|_| tx);
+        RowStream { block: Vec::with_capacity(ROWS), tx, worker }
+    }
+
+    /// The next row.
+    pub fn push(&mut self, x: &T) {
+        if self.tx.is_none() {
+            return;
+        }
+        self.block.push(*x);
+        if self.block.len() == ROWS {
+            self.send();
+        }
+    }
+
+    fn send(&mut self) {
+        let rows = std::mem::replace(&mut self.block, Vec::with_capacity(ROWS));
+        if let Some(tx) = &self.tx
+            && tx.send(rows).is_err()
+        {
+            self.tx = None;
+        }
+    }
+
+    /// The whole table once the thread has formatted the last rows; `None` if it could not be
+    /// started or did not finish (the caller formats the rows itself).
+    pub fn finish(mut self) -> Option<Pieces> {
+        if !self.block.is_empty() {
+            self.send();
+        }
+        let sent = self.tx.take().is_some();
+        let pieces = self.worker.take()?.join().ok()?;
+        sent.then_some(Pieces(pieces))
+    }
+}
+
 /// `timeseries.csv` text of a run.
 pub fn timeseries_csv(samples: &[Sample]) -> Pieces {
     csv_in_parallel(&Sample::COLUMNS.join(","), samples.len(), |i, s| timeseries_row(&samples[i], s))
+}
+
+/// `timeseries.csv` formatted while the flight is flown: [`RowStream::push`] each sample.
+pub fn timeseries_stream() -> RowStream<Sample> {
+    RowStream::start(&Sample::COLUMNS.join(","), timeseries_row)
 }
 
 /// One row of `timeseries.csv`: [`Sample::row`], an empty field where it has no value.
@@ -266,18 +337,22 @@ mod tests {
     }
 
     /// The table in blocks is the table written row after row (rows of every length, block
-    /// edges included), and its pieces are what the file gets.
+    /// edges included), and its pieces are what the file gets; streamed row by row to the
+    /// formatting thread, the same text.
     #[test]
     fn a_table_in_blocks_is_the_table_written_row_by_row() {
-        let row = |i: usize, s: &mut String| {
+        fn row(i: usize, s: &mut String) {
             let _ = writeln!(s, "{i},{}", "x".repeat(i % 37));
-        };
+        }
         for n in [0, 1, 255, 256, 257, 1000] {
             let mut plain = String::from("a,b\n");
             (0..n).for_each(|i| row(i, &mut plain));
             let table = csv_in_parallel("a,b", n, row);
             assert_eq!(table.joined(), plain, "{n} rows");
             assert_eq!(table.into_parts().len(), 1 + n.div_ceil(256));
+            let mut stream = RowStream::start("a,b", |i: &usize, s: &mut String| row(*i, s));
+            (0..n).for_each(|i| stream.push(&i));
+            assert_eq!(stream.finish().expect("formatted").joined(), plain, "{n} rows streamed");
         }
     }
 }

@@ -33,6 +33,13 @@ impl ValidatedScenario {
     /// Flies the scenario once. Errors when its world cannot be built (the plant at the
     /// scenario's atmosphere, or its wind field); a divergence is an outcome in the report.
     pub fn fly(&self) -> Result<Flight, ScenarioError> {
+        self.fly_observed(|_| {})
+    }
+
+    /// [`ValidatedScenario::fly`], handing each output sample to `on_sample` as soon as it is
+    /// recorded, in time order (the samples of [`Flight::samples`], one call each): a caller can
+    /// format or stream them while the flight goes on.
+    pub fn fly_observed(&self, mut on_sample: impl FnMut(&Sample)) -> Result<Flight, ScenarioError> {
         let unbuildable = |what: &'static str, reason: String| ScenarioError::Unbuildable { file: self.file().to_string(), what, reason };
         let cfg = self.sim_config();
         let plant = self.plant().map_err(|e| unbuildable("plant at the scenario's atmosphere", e.to_string()))?;
@@ -50,8 +57,10 @@ impl ValidatedScenario {
         // the estimates logged at the output samples (every output interval's control periods)
         let per_output = (cfg.output_interval_s() / cfg.control_period_s()).round() as usize;
         let mut sensors = self.sensor_suite(0).map(|s| s.with_log(per_output));
-        let report =
-            airship_sim::run_sensed(&plant, &mut driver, reference, &cfg, x0, wind.as_mut(), sensors.as_mut(), |s| samples.push(*s));
+        let report = airship_sim::run_sensed(&plant, &mut driver, reference, &cfg, x0, wind.as_mut(), sensors.as_mut(), |s| {
+            on_sample(s);
+            samples.push(*s);
+        });
         let wall = start.elapsed().as_secs_f64();
         let mut summary = airship_sim::summarize(&samples, reference, &report);
         summary.wall_time_s = wall;
