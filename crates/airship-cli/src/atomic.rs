@@ -84,15 +84,83 @@ type Job = Box<dyn FnOnce() -> Result<String, WriteError> + Send>;
 enum Staged {
     Done(Result<String, WriteError>),
     Pending(Staging),
+    /// A [`StreamedFile`] (on whichever thread holds it) sends its digest when finished.
+    Streamed(std::sync::mpsc::Receiver<Result<String, WriteError>>),
 }
 
 impl Staged {
     fn wait(self, out: &Path) -> Result<String, WriteError> {
+        let lost = |why: &str| Err(WriteError { path: out.to_path_buf(), source: std::io::Error::other(why.to_string()) });
         match self {
             Staged::Done(r) => r,
-            Staged::Pending(h) => h.join().unwrap_or_else(|_| {
-                Err(WriteError { path: out.to_path_buf(), source: std::io::Error::other("a staging thread panicked") })
-            }),
+            Staged::Pending(h) => h.join().unwrap_or_else(|_| lost("a staging thread panicked")),
+            Staged::Streamed(rx) => rx.recv().unwrap_or_else(|_| lost("the file was left unfinished")),
+        }
+    }
+}
+
+/// A file of an [`OutputSet`] written piece by piece while it is made, from any thread (a
+/// flight's table as the flight goes on): each piece is written and hashed as it comes, so no
+/// copy of the whole is ever held; [`StreamedFile::finish`] flushes it to disk and hands its
+/// digest to the set. Dropped unfinished, it fails the set's commit with its name.
+pub struct StreamedFile {
+    file: std::fs::File,
+    hash: sha2::Sha256,
+    /// The file's final path, for the error.
+    out: PathBuf,
+    /// The first write that failed (reported at the end).
+    failed: Option<std::io::Error>,
+    /// Where the digest goes; `None` once finished.
+    done: Option<std::sync::mpsc::Sender<Result<String, WriteError>>>,
+}
+
+impl StreamedFile {
+    /// Appends `bytes` (after a failed write, or once finished, nothing more is written).
+    pub fn write(&mut self, bytes: &[u8]) {
+        if self.failed.is_none() && self.done.is_some() {
+            match self.file.write_all(bytes) {
+                Ok(()) => self.hash.update(bytes),
+                Err(e) => self.failed = Some(e),
+            }
+        }
+    }
+
+    /// Flushes the file to disk and gives its digest (or the first failure) to the set; a
+    /// second call does nothing.
+    pub fn finish(&mut self) {
+        let Some(done) = self.done.take() else { return };
+        let synced = match self.failed.take() {
+            Some(e) => Err(e),
+            None => self.file.sync_all().map(|()| hex(&self.hash.finalize_reset())),
+        };
+        // the set is gone only if it was dropped uncommitted: nothing to report to
+        let _ = done.send(synced.map_err(|source| WriteError { path: self.out.clone(), source }));
+    }
+}
+
+/// A staging directory is this followed by the process id of the run that made it.
+const STAGING_PREFIX: &str = ".airship-staging-";
+
+/// How long a staging directory of a process that no longer runs is kept.
+const ABANDONED_AFTER: std::time::Duration = std::time::Duration::from_secs(3600);
+
+/// Removes the staging directories that killed runs left in `out` (a `SIGKILL` during a
+/// flight, whose table is staged as it is flown): those of a process that no longer runs (on
+/// Linux: no `/proc/<pid>`; elsewhere none is removed) and untouched for `min_age`. A run of
+/// another machine or container writing into the same directory is protected by the age.
+fn remove_abandoned_staging(out: &Path, min_age: std::time::Duration) {
+    if !cfg!(target_os = "linux") {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(out) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix(STAGING_PREFIX)).and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        let age = e.metadata().and_then(|m| m.modified()).ok().and_then(|t| t.elapsed().ok());
+        if age.is_some_and(|a| a >= min_age) && pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
         }
     }
 }
@@ -114,7 +182,8 @@ impl OutputSet {
     /// Starts a set of outputs for directory `out` (created if needed).
     pub fn new(out: &Path) -> Result<OutputSet, WriteError> {
         std::fs::create_dir_all(out).map_err(err(out))?;
-        let staging = out.join(format!(".airship-staging-{}", std::process::id()));
+        remove_abandoned_staging(out, ABANDONED_AFTER);
+        let staging = out.join(format!("{STAGING_PREFIX}{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&staging);
         std::fs::create_dir_all(&staging).map_err(err(&staging))?;
         Ok(OutputSet { out: out.to_path_buf(), staging, files: Vec::new(), committed: false })
@@ -152,6 +221,20 @@ impl OutputSet {
         };
         self.files.push((PathBuf::from(rel), state));
         Ok(())
+    }
+
+    /// Opens `rel` (as in [`OutputSet::add`]) to be written piece by piece: it takes its place
+    /// in the set's order now, and is on disk once its [`StreamedFile::finish`] has run.
+    pub fn stream(&mut self, rel: &str) -> Result<StreamedFile, WriteError> {
+        let staged = self.staging.join(rel);
+        if let Some(dir) = staged.parent() {
+            std::fs::create_dir_all(dir).map_err(err(dir))?;
+        }
+        let out = self.out.join(rel);
+        let file = std::fs::File::create(&staged).map_err(err(&out))?;
+        let (done, rx) = std::sync::mpsc::channel();
+        self.files.push((PathBuf::from(rel), Staged::Streamed(rx)));
+        Ok(StreamedFile { file, hash: sha2::Sha256::new(), out, failed: None, done: Some(done) })
     }
 
     /// Waits for every staged file to be on disk, then moves them into place and writes the
@@ -233,6 +316,62 @@ mod tests {
         assert_eq!(std::fs::read_to_string(dir.join("t.csv")).unwrap(), "abc");
         let listing = std::fs::read_to_string(dir.join(LISTING)).unwrap();
         assert_eq!(listing, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad  t.csv\n");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A streamed file is its pieces one after the other, listed in the order it was opened
+    /// (before a file added later), with the SHA-256 of its whole text; one left unfinished
+    /// fails the commit with its name and moves nothing.
+    #[test]
+    fn a_streamed_file_is_listed_in_its_place_and_an_unfinished_one_fails_the_commit() {
+        let dir = std::env::temp_dir().join(format!("airship-streamed-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut set = OutputSet::new(&dir).unwrap();
+        let mut f = set.stream("t.csv").unwrap();
+        set.add("z.txt", b"z").unwrap();
+        let writer = std::thread::spawn(move || {
+            for piece in ["a", "", "bc"] {
+                f.write(piece.as_bytes());
+            }
+            f.finish();
+        });
+        writer.join().unwrap();
+        set.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(dir.join("t.csv")).unwrap(), "abc");
+        let listing = std::fs::read_to_string(dir.join(LISTING)).unwrap();
+        let z = sha256_hex(b"z");
+        assert_eq!(listing, format!("ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad  t.csv\n{z}  z.txt\n"));
+        let mut set = OutputSet::new(&dir).unwrap();
+        set.add("z.txt", b"new").unwrap();
+        let mut f = set.stream("t.csv").unwrap();
+        f.write(b"half");
+        drop(f);
+        let e = set.commit().unwrap_err();
+        assert_eq!(e.path, dir.join("t.csv"), "{e}");
+        assert_eq!(std::fs::read_to_string(dir.join("t.csv")).unwrap(), "abc");
+        assert_eq!(std::fs::read_to_string(dir.join("z.txt")).unwrap(), "z");
+        assert_eq!(std::fs::read_to_string(dir.join(LISTING)).unwrap(), listing);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A staging directory left by a process that no longer runs is removed once it is old
+    /// enough; a young one, one of a running process, and anything not named as staging are not.
+    #[test]
+    fn only_old_staging_of_a_dead_process_is_removed() {
+        let dir = std::env::temp_dir().join(format!("airship-abandoned-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        // 4 000 000 000 exceeds any Linux pid_max; pid 1 always runs
+        let names = [".airship-staging-4000000000", ".airship-staging-1", ".airship-staging-x", "kept.csv"];
+        for n in names {
+            std::fs::create_dir_all(dir.join(n)).unwrap();
+            std::fs::write(dir.join(n).join("t.csv"), "a").unwrap();
+        }
+        let hour = std::time::Duration::from_secs(3600);
+        remove_abandoned_staging(&dir, hour);
+        assert!(names.iter().all(|n| dir.join(n).join("t.csv").exists()), "a young directory was removed");
+        remove_abandoned_staging(&dir, std::time::Duration::ZERO);
+        let left: Vec<bool> = names.iter().map(|n| dir.join(n).exists()).collect();
+        assert_eq!(left, [!cfg!(target_os = "linux"), true, true, true]);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

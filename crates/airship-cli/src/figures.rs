@@ -46,16 +46,22 @@ pub fn flight_figures(samples: &[Sample], torque_max_nm: Option<[f64; 3]>, fault
     });
     let attitude: FigureJob = Box::new(move || {
         let names = ["roll φ", "pitch θ", "yaw ψ"];
+        // the commanded attitude's Euler angles, deg, extracted once per sample for the three panels
+        let commanded: Vec<[f64; 3]> = if closed {
+            samples
+                .iter()
+                .map(|s| {
+                    s.control.map_or([f64::NAN; 3], |c| euler123_from_attitude(&c.attitude_command).as_vector().map(f64::to_degrees).into())
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let att: Vec<Panel> = (0..3)
             .map(|i| {
                 let mut series = vec![line(names[i], col(&|s| s.attitude.as_vector()[i].to_degrees()), i, false)];
                 if closed {
-                    series.push(line(
-                        "command",
-                        col(&|s| s.control.map_or(f64::NAN, |c| euler123_from_attitude(&c.attitude_command).as_vector()[i].to_degrees())),
-                        0,
-                        true,
-                    ));
+                    series.push(line("command", t.iter().zip(&commanded).map(|(&t, a)| (t, a[i])).collect(), 0, true));
                 }
                 Panel { y_label: format!("{} angle [deg]", names[i]), series, ..Default::default() }
             })

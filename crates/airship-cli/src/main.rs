@@ -578,13 +578,32 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
             eprintln!("warning: {}: {w}", scenario.file());
         }
     }
-    // timeseries.csv formatted on the second core while the first flies
-    let mut csv = output::timeseries_stream();
-    let flight = scenario.fly_observed(|s| csv.push(s)).map_err(|e| Failure::Input(e.to_string()))?;
-    let csv = csv.finish();
-    let (samples, report, summary, verdicts) = (&flight.samples, &flight.report, &flight.summary, &flight.requirements);
-    let wall = summary.wall_time_s;
+    // timeseries.csv formatted, written and hashed on the second core while the first flies
+    let out_existed = out.exists();
     let mut set = atomic::OutputSet::new(out)?;
+    let mut csv = output::timeseries_stream(set.stream("timeseries.csv")?);
+    let flight = match scenario.fly_observed(|s| csv.push(s)) {
+        Ok(f) => f,
+        Err(e) => {
+            // nothing is written: the staging goes with the set, the directory if it was made for it
+            drop((csv, set));
+            if !out_existed {
+                let _ = std::fs::remove_dir(out);
+            }
+            return Err(Failure::Input(e.to_string()));
+        }
+    };
+    let (samples, report, summary, verdicts) = (&flight.samples, &flight.report, &flight.summary, &flight.requirements);
+    match csv.finish() {
+        output::Streamed::Written(_) => {}
+        output::Streamed::NotStarted(mut file) => {
+            output::timeseries_csv(samples).into_parts().iter().for_each(|p| file.write(p.as_bytes()));
+            file.finish();
+        }
+        // the set's commit fails, naming the file
+        output::Streamed::Lost => {}
+    }
+    let wall = summary.wall_time_s;
     let tmax = match &scenario.driver {
         airship_scenario::DriverSpec::SantosCunha { gains } => Some(gains.torque_max_nm),
         airship_scenario::DriverSpec::Hua { config } => Some(config.torque_max_nm),
@@ -596,9 +615,6 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     doc["version"] = LONG_VERSION.into();
     doc["requirements"] = serde_json::to_value(verdicts).map_err(|e| Failure::Run(e.to_string()))?;
     let text = serde_json::to_string_pretty(&doc).map_err(|e| Failure::Run(e.to_string()))? + "\n";
-    let csv = csv.unwrap_or_else(|| output::timeseries_csv(samples));
-    // written, hashed and flushed on its own thread while the figures are drawn
-    set.add_pieces("timeseries.csv", csv.into_parts())?;
     set.add("summary.json", text.as_bytes())?;
     for f in figures::flight_figures(samples, tmax, &scenario.rotor_faults())? {
         set.add(&f.file, f.svg.as_bytes())?;

@@ -74,31 +74,93 @@ fn csv_in_parallel(header: &str, n_rows: usize, row: impl Fn(usize, &mut String)
     Pieces(pieces)
 }
 
-/// A table formatted on a thread of its own while its rows still arrive (a flight's samples as
-/// it flies them), in blocks of [`ROWS`] rows: the text [`csv_in_parallel`] gives for the same
-/// header and rows, ready when the last row is in.
-pub struct RowStream<T: Send + 'static> {
-    block: Vec<T>,
-    tx: Option<std::sync::mpsc::Sender<Vec<T>>>,
-    worker: Option<std::thread::JoinHandle<Vec<String>>>,
+/// Where a [`RowStream`] puts its text, piece by piece in order.
+pub trait TextSink: Send + 'static {
+    /// Appends `text`.
+    fn put(&mut self, text: &str);
+    /// After the last text (on the formatting thread).
+    fn end(&mut self) {}
 }
 
-impl<T: Copy + Send + 'static> RowStream<T> {
-    /// Starts the formatting thread; without one (the OS refused it) the rows are not kept and
-    /// [`RowStream::finish`] gives `None`.
-    pub fn start(header: &str, row: fn(&T, &mut String)) -> Self {
-        let (tx, rx) = std::sync::mpsc::channel::<Vec<T>>();
+/// Flushed to disk and hashed on the formatting thread as soon as the last row is in.
+impl TextSink for crate::atomic::StreamedFile {
+    fn put(&mut self, text: &str) {
+        self.write(text.as_bytes());
+    }
+    fn end(&mut self) {
+        self.finish();
+    }
+}
+
+/// The pieces kept in memory (what the tests read back).
+impl TextSink for Vec<String> {
+    fn put(&mut self, text: &str) {
+        self.push(text.to_string());
+    }
+}
+
+/// What a [`RowStream`] gives back at its end.
+pub enum Streamed<S> {
+    /// The header and every row are in the sink, and it has been ended.
+    Written(S),
+    /// The formatting thread could not be started: nothing is in the sink.
+    NotStarted(S),
+    /// The formatting thread died, and the sink with it.
+    Lost,
+}
+
+enum RowMsg<T, S> {
+    Sink(S),
+    Rows(Vec<T>),
+}
+
+/// A table formatted on a thread of its own while its rows still arrive (a flight's samples as
+/// it flies them), in blocks of [`ROWS`] rows, each block's text put into the sink as soon as it
+/// is formatted (one text buffer, reused: the table itself is never held whole). The text is
+/// the one [`csv_in_parallel`] gives for the same header and rows.
+pub struct RowStream<T: Send + 'static, S: TextSink> {
+    block: Vec<T>,
+    tx: Option<std::sync::mpsc::Sender<RowMsg<T, S>>>,
+    /// The sink, while no thread has it.
+    sink: Option<S>,
+    worker: Option<std::thread::JoinHandle<Option<S>>>,
+}
+
+impl<T: Copy + Send + 'static, S: TextSink> RowStream<T, S> {
+    /// Starts the formatting thread, which puts `header` and a newline first.
+    pub fn start(header: &str, row: fn(&T, &mut String), sink: S) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel::<RowMsg<T, S>>();
         let header = format!("{header}\n");
         let worker = std::thread::Builder::new()
             .name("csv".into())
             .spawn(move || {
-                let mut pieces = vec![header];
-                pieces.extend(rx.iter().map(|rows: Vec<T>| block_text(rows.len(), |i, s| row(&rows[i], s))));
-                pieces
+                let mut sink = match rx.recv() {
+                    Ok(RowMsg::Sink(s)) => s,
+                    _ => return None,
+                };
+                sink.put(&header);
+                let mut text = String::new();
+                for msg in rx.iter() {
+                    if let RowMsg::Rows(rows) = msg {
+                        text.clear();
+                        rows.iter().for_each(|r| row(r, &mut text));
+                        sink.put(&text);
+                    }
+                }
+                sink.end();
+                Some(sink)
             })
             .ok();
-        let tx = worker.as_ref().map(|_| tx);
-        RowStream { block: Vec::with_capacity(ROWS), tx, worker }
+        match worker {
+            Some(w) => match tx.send(RowMsg::Sink(sink)) {
+                Ok(()) => RowStream { block: Vec::with_capacity(ROWS), tx: Some(tx), sink: None, worker: Some(w) },
+                Err(e) => {
+                    let RowMsg::Sink(sink) = e.0 else { unreachable!("the sink was sent") };
+                    RowStream { block: Vec::new(), tx: None, sink: Some(sink), worker: None }
+                }
+            },
+            None => RowStream { block: Vec::new(), tx: None, sink: Some(sink), worker: None },
+        }
     }
 
     /// The next row.
@@ -115,21 +177,25 @@ impl<T: Copy + Send + 'static> RowStream<T> {
     fn send(&mut self) {
         let rows = std::mem::replace(&mut self.block, Vec::with_capacity(ROWS));
         if let Some(tx) = &self.tx
-            && tx.send(rows).is_err()
+            && tx.send(RowMsg::Rows(rows)).is_err()
         {
             self.tx = None;
         }
     }
 
-    /// The whole table once the thread has formatted the last rows; `None` if it could not be
-    /// started or did not finish (the caller formats the rows itself).
-    pub fn finish(mut self) -> Option<Pieces> {
+    /// The sink once the thread has put the last rows into it.
+    pub fn finish(mut self) -> Streamed<S> {
+        if let Some(sink) = self.sink.take() {
+            return Streamed::NotStarted(sink);
+        }
         if !self.block.is_empty() {
             self.send();
         }
         let sent = self.tx.take().is_some();
-        let pieces = self.worker.take()?.join().ok()?;
-        sent.then_some(Pieces(pieces))
+        match self.worker.take().map(|w| w.join()) {
+            Some(Ok(Some(sink))) if sent => Streamed::Written(sink),
+            _ => Streamed::Lost,
+        }
     }
 }
 
@@ -138,9 +204,9 @@ pub fn timeseries_csv(samples: &[Sample]) -> Pieces {
     csv_in_parallel(&Sample::COLUMNS.join(","), samples.len(), |i, s| timeseries_row(&samples[i], s))
 }
 
-/// `timeseries.csv` formatted while the flight is flown: [`RowStream::push`] each sample.
-pub fn timeseries_stream() -> RowStream<Sample> {
-    RowStream::start(&Sample::COLUMNS.join(","), timeseries_row)
+/// `timeseries.csv` formatted into `sink` while the flight is flown: [`RowStream::push`] each sample.
+pub fn timeseries_stream<S: TextSink>(sink: S) -> RowStream<Sample, S> {
+    RowStream::start(&Sample::COLUMNS.join(","), timeseries_row, sink)
 }
 
 /// One row of `timeseries.csv`: [`Sample::row`], an empty field where it has no value.
@@ -350,9 +416,10 @@ mod tests {
             let table = csv_in_parallel("a,b", n, row);
             assert_eq!(table.joined(), plain, "{n} rows");
             assert_eq!(table.into_parts().len(), 1 + n.div_ceil(256));
-            let mut stream = RowStream::start("a,b", |i: &usize, s: &mut String| row(*i, s));
+            let mut stream = RowStream::start("a,b", |i: &usize, s: &mut String| row(*i, s), Vec::new());
             (0..n).for_each(|i| stream.push(&i));
-            assert_eq!(stream.finish().expect("formatted").joined(), plain, "{n} rows streamed");
+            let Streamed::Written(pieces) = stream.finish() else { panic!("{n} rows: not formatted") };
+            assert_eq!(pieces.concat(), plain, "{n} rows streamed");
         }
     }
 }

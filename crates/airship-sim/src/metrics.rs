@@ -313,9 +313,8 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
             });
         }
     }
-    let mut metrics = FlightMetrics::with_horizon(t_f, samples.len());
-    samples.iter().for_each(|s| metrics.observe(s));
-    let max_incl = metrics.max_inclination_deg();
+    // as FlightMetrics folds it (from 0), without its per-sample series
+    let max_incl = samples.iter().map(|s| s.attitude.inclination_rad()).fold(0.0, f64::max).to_degrees();
     let controls: Vec<_> = samples.iter().filter_map(|s| s.control).collect();
     let has_ctl = !controls.is_empty();
     let thrust_min = controls.iter().map(|c| c.thrust_n).reduce(f64::min);
