@@ -74,11 +74,24 @@ fn hex(digest: &[u8]) -> String {
 /// The name of the checksum listing a committed [`OutputSet`] leaves in its directory.
 pub const LISTING: &str = "outputs.sha256";
 
-/// What staging a file gives: its SHA-256, once it is written and flushed to disk.
-type Staging = std::thread::JoinHandle<Result<String, WriteError>>;
+/// Runs `work(payload)` on a new thread named `name`; when the OS refuses the thread, gives
+/// `payload` back, so the caller can do the work itself. The payload is handed to the thread
+/// after it started (a thread that cannot be spawned would otherwise take it down with it); the
+/// handle gives `None` only if the thread got no payload.
+pub fn spawn_with<P: Send + 'static, R: Send + 'static>(
+    name: &str,
+    payload: P,
+    work: impl FnOnce(P) -> R + Send + 'static,
+) -> Result<std::thread::JoinHandle<Option<R>>, P> {
+    let (tx, rx) = std::sync::mpsc::channel::<P>();
+    match std::thread::Builder::new().name(name.into()).spawn(move || rx.recv().ok().map(work)) {
+        Ok(h) => tx.send(payload).map(|()| h).map_err(|e| e.0),
+        Err(_) => Err(payload),
+    }
+}
 
-/// The work of staging one file.
-type Job = Box<dyn FnOnce() -> Result<String, WriteError> + Send>;
+/// What staging a file gives: its SHA-256, once it is written and flushed to disk.
+type Staging = std::thread::JoinHandle<Option<Result<String, WriteError>>>;
 
 /// A staged file's digest, or the work that will give it.
 enum Staged {
@@ -93,7 +106,11 @@ impl Staged {
         let lost = |why: &str| Err(WriteError { path: out.to_path_buf(), source: std::io::Error::other(why.to_string()) });
         match self {
             Staged::Done(r) => r,
-            Staged::Pending(h) => h.join().unwrap_or_else(|_| lost("a staging thread panicked")),
+            Staged::Pending(h) => match h.join() {
+                Ok(Some(r)) => r,
+                Ok(None) => lost("a staging thread got no work"),
+                Err(_) => lost("a staging thread panicked"),
+            },
             Staged::Streamed(rx) => rx.recv().unwrap_or_else(|_| lost("the file was left unfinished")),
         }
     }
@@ -104,8 +121,7 @@ impl Staged {
 /// copy of the whole is ever held; [`StreamedFile::finish`] flushes it to disk and hands its
 /// digest to the set. Dropped unfinished, it fails the set's commit with its name.
 pub struct StreamedFile {
-    file: std::fs::File,
-    hash: sha2::Sha256,
+    file: HashedFile,
     /// The file's final path, for the error.
     out: PathBuf,
     /// The first write that failed (reported at the end).
@@ -117,11 +133,11 @@ pub struct StreamedFile {
 impl StreamedFile {
     /// Appends `bytes` (after a failed write, or once finished, nothing more is written).
     pub fn write(&mut self, bytes: &[u8]) {
-        if self.failed.is_none() && self.done.is_some() {
-            match self.file.write_all(bytes) {
-                Ok(()) => self.hash.update(bytes),
-                Err(e) => self.failed = Some(e),
-            }
+        if self.failed.is_none()
+            && self.done.is_some()
+            && let Err(e) = self.file.write(bytes)
+        {
+            self.failed = Some(e);
         }
     }
 
@@ -131,7 +147,7 @@ impl StreamedFile {
         let Some(done) = self.done.take() else { return };
         let synced = match self.failed.take() {
             Some(e) => Err(e),
-            None => self.file.sync_all().map(|()| hex(&self.hash.finalize_reset())),
+            None => self.file.sync(),
         };
         // the set is gone only if it was dropped uncommitted: nothing to report to
         let _ = done.send(synced.map_err(|source| WriteError { path: self.out.clone(), source }));
@@ -198,43 +214,34 @@ impl OutputSet {
     /// [`OutputSet::add`] for a file given in pieces, taken as they are (written, and hashed,
     /// one after the other).
     pub fn add_pieces<P: AsRef<[u8]> + Send + 'static>(&mut self, rel: &str, parts: Vec<P>) -> Result<(), WriteError> {
-        let staged = self.staging.join(rel);
-        if let Some(dir) = staged.parent() {
-            std::fs::create_dir_all(dir).map_err(err(dir))?;
-        }
-        let out = self.out.join(rel);
-        let out_for_lost = out.clone();
+        let (staged, out) = self.place(rel)?;
         let job = move || stage(&staged, &parts).map_err(|source| WriteError { path: out, source });
         // a thread the OS refuses: the caller does the work itself
-        let (tx, rx) = std::sync::mpsc::channel::<Job>();
-        let lost = out_for_lost;
-        let spawned = std::thread::Builder::new().spawn(move || match rx.recv() {
-            Ok(job) => job(),
-            Err(_) => Err(WriteError { path: lost, source: std::io::Error::other("a staging thread got no work") }),
-        });
-        let state = match spawned {
-            Ok(h) => match tx.send(Box::new(job)) {
-                Ok(()) => Staged::Pending(h),
-                Err(e) => Staged::Done((e.0)()),
-            },
-            Err(_) => Staged::Done(job()),
+        let state = match spawn_with("stage", job, |job| job()) {
+            Ok(h) => Staged::Pending(h),
+            Err(job) => Staged::Done(job()),
         };
         self.files.push((PathBuf::from(rel), state));
         Ok(())
     }
 
-    /// Opens `rel` (as in [`OutputSet::add`]) to be written piece by piece: it takes its place
-    /// in the set's order now, and is on disk once its [`StreamedFile::finish`] has run.
-    pub fn stream(&mut self, rel: &str) -> Result<StreamedFile, WriteError> {
+    /// Where `rel` is staged (its directory made) and where it goes.
+    fn place(&self, rel: &str) -> Result<(PathBuf, PathBuf), WriteError> {
         let staged = self.staging.join(rel);
         if let Some(dir) = staged.parent() {
             std::fs::create_dir_all(dir).map_err(err(dir))?;
         }
-        let out = self.out.join(rel);
-        let file = std::fs::File::create(&staged).map_err(err(&out))?;
+        Ok((staged, self.out.join(rel)))
+    }
+
+    /// Opens `rel` (as in [`OutputSet::add`]) to be written piece by piece: it takes its place
+    /// in the set's order now, and is on disk once its [`StreamedFile::finish`] has run.
+    pub fn stream(&mut self, rel: &str) -> Result<StreamedFile, WriteError> {
+        let (staged, out) = self.place(rel)?;
+        let file = HashedFile::create(&staged).map_err(err(&out))?;
         let (done, rx) = std::sync::mpsc::channel();
         self.files.push((PathBuf::from(rel), Staged::Streamed(rx)));
-        Ok(StreamedFile { file, hash: sha2::Sha256::new(), out, failed: None, done: Some(done) })
+        Ok(StreamedFile { file, out, failed: None, done: Some(done) })
     }
 
     /// Waits for every staged file to be on disk, then moves them into place and writes the
@@ -244,12 +251,13 @@ impl OutputSet {
         // here, while the previous outputs are still whole)
         let mut listing = String::new();
         let mut failure = None;
+        let mut moved = Vec::with_capacity(self.files.len());
         for (rel, state) in std::mem::take(&mut self.files) {
             match state.wait(&self.out.join(&rel)) {
                 Ok(digest) => listing.push_str(&format!("{digest}  {}\n", rel.display())),
                 Err(e) => failure = failure.or(Some(e)),
             }
-            self.files.push((rel, Staged::Done(Ok(String::new()))));
+            moved.push(rel);
         }
         if let Some(e) = failure {
             return Err(e);
@@ -259,7 +267,7 @@ impl OutputSet {
         // the old listing goes first: a crash during the renames leaves no listing that vouches
         // for a mixture
         let _ = std::fs::remove_file(self.out.join(LISTING));
-        for (rel, _) in &self.files {
+        for rel in &moved {
             let to = self.out.join(rel);
             if let Some(dir) = to.parent().filter(|d| *d != self.out) {
                 std::fs::create_dir_all(dir).map_err(err(dir))?;
@@ -278,14 +286,33 @@ impl OutputSet {
 /// Writes `parts` one after the other to a new file `path`, flushes it to disk, and gives the
 /// SHA-256 of the whole (lower-case hex).
 fn stage(path: &Path, parts: &[impl AsRef<[u8]>]) -> std::io::Result<String> {
-    let mut f = std::fs::File::create(path)?;
-    let mut hash = sha2::Sha256::new();
-    for p in parts {
-        f.write_all(p.as_ref())?;
-        hash.update(p.as_ref());
+    let mut f = HashedFile::create(path)?;
+    parts.iter().try_for_each(|p| f.write(p.as_ref()))?;
+    f.sync()
+}
+
+/// A new file whose SHA-256 is taken as it is written.
+struct HashedFile {
+    file: std::fs::File,
+    hash: sha2::Sha256,
+}
+
+impl HashedFile {
+    fn create(path: &Path) -> std::io::Result<HashedFile> {
+        Ok(HashedFile { file: std::fs::File::create(path)?, hash: sha2::Sha256::new() })
     }
-    f.sync_all()?;
-    Ok(hex(&hash.finalize()))
+
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.file.write_all(bytes)?;
+        self.hash.update(bytes);
+        Ok(())
+    }
+
+    /// Flushes the file to disk and gives the SHA-256 of what was written (lower-case hex).
+    fn sync(&mut self) -> std::io::Result<String> {
+        self.file.sync_all()?;
+        Ok(hex(&self.hash.finalize_reset()))
+    }
 }
 
 impl Drop for OutputSet {

@@ -109,18 +109,13 @@ pub enum Streamed<S> {
     Lost,
 }
 
-enum RowMsg<T, S> {
-    Sink(S),
-    Rows(Vec<T>),
-}
-
 /// A table formatted on a thread of its own while its rows still arrive (a flight's samples as
 /// it flies them), in blocks of [`ROWS`] rows, each block's text put into the sink as soon as it
 /// is formatted (one text buffer, reused: the table itself is never held whole). The text is
 /// the one [`csv_in_parallel`] gives for the same header and rows.
 pub struct RowStream<T: Send + 'static, S: TextSink> {
     block: Vec<T>,
-    tx: Option<std::sync::mpsc::Sender<RowMsg<T, S>>>,
+    tx: Option<std::sync::mpsc::Sender<Vec<T>>>,
     /// The sink, while no thread has it.
     sink: Option<S>,
     worker: Option<std::thread::JoinHandle<Option<S>>>,
@@ -129,37 +124,22 @@ pub struct RowStream<T: Send + 'static, S: TextSink> {
 impl<T: Copy + Send + 'static, S: TextSink> RowStream<T, S> {
     /// Starts the formatting thread, which puts `header` and a newline first.
     pub fn start(header: &str, row: fn(&T, &mut String), sink: S) -> Self {
-        let (tx, rx) = std::sync::mpsc::channel::<RowMsg<T, S>>();
+        let (tx, rx) = std::sync::mpsc::channel::<Vec<T>>();
         let header = format!("{header}\n");
-        let worker = std::thread::Builder::new()
-            .name("csv".into())
-            .spawn(move || {
-                let mut sink = match rx.recv() {
-                    Ok(RowMsg::Sink(s)) => s,
-                    _ => return None,
-                };
-                sink.put(&header);
-                let mut text = String::new();
-                for msg in rx.iter() {
-                    if let RowMsg::Rows(rows) = msg {
-                        text.clear();
-                        rows.iter().for_each(|r| row(r, &mut text));
-                        sink.put(&text);
-                    }
-                }
-                sink.end();
-                Some(sink)
-            })
-            .ok();
-        match worker {
-            Some(w) => match tx.send(RowMsg::Sink(sink)) {
-                Ok(()) => RowStream { block: Vec::with_capacity(ROWS), tx: Some(tx), sink: None, worker: Some(w) },
-                Err(e) => {
-                    let RowMsg::Sink(sink) = e.0 else { unreachable!("the sink was sent") };
-                    RowStream { block: Vec::new(), tx: None, sink: Some(sink), worker: None }
-                }
-            },
-            None => RowStream { block: Vec::new(), tx: None, sink: Some(sink), worker: None },
+        let work = move |mut sink: S| {
+            sink.put(&header);
+            let mut text = String::new();
+            for rows in rx.iter() {
+                text.clear();
+                rows.iter().for_each(|r| row(r, &mut text));
+                sink.put(&text);
+            }
+            sink.end();
+            sink
+        };
+        match crate::atomic::spawn_with("csv", sink, work) {
+            Ok(w) => RowStream { block: Vec::with_capacity(ROWS), tx: Some(tx), sink: None, worker: Some(w) },
+            Err(sink) => RowStream { block: Vec::new(), tx: None, sink: Some(sink), worker: None },
         }
     }
 
@@ -177,7 +157,7 @@ impl<T: Copy + Send + 'static, S: TextSink> RowStream<T, S> {
     fn send(&mut self) {
         let rows = std::mem::replace(&mut self.block, Vec::with_capacity(ROWS));
         if let Some(tx) = &self.tx
-            && tx.send(RowMsg::Rows(rows)).is_err()
+            && tx.send(rows).is_err()
         {
             self.tx = None;
         }
