@@ -272,7 +272,9 @@ impl<T: Real> LaneDriver<T> {
         LaneDriver::PerLane(PerLane { drivers: (0..T::LANES).map(make).collect() })
     }
 
-    /// Flies the lanes: [`run_lanes_dispatch`] with the driver's own type (one match per run).
+    /// Flies the lanes: [`run_lanes_dispatch`] with the law's own type for the Santos–Cunha and
+    /// Hua laws (inlined into the loop), [`run_lanes_dispatch_dyn`] for the others (one match
+    /// per run).
     pub fn fly<W: WindSource<T>>(
         &mut self,
         plant: &PlantKernel<T>,
@@ -286,8 +288,8 @@ impl<T: Real> LaneDriver<T> {
         match self {
             LaneDriver::SantosCunha(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
             LaneDriver::Hua(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
-            LaneDriver::PerLane(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
-            LaneDriver::OpenLoop(d) => run_lanes_dispatch(plant, d, reference, cfg, x0, wind, observe),
+            LaneDriver::PerLane(d) => run_lanes_dispatch_dyn(plant, d, reference, cfg, x0, wind, observe),
+            LaneDriver::OpenLoop(d) => run_lanes_dispatch_dyn(plant, d, reference, cfg, x0, wind, observe),
         }
     }
 
@@ -310,9 +312,8 @@ impl<T: Real> LaneDriver<T> {
             LaneDriver::PerLane(d) => d,
             LaneDriver::OpenLoop(d) => d,
         };
-        // the build's baseline loop, not one per CPU extension: the estimators run one lane at a
-        // time anyway, and four more copies of the loop cost minutes of compile time
-        run_lanes_one_copy(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, &mut observe)
+        // the loop of any driver (the estimators run one lane at a time and dominate anyway)
+        run_lanes_dispatch_dyn(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, &mut observe)
     }
 }
 
@@ -727,14 +728,14 @@ fn fly_one(
     if let Some(suite) = sensors {
         let inner: &mut dyn LoopDriver<f64> = driver;
         let mut sensed = Sensed { inner, suites: std::slice::from_mut(suite) };
-        let [rep, ..] = run_lanes_one_copy(k, &mut sensed, reference, cfg, x0, wind, observe);
+        let [rep, ..] = run_lanes_dispatch_dyn(k, &mut sensed, reference, cfg, x0, wind, observe);
         return rep;
     }
     let [rep, ..] = match driver {
         Driver::SantosCunha(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, observe),
         Driver::Hua(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, observe),
-        Driver::Controller(c) => run_lanes_dispatch(k, c.as_mut(), reference, cfg, x0, wind, observe),
-        Driver::OpenLoop(c) => run_lanes_dispatch(k, c, reference, cfg, x0, wind, observe),
+        // a user's controller or a schedule: the driver matches its variant at each sample
+        other => run_lanes_dispatch_dyn(k, other, reference, cfg, x0, wind, observe),
     };
     rep
 }
@@ -829,9 +830,12 @@ fn sample_attitude<T: Real>(d: &nalgebra::Matrix3<T>) -> EulerAngles123<T> {
 }
 
 /// The loop of [`run_lanes_dispatch`], inlined into its copies for each CPU. The wind is
-/// `Some` unless `W` is [`Calm`] (the dispatch sees to it).
+/// `Some` unless `W` is [`Calm`] (the dispatch sees to it). Unless `ONE_COPY`, a flight with
+/// rotor faults (in some lane) gets its own copy of the loop, so the others carry none of it;
+/// with `ONE_COPY` (the drivers of [`run_lanes_dispatch_dyn`]) the one copy has the faults'
+/// bookkeeping compiled in (with no fault it changes no bit, tested).
 #[inline(always)]
-fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -840,36 +844,15 @@ fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     wind: Option<&mut W>,
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
-    // a flight with rotor faults (in some lane) gets its own copy of the loop, so the others
-    // carry none of it
-    if plant.any_fault() {
+    if ONE_COPY || plant.any_fault() {
         run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
     } else {
         run_lanes_impl::<T, D, W, false>(plant, driver, reference, cfg, x0, wind, observe)
     }
 }
 
-/// [`run_lanes`] with the rotor faults' bookkeeping compiled in whether or not the plant has
-/// faults (with none it changes no bit, tested): one copy of the loop instead of two, for the
-/// paths where the loop's speed matters less than its compile time (the build's baseline on a
-/// CPU without the extensions of [`run_lanes_dispatch`], and flights on estimates, whose
-/// estimators dominate).
-fn run_lanes_one_copy<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
-    plant: &PlantKernel<T>,
-    driver: &mut D,
-    reference: &Reference,
-    cfg: &SimConfig,
-    x0: AirshipState<T>,
-    wind: Option<&mut W>,
-    observe: &mut Observer<'_, T>,
-) -> [RunReport; LANES] {
-    match wind {
-        Some(w) => run_lanes_one_copy_in(plant, driver, reference, cfg, x0, Some(w), observe),
-        None => run_lanes_one_copy_in::<T, D, Calm>(plant, driver, reference, cfg, x0, None, observe),
-    }
-}
-
-/// [`run_lanes_one_copy`] for one wind case (`Some` unless `W` is [`Calm`]).
+/// The build's baseline loop, for a CPU without the extensions of [`run_lanes_dispatch`]: one
+/// copy with the rotor faults' bookkeeping compiled in (with no fault it changes no bit).
 #[inline(never)]
 fn run_lanes_one_copy_in<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
@@ -881,6 +864,28 @@ fn run_lanes_one_copy_in<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
     run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
+}
+
+/// A driver by reference, so that a driver of any type flies the one baseline loop compiled for
+/// `dyn LoopDriver` (on x86-64 the baseline is a fallback for old CPUs: one copy, not one per
+/// driver type).
+#[cfg(target_arch = "x86_64")]
+struct ByRef<'a, D: ?Sized>(&'a mut D);
+
+#[cfg(target_arch = "x86_64")]
+impl<T: Real, D: LoopDriver<T> + ?Sized> LoopDriver<T> for ByRef<'_, D> {
+    fn reset(&mut self) {
+        self.0.reset();
+    }
+    fn initial_commands(&self) -> Vector6<T> {
+        self.0.initial_commands()
+    }
+    fn sample(&mut self, t_s: f64, m: &Measurement<T>, r: &ReferenceSample, out: &mut Option<ControlOutput<T>>) -> Vector6<T> {
+        self.0.sample(t_s, m, r, out)
+    }
+    fn rotor_fault_detected(&mut self, lanes: u64, rotor: usize, effectiveness: f64) {
+        self.0.rotor_fault_detected(lanes, rotor, effectiveness);
+    }
 }
 
 /// [`run_lanes`], with the rotor faults' bookkeeping compiled in only when `FAULTS`.
@@ -1025,12 +1030,14 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
 /// reported (its [`RunReport`]) and left out of later samples, the others go on. Reports
 /// beyond `T::LANES` are copies of lane 0.
 ///
-/// The loop is compiled for the CPU's extensions (checked at run time): AVX-512 for eight
-/// lanes, AVX2 for four, SSE4.1 for one realization (its blends shorten the selects and clamps
-/// on the scalar loop's critical path; AVX2 measured slower there), else the build's baseline;
-/// and for the wind case (a flight without wind flies the loop of [`Calm`]). Only the speed
-/// differs: Rust never contracts `a * b + c` into an FMA, so every build carries out the same
-/// IEEE operations and gives the same bits.
+/// The loop is compiled for the driver's own type `D` (the law inlined into it: for the
+/// Santos–Cunha and Hua laws; any other driver flies the loop of [`run_lanes_dispatch_dyn`]),
+/// for the CPU's extensions (checked at run time): AVX-512 for eight lanes, AVX2 for four,
+/// SSE4.1 for one realization (its blends shorten the selects and clamps on the scalar loop's
+/// critical path; AVX2 measured slower there), else the build's baseline; and for the wind case
+/// (a flight without wind flies the loop of [`Calm`]). Only the speed differs: Rust never
+/// contracts `a * b + c` into an FMA, so every build carries out the same IEEE operations and
+/// gives the same bits.
 pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
@@ -1041,13 +1048,33 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
     match wind {
-        Some(w) => run_lanes_for_cpu(plant, driver, reference, cfg, x0, Some(w), observe),
-        None => run_lanes_for_cpu::<T, D, Calm>(plant, driver, reference, cfg, x0, None, observe),
+        Some(w) => run_lanes_for_cpu::<T, D, W, false>(plant, driver, reference, cfg, x0, Some(w), observe),
+        None => run_lanes_for_cpu::<T, D, Calm, false>(plant, driver, reference, cfg, x0, None, observe),
+    }
+}
+
+/// [`run_lanes_dispatch`] for a driver called through `dyn LoopDriver` (a user's controller,
+/// controllers per lane, a schedule, a driver on estimates): one copy of the loop for all of
+/// them (per lane type, CPU and wind case), with the rotor faults' bookkeeping compiled in. A
+/// dynamic call per control sample, not per step; each copy of the loop is minutes of compile
+/// time on two cores.
+pub fn run_lanes_dispatch_dyn<T: Real, W: WindSource<T>>(
+    plant: &PlantKernel<T>,
+    driver: &mut dyn LoopDriver<T>,
+    reference: &Reference,
+    cfg: &SimConfig,
+    x0: AirshipState<T>,
+    wind: Option<&mut W>,
+    observe: &mut Observer<'_, T>,
+) -> [RunReport; LANES] {
+    match wind {
+        Some(w) => run_lanes_for_cpu::<T, dyn LoopDriver<T>, W, true>(plant, driver, reference, cfg, x0, Some(w), observe),
+        None => run_lanes_for_cpu::<T, dyn LoopDriver<T>, Calm, true>(plant, driver, reference, cfg, x0, None, observe),
     }
 }
 
 /// [`run_lanes_dispatch`] for one wind case (`Some` unless `W` is [`Calm`]).
-fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -1057,23 +1084,26 @@ fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
     #[cfg(target_arch = "x86_64")]
-    if T::LANES == 8 && std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU supports AVX-512F, the only feature the callee is compiled for.
-        #[allow(unsafe_code)]
-        return unsafe { run_lanes_avx512(plant, driver, reference, cfg, x0, wind, observe) };
+    {
+        if T::LANES == 8 && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F, the only feature the callee is compiled for.
+            #[allow(unsafe_code)]
+            return unsafe { run_lanes_avx512::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
+        }
+        if T::LANES == 1 && std::arch::is_x86_feature_detected!("sse4.1") {
+            // SAFETY: the CPU supports SSE4.1, the only feature the callee is compiled for.
+            #[allow(unsafe_code)]
+            return unsafe { run_lanes_sse41::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
+        }
+        if T::LANES > 1 && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, the only feature the callee is compiled for.
+            #[allow(unsafe_code)]
+            return unsafe { run_lanes_avx2::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
+        }
+        // an old CPU: the one baseline copy for every driver
+        run_lanes_one_copy_in::<T, dyn LoopDriver<T> + '_, W>(plant, &mut ByRef(driver), reference, cfg, x0, wind, observe)
     }
-    #[cfg(target_arch = "x86_64")]
-    if T::LANES == 1 && std::arch::is_x86_feature_detected!("sse4.1") {
-        // SAFETY: the CPU supports SSE4.1, the only feature the callee is compiled for.
-        #[allow(unsafe_code)]
-        return unsafe { run_lanes_sse41(plant, driver, reference, cfg, x0, wind, observe) };
-    }
-    #[cfg(target_arch = "x86_64")]
-    if T::LANES > 1 && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, the only feature the callee is compiled for.
-        #[allow(unsafe_code)]
-        return unsafe { run_lanes_avx2(plant, driver, reference, cfg, x0, wind, observe) };
-    }
+    #[cfg(not(target_arch = "x86_64"))]
     run_lanes_one_copy_in(plant, driver, reference, cfg, x0, wind, observe)
 }
 
@@ -1082,7 +1112,7 @@ macro_rules! run_lanes_with_features {
     ($name:ident, $features:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        fn $name<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
+        fn $name<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
             plant: &PlantKernel<T>,
             driver: &mut D,
             reference: &Reference,
@@ -1091,7 +1121,7 @@ macro_rules! run_lanes_with_features {
             wind: Option<&mut W>,
             observe: &mut Observer<'_, T>,
         ) -> [RunReport; LANES] {
-            run_lanes(plant, driver, reference, cfg, x0, wind, observe)
+            run_lanes::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
         }
     };
 }
