@@ -11,7 +11,7 @@
 use airship_math::F64x4;
 use airship_plant::{AirshipModel, AirshipState, Atmosphere, PlantKernel};
 use airship_sim::fixtures::paper_nominal;
-use airship_sim::{initial_state, run, run_in_wind, run_lanes_dispatch};
+use airship_sim::{LaneDriver, initial_state, run, run_in_wind};
 use airship_system_tests::scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -92,14 +92,11 @@ fn a_lane_flight_allocates_nothing() {
         }
         _ => unreachable!("paper_uq flies Santos-Cunha"),
     };
-    let mut lanes = law.in_lanes::<F64x4>();
+    // the lane driver a study builds for this law (the law in lanes, inlined into the loop)
+    let mut lanes = LaneDriver::SantosCunha(Box::new(law.in_lanes::<F64x4>()));
     let x0 = AirshipState::try_gather(&[initial_state(&driver, airship_math::Vec3::zeros()); 4]).unwrap();
     let mut seen = 0usize;
-    let (n, reps) = allocations_during(|| {
-        run_lanes_dispatch(&kernel, &mut lanes, &reference, &cfg, x0, None::<&mut airship_sim::LaneWinds>, &mut |_, alive| {
-            seen += alive as usize
-        })
-    });
+    let (n, reps) = allocations_during(|| lanes.fly(&kernel, &reference, &cfg, x0, None, |_, alive| seen += alive as usize));
     assert!(reps.iter().all(|r| r.steps == 60_000), "{:?}", reps.iter().map(|r| &r.outcome).collect::<Vec<_>>());
     assert!(seen > 0);
     assert_eq!(n, 0, "the lane loop allocated {n} times");

@@ -85,10 +85,10 @@ fn losing_rotor_1_is_survived_with_detection_and_not_without() {
 #[test]
 fn lanes_with_different_faults_have_the_bits_of_flights_alone() {
     use FaultType::*;
-    use airship_math::{F64x4, F64x8, Real};
+    use airship_math::{F64x4, F64x8};
     use airship_plant::{AirshipModel, AirshipState, PlantKernel};
     use airship_scenario::ValidatedScenario;
-    use airship_sim::{Driver, LaneDriver, LaneWinds, RunOutcome, Sample};
+    use airship_sim::{Driver, LaneDriver, LaneLoop, LaneWinds, RunOutcome, Sample};
     let schedules: Vec<Vec<FaultSpec>> = vec![
         vec![],
         vec![fault(1, 5.0, Off, true)],
@@ -100,7 +100,7 @@ fn lanes_with_different_faults_have_the_bits_of_flights_alone() {
         vec![],
     ];
     /// Each lane's outcome and peak |roll|, |pitch| (deg).
-    fn check<T: Real>(name: &str, per_lane: bool, schedules: &[Vec<FaultSpec>]) -> Vec<(RunOutcome, f64)> {
+    fn check<T: LaneLoop>(name: &str, per_lane: bool, schedules: &[Vec<FaultSpec>]) -> Vec<(RunOutcome, f64)> {
         let scenarios: Vec<ValidatedScenario> = schedules[..T::LANES]
             .iter()
             .map(|f| {

@@ -6,12 +6,16 @@
 //! at `t_k` holds that state and those commands. At `t_f` the driver is evaluated once
 //! more for the last sample, though that command is never applied.
 
-use crate::sensing::{Sensed, SensorSuite};
+#[cfg(feature = "fly")]
+use crate::sensing::Sensed;
+use crate::sensing::SensorSuite;
 use crate::{Reference, RotorSchedule};
 use airship_control::hua_airship::HuaAirship;
 use airship_control::{ControlOutput, Controller, LoopDriver, Measurement, ReferenceSample, SantosCunha, SaturationFlags, Vec6};
 use airship_math::{EulerAngles123, MAX_LANES as LANES, Mat3, Real, Vec3, euler123_from_attitude, lane, lanes_from_fn, mask_from_fn};
-use airship_plant::{AirshipModel, AirshipState, FaultKind, PlantKernel, clamp_rotor_commands, rk4_step};
+#[cfg(feature = "fly")]
+use airship_plant::AirshipModel;
+use airship_plant::{AirshipState, FaultKind, PlantKernel, clamp_rotor_commands, rk4_step};
 use nalgebra::{Matrix3, SimdBool, Vector3, Vector6};
 
 /// Timing of a run.
@@ -272,30 +276,48 @@ impl<T: Real> LaneDriver<T> {
         LaneDriver::PerLane(PerLane { drivers: (0..T::LANES).map(make).collect() })
     }
 
-    /// Flies the lanes: [`run_lanes_dispatch`] with the law's own type for the Santos–Cunha and
-    /// Hua laws (inlined into the loop), [`run_lanes_dispatch_dyn`] for the others (one match
-    /// per run).
-    pub fn fly<W: WindSource<T>>(
+    /// Flies the lanes in still air (`wind` `None`) or in their winds: [`run_lanes_dispatch`]
+    /// with the law's own type for the Santos–Cunha and Hua laws (inlined into the loop),
+    /// [`run_lanes_dispatch_dyn`] for the others (one match per run). The loops are the ones
+    /// this crate compiles for `T` ([`LaneLoop`]).
+    pub fn fly(
         &mut self,
         plant: &PlantKernel<T>,
         reference: &Reference,
         cfg: &SimConfig,
         x0: AirshipState<T>,
-        wind: Option<&mut W>,
+        wind: Option<&mut LaneWinds<'_>>,
         mut observe: impl FnMut(&Sample<T>, u64),
-    ) -> [RunReport; LANES] {
-        let observe: &mut Observer<'_, T> = &mut observe;
-        match self {
-            LaneDriver::SantosCunha(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
-            LaneDriver::Hua(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
-            LaneDriver::PerLane(d) => run_lanes_dispatch_dyn(plant, d, reference, cfg, x0, wind, observe),
-            LaneDriver::OpenLoop(d) => run_lanes_dispatch_dyn(plant, d, reference, cfg, x0, wind, observe),
-        }
+    ) -> [RunReport; LANES]
+    where
+        T: LaneLoop,
+    {
+        T::fly_lanes(self, plant, reference, cfg, x0, wind, None, &mut observe)
     }
 
     /// [`LaneDriver::fly`] on estimates: lane `i`'s true state goes through `sensors[i]`
     /// (a [`Sensed`] driver); `None` is [`LaneDriver::fly`] (the true state, the same bits).
-    pub fn fly_sensed<W: WindSource<T>>(
+    #[allow(clippy::too_many_arguments)]
+    pub fn fly_sensed(
+        &mut self,
+        plant: &PlantKernel<T>,
+        reference: &Reference,
+        cfg: &SimConfig,
+        x0: AirshipState<T>,
+        wind: Option<&mut LaneWinds<'_>>,
+        sensors: Option<&mut [SensorSuite]>,
+        mut observe: impl FnMut(&Sample<T>, u64),
+    ) -> [RunReport; LANES]
+    where
+        T: LaneLoop,
+    {
+        T::fly_lanes(self, plant, reference, cfg, x0, wind, sensors, &mut observe)
+    }
+
+    /// The body of [`LaneLoop::fly_lanes`].
+    #[cfg(feature = "fly")]
+    #[allow(clippy::too_many_arguments)]
+    fn fly_in<W: WindSource<T>>(
         &mut self,
         plant: &PlantKernel<T>,
         reference: &Reference,
@@ -303,19 +325,70 @@ impl<T: Real> LaneDriver<T> {
         x0: AirshipState<T>,
         wind: Option<&mut W>,
         sensors: Option<&mut [SensorSuite]>,
-        mut observe: impl FnMut(&Sample<T>, u64),
+        observe: &mut Observer<'_, T>,
     ) -> [RunReport; LANES] {
-        let Some(suites) = sensors else { return self.fly(plant, reference, cfg, x0, wind, observe) };
-        let inner: &mut dyn LoopDriver<T> = match self {
-            LaneDriver::SantosCunha(d) => d.as_mut(),
-            LaneDriver::Hua(d) => d.as_mut(),
-            LaneDriver::PerLane(d) => d,
-            LaneDriver::OpenLoop(d) => d,
-        };
-        // the loop of any driver (the estimators run one lane at a time and dominate anyway)
-        run_lanes_dispatch_dyn(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, &mut observe)
+        if let Some(suites) = sensors {
+            let inner: &mut dyn LoopDriver<T> = match self {
+                LaneDriver::SantosCunha(d) => d.as_mut(),
+                LaneDriver::Hua(d) => d.as_mut(),
+                LaneDriver::PerLane(d) => d,
+                LaneDriver::OpenLoop(d) => d,
+            };
+            // the loop of any driver (the estimators run one lane at a time and dominate anyway)
+            return run_lanes_dispatch_dyn(plant, &mut Sensed { inner, suites }, reference, cfg, x0, wind, observe);
+        }
+        match self {
+            LaneDriver::SantosCunha(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
+            LaneDriver::Hua(d) => run_lanes_dispatch(plant, d.as_mut(), reference, cfg, x0, wind, observe),
+            LaneDriver::PerLane(d) => run_lanes_dispatch_dyn(plant, d, reference, cfg, x0, wind, observe),
+            LaneDriver::OpenLoop(d) => run_lanes_dispatch_dyn(plant, d, reference, cfg, x0, wind, observe),
+        }
     }
 }
+
+/// The lane types whose loops this crate compiles ([`F64x4`], [`F64x8`]; with the `fly`
+/// feature). Generic code is compiled again in each crate that uses it (Rust shares generic
+/// instances between crates only below opt-level 2), and each copy of the loop is the whole
+/// flight in several CPU variants: a crate that flies lanes (a study, a test) calls the copies
+/// compiled here instead of compiling its own.
+pub trait LaneLoop: Real {
+    /// [`LaneDriver::fly_sensed`] for this lane type.
+    #[allow(clippy::too_many_arguments)]
+    fn fly_lanes(
+        driver: &mut LaneDriver<Self>,
+        plant: &PlantKernel<Self>,
+        reference: &Reference,
+        cfg: &SimConfig,
+        x0: AirshipState<Self>,
+        wind: Option<&mut LaneWinds<'_>>,
+        sensors: Option<&mut [SensorSuite]>,
+        observe: &mut Observer<'_, Self>,
+    ) -> [RunReport; LANES];
+}
+
+/// [`LaneLoop`] for a lane type: not generic, so compiled once, here.
+macro_rules! lane_loop {
+    ($lanes:ty) => {
+        #[cfg(feature = "fly")]
+        impl LaneLoop for $lanes {
+            #[inline(never)]
+            fn fly_lanes(
+                driver: &mut LaneDriver<Self>,
+                plant: &PlantKernel<Self>,
+                reference: &Reference,
+                cfg: &SimConfig,
+                x0: AirshipState<Self>,
+                wind: Option<&mut LaneWinds<'_>>,
+                sensors: Option<&mut [SensorSuite]>,
+                observe: &mut Observer<'_, Self>,
+            ) -> [RunReport; LANES] {
+                driver.fly_in(plant, reference, cfg, x0, wind, sensors, observe)
+            }
+        }
+    };
+}
+lane_loop!(airship_math::F64x4);
+lane_loop!(airship_math::F64x8);
 
 /// What the loops hand each output sample to, with the bit mask of the lanes still flying: a
 /// trait object, so that a loop is compiled once per plant, driver and wind type rather than
@@ -680,6 +753,7 @@ impl<T: Real> WindSource<T> for LaneWinds<'_> {
 }
 
 /// Runs the loop from `x0` in still air, handing each output sample to `observe`.
+#[cfg(feature = "fly")]
 pub fn run(
     plant: &AirshipModel,
     driver: &mut Driver,
@@ -698,6 +772,7 @@ pub fn run(
 /// type: the Santos–Cunha law is inlined into it, any other controller called through
 /// [`Controller::update`] (the same bits either way, tested). The driver's state advances:
 /// after the run it holds the commands of its last sample.
+#[cfg(feature = "fly")]
 pub fn run_in_wind(
     plant: &AirshipModel,
     driver: &mut Driver,
@@ -713,6 +788,7 @@ pub fn run_in_wind(
 /// The body of [`run_in_wind`] and [`run_sensed`], not generic: the loops are compiled once,
 /// here, instead of once per caller's observer (each copy is the whole flight, in four CPU
 /// variants).
+#[cfg(feature = "fly")]
 #[allow(clippy::too_many_arguments)]
 fn fly_one(
     plant: &AirshipModel,
@@ -742,6 +818,7 @@ fn fly_one(
 
 /// [`run_in_wind`] with the driver flying on `sensors`' estimates of the state
 /// ([`crate::sensing`]); `None` is [`run_in_wind`] (the true state, the same bits).
+#[cfg(feature = "fly")]
 pub fn run_sensed(
     plant: &AirshipModel,
     driver: &mut Driver,
@@ -1088,17 +1165,23 @@ fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const
         if T::LANES == 8 && std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F, the only feature the callee is compiled for.
             #[allow(unsafe_code)]
-            return unsafe { run_lanes_avx512::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
+            return unsafe { avx512_x8::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
         }
         if T::LANES == 1 && std::arch::is_x86_feature_detected!("sse4.1") {
             // SAFETY: the CPU supports SSE4.1, the only feature the callee is compiled for.
             #[allow(unsafe_code)]
-            return unsafe { run_lanes_sse41::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
+            return unsafe { sse41_x1::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
         }
         if T::LANES > 1 && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, the only feature the callee is compiled for.
             #[allow(unsafe_code)]
-            return unsafe { run_lanes_avx2::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
+            return unsafe {
+                if T::LANES == 8 {
+                    avx2_x8::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
+                } else {
+                    avx2_x4::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
+                }
+            };
         }
         // an old CPU: the one baseline copy for every driver
         run_lanes_one_copy_in::<T, dyn LoopDriver<T> + '_, W>(plant, &mut ByRef(driver), reference, cfg, x0, wind, observe)
@@ -1107,27 +1190,36 @@ fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const
     run_lanes_one_copy_in(plant, driver, reference, cfg, x0, wind, observe)
 }
 
-/// `run_lanes` compiled with extra target features (inlined into it, so every equation is).
+/// `run_lanes` compiled with extra target features (inlined into it, so every equation is), as
+/// `fly` in a module of its own: the compiler makes a code-generation unit of each module, and
+/// optimises units on parallel threads, so the copies for each lane width and CPU compile side
+/// by side instead of one after the other in one unit (a build on two cores: minutes).
 macro_rules! run_lanes_with_features {
-    ($name:ident, $features:literal) => {
+    ($module:ident, $features:literal) => {
         #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = $features)]
-        fn $name<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
-            plant: &PlantKernel<T>,
-            driver: &mut D,
-            reference: &Reference,
-            cfg: &SimConfig,
-            x0: AirshipState<T>,
-            wind: Option<&mut W>,
-            observe: &mut Observer<'_, T>,
-        ) -> [RunReport; LANES] {
-            run_lanes::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
+        mod $module {
+            use super::*;
+
+            #[target_feature(enable = $features)]
+            pub(super) fn fly<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
+                plant: &PlantKernel<T>,
+                driver: &mut D,
+                reference: &Reference,
+                cfg: &SimConfig,
+                x0: AirshipState<T>,
+                wind: Option<&mut W>,
+                observe: &mut Observer<'_, T>,
+            ) -> [RunReport; LANES] {
+                run_lanes::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
+            }
         }
     };
 }
-run_lanes_with_features!(run_lanes_sse41, "sse4.1");
-run_lanes_with_features!(run_lanes_avx2, "avx2");
-run_lanes_with_features!(run_lanes_avx512, "avx512f");
+// one realization (SSE4.1), four (AVX2), eight (AVX2 and AVX-512)
+run_lanes_with_features!(sse41_x1, "sse4.1");
+run_lanes_with_features!(avx2_x4, "avx2");
+run_lanes_with_features!(avx2_x8, "avx2");
+run_lanes_with_features!(avx512_x8, "avx512f");
 
 /// Realizations per SIMD batch by default: 4 ([`airship_math::F64x4`], AVX2 when present).
 /// Eight lanes compiled for AVX-512 measured slower on the project's Xeon (docs/performance.md).

@@ -24,10 +24,12 @@ pub mod wind;
 
 pub use airship_control::LoopDriver;
 pub use closed_loop::{
-    Calm, DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneDriver, LaneWinds, Observer, PerLane, RunOutcome,
-    RunReport, SO3_TOLERANCE, Sample, SaturationCounts, SimConfig, SimError, WindSource, divergence_of, initial_state, preferred_lanes,
-    run, run_in_wind, run_lanes_dispatch, run_lanes_dispatch_dyn, run_sensed,
+    Calm, DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneDriver, LaneLoop, LaneWinds, Observer, PerLane,
+    RunOutcome, RunReport, SO3_TOLERANCE, Sample, SaturationCounts, SimConfig, SimError, WindSource, divergence_of, initial_state,
+    preferred_lanes, run_lanes_dispatch, run_lanes_dispatch_dyn,
 };
+#[cfg(feature = "fly")]
+pub use closed_loop::{run, run_in_wind, run_sensed};
 pub use metrics::{FlightMetrics, FlightSummary, MetricContext, summarize};
 pub use nominal::nominal_model;
 pub use open_loop::{RotorSchedule, RotorStep};

@@ -1,11 +1,10 @@
 //! Flying a batch of realizations in SIMD lanes.
 
 use super::record::Tally;
-use airship_math::Real;
 use airship_math::{F64x4, F64x8};
 use airship_plant::{AirshipState, PlantKernel};
 use airship_sim::wind::WindField;
-use airship_sim::{LaneDriver, LaneWinds, RunReport, SensorSuite};
+use airship_sim::{LaneDriver, LaneLoop, LaneWinds, RunReport, SensorSuite};
 
 /// The plants of a lane batch.
 pub(super) enum LaneKernel {
@@ -16,7 +15,7 @@ pub(super) enum LaneKernel {
 /// Flies the realizations `x0s` (with their plants in `kernel`'s lanes, their winds and sensors, if any)
 /// in SIMD lanes under `driver` (a [`LaneDriver`] of `T`'s lanes): one tally and report per
 /// realization.
-pub(super) fn fly_in_lanes<T: Real>(
+pub(super) fn fly_in_lanes<T: LaneLoop>(
     kernel: &PlantKernel<T>,
     mut driver: LaneDriver<T>,
     reference: &airship_sim::Reference,
