@@ -296,7 +296,8 @@ impl<T: Real> LaneDriver<T> {
     }
 
     /// [`LaneDriver::fly`] on estimates: lane `i`'s true state goes through `sensors[i]`
-    /// (a [`Sensed`] driver); `None` is [`LaneDriver::fly`] (the true state, the same bits).
+    /// (a [`Sensed`] driver); `None` is [`LaneDriver::fly`] (the true
+    /// state, the same bits).
     #[allow(clippy::too_many_arguments)]
     pub fn fly_sensed(
         &mut self,
@@ -346,11 +347,11 @@ impl<T: Real> LaneDriver<T> {
     }
 }
 
-/// The lane types whose loops this crate compiles ([`F64x4`], [`F64x8`]; with the `fly`
-/// feature). Generic code is compiled again in each crate that uses it (Rust shares generic
-/// instances between crates only below opt-level 2), and each copy of the loop is the whole
-/// flight in several CPU variants: a crate that flies lanes (a study, a test) calls the copies
-/// compiled here instead of compiling its own.
+/// The lane types whose loops this crate compiles ([`F64x4`](airship_math::F64x4),
+/// [`F64x8`](airship_math::F64x8); with the `fly` feature). Generic code is compiled again in
+/// each crate that uses it (Rust shares generic instances between crates only below opt-level
+/// 2), and each copy of the loop is the whole flight in several CPU variants: a crate that flies
+/// lanes (a study, a test) calls the copies compiled here instead of compiling its own.
 pub trait LaneLoop: Real {
     /// [`LaneDriver::fly_sensed`] for this lane type.
     #[allow(clippy::too_many_arguments)]
