@@ -944,13 +944,11 @@ fn run_lanes_one_copy_in<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
 }
 
-/// A driver by reference, so that a driver of any type flies the one baseline loop compiled for
-/// `dyn LoopDriver` (on x86-64 the baseline is a fallback for old CPUs: one copy, not one per
-/// driver type).
-#[cfg(target_arch = "x86_64")]
+/// A driver by reference, so that a driver of any type flies the one loop compiled for
+/// `dyn LoopDriver` (eight lanes, and on x86-64 the baseline, a fallback for old CPUs: one copy,
+/// not one per driver type).
 struct ByRef<'a, D: ?Sized>(&'a mut D);
 
-#[cfg(target_arch = "x86_64")]
 impl<T: Real, D: LoopDriver<T> + ?Sized> LoopDriver<T> for ByRef<'_, D> {
     fn reset(&mut self) {
         self.0.reset();
@@ -1110,10 +1108,13 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
 ///
 /// The loop is compiled for the driver's own type `D` (the law inlined into it: for the
 /// Santos–Cunha and Hua laws; any other driver flies the loop of [`run_lanes_dispatch_dyn`]),
-/// for the CPU's extensions (checked at run time): AVX-512 for eight lanes, AVX2 for four,
-/// SSE4.1 for one realization (its blends shorten the selects and clamps on the scalar loop's
-/// critical path; AVX2 measured slower there), else the build's baseline; and for the wind case
-/// (a flight without wind flies the loop of [`Calm`]). Only the speed differs: Rust never
+/// for the CPU's extensions (checked at run time): AVX2 for four lanes, SSE4.1 for one
+/// realization (its blends shorten the selects and clamps on the scalar loop's critical path;
+/// AVX2 measured slower there), else the build's baseline; and for the wind case (a flight
+/// without wind flies the loop of [`Calm`]). Eight lanes fly the one copy of
+/// [`run_lanes_dispatch_dyn`] (AVX2 when present) for every driver: four lanes are the fast
+/// width ([`preferred_lanes`]), eight measured slower even with their own AVX-512 copies, and
+/// each copy of the loop costs the build minutes on two cores. Only the speed differs: Rust never
 /// contracts `a * b + c` into an FMA, so every build carries out the same IEEE operations and
 /// gives the same bits.
 pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
@@ -1125,6 +1126,10 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     wind: Option<&mut W>,
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
+    if T::LANES == 8 {
+        // (the compiler leaves out the branch a lane type does not take)
+        return run_lanes_dispatch_dyn(plant, &mut ByRef(driver), reference, cfg, x0, wind, observe);
+    }
     match wind {
         Some(w) => run_lanes_for_cpu::<T, D, W, false>(plant, driver, reference, cfg, x0, Some(w), observe),
         None => run_lanes_for_cpu::<T, D, Calm, false>(plant, driver, reference, cfg, x0, None, observe),
@@ -1163,11 +1168,6 @@ fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const
 ) -> [RunReport; LANES] {
     #[cfg(target_arch = "x86_64")]
     {
-        if T::LANES == 8 && std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F, the only feature the callee is compiled for.
-            #[allow(unsafe_code)]
-            return unsafe { avx512_x8::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
-        }
         if T::LANES == 1 && std::arch::is_x86_feature_detected!("sse4.1") {
             // SAFETY: the CPU supports SSE4.1, the only feature the callee is compiled for.
             #[allow(unsafe_code)]
@@ -1216,14 +1216,14 @@ macro_rules! run_lanes_with_features {
         }
     };
 }
-// one realization (SSE4.1), four (AVX2), eight (AVX2 and AVX-512)
+// one realization (SSE4.1), four and eight (AVX2)
 run_lanes_with_features!(sse41_x1, "sse4.1");
 run_lanes_with_features!(avx2_x4, "avx2");
 run_lanes_with_features!(avx2_x8, "avx2");
-run_lanes_with_features!(avx512_x8, "avx512f");
 
 /// Realizations per SIMD batch by default: 4 ([`airship_math::F64x4`], AVX2 when present).
-/// Eight lanes compiled for AVX-512 measured slower on the project's Xeon (docs/performance.md).
+/// Eight lanes measured slower on the project's Xeon, even compiled for AVX-512
+/// (docs/performance.md); they fly one copy of the loop for every driver.
 pub fn preferred_lanes() -> usize {
     4
 }
