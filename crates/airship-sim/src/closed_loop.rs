@@ -908,10 +908,10 @@ fn sample_attitude<T: Real>(d: &nalgebra::Matrix3<T>) -> EulerAngles123<T> {
 }
 
 /// The loop of [`run_lanes_dispatch`], inlined into its copies for each CPU. The wind is
-/// `Some` unless `W` is [`Calm`] (the dispatch sees to it). Unless `ONE_COPY`, a flight with
-/// rotor faults (in some lane) gets its own copy of the loop, so the others carry none of it;
-/// with `ONE_COPY` (the drivers of [`run_lanes_dispatch_dyn`]) the one copy has the faults'
-/// bookkeeping compiled in (with no fault it changes no bit, tested).
+/// `Some` unless `W` is [`Calm`] (the dispatch sees to it). With `ONE_COPY` (the drivers of
+/// [`run_lanes_dispatch_dyn`], which also flies every flight with rotor faults) the copy has
+/// the faults' bookkeeping compiled in (with no fault it changes no bit, tested); without, it
+/// has none, and the dispatch never sends it a plant with a fault.
 #[inline(always)]
 fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
     plant: &PlantKernel<T>,
@@ -922,11 +922,8 @@ fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COP
     wind: Option<&mut W>,
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
-    if ONE_COPY || plant.any_fault() {
-        run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
-    } else {
-        run_lanes_impl::<T, D, W, false>(plant, driver, reference, cfg, x0, wind, observe)
-    }
+    debug_assert!(ONE_COPY || !plant.any_fault(), "a flight with rotor faults sent to a copy without their bookkeeping");
+    run_lanes_impl::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
 }
 
 /// The build's baseline loop, for a CPU without the extensions of [`run_lanes_dispatch`]: one
@@ -1111,10 +1108,11 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
 /// for the CPU's extensions (checked at run time): AVX2 for four lanes, SSE4.1 for one
 /// realization (its blends shorten the selects and clamps on the scalar loop's critical path;
 /// AVX2 measured slower there), else the build's baseline; and for the wind case (a flight
-/// without wind flies the loop of [`Calm`]). Eight lanes fly the one copy of
-/// [`run_lanes_dispatch_dyn`] (AVX2 when present) for every driver: four lanes are the fast
-/// width ([`preferred_lanes`]), eight measured slower even with their own AVX-512 copies, and
-/// each copy of the loop costs the build minutes on two cores. Only the speed differs: Rust never
+/// without wind flies the loop of [`Calm`]). Eight lanes, and flights with rotor faults in any
+/// lane, fly the one copy of [`run_lanes_dispatch_dyn`] (AVX2 when present) for every driver:
+/// four lanes are the fast width ([`preferred_lanes`]), eight measured slower even with their
+/// own AVX-512 copies, faults are the off-nominal case, and each copy of the loop costs the
+/// build minutes on two cores. Only the speed differs: Rust never
 /// contracts `a * b + c` into an FMA, so every build carries out the same IEEE operations and
 /// gives the same bits.
 pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
@@ -1126,8 +1124,8 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     wind: Option<&mut W>,
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
-    if T::LANES == 8 {
-        // (the compiler leaves out the branch a lane type does not take)
+    if T::LANES == 8 || plant.any_fault() {
+        // (for eight lanes the compiler leaves out the other branch)
         return run_lanes_dispatch_dyn(plant, &mut ByRef(driver), reference, cfg, x0, wind, observe);
     }
     match wind {
@@ -1137,8 +1135,9 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
 }
 
 /// [`run_lanes_dispatch`] for a driver called through `dyn LoopDriver` (a user's controller,
-/// controllers per lane, a schedule, a driver on estimates): one copy of the loop for all of
-/// them (per lane type, CPU and wind case), with the rotor faults' bookkeeping compiled in. A
+/// controllers per lane, a schedule, a driver on estimates; and every driver in eight lanes or
+/// with rotor faults): one copy of the loop for all of them (per lane type, CPU and wind case),
+/// with the rotor faults' bookkeeping compiled in. A
 /// dynamic call per control sample, not per step; each copy of the loop is minutes of compile
 /// time on two cores.
 pub fn run_lanes_dispatch_dyn<T: Real, W: WindSource<T>>(
