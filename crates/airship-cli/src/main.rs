@@ -85,8 +85,9 @@ enum Command {
         /// Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// Realizations flown together in SIMD lanes, 1-8 (default 4; 1 flies each on its own).
-        /// Results do not depend on it.
+        /// Realizations flown together in SIMD lanes, 1-8 (default 4, the fastest; 1 flies each
+        /// on its own; 5-8 fly a slower loop shared by every controller). Results do not
+        /// depend on it.
         #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
         lanes: Option<u8>,
         /// Design: mc (plain Monte Carlo, the paper's), lhs, sobol (overrides uq.sampler).
@@ -151,7 +152,8 @@ enum Command {
         /// Worker threads (0: all cores). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// Realizations flown together in SIMD lanes, 1-8. Results do not depend on it.
+        /// Realizations flown together in SIMD lanes, 1-8 (default 4, the fastest). Results do
+        /// not depend on it.
         #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
         lanes: Option<u8>,
         /// Continue an interrupted search from DIR/tune_journal.json (same scenario and options).
