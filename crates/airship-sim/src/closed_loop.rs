@@ -296,8 +296,7 @@ impl<T: Real> LaneDriver<T> {
     }
 
     /// [`LaneDriver::fly`] on estimates: lane `i`'s true state goes through `sensors[i]`
-    /// (a [`Sensed`] driver); `None` is [`LaneDriver::fly`] (the true
-    /// state, the same bits).
+    /// (a [`Sensed`] driver); `None` is [`LaneDriver::fly`] (the true state, the same bits).
     #[allow(clippy::too_many_arguments)]
     pub fn fly_sensed(
         &mut self,
@@ -1112,9 +1111,8 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
 /// lane, fly the one copy of [`run_lanes_dispatch_dyn`] (AVX2 when present) for every driver:
 /// four lanes are the fast width ([`preferred_lanes`]), eight measured slower even with their
 /// own AVX-512 copies, faults are the off-nominal case, and each copy of the loop costs the
-/// build minutes on two cores. Only the speed differs: Rust never
-/// contracts `a * b + c` into an FMA, so every build carries out the same IEEE operations and
-/// gives the same bits.
+/// build minutes on two cores. Only the speed differs: Rust never contracts `a * b + c` into an
+/// FMA, so every build carries out the same IEEE operations and gives the same bits.
 pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut D,
@@ -1137,9 +1135,8 @@ pub fn run_lanes_dispatch<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
 /// [`run_lanes_dispatch`] for a driver called through `dyn LoopDriver` (a user's controller,
 /// controllers per lane, a schedule, a driver on estimates; and every driver in eight lanes or
 /// with rotor faults): one copy of the loop for all of them (per lane type, CPU and wind case),
-/// with the rotor faults' bookkeeping compiled in. A
-/// dynamic call per control sample, not per step; each copy of the loop is minutes of compile
-/// time on two cores.
+/// with the rotor faults' bookkeeping compiled in. A dynamic call per control sample, not per
+/// step; each copy of the loop is minutes of compile time on two cores.
 pub fn run_lanes_dispatch_dyn<T: Real, W: WindSource<T>>(
     plant: &PlantKernel<T>,
     driver: &mut dyn LoopDriver<T>,
