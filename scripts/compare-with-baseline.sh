@@ -32,8 +32,11 @@ echo "== building $base and this checkout"
 # scenario's outputs: identical to the LTO build's; this whole script 1 min 46 s here).
 (cd "$work/src" && CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_OPT_LEVEL=1 \
   CARGO_TARGET_DIR="$work/target" cargo build --release --quiet -p airship-cli)
-cargo build --release --quiet -p airship-cli
-old="$work/target/release/airship"; new=target/release/airship
+# this checkout in release, or in the profile AIRSHIP_CLI_PROFILE names (CI: dev, already built)
+profile=${AIRSHIP_CLI_PROFILE:-release}
+cargo build --profile "$profile" --quiet -p airship-cli
+case $profile in dev|test) dir=debug ;; bench) dir=release ;; *) dir=$profile ;; esac
+old="$work/target/release/airship"; new=target/$dir/airship
 status=0
 for s in paper_nominal paper_nominal_hua paper_nominal_wind; do
   # built-in names: an older build refuses the "$schema" key the files now carry

@@ -1,7 +1,8 @@
 //! `cargo xtask` — the project's tasks, as a plain binary (clap its one dependency; no
 //! workspace crate).
 //!
-//! - `cargo xtask uq [ARGS...]`: builds the CLI in release and runs the paper's study
+//! - `cargo xtask uq [ARGS...]`: builds the CLI (in release, or the profile named by
+//!   `AIRSHIP_CLI_PROFILE`) and runs the paper's study
 //!   (built-in `paper_uq`, or `--scenario NAME|FILE`), outputs under `target/uq/<name>/`.
 //! - `cargo xtask converge [--max N] [--scenario S]`: runs the study with N realizations
 //!   (default 400) and reports the n from which delta_p and delta_a stay within 1% of
@@ -67,9 +68,31 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed with {status}")) }
 }
 
+/// The cargo profile the CLI is built in: `AIRSHIP_CLI_PROFILE` if set (CI sets `dev`, the
+/// profile `cargo test` builds, to reuse that build), else `release`, the binary users run.
+fn cli_profile() -> Result<String, String> {
+    match std::env::var("AIRSHIP_CLI_PROFILE") {
+        Err(std::env::VarError::NotPresent) => Ok("release".into()),
+        Ok(p) if !p.is_empty() && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') => Ok(p),
+        Ok(p) => Err(format!("AIRSHIP_CLI_PROFILE={p:?}: not a cargo profile name (letters, digits, - and _; e.g. release, dev)")),
+        Err(e) => Err(format!("AIRSHIP_CLI_PROFILE: {e}")),
+    }
+}
+
+/// The directory under the target directory where cargo puts a profile's binaries.
+fn profile_dir(profile: &str) -> &str {
+    match profile {
+        "dev" | "test" => "debug",
+        "bench" => "release",
+        other => other,
+    }
+}
+
+/// Builds the `airship` binary in [`cli_profile`] and returns its path.
 fn build_cli() -> Result<PathBuf, String> {
-    run(Command::new(cargo()).current_dir(root()).args(["build", "--quiet", "--release", "-p", "airship-cli"]))?;
-    let bin = target_dir().join("release/airship");
+    let profile = cli_profile()?;
+    run(Command::new(cargo()).current_dir(root()).args(["build", "--quiet", "--profile", &profile, "-p", "airship-cli"]))?;
+    let bin = target_dir().join(profile_dir(&profile)).join("airship");
     if bin.exists() { Ok(bin) } else { Err(format!("cargo built the CLI but {} does not exist", bin.display())) }
 }
 
@@ -177,7 +200,12 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
     }
     println!(
         "\n{:<48} {:>10} {:>6} {:>14} {:>18} {:>12}",
-        "whole process (release binary)", "median", "runs", "in-process", "per realization", "peak RSS"
+        format!("whole process ({} binary)", cli_profile()?),
+        "median",
+        "runs",
+        "in-process",
+        "per realization",
+        "peak RSS"
     );
     for p in &processes {
         println!(
@@ -472,7 +500,8 @@ fn compare(c: &CompareArgs) -> Result<(), String> {
 #[command(
     name = "cargo xtask",
     bin_name = "cargo xtask",
-    about = "The airship project's tasks: the paper study, convergence, benchmarks, comparisons"
+    about = "The airship project's tasks: the paper study, convergence, benchmarks, comparisons",
+    after_help = "Environment:\n  AIRSHIP_CLI_PROFILE  the cargo profile uq, converge and bench build the CLI in (default release;\n                       CI sets dev, which after `cargo test --workspace` needs no build)\n  CARGO_TARGET_DIR     where cargo builds and where the outputs under target/ go"
 )]
 struct Xtask {
     #[command(subcommand)]
@@ -481,7 +510,7 @@ struct Xtask {
 
 #[derive(clap::Subcommand)]
 enum Task {
-    /// Build the CLI in release and run a study (default: the paper's, built-in paper_uq);
+    /// Build the CLI (in release; see AIRSHIP_CLI_PROFILE below) and run a study (default: the paper's, built-in paper_uq);
     /// outputs in TARGET_DIR/uq/SCENARIO/ unless --out is given.
     #[command(
         after_help = "Examples:\n  cargo xtask uq\n  cargo xtask uq --scenario paper_uq_compare\n  cargo xtask uq --out /tmp/study -- --samples 400 --threads 2"
