@@ -587,8 +587,9 @@ struct FuzzArgs {
     /// Only this target (default: all).
     #[arg(long, value_parser = FUZZ_TARGETS)]
     target: Option<String>,
-    /// Build the targets with 16 codegen units instead of one (cargo fuzz's choice): a much shorter
-    /// build for somewhat fewer executions per second (what CI's short campaign uses).
+    /// Build the targets at opt-level 1 in 16 codegen units instead of opt-level 3 in one (cargo
+    /// fuzz's choice): a much shorter build for somewhat fewer executions per second (what CI's
+    /// short campaign uses; 8 s of scenario_json: 95 300 executions against 97 900).
     #[arg(long)]
     fast_build: bool,
 }
@@ -658,8 +659,8 @@ const FUZZ_RUSTFLAGS: [&str; 9] = [
     "fuzzing",
 ];
 
-/// Builds the fuzz targets (release, line tables; one codegen unit as cargo fuzz does, or 16
-/// with `fast_build`) into TARGET_DIR/fuzz-build and returns the directory of the binaries.
+/// Builds the fuzz targets (release, line tables; opt-level 3 in one codegen unit as cargo fuzz
+/// does, or opt-level 1 in 16 with `fast_build`) into TARGET_DIR/fuzz-build and returns the directory of the binaries.
 fn build_fuzz_targets(a: &FuzzArgs, targets: &[&str]) -> Result<PathBuf, String> {
     let triple = host_triple()?;
     let dir = target_dir().join("fuzz-build");
@@ -674,6 +675,7 @@ fn build_fuzz_targets(a: &FuzzArgs, targets: &[&str]) -> Result<PathBuf, String>
         .env("RUSTFLAGS", flags)
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .args(["build", "--quiet", "--release", "--config", "profile.release.debug=\"line-tables-only\"", "--target", &triple])
+        .args(if a.fast_build { &["--config", "profile.release.opt-level=1"][..] } else { &[] })
         .arg("--target-dir")
         .arg(&dir);
     for t in targets {
