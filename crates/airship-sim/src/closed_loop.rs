@@ -906,25 +906,6 @@ fn sample_attitude<T: Real>(d: &nalgebra::Matrix3<T>) -> EulerAngles123<T> {
     euler123_from_attitude(d)
 }
 
-/// The loop of [`run_lanes_dispatch`], inlined into its copies for each CPU. The wind is
-/// `Some` unless `W` is [`Calm`] (the dispatch sees to it). With `ONE_COPY` (the drivers of
-/// [`run_lanes_dispatch_dyn`], which also flies every flight with rotor faults) the copy has
-/// the faults' bookkeeping compiled in (with no fault it changes no bit, tested); without, it
-/// has none, and the dispatch never sends it a plant with a fault.
-#[inline(always)]
-fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
-    plant: &PlantKernel<T>,
-    driver: &mut D,
-    reference: &Reference,
-    cfg: &SimConfig,
-    x0: AirshipState<T>,
-    wind: Option<&mut W>,
-    observe: &mut Observer<'_, T>,
-) -> [RunReport; LANES] {
-    debug_assert!(ONE_COPY || !plant.any_fault(), "a flight with rotor faults sent to a copy without their bookkeeping");
-    run_lanes_impl::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
-}
-
 /// The build's baseline loop, for a CPU without the extensions of [`run_lanes_dispatch`]: one
 /// copy with the rotor faults' bookkeeping compiled in (with no fault it changes no bit).
 #[inline(never)]
@@ -937,7 +918,7 @@ fn run_lanes_one_copy_in<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>>(
     wind: Option<&mut W>,
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
-    run_lanes_impl::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
+    run_lanes::<T, D, W, true>(plant, driver, reference, cfg, x0, wind, observe)
 }
 
 /// A driver by reference, so that a driver of any type flies the one loop compiled for
@@ -960,9 +941,13 @@ impl<T: Real, D: LoopDriver<T> + ?Sized> LoopDriver<T> for ByRef<'_, D> {
     }
 }
 
-/// [`run_lanes`], with the rotor faults' bookkeeping compiled in only when `FAULTS`.
+/// The loop of [`run_lanes_dispatch`], inlined into its copies for each CPU. The wind is
+/// `Some` unless `W` is [`Calm`] (the dispatch sees to it). With `FAULTS` (the one copy of
+/// [`run_lanes_dispatch_dyn`], which also flies every flight with rotor faults) the copy has
+/// the faults' bookkeeping compiled in (with no fault it changes no bit, tested); without, it
+/// has none, and the dispatch never sends it a plant with a fault.
 #[inline(always)]
-fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS: bool>(
+fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS: bool>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -971,6 +956,7 @@ fn run_lanes_impl<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FA
     mut wind: Option<&mut W>,
     observe: &mut Observer<'_, T>,
 ) -> [RunReport; LANES] {
+    debug_assert!(FAULTS || !plant.any_fault(), "a flight with rotor faults sent to a copy without their bookkeeping");
     driver.reset();
     let dt = cfg.dt_s();
     let lanes = T::LANES;
@@ -1153,7 +1139,7 @@ pub fn run_lanes_dispatch_dyn<T: Real, W: WindSource<T>>(
 }
 
 /// [`run_lanes_dispatch`] for one wind case (`Some` unless `W` is [`Calm`]).
-fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
+fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS: bool>(
     plant: &PlantKernel<T>,
     driver: &mut D,
     reference: &Reference,
@@ -1167,16 +1153,16 @@ fn run_lanes_for_cpu<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const
         if T::LANES == 1 && std::arch::is_x86_feature_detected!("sse4.1") {
             // SAFETY: the CPU supports SSE4.1, the only feature the callee is compiled for.
             #[allow(unsafe_code)]
-            return unsafe { sse41_x1::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe) };
+            return unsafe { sse41_x1::fly::<T, D, W, FAULTS>(plant, driver, reference, cfg, x0, wind, observe) };
         }
         if T::LANES > 1 && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, the only feature the callee is compiled for.
             #[allow(unsafe_code)]
             return unsafe {
                 if T::LANES == 8 {
-                    avx2_x8::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
+                    avx2_x8::fly::<T, D, W, FAULTS>(plant, driver, reference, cfg, x0, wind, observe)
                 } else {
-                    avx2_x4::fly::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
+                    avx2_x4::fly::<T, D, W, FAULTS>(plant, driver, reference, cfg, x0, wind, observe)
                 }
             };
         }
@@ -1198,7 +1184,7 @@ macro_rules! run_lanes_with_features {
             use super::*;
 
             #[target_feature(enable = $features)]
-            pub(super) fn fly<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const ONE_COPY: bool>(
+            pub(super) fn fly<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS: bool>(
                 plant: &PlantKernel<T>,
                 driver: &mut D,
                 reference: &Reference,
@@ -1207,7 +1193,7 @@ macro_rules! run_lanes_with_features {
                 wind: Option<&mut W>,
                 observe: &mut Observer<'_, T>,
             ) -> [RunReport; LANES] {
-                run_lanes::<T, D, W, ONE_COPY>(plant, driver, reference, cfg, x0, wind, observe)
+                run_lanes::<T, D, W, FAULTS>(plant, driver, reference, cfg, x0, wind, observe)
             }
         }
     };
