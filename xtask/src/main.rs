@@ -172,9 +172,10 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
         // the benchmarks the binary is compared with, measured again right after it: this VM's
         // speed drifts over the ten minutes of the full run (the binary timed just after it
         // read 20-30% slower than 2 minutes later), so the comparison takes neighbours in time
-        for (_, bench, package, target) in COMPARED {
+        // (`--workspace`, as the run above: the same features, so nothing is compiled again)
+        for (_, bench, target) in COMPARED {
             let mut cmd = Command::new(cargo());
-            cmd.current_dir(root()).args(["bench", "-p", package, "--bench", target, "--", &format!("^{bench}$")]);
+            cmd.current_dir(root()).args(["bench", "--workspace", "--bench", target, "--", &format!("^{bench}$")]);
             run(&mut cmd)?;
         }
         rows = criterion_estimates();
@@ -228,7 +229,7 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
         ));
     }
     // the shipped binary against the benchmarks of the same work (issue 22: within 5%)
-    for (process, bench, _, _) in COMPARED {
+    for (process, bench, _) in COMPARED {
         let inside = processes.iter().find(|p| p.name == process).and_then(|p| p.in_process_s);
         let bench_ns = rows.iter().find(|(name, _)| name == bench).map(|(_, ns)| *ns);
         if let (Some(t), Some(ns)) = (inside, bench_ns) {
@@ -253,10 +254,11 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
 }
 
 /// The shipped binary's runs and the benchmarks of the same work they are compared with (issue
-/// 22 item 5): process, benchmark, and the package and bench target holding the benchmark.
-const COMPARED: [(&str, &str, &str, &str); 2] = [
-    ("process/simulate_paper_nominal", "sim/paper_flight_60s_steps60000", "airship-sim", "closed_loop"),
-    ("process/uq_paper_n100_threads2", "study/paper_uq_n100_threads2_steps6000000", "airship-scenario", "study"),
+/// 22 item 5): process, benchmark, and the bench target holding the benchmark (closed_loop in
+/// airship-sim, study in airship-scenario).
+const COMPARED: [(&str, &str, &str); 2] = [
+    ("process/simulate_paper_nominal", "sim/paper_flight_60s_steps60000", "closed_loop"),
+    ("process/uq_paper_n100_threads2", "study/paper_uq_n100_threads2_steps6000000", "study"),
 ];
 
 /// One whole-process benchmark: the median wall time of `runs` runs of the release binary, the
