@@ -14,7 +14,8 @@ fn deps_of(package: &str) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
-/// math <- model <- plant, control (model also under control); uq and opt each on its own; plant, control and uq never import each other <- sim <- scenario <- cli.
+/// math <- model <- plant, control (model also under control); uq and opt each on its own; plant, control and uq never import each other <- sim <- scenario <- cli;
+/// the workspace-hack crate on none of them.
 #[test]
 fn dependencies_point_one_way() {
     let forbidden: &[(&str, &[&str])] = &[
@@ -29,6 +30,20 @@ fn dependencies_point_one_way() {
         ),
         ("airship-uq", &["airship-opt"]),
         ("airship-sim", &["airship-uq", "airship-opt", "airship-scenario"]),
+        // only third-party crates (it sets their features; it is under the CLI and the module)
+        (
+            "airship-workspace-hack",
+            &[
+                "airship-math",
+                "airship-model",
+                "airship-plant",
+                "airship-control",
+                "airship-uq",
+                "airship-opt",
+                "airship-sim",
+                "airship-scenario",
+            ],
+        ),
     ];
     for (pkg, bad) in forbidden {
         let tree = deps_of(pkg);

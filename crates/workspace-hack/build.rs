@@ -1,0 +1,2 @@
+//! Empty: it only lets the crate's `[build-dependencies]` take part in feature resolution.
+fn main() {}
