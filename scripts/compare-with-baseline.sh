@@ -32,11 +32,12 @@ echo "== building $base and this checkout"
 # scenario's outputs: identical to the LTO build's; this whole script 1 min 46 s here).
 (cd "$work/src" && CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_OPT_LEVEL=1 \
   CARGO_TARGET_DIR="$work/target" cargo build --release --quiet -p airship-cli)
-# this checkout in release, or in the profile AIRSHIP_CLI_PROFILE names (CI: dev, already built)
-profile=${AIRSHIP_CLI_PROFILE:-release}
-cargo build --profile "$profile" --quiet -p airship-cli
-case $profile in dev|test) dir=debug ;; bench) dir=release ;; *) dir=$profile ;; esac
-old="$work/target/release/airship"; new=target/$dir/airship
+# this checkout in release, or in the profile AIRSHIP_CLI_PROFILE names (CI: dev, already built);
+# the binary's path as cargo reports it (any profile, any CARGO_TARGET_DIR)
+new=$(cargo build --profile "${AIRSHIP_CLI_PROFILE:-release}" --quiet --message-format=json-render-diagnostics \
+  -p airship-cli --bin airship | sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)
+[ -x "$new" ] || { echo "compare-with-baseline: cargo reported no airship binary ('$new')" >&2; exit 1; }
+old="$work/target/release/airship"
 status=0
 for s in paper_nominal paper_nominal_hua paper_nominal_wind; do
   # built-in names: an older build refuses the "$schema" key the files now carry

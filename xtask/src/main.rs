@@ -79,20 +79,22 @@ fn cli_profile() -> Result<String, String> {
     }
 }
 
-/// The directory under the target directory where cargo puts a profile's binaries.
-fn profile_dir(profile: &str) -> &str {
-    match profile {
-        "dev" | "test" => "debug",
-        "bench" => "release",
-        other => other,
-    }
-}
-
-/// Builds the `airship` binary in [`cli_profile`] and returns its path.
+/// Builds the `airship` binary in [`cli_profile`] and returns its path, as cargo reports it (the
+/// `executable` of the binary's artifact message), so no mapping of profiles to directories and
+/// no guess at the target directory is needed.
 fn build_cli() -> Result<PathBuf, String> {
     let profile = cli_profile()?;
-    run(Command::new(cargo()).current_dir(root()).args(["build", "--quiet", "--profile", &profile, "-p", "airship-cli"]))?;
-    let bin = target_dir().join(profile_dir(&profile)).join("airship");
+    let mut cmd = Command::new(cargo());
+    cmd.current_dir(root()).stderr(std::process::Stdio::inherit());
+    cmd.args(["build", "--quiet", "--message-format=json-render-diagnostics", "--profile", &profile]);
+    cmd.args(["-p", "airship-cli", "--bin", "airship"]);
+    let out = cmd.output().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("{cmd:?} failed with {}", out.status));
+    }
+    let messages = String::from_utf8_lossy(&out.stdout);
+    let bin = messages.lines().filter_map(|line| json_string_field(line, "executable")).next_back();
+    let bin = bin.map(PathBuf::from).ok_or_else(|| format!("{cmd:?} reported no executable"))?;
     if bin.exists() { Ok(bin) } else { Err(format!("cargo built the CLI but {} does not exist", bin.display())) }
 }
 
@@ -163,9 +165,12 @@ fn converge(a: &ConvergeArgs) -> Result<(), String> {
 }
 
 fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
+    // only what this run measured: target/criterion keeps the results of benchmarks since renamed
+    // or removed
+    let started = std::time::SystemTime::now();
     let mut rows = Vec::new();
     if !processes_only {
-        rows = criterion_benches(quick)?;
+        rows = criterion_benches(quick, started)?;
     }
     let processes = process_timings(quick, scale)?;
     if !processes_only && !quick {
@@ -178,7 +183,7 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
             cmd.current_dir(root()).args(["bench", "--workspace", "--bench", target, "--", &format!("^{bench}$")]);
             run(&mut cmd)?;
         }
-        rows = criterion_estimates();
+        rows = criterion_estimates(started);
     }
     let mut json = String::from("{\n  \"benchmarks\": [\n");
     println!("{:<48} {:>14} {:>16} {:>22}", "benchmark", "median", "steps/s", "realization-steps/s/core");
@@ -261,7 +266,7 @@ const COMPARED: [(&str, &str, &str); 2] = [
     ("process/uq_paper_n100_threads2", "study/paper_uq_n100_threads2_steps6000000", "study"),
 ];
 
-/// One whole-process benchmark: the median wall time of `runs` runs of the release binary, the
+/// One whole-process benchmark: the median wall time of `runs` runs of the CLI ([`build_cli`]), the
 /// study's own time (`wall_time_s` of summary.json) and per realization, the peak RSS.
 struct ProcessTiming {
     name: String,
@@ -342,8 +347,8 @@ fn median(v: &mut [f64]) -> f64 {
     if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
 }
 
-/// The criterion benchmarks' medians, by name.
-fn criterion_benches(quick: bool) -> Result<Vec<(String, f64)>, String> {
+/// Runs the criterion benchmarks and returns their medians, by name.
+fn criterion_benches(quick: bool, started: std::time::SystemTime) -> Result<Vec<(String, f64)>, String> {
     let mut cmd = Command::new(cargo());
     cmd.current_dir(root()).arg("bench");
     if quick {
@@ -369,14 +374,14 @@ fn criterion_benches(quick: bool) -> Result<Vec<(String, f64)>, String> {
         cmd.args(["--warm-up-time", "0.1", "--measurement-time", "0.3", "--sample-size", "10"]);
     }
     run(&mut cmd)?;
-    Ok(criterion_estimates())
+    Ok(criterion_estimates(started))
 }
 
-/// Every benchmark's median under `target/criterion`, by name.
-fn criterion_estimates() -> Vec<(String, f64)> {
+/// The median of every benchmark under `target/criterion` measured at or after `since`, by name.
+fn criterion_estimates(since: std::time::SystemTime) -> Vec<(String, f64)> {
     let crit = target_dir().join("criterion");
     let mut rows = Vec::new();
-    collect_estimates(&crit, &crit, &mut rows);
+    collect_estimates(&crit, &crit, since, &mut rows);
     rows.sort_by(|a, b| a.0.cmp(&b.0));
     rows
 }
@@ -400,21 +405,23 @@ fn human(ns: f64) -> String {
     }
 }
 
-fn collect_estimates(base: &Path, dir: &Path, rows: &mut Vec<(String, f64)>) {
+fn collect_estimates(base: &Path, dir: &Path, since: std::time::SystemTime, rows: &mut Vec<(String, f64)>) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let p = e.path();
         if p.is_dir() {
             let est = p.join("new/estimates.json");
             if est.exists() {
-                if let Ok(text) = std::fs::read_to_string(&est)
+                let fresh = std::fs::metadata(&est).and_then(|m| m.modified()).is_ok_and(|t| t >= since);
+                if fresh
+                    && let Ok(text) = std::fs::read_to_string(&est)
                     && let Some(m) = median_of(&text)
                 {
                     let name = p.strip_prefix(base).map_or(p.display().to_string(), |r| r.display().to_string());
                     rows.push((name, m));
                 }
             } else if p.file_name().is_some_and(|n| n != "report") {
-                collect_estimates(base, &p, rows);
+                collect_estimates(base, &p, since, rows);
             }
         }
     }
@@ -667,17 +674,20 @@ fn build_fuzz_targets(a: &FuzzArgs, targets: &[&str]) -> Result<PathBuf, String>
     let triple = host_triple()?;
     let dir = target_dir().join("fuzz-build");
     let mut flags = FUZZ_RUSTFLAGS.join(" ");
-    flags.push_str(if a.fast_build { " -Ccodegen-units=16" } else { " -Ccodegen-units=1" });
     if let Ok(more) = std::env::var("RUSTFLAGS") {
         flags.push(' ');
         flags.push_str(&more);
     }
+    let (opt_level, units) = if a.fast_build { (1, 16) } else { (3, 1) };
     let mut cmd = Command::new(cargo());
     cmd.current_dir(root().join("fuzz"))
         .env("RUSTFLAGS", flags)
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .args(["build", "--quiet", "--release", "--config", "profile.release.debug=\"line-tables-only\"", "--target", &triple])
-        .args(if a.fast_build { &["--config", "profile.release.opt-level=1"][..] } else { &[] })
+        .arg("--config")
+        .arg(format!("profile.release.opt-level={opt_level}"))
+        .arg("--config")
+        .arg(format!("profile.release.codegen-units={units}"))
         .arg("--target-dir")
         .arg(&dir);
     for t in targets {
