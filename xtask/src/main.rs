@@ -441,6 +441,42 @@ fn median_of(text: &str) -> Option<f64> {
 /// difference against the column's scale (its largest |value| in OLD). A column passes if
 /// `max |new - old| <= R scale + A` (defaults R = 1e-12, A = 0); text columns must be equal.
 /// Made to check that an optimisation leaves `timeseries.csv` or `stats.csv` unchanged.
+/// One column of [`column_differences`]: its name (from `b`'s header), its scale (the largest
+/// finite |value| of `a`) and the largest |a - b| over its rows.
+struct ColumnDifference {
+    name: String,
+    scale: f64,
+    max_diff: f64,
+}
+
+/// Column by column, position by position, the largest difference between two tables of the
+/// same shape (header row first). Numbers compare by value: NaN against NaN is no difference,
+/// NaN against anything else an infinite one (`f64::max` would drop it), equal infinities none;
+/// other cells must be equal text, else the error names the column and the row.
+fn column_differences(a: &[Vec<String>], b: &[Vec<String>]) -> Result<Vec<ColumnDifference>, String> {
+    let header = b.first().ok_or("the table is empty")?;
+    let mut out = Vec::with_capacity(header.len());
+    for (j, name) in header.iter().enumerate() {
+        let (mut scale, mut max_diff) = (0.0f64, 0.0f64);
+        for (r, (ra, rb)) in a.iter().zip(b).enumerate().skip(1) {
+            let (x, y) = (ra.get(j).map_or("", String::as_str), rb.get(j).map_or("", String::as_str));
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(x), Ok(y)) => {
+                    if x.is_finite() {
+                        scale = scale.max(x.abs());
+                    }
+                    let d = if x == y || (x.is_nan() && y.is_nan()) { 0.0 } else { (x - y).abs() };
+                    max_diff = max_diff.max(if d.is_nan() { f64::INFINITY } else { d });
+                }
+                _ if x == y => {}
+                _ => return Err(format!("{name}, row {r}: {x:?} vs {y:?}")),
+            }
+        }
+        out.push(ColumnDifference { name: name.clone(), scale, max_diff });
+    }
+    Ok(out)
+}
+
 fn compare(c: &CompareArgs) -> Result<(), String> {
     let (old, new, rel, abs) = (&c.old, &c.new, c.rel, c.abs);
     for (name, v) in [("--rel", rel), ("--abs", abs)] {
@@ -458,32 +494,12 @@ fn compare(c: &CompareArgs) -> Result<(), String> {
         return Err(format!("{old} and {new} differ in their header or row count ({} vs {} rows)", a.len(), b.len()));
     }
     let header = b.first().ok_or(format!("{new}: empty"))?;
-    let mut worst: Vec<(String, f64, f64, f64)> = Vec::new();
-    let mut failed = Vec::new();
-    for (j, name) in header.iter().enumerate() {
-        let (mut scale, mut diff) = (0.0f64, 0.0f64);
-        for (r, (ra, rb)) in a.iter().zip(&b).enumerate().skip(1) {
-            let (x, y) = (ra.get(j).map_or("", String::as_str), rb.get(j).map_or("", String::as_str));
-            match (x.parse::<f64>(), y.parse::<f64>()) {
-                (Ok(x), Ok(y)) if x.is_nan() && y.is_nan() => {}
-                (Ok(x), Ok(y)) => {
-                    if x.is_finite() {
-                        scale = scale.max(x.abs());
-                    }
-                    diff = diff.max(if x == y { 0.0 } else { (x - y).abs() });
-                    if diff.is_nan() {
-                        diff = f64::INFINITY;
-                    }
-                }
-                _ if x == y => {}
-                _ => return Err(format!("{name}, row {r}: {x:?} vs {y:?}")),
-            }
-        }
-        if diff > rel * scale + abs {
-            failed.push(name.clone());
-        }
-        worst.push((name.clone(), scale, diff, if scale > 0.0 { diff / scale } else { diff }));
-    }
+    let columns = column_differences(&a, &b)?;
+    let failed: Vec<&str> = columns.iter().filter(|c| c.max_diff > rel * c.scale + abs).map(|c| c.name.as_str()).collect();
+    let mut worst: Vec<(String, f64, f64, f64)> = columns
+        .iter()
+        .map(|c| (c.name.clone(), c.scale, c.max_diff, if c.scale > 0.0 { c.max_diff / c.scale } else { c.max_diff }))
+        .collect();
     worst.sort_by(|x, y| y.3.total_cmp(&x.3));
     println!("{:<28} {:>12} {:>12} {:>12}", "column", "scale", "max |diff|", "diff/scale");
     for (name, scale, diff, r) in worst.iter().take(12) {
@@ -806,5 +822,73 @@ fn main() -> ExitCode {
             eprintln!("xtask {name}: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(rows: &[&str]) -> Vec<Vec<String>> {
+        rows.iter().map(|r| r.split(',').map(str::to_string).collect()).collect()
+    }
+
+    fn diffs(a: &[&str], b: &[&str]) -> Vec<(String, f64, f64)> {
+        column_differences(&table(a), &table(b)).unwrap().into_iter().map(|c| (c.name, c.scale, c.max_diff)).collect()
+    }
+
+    #[test]
+    fn equal_tables_differ_nowhere_and_the_scale_is_the_largest_finite_value() {
+        let t = ["t_s,x_m", "0,-3.5", "1,inf", "2,2"];
+        assert_eq!(diffs(&t, &t), vec![("t_s".into(), 2.0, 0.0), ("x_m".into(), 3.5, 0.0)]);
+    }
+
+    #[test]
+    fn a_nan_on_one_side_only_is_an_infinite_difference() {
+        // f64::max(d, NaN) is d: a NaN that appeared (or vanished) must not pass as no change
+        let old = ["a,b,c", "1,NaN,NaN", "2,5,inf"];
+        let new = ["a,b,c", "NaN,NaN,1", "2,5,inf"];
+        let d = diffs(&old, &new);
+        assert_eq!(d[0].2, f64::INFINITY);
+        assert_eq!(d[1].2, 0.0, "NaN in both is no change");
+        assert_eq!(d[2].2, f64::INFINITY);
+    }
+
+    #[test]
+    fn the_largest_difference_of_each_column() {
+        let d = diffs(&["x,y", "1,10", "2,20"], &["x,y", "1.5,10", "1.75,20.125"]);
+        assert_eq!(d, vec![("x".into(), 2.0, 0.5), ("y".into(), 20.0, 0.125)]);
+    }
+
+    #[test]
+    fn text_cells_must_be_equal() {
+        assert!(column_differences(&table(&["k,v", "a,1"]), &table(&["k,v", "a,1"])).is_ok());
+        let e = column_differences(&table(&["k,v", "a,1"]), &table(&["k,v", "b,1"])).err().unwrap();
+        assert!(e.contains("k, row 1"), "{e}");
+    }
+
+    #[test]
+    fn the_executable_of_a_cargo_artifact_message() {
+        let bin = r#"{"reason":"compiler-artifact","target":{"kind":["bin"],"name":"airship"},"filenames":["/a b/t\\x/release/airship"],"executable":"/a b/t\\x/release/airship","fresh":true}"#;
+        let lib = r#"{"reason":"compiler-artifact","target":{"kind":["lib"]},"executable":null,"fresh":true}"#;
+        assert_eq!(json_string_field(bin, "executable").as_deref(), Some(r"/a b/t\x/release/airship"));
+        assert_eq!(json_string_field(lib, "executable"), None);
+    }
+
+    #[test]
+    fn medians_and_step_counts() {
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(steps_of("sim/paper_flight_60s_steps60000"), Some(60_000));
+        assert_eq!(steps_of("stats/fold_exact_64records"), None);
+        let est = r#"{"mean":{"point_estimate":9.0},"median":{"confidence_interval":{"lower_bound":1.0},"point_estimate":36150000.5,"standard_error":2.0}}"#;
+        assert_eq!(median_of(est), Some(36_150_000.5));
+    }
+
+    #[test]
+    fn a_series_settles_where_it_last_enters_the_band() {
+        // within 1% of the last value (100) from the fourth value on (98 is outside): n = 4
+        assert_eq!(settled_at(&[50.0, 99.5, 98.0, 100.5, 99.2, 100.0], 0.01), 4);
+        assert_eq!(settled_at(&[1.0], 0.01), 1);
     }
 }
