@@ -23,7 +23,10 @@ fn sim1(integrator: Integrator, eta: f64, delta: f64, est: GammaEstimate) -> Vec
         nominal: VtolParams::paper_nominal(),
     };
     let mut out = Vec::new();
-    run_vtol(&plant, &ctl, &VtolReference::Point { position_m: [0.0; 3] }, &wind, &cfg, x0, |s| out.push(*s));
+    let rep = run_vtol(&plant, &ctl, &VtolReference::Point { position_m: [0.0; 3] }, &wind, &cfg, x0, |s| out.push(*s));
+    // the whole flight, so that a bound on the largest error over a window cannot hold vacuously
+    assert_eq!(rep.outcome, airship_sim::RunOutcome::Completed);
+    assert_eq!(out.len(), cfg.n_samples());
     out
 }
 
@@ -107,6 +110,8 @@ fn sim2() -> (VtolModel, VtolReference, Vec<VtolSample>, airship_sim::vtol::Vtol
         x0,
         |s| out.push(*s),
     );
+    assert_eq!(rep.outcome, airship_sim::RunOutcome::Completed);
+    assert_eq!(out.len(), 10_001);
     (plant, r, out, rep)
 }
 

@@ -15,6 +15,10 @@ fn fly(reference: &Reference, cfg: &SimConfig) -> (Vec<Sample>, airship_sim::Run
     let x0 = initial_state(&d, Vec3::zeros());
     let mut samples = Vec::new();
     let rep = run(&plant, &mut d, reference, cfg, x0, |s| samples.push(*s));
+    // every test here measures a whole flight: one that stopped early would leave fewer (and
+    // only finite) samples, and a bound on their largest value would hold vacuously
+    assert_eq!(rep.outcome, airship_sim::RunOutcome::Completed);
+    assert_eq!(samples.len(), cfg.n_samples());
     (samples, rep)
 }
 
