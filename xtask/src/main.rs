@@ -118,11 +118,15 @@ fn uq(a: &UqArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// The 1-based `n` from which every value of `d` is within `tol` (relative) of the last one. A
+/// NaN, or a last value of zero or not finite, is outside the band: such a series settles only
+/// at its end (n = its length), never vacuously. `d` must not be empty.
 fn settled_at(d: &[f64], tol: f64) -> usize {
     let last = *d.last().expect("non-empty");
     let mut n = d.len();
     for (i, v) in d.iter().enumerate().rev() {
-        if ((v - last) / last).abs() > tol {
+        let inside = ((v - last) / last).abs() <= tol;
+        if !inside {
             break;
         }
         n = i + 1;
@@ -138,9 +142,10 @@ fn converge(a: &ConvergeArgs) -> Result<(), String> {
     let text = std::fs::read_to_string(out.join("convergence.csv")).map_err(|e| format!("convergence.csv: {e}"))?;
     let (mut dp, mut da) = (Vec::new(), Vec::new());
     for line in text.lines().skip(1) {
+        // a cell missing or not a number is NaN, which never counts as settled
         let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
-        dp.push(f[1]);
-        da.push(f[2]);
+        dp.push(f.get(1).copied().unwrap_or(f64::NAN));
+        da.push(f.get(2).copied().unwrap_or(f64::NAN));
     }
     if dp.is_empty() {
         return Err("no successful realization".into());
@@ -890,5 +895,9 @@ mod tests {
         // within 1% of the last value (100) from the fourth value on (98 is outside): n = 4
         assert_eq!(settled_at(&[50.0, 99.5, 98.0, 100.5, 99.2, 100.0], 0.01), 4);
         assert_eq!(settled_at(&[1.0], 0.01), 1);
+        // a NaN is outside the band (before, NaN > tol was false and it counted as settled)
+        assert_eq!(settled_at(&[100.0, f64::NAN, 100.0, 100.0], 0.01), 3);
+        assert_eq!(settled_at(&[f64::NAN, f64::NAN, f64::NAN], 0.01), 3);
+        assert_eq!(settled_at(&[0.0, 0.0], 0.01), 2);
     }
 }
