@@ -571,8 +571,9 @@ enum Task {
     /// fails the task with the input saved under fuzz/artifacts/.
     #[command(after_help = "Examples:\n  cargo xtask fuzz --minutes 10\n  cargo xtask fuzz --minutes 0.5 --target shard_decode")]
     Fuzz(FuzzArgs),
-    /// Compare two CSV outputs column by column against each column's scale (its largest |value|
-    /// in OLD): a column passes if max |new - old| <= REL x scale + ABS; text columns must be equal.
+    /// Compare two CSV outputs column by column against each column's scale (its largest finite
+    /// |value| in OLD): a column passes if max |new - old| <= REL x scale + ABS; NaN equals only NaN
+    /// (a NaN on one side fails the column); text columns must be equal.
     #[command(after_help = "Example:\n  cargo xtask compare old/stats.csv new/stats.csv --rel 1e-12")]
     Compare(CompareArgs),
 }
