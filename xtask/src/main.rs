@@ -442,16 +442,19 @@ fn median_of(text: &str) -> Option<f64> {
     num.parse().ok()
 }
 
-/// `cargo xtask compare OLD.csv NEW.csv [--rel R] [--abs A]`: column by column, the largest
-/// difference against the column's scale (its largest |value| in OLD). A column passes if
-/// `max |new - old| <= R scale + A` (defaults R = 1e-12, A = 0); text columns must be equal.
-/// Made to check that an optimisation leaves `timeseries.csv` or `stats.csv` unchanged.
 /// One column of [`column_differences`]: its name (from `b`'s header), its scale (the largest
 /// finite |value| of `a`) and the largest |a - b| over its rows.
 struct ColumnDifference {
     name: String,
     scale: f64,
     max_diff: f64,
+}
+
+impl ColumnDifference {
+    /// The difference relative to the column's scale (the difference itself for a zero scale).
+    fn relative(&self) -> f64 {
+        if self.scale > 0.0 { self.max_diff / self.scale } else { self.max_diff }
+    }
 }
 
 /// Column by column, position by position, the largest difference between two tables of the
@@ -482,6 +485,11 @@ fn column_differences(a: &[Vec<String>], b: &[Vec<String>]) -> Result<Vec<Column
     Ok(out)
 }
 
+/// `cargo xtask compare OLD.csv NEW.csv [--rel R] [--abs A]`: column by column, the largest
+/// difference against the column's scale (its largest finite |value| in OLD). A column passes if
+/// `max |new - old| <= R scale + A` (defaults R = 1e-12, A = 0); NaN equals only NaN; text
+/// columns must be equal. Made to check that an optimisation leaves `timeseries.csv` or
+/// `stats.csv` unchanged.
 fn compare(c: &CompareArgs) -> Result<(), String> {
     let (old, new, rel, abs) = (&c.old, &c.new, c.rel, c.abs);
     for (name, v) in [("--rel", rel), ("--abs", abs)] {
@@ -498,30 +506,26 @@ fn compare(c: &CompareArgs) -> Result<(), String> {
     if !same_header || a.len() != b.len() {
         return Err(format!("{old} and {new} differ in their header or row count ({} vs {} rows)", a.len(), b.len()));
     }
-    let header = b.first().ok_or(format!("{new}: empty"))?;
-    let columns = column_differences(&a, &b)?;
+    let mut columns = column_differences(&a, &b).map_err(|e| format!("{new}: {e}"))?;
     let failed: Vec<&str> = columns.iter().filter(|c| c.max_diff > rel * c.scale + abs).map(|c| c.name.as_str()).collect();
-    let mut worst: Vec<(String, f64, f64, f64)> = columns
-        .iter()
-        .map(|c| (c.name.clone(), c.scale, c.max_diff, if c.scale > 0.0 { c.max_diff / c.scale } else { c.max_diff }))
-        .collect();
-    worst.sort_by(|x, y| y.3.total_cmp(&x.3));
+    let failed = failed.join(", ");
+    columns.sort_by(|x, y| y.relative().total_cmp(&x.relative()));
     println!("{:<28} {:>12} {:>12} {:>12}", "column", "scale", "max |diff|", "diff/scale");
-    for (name, scale, diff, r) in worst.iter().take(12) {
-        println!("{name:<28} {scale:>12.4e} {diff:>12.3e} {r:>12.3e}");
+    for c in columns.iter().take(12) {
+        println!("{:<28} {:>12.4e} {:>12.3e} {:>12.3e}", c.name, c.scale, c.max_diff, c.relative());
     }
-    let identical = worst.iter().all(|w| w.2 == 0.0);
+    let identical = columns.iter().all(|c| c.max_diff == 0.0);
     if failed.is_empty() {
         println!(
             "{}: within {rel:e} x scale + {abs:e} in every column ({} columns, {} rows){}",
             new,
-            header.len(),
+            columns.len(),
             a.len() - 1,
             if identical { ", identical values" } else { "" }
         );
         Ok(())
     } else {
-        Err(format!("beyond {rel:e} x scale + {abs:e} in {}", failed.join(", ")))
+        Err(format!("beyond {rel:e} x scale + {abs:e} in {failed}"))
     }
 }
 

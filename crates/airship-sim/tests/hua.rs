@@ -100,18 +100,12 @@ fn sim2() -> (VtolModel, VtolReference, Vec<VtolSample>, airship_sim::vtol::Vtol
         rotation: Mat3::identity(),
         omega_b: Vec3::zeros(),
     };
+    let cfg = SimConfig::try_new(100.0, 0.001, 1, 0.01).unwrap();
     let mut out = Vec::new();
-    let rep = run_vtol(
-        &plant,
-        &sim2_controller(),
-        &r,
-        &VtolWind::Sim2 { t0_s: 10.0 },
-        &SimConfig::try_new(100.0, 0.001, 1, 0.01).unwrap(),
-        x0,
-        |s| out.push(*s),
-    );
+    let rep = run_vtol(&plant, &sim2_controller(), &r, &VtolWind::Sim2 { t0_s: 10.0 }, &cfg, x0, |s| out.push(*s));
+    // the whole flight, as in sim1
     assert_eq!(rep.outcome, airship_sim::RunOutcome::Completed);
-    assert_eq!(out.len(), 10_001);
+    assert_eq!(out.len(), cfg.n_samples());
     (plant, r, out, rep)
 }
 
