@@ -289,6 +289,25 @@ fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("powers of two"));
 }
 
+/// Issue: a flight too long for memory aborted ("memory allocation of 376000000376 bytes
+/// failed", exit 134) and a vanishing control period hung (6e301 steps); both are refused.
+#[test]
+fn a_run_too_long_to_hold_or_fly_is_refused() {
+    let dir = tmp("too_long");
+    let nominal = std::fs::read_to_string(root().join("scenarios/paper_nominal.json")).unwrap();
+    for (name, from, to, field) in [
+        ("long.json", "\"t_final_s\": 60.0", "\"t_final_s\": 1e7", "simulation.t_final_s"),
+        ("fine.json", "\"control_period_s\": 0.001", "\"control_period_s\": 1e-300", "simulation.output_interval_s"),
+    ] {
+        assert!(nominal.contains(from));
+        let p = dir.join(name);
+        std::fs::write(&p, nominal.replace(from, to)).unwrap();
+        let err = fails(bin().arg("simulate").arg(&p).arg("--out").arg(dir.join("o")).output().unwrap(), 2);
+        assert!(err.contains(name) && err.contains(field) && err.contains("at most"), "{err}");
+        assert!(!dir.join("o").exists());
+    }
+}
+
 /// Issue: the design of the whole study was allocated up front (4 GB for 10^8 realizations),
 /// so a shard of 100 aborted under a 2 GiB limit.
 #[test]

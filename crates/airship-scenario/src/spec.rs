@@ -259,7 +259,7 @@ pub enum ReferenceSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
-    /// Final time t_f, s (> 0).
+    /// Final time t_f, s (> 0; at most 1e6 output intervals and 1e10 RK4 steps).
     pub t_final_s: f64,
     /// Controller sampling period, s (paper: 0.001).
     pub control_period_s: f64,

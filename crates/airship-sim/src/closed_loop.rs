@@ -44,9 +44,17 @@ pub enum SimError {
     },
 }
 
-fn is_multiple(a: f64, b: f64) -> Option<usize> {
+/// Most output samples of a run after t = 0 (`t_final_s / output_interval_s`): the flight holds
+/// its samples in memory (a few hundred bytes each), a study a statistics cell per sample.
+pub const MAX_OUTPUT_INTERVALS: usize = 1_000_000;
+/// Most RK4 steps of a run (`t_final_s / control_period_s * substeps`): at the paper flight's
+/// speed, about two hours of computing for one flight.
+pub const MAX_STEPS: usize = 10_000_000_000;
+
+/// `a / b` when it is a whole number `n` in `1..=max` (to 1e-9 relative), else `None`.
+fn is_multiple(a: f64, b: f64, max: usize) -> Option<usize> {
     let n = (a / b).round();
-    if n >= 1.0 && ((a - n * b).abs() <= 1e-9 * a.abs()) { Some(n as usize) } else { None }
+    if n >= 1.0 && n <= max as f64 && ((a - n * b).abs() <= 1e-9 * a.abs()) { Some(n as usize) } else { None }
 }
 
 impl SimConfig {
@@ -64,14 +72,29 @@ impl SimConfig {
         if !(1..=1_000_000).contains(&substeps) {
             return err("substeps", substeps as f64, "an integer in 1..=1000000");
         }
-        let Some(out_periods) = is_multiple(output_interval_s, control_period_s) else {
-            return err("output_interval_s", output_interval_s, "a positive integer multiple of control_period_s");
+        let Some(out_periods) = is_multiple(output_interval_s, control_period_s, MAX_STEPS) else {
+            return err(
+                "output_interval_s",
+                output_interval_s,
+                "a positive integer multiple of control_period_s, at most 1e10 control periods",
+            );
         };
-        let Some(n_out) = is_multiple(t_final_s, output_interval_s) else {
-            return err("t_final_s", t_final_s, "a positive integer multiple of output_interval_s");
+        let Some(n_out) = is_multiple(t_final_s, output_interval_s, MAX_OUTPUT_INTERVALS) else {
+            return err(
+                "t_final_s",
+                t_final_s,
+                "a positive integer multiple of output_interval_s, at most 1000000 output intervals (raise output_interval_s for a longer flight)",
+            );
+        };
+        let Some(n_steps) = out_periods.checked_mul(substeps).and_then(|s| s.checked_mul(n_out)).filter(|&n| n <= MAX_STEPS) else {
+            return err(
+                "t_final_s",
+                t_final_s,
+                "at most 1e10 RK4 steps (t_final_s / control_period_s * substeps): shorten the flight or lengthen control_period_s",
+            );
         };
         let output_stride = out_periods * substeps;
-        Ok(SimConfig { t_final_s, control_period_s, substeps, output_interval_s, n_steps: n_out * output_stride, output_stride })
+        Ok(SimConfig { t_final_s, control_period_s, substeps, output_interval_s, n_steps, output_stride })
     }
 
     /// The paper's timing: 60 s, 1 kHz control, one RK4 substep (dt = 1 ms), output every 10 ms.
@@ -1214,6 +1237,37 @@ pub fn preferred_lanes() -> usize {
 mod tests {
     use super::*;
     use airship_math::{F64x4, attitude_from_euler123};
+
+    fn rejected_field(t_final_s: f64, control_period_s: f64, substeps: usize, output_interval_s: f64) -> Option<&'static str> {
+        match SimConfig::try_new(t_final_s, control_period_s, substeps, output_interval_s) {
+            Ok(_) => None,
+            Err(SimError::OutOfRange { field, .. }) => Some(field),
+        }
+    }
+
+    #[test]
+    fn timing_counts_steps_and_samples_and_bounds_the_run() {
+        let paper = SimConfig::paper();
+        assert_eq!((paper.n_steps(), paper.n_samples(), paper.dt_s()), (60_000, 6_001, 0.001));
+        let sub = SimConfig::try_new(2.0, 0.01, 4, 0.5).unwrap();
+        assert_eq!((sub.n_steps(), sub.n_samples(), sub.sample_time_s(3)), (800, 5, 1.5));
+        // the largest run allowed, counted without overflow
+        let longest = SimConfig::try_new(1e6, 0.01, 100, 1.0).unwrap();
+        assert_eq!((longest.n_steps(), longest.n_samples()), (MAX_STEPS, MAX_OUTPUT_INTERVALS + 1));
+        // one output interval too many: 1e7 s at 0.01 s would hold 1e9 samples (376 GB)
+        assert_eq!(rejected_field(1e7, 0.001, 1, 0.01), Some("t_final_s"));
+        assert_eq!(rejected_field(1_000_001.0, 0.01, 1, 1.0), Some("t_final_s"));
+        // one substep too many (1.01e10 steps), and a step so small that the count overflows usize
+        assert_eq!(rejected_field(1e6, 0.01, 101, 1.0), Some("t_final_s"));
+        assert_eq!(rejected_field(60.0, 1e-300, 1, 0.01), Some("output_interval_s"));
+        assert_eq!(rejected_field(60.0, 1e-13, 1_000_000, 1e-3), Some("t_final_s"));
+        // not multiples, not positive, not finite
+        assert_eq!(rejected_field(60.0, 0.001, 1, 0.0105), Some("output_interval_s"));
+        assert_eq!(rejected_field(60.005, 0.001, 1, 0.01), Some("t_final_s"));
+        assert_eq!(rejected_field(f64::NAN, 0.001, 1, 0.01), Some("t_final_s"));
+        assert_eq!(rejected_field(60.0, 0.0, 1, 0.01), Some("control_period_s"));
+        assert_eq!(rejected_field(60.0, 0.001, 0, 0.01), Some("substeps"));
+    }
 
     fn exact(x: &AirshipState) -> Option<DivergenceReason> {
         divergence_of(x.is_finite(), &x.attitude, &x.position_g, &x.angular_velocity_b)

@@ -24,9 +24,9 @@ pub mod wind;
 
 pub use airship_control::LoopDriver;
 pub use closed_loop::{
-    Calm, DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneDriver, LaneLoop, LaneWinds, Observer, PerLane,
-    RunOutcome, RunReport, SO3_TOLERANCE, Sample, SaturationCounts, SimConfig, SimError, WindSource, divergence_of, initial_state,
-    preferred_lanes, run_lanes_dispatch, run_lanes_dispatch_dyn,
+    Calm, DIVERGED_POSITION_M, DIVERGED_RATE_RAD_S, DivergenceReason, Driver, LaneDriver, LaneLoop, LaneWinds, MAX_OUTPUT_INTERVALS,
+    MAX_STEPS, Observer, PerLane, RunOutcome, RunReport, SO3_TOLERANCE, Sample, SaturationCounts, SimConfig, SimError, WindSource,
+    divergence_of, initial_state, preferred_lanes, run_lanes_dispatch, run_lanes_dispatch_dyn,
 };
 #[cfg(feature = "fly")]
 pub use closed_loop::{run, run_in_wind, run_sensed};
