@@ -71,6 +71,21 @@ fn hex(digest: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// Makes `out` (a run's `--out`) a directory that files can be created in, before the run
+/// spends any time: refuses a path that is a file, creates the directory if needed, and
+/// creates and removes a probe file in it (a read-only file system shows here).
+pub fn ensure_out_dir(out: &Path) -> Result<(), WriteError> {
+    if out.exists() && !out.is_dir() {
+        let why = std::io::Error::other("exists and is not a directory (--out names the directory of the outputs)");
+        return Err(WriteError { path: out.to_path_buf(), source: why });
+    }
+    std::fs::create_dir_all(out).map_err(err(out))?;
+    let probe = out.join(format!(".airship-probe-{}", std::process::id()));
+    std::fs::File::create(&probe).map_err(err(out))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// The name of the checksum listing a committed [`OutputSet`] leaves in its directory.
 pub const LISTING: &str = "outputs.sha256";
 
@@ -197,7 +212,7 @@ pub struct OutputSet {
 impl OutputSet {
     /// Starts a set of outputs for directory `out` (created if needed).
     pub fn new(out: &Path) -> Result<OutputSet, WriteError> {
-        std::fs::create_dir_all(out).map_err(err(out))?;
+        ensure_out_dir(out)?;
         remove_abandoned_staging(out, ABANDONED_AFTER);
         let staging = out.join(format!("{STAGING_PREFIX}{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&staging);
@@ -379,6 +394,17 @@ mod tests {
         assert_eq!(std::fs::read_to_string(dir.join("z.txt")).unwrap(), "z");
         assert_eq!(std::fs::read_to_string(dir.join(LISTING)).unwrap(), listing);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// `--out` naming a file is refused in words, and the file is left as it was.
+    #[test]
+    fn an_output_directory_that_is_a_file_is_refused() {
+        let file = std::env::temp_dir().join(format!("airship-out-file-{}", std::process::id()));
+        std::fs::write(&file, "mine").unwrap();
+        let e = OutputSet::new(&file).err().expect("a file is not an output directory");
+        assert!(e.path == file && e.to_string().contains("is not a directory"), "{e}");
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+        let _ = std::fs::remove_file(&file);
     }
 
     /// A staging directory left by a process that no longer runs is removed once it is old

@@ -261,6 +261,7 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
     if scenario.uq.is_none() {
         return Err(Failure::Input(format!("{file}: a uq block with uncertain inputs is needed for a reliability estimate")));
     }
+    atomic::ensure_out_dir(a.out)?;
     let reqs = scenario.requirements();
     let names: Vec<&str> = reqs.iter().map(|r| r.name.as_str()).collect();
     let k = match a.requirement {

@@ -114,6 +114,7 @@ pub fn sensitivity(
     }
     let groups: Vec<(String, Vec<String>)> = groups.iter().map(|g| parse_group(g)).collect::<Result<_, _>>().map_err(Failure::Input)?;
     let study = Study::new(&scenario, &StudyOptions { threads, seed, ..Default::default() })?;
+    atomic::ensure_out_dir(out)?;
     let start = Instant::now();
     if !cli.quiet && !cli.json {
         eprintln!("flying the Saltelli design ({n} base points)...");

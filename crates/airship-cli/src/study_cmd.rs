@@ -471,7 +471,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             StudyIdentity { scenario_sha256: scenario.hash(), seed: study.seed(), sampler: study.sampler().to_string(), n: n as u64 };
         check_not_another_study(out, &this, o.force)?;
     }
-    std::fs::create_dir_all(out).map_err(|e| Failure::Input(format!("{}: cannot create: {e}", out.display())))?;
+    crate::atomic::ensure_out_dir(out)?;
     let ckpt = out.join(match shard {
         Some((i, k)) => format!("checkpoint-{i}-of-{k}.shard"),
         None => "checkpoint.shard".into(),

@@ -599,7 +599,7 @@ fn search(
 pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     let (scenario, file) = load_scenario(a.scenario)?;
     let tuning = Tuning::new(&scenario, &a.opts)?;
-    std::fs::create_dir_all(a.out).map_err(|e| Failure::Run(format!("{}: cannot create: {e}", a.out.display())))?;
+    atomic::ensure_out_dir(a.out)?;
     let start_time = Instant::now();
     let bar = crate::progress::Progress::of(tuning.candidates() as u64, 0, cli.quiet || cli.json, "candidates");
     // one search, or the Pareto sweep whose first search (the main objective alone) is the answer

@@ -123,6 +123,7 @@ fn spiral_svg(samples: &[VtolSample]) -> anyhow::Result<String> {
 
 /// Runs and writes a VTOL scenario.
 pub fn simulate(cli: &Cli, s: &ValidatedVtol, out: &Path) -> Result<(), Failure> {
+    crate::atomic::ensure_out_dir(out)?;
     let cfg = s.sim_config();
     let plant = s.plant_model();
     let mut samples = Vec::with_capacity(cfg.n_samples());

@@ -308,6 +308,33 @@ fn a_run_too_long_to_hold_or_fly_is_refused() {
     }
 }
 
+/// Issue: `--out` naming a file failed with "File exists (os error 17)", and `reliability` and
+/// `sensitivity` flew their whole design first (a minute and more) before failing.
+#[test]
+fn an_out_that_is_a_file_is_refused_before_any_flight() {
+    let dir = tmp("out_file");
+    let file = dir.join("taken");
+    std::fs::write(&file, "mine").unwrap();
+    let (envelope, tune) = (root().join("scenarios/design_envelope.json"), root().join("scenarios/tune_santos_cunha.json"));
+    let (envelope, tune) = (envelope.to_str().unwrap(), tune.to_str().unwrap());
+    let commands: [&[&str]; 6] = [
+        &["simulate", "paper_nominal"],
+        &["simulate", "hua_sim1_observer"],
+        &["uq", "paper_uq"],
+        &["reliability", envelope, "--requirement", "hold"],
+        &["sensitivity", envelope],
+        &["tune", tune],
+    ];
+    for args in commands {
+        let start = std::time::Instant::now();
+        let err = fails(bin().args(args).arg("--out").arg(&file).output().unwrap(), 1);
+        assert!(err.contains("taken") && err.contains("is not a directory"), "{args:?}: {err}");
+        // refused before the first flight of a study (each of these flies for seconds or more)
+        assert!(start.elapsed() < std::time::Duration::from_secs(5), "{args:?} took {:?}", start.elapsed());
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+    }
+}
+
 /// Issue: the design of the whole study was allocated up front (4 GB for 10^8 realizations),
 /// so a shard of 100 aborted under a 2 GiB limit.
 #[test]
