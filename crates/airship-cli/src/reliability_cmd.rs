@@ -71,6 +71,8 @@ struct ImportanceDoc {
     flights: usize,
     violations: usize,
     centres: usize,
+    /// The raw estimate when it exceeded 1 (the estimate and interval are held at 1).
+    exceeded_one: Option<f64>,
     not_run: Option<String>,
 }
 
@@ -102,7 +104,12 @@ struct ReliabilityDoc {
 const IS_METHOD: &str =
     "importance sampling: a mixture of unit-covariance normals centred at the last level's violations nearest the prior's centre";
 
-const INTERVAL: &str = "95%, lognormal with the reported c.o.v. (the larger of Au & Beck's and the lineage estimate)";
+/// The warning for an importance-sampling estimate held at 1.
+fn exceeded_one_words(raw: f64) -> String {
+    format!(
+        "warning: the importance-sampling weights summed to {raw:.3e}, above 1, so it is held at 1: its proposal does not fit this event; trust the subset estimate"
+    )
+}
 
 fn end_name(e: SubsetEnd) -> &'static str {
     match e {
@@ -205,7 +212,7 @@ fn report(doc: &ReliabilityDoc, fig: &Figure) -> String {
         p.estimate,
         p.ci_lo,
         p.ci_hi,
-        INTERVAL,
+        esc(doc.interval),
         doc.cov,
         doc.au_beck_cov,
         doc.lineage_cov,
@@ -230,6 +237,9 @@ fn report(doc: &ReliabilityDoc, fig: &Figure) -> String {
                 is.flights,
                 is.violations
             );
+            if let Some(raw) = is.exceeded_one {
+                let _ = write!(h, "<p><b>{}</b></p>", esc(&exceeded_one_words(raw)));
+            }
         }
         (None, Some(why)) => {
             let _ = write!(h, "<p>Importance sampling: not run ({}).</p>", esc(why));
@@ -279,8 +289,9 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
     };
     let study = Study::new(&scenario, &StudyOptions { threads: a.threads, seed: a.seed, ..Default::default() })?;
     let opts = SubsetOptions { seed: study.seed(), ..a.opts };
-    let (nc, ns) = opts.chains().map_err(|e| Failure::Input(format!("--per-level/--p0: {e}")))?;
-    let most = opts.per_level + (opts.max_levels - 1) * (opts.per_level - nc) + a.importance;
+    let (nc, ns) = opts.chains().map_err(|e| Failure::Input(format!("--per-level/--p0/--max-levels: {e}")))?;
+    // the chains bound both factors; --importance is checked by the run itself
+    let most = (opts.per_level + (opts.max_levels - 1) * (opts.per_level - nc)).saturating_add(a.importance);
     let bar = crate::progress::Progress::new(most as u64, 0, cli.quiet || cli.json);
     let start = Instant::now();
     let r = study.reliability(k, &opts, a.importance, |flights| bar.set(flights as u64)).map_err(Failure::Input)?;
@@ -306,7 +317,7 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
             chain_length: ns,
         },
         p_violation: res.probability.into(),
-        interval: INTERVAL,
+        interval: res.interval.describe(),
         cov: res.cov,
         au_beck_cov: res.au_beck_cov,
         lineage_cov: res.lineage_cov,
@@ -331,11 +342,12 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
             Ok(is) => ImportanceDoc {
                 method: IS_METHOD,
                 p_violation: Some(is.probability.into()),
-                interval: "95%, central limit theorem on the weighted indicator (lower end held at 0)",
+                interval: "95%, central limit theorem on the weighted indicator, held within [0, 1]",
                 cov: Some(is.cov),
                 flights: is.evaluations,
                 violations: is.failures,
                 centres: is.centres.len(),
+                exceeded_one: is.exceeded_one,
                 not_run: None,
             },
             Err(why) => ImportanceDoc {
@@ -346,6 +358,7 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
                 flights: 0,
                 violations: 0,
                 centres: 0,
+                exceeded_one: None,
                 not_run: Some(why.clone()),
             },
         },
@@ -379,15 +392,20 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
             end_name(res.end)
         );
         match &r.importance {
-            Ok(is) => outln!(
-                "  importance sampling beside it: {:.3e}, 95% [{:.3e}, {:.3e}], c.o.v. {:.2}; {} flights around {} violations",
-                is.probability.estimate,
-                is.probability.lo,
-                is.probability.hi,
-                is.cov,
-                is.evaluations,
-                is.centres.len()
-            ),
+            Ok(is) => {
+                outln!(
+                    "  importance sampling beside it: {:.3e}, 95% [{:.3e}, {:.3e}], c.o.v. {:.2}; {} flights around {} violations",
+                    is.probability.estimate,
+                    is.probability.lo,
+                    is.probability.hi,
+                    is.cov,
+                    is.evaluations,
+                    is.centres.len()
+                );
+                if let Some(raw) = is.exceeded_one {
+                    outln!("  {}", exceeded_one_words(raw));
+                }
+            }
             Err(why) if a.importance > 0 => outln!("  importance sampling not run: {why}"),
             Err(_) => {}
         }

@@ -311,6 +311,11 @@ fn reliability_writes_its_files_and_refuses_bad_input() {
     };
     bad(&["--requirement", "nope"], "one of: final_altitude");
     bad(&["--p0", "0.7"], "p0 = 0.7: out of range: (0, 0.5]");
+    // sizes that would not fit in memory (these aborted the process) or never end
+    bad(&["--per-level", "100000000000"], "per level 100000000000: out of range: 1..=1000000");
+    bad(&["--max-levels", "100000"], "max levels 100000: out of range: 1..=100");
+    bad(&["--importance", "100000000000"], "importance draws 100000000000: out of range");
+    bad(&["--p0", "1e-300"], "p0 = 1e-300:");
     bad(&["--per-level", "45"], "N p0 must be a whole number");
     let o = bin().args(["reliability", "paper_nominal", "--out"]).arg(tmp("reliability_nouq")).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
@@ -319,6 +324,32 @@ fn reliability_writes_its_files_and_refuses_bad_input() {
 
 /// A Sobol' design whose replicates (16 by default) are not powers of two: warned about,
 /// refused with --strict, with the nearest sizes that are.
+/// Issue: a violation found on level 0 (not rare) got the lognormal interval, which passed 1
+/// (9 of 10 flights: [0.72, 1.12]), and importance sampling ran after it and reported 1.44.
+#[test]
+fn a_likely_violation_is_plain_monte_carlo_with_a_probability_interval() {
+    let out = tmp("reliability_likely");
+    ok(bin()
+        .args(["reliability", "--quiet", "--requirement", "hold", "--per-level", "10"])
+        .arg(root().join("scenarios/design_envelope.json"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap());
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("reliability.json")).unwrap()).unwrap();
+    let levels = std::fs::read_to_string(out.join("levels.csv")).unwrap();
+    let margins: Vec<f64> = levels.lines().skip(1).map(|l| l.split(',').nth(2).unwrap().parse().unwrap()).collect();
+    let k = margins.iter().filter(|&&m| m <= 0.0).count();
+    assert_eq!((doc["levels"].as_array().unwrap().len(), margins.len()), (1, 10));
+    assert!(k >= 1, "a likely violation: {k} of 10");
+    let p = &doc["p_violation"];
+    let (est, lo, hi) = (p["estimate"].as_f64().unwrap(), p["ci_lo"].as_f64().unwrap(), p["ci_hi"].as_f64().unwrap());
+    assert_eq!(est, k as f64 / 10.0);
+    assert!(lo < est && est <= hi && hi <= 1.0 && (est < hi || k == 10), "{p}");
+    assert!(doc["interval"].as_str().unwrap().contains("Clopper-Pearson"), "{}", doc["interval"]);
+    assert!(doc["importance_sampling"]["not_run"].as_str().unwrap().contains("not rare"));
+}
+
 #[test]
 fn strict_refuses_a_sobol_size_that_is_not_a_power_of_two() {
     for (n, advice) in [("40", "use 32 or 64"), ("48", "use 32 or 64"), ("100", "use 64 or 128")] {
@@ -363,6 +394,15 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // designs and resamples that would not fit in memory (these aborted the process)
+    for (args, needle) in [
+        (["--samples", "100000000000"], "--samples 100000000000: out of range"),
+        (["--bootstrap", "100000000000"], "--bootstrap 100000000000: out of range"),
+    ] {
+        let o = bin().arg("sensitivity").args(args).arg(&scenario).arg("--out").arg(tmp("sensitivity_bad")).output().unwrap();
+        let err = fails(o, 2);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
 }
 
 /// `airship hover-margins`: the healthy row and one per lost rotor; rotor 1's row has the zero

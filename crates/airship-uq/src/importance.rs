@@ -20,8 +20,11 @@ use statrs::distribution::{ContinuousCDF, Normal};
 /// What an importance-sampling run gives.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImportanceResult {
-    /// `P(g <= 0)` with its 95% CLT interval (lower end held at 0).
+    /// `P(g <= 0)` with its 95% CLT interval, held within [0, 1].
     pub probability: Interval,
+    /// The sum of the weighted terms over `N` when it exceeded 1 (the estimate and interval
+    /// are then held at 1): the proposal does not fit the event, and the weights say little.
+    pub exceeded_one: Option<f64>,
     /// The estimate's coefficient of variation (sample standard deviation of the terms over
     /// `sqrt(N)`, relative to the estimate).
     pub cov: f64,
@@ -54,6 +57,9 @@ pub fn design_points(points: &[Vec<f64>], values: &[f64], k: usize) -> Vec<Vec<f
     failed.into_iter().take(k).map(|(_, i)| points[i].clone()).collect()
 }
 
+/// Most draws of one run (all are held in memory at once, `dim` numbers each).
+pub const MAX_DRAWS: usize = 1_000_000;
+
 /// `P(g(U) <= 0)` by `n` draws from the mixture of unit normals at `centres` (in `dim`
 /// dimensions), `g(batch)` giving each point's value; one batch of all `n` draws.
 pub fn importance_sampling(
@@ -66,8 +72,8 @@ pub fn importance_sampling(
     if centres.is_empty() || centres.iter().any(|c| c.len() != dim) {
         return Err(UqError::BadSampleSize(format!("importance sampling needs centres of dimension {dim} (none failed?)")));
     }
-    if n < 2 {
-        return Err(UqError::BadSampleSize(format!("importance draws {n}: out of range: >= 2")));
+    if !(2..=MAX_DRAWS).contains(&n) {
+        return Err(UqError::BadSampleSize(format!("importance draws {n}: out of range: 2..={MAX_DRAWS}")));
     }
     let normal = Normal::standard();
     let key = mix_key(&[seed, 0x4953]);
@@ -87,7 +93,8 @@ pub fn importance_sampling(
     let se = (var / nf).sqrt();
     let z = normal.inverse_cdf(0.975);
     Ok(ImportanceResult {
-        probability: Interval { estimate: p, lo: (p - z * se).max(0.0), hi: p + z * se, level: 0.95 },
+        probability: Interval { estimate: p.min(1.0), lo: (p - z * se).clamp(0.0, 1.0), hi: (p + z * se).min(1.0), level: 0.95 },
+        exceeded_one: (p > 1.0).then_some(p),
         cov: if p > 0.0 { se / p } else { f64::INFINITY },
         evaluations: n,
         failures,
@@ -107,6 +114,25 @@ mod tests {
             let closed = (-(mu[0] * u[0] + mu[1] * u[1]) + 0.5 * (mu[0] * mu[0] + mu[1] * mu[1])).exp();
             assert!((log_weight(&u, std::slice::from_ref(&mu)).exp() / closed - 1.0).abs() < 1e-12);
         }
+    }
+
+    /// An event of probability 1 sampled from a proposal far from the prior's centre: the raw
+    /// weighted mean overshoots 1 (the weights `exp(-mu.u + |mu|^2/2)` are heavy-tailed), and
+    /// the result is held at 1 and says so.
+    #[test]
+    fn an_estimate_above_one_is_held_at_one_and_flagged() {
+        let centre = vec![vec![2.0, 2.0, 2.0]];
+        let over = (1..40u64)
+            .find_map(|seed| {
+                let r = importance_sampling(3, &centre, 50, seed, |b| vec![-1.0; b.len()]).unwrap();
+                r.exceeded_one.map(|raw| (raw, r))
+            })
+            .expect("a seed whose raw estimate exceeds 1");
+        let (raw, r) = over;
+        assert!(raw > 1.0 && r.probability.estimate == 1.0 && r.probability.hi == 1.0 && r.probability.lo <= 1.0, "{raw} {r:?}");
+        // and a fitting proposal (the prior itself) gives exactly 1 with no flag
+        let r = importance_sampling(3, &[vec![0.0; 3]], 50, 1, |b| vec![-1.0; b.len()]).unwrap();
+        assert_eq!((r.probability.estimate, r.exceeded_one), (1.0, None));
     }
 
     #[test]

@@ -84,13 +84,19 @@ fn base_design(dim: usize, n: usize, seed: u64) -> Option<Vec<(Vec<f64>, Vec<f64
     }
 }
 
+/// Most points of a Saltelli design, `n (groups + 2)` (all are held in memory at once).
+pub const MAX_DESIGN_POINTS: usize = 10_000_000;
+/// Most resampled rows, `bootstrap n` (all are held in memory at once).
+pub const MAX_BOOTSTRAP_ROWS: usize = 100_000_000;
+
 /// Sobol' indices of several outputs at once, with respect to groups of inputs (a group's
 /// columns are exchanged together in `A_B^G`; one input per group gives the usual indices):
 /// the Saltelli design of `n` base points over `[0,1)^dim` (scrambled Sobol' when `2 dim <= 16`,
 /// else plain Monte Carlo), `n (groups + 2)` points handed to `model` in one batch, which
 /// returns each point's outputs (the same number for every point). One [`SobolIndices`] per
 /// output, its entries per group, with percentile-bootstrap intervals at `level` (the same
-/// resampled rows for every output). None for an empty design or no groups.
+/// resampled rows for every output). None for an empty design or no groups, or one beyond
+/// [`MAX_DESIGN_POINTS`] or [`MAX_BOOTSTRAP_ROWS`].
 pub fn sobol_indices_of_groups(
     dim: usize,
     groups: &[Vec<usize>],
@@ -101,6 +107,11 @@ pub fn sobol_indices_of_groups(
     mut model: impl FnMut(&[Vec<f64>]) -> Vec<Vec<f64>>,
 ) -> Option<Vec<SobolIndices>> {
     if dim == 0 || n < 2 || groups.is_empty() || groups.iter().any(|g| g.is_empty() || g.iter().any(|&i| i >= dim)) {
+        return None;
+    }
+    if n.checked_mul(groups.len() + 2).is_none_or(|p| p > MAX_DESIGN_POINTS)
+        || bootstrap.checked_mul(n).is_none_or(|r| r > MAX_BOOTSTRAP_ROWS)
+    {
         return None;
     }
     let rows = base_design(dim, n, seed)?;
@@ -161,6 +172,18 @@ mod tests {
     use std::f64::consts::PI;
 
     const ISHIGAMI: (f64, f64) = (7.0, 0.1);
+
+    /// A design or a bootstrap too large to hold is refused before the model is called.
+    #[test]
+    fn designs_beyond_memory_are_refused_unflown() {
+        let groups = [vec![0], vec![1]];
+        let fly = |_: &[Vec<f64>]| -> Vec<Vec<f64>> { unreachable!("refused before any flight") };
+        assert!(sobol_indices_of_groups(2, &groups, MAX_DESIGN_POINTS / 4 + 1, 1, 10, 0.95, fly).is_none());
+        assert!(sobol_indices_of_groups(2, &groups, usize::MAX / 2, 1, 10, 0.95, fly).is_none());
+        assert!(sobol_indices_of_groups(2, &groups, 100, 1, MAX_BOOTSTRAP_ROWS / 100 + 1, 0.95, fly).is_none());
+        let ones = |p: &[Vec<f64>]| p.iter().map(|x| vec![x[0]]).collect();
+        assert!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, ones).is_some());
+    }
 
     /// Ishigami's function (a = 7, b = 0.1) of a point of the unit cube (mapped to [-pi, pi)^3).
     fn ishigami(u: &[f64]) -> f64 {

@@ -36,13 +36,16 @@
 //! (the lineage every chain inherits from its seed), `delta_L^2 = N/(N-1) sum_r (c_r - P/N)^2 / P^2`
 //! with `c_r` ancestor `r`'s share of the estimate. The reported c.o.v. is the larger of the two
 //! (each misses part of the variance: the lineage one the randomness of the thresholds), and
-//! the interval is that of a lognormal estimate with it: `P exp(+-z sqrt(ln(1 + delta^2)))`.
+//! the interval is that of a lognormal estimate with it: `P exp(+-z sqrt(ln(1 + delta^2)))`,
+//! its upper end held at 1. When level 0 already reaches `g <= 0` (the event is not rare:
+//! `P >= p0`), the estimate is plain Monte Carlo, `k` failures of `N` independent points, and
+//! the interval is Clopper–Pearson's exact binomial one ([`SubsetInterval`]).
 //! Measured over 400 seeds (N = 1000, p0 = 0.1): the reported c.o.v. is 0.87, 0.89 and 0.78 of
 //! the empirical one on the linear (d = 2, 10) and parabolic cases, and the 95% interval covers
 //! the truth in 92%, 92% and 89% of the seeds.
 
 use crate::UqError;
-use crate::ci::Interval;
+use crate::ci::{self, Interval};
 use crate::rng::{mix_key, realization_rng};
 use crate::sampler::open01;
 use statrs::distribution::{ContinuousCDF, Normal};
@@ -72,12 +75,21 @@ impl Default for SubsetOptions {
     }
 }
 
+/// Most points per level (`N`): every level's points are kept (for the report), `d + 1` numbers
+/// each.
+pub const MAX_PER_LEVEL: usize = 1_000_000;
+/// Most levels: `p0^100` is below 1e-30 even at `p0 = 0.5`.
+pub const MAX_LEVELS: usize = 100;
+
 impl SubsetOptions {
     /// Chains per level, `N p0`, and their length `N / (N p0)`, or why these options cannot run.
     pub fn chains(&self) -> Result<(usize, usize), UqError> {
         let bad = |m: String| Err(UqError::BadSampleSize(m));
+        if !(1..=MAX_PER_LEVEL).contains(&self.per_level) {
+            return bad(format!("per level {}: out of range: 1..={MAX_PER_LEVEL}", self.per_level));
+        }
         if !(self.p0 > 0.0 && self.p0 <= 0.5) {
-            return bad(format!("p0 = {}: out of range: (0, 0.5]", self.p0));
+            return bad(format!("p0 = {:?}: out of range: (0, 0.5]", self.p0));
         }
         let nc = (self.per_level as f64 * self.p0).round() as usize;
         if nc < 1
@@ -85,15 +97,15 @@ impl SubsetOptions {
             || !self.per_level.is_multiple_of(nc)
         {
             return bad(format!(
-                "per level {} with p0 = {}: out of range: N p0 must be a whole number >= 1 dividing N (e.g. N = 1000, p0 = 0.1)",
+                "per level {} with p0 = {:?}: out of range: N p0 must be a whole number >= 1 dividing N (e.g. N = 1000, p0 = 0.1)",
                 self.per_level, self.p0
             ));
         }
-        if self.max_levels < 1 {
-            return bad("max levels 0: out of range: >= 1".into());
+        if !(1..=MAX_LEVELS).contains(&self.max_levels) {
+            return bad(format!("max levels {}: out of range: 1..={MAX_LEVELS}", self.max_levels));
         }
         if !(self.initial_scale > 0.0 && self.initial_scale.is_finite()) {
-            return bad(format!("initial scale {}: out of range: a finite number > 0", self.initial_scale));
+            return bad(format!("initial scale {:?}: out of range: a finite number > 0", self.initial_scale));
         }
         Ok((nc, self.per_level / nc))
     }
@@ -133,11 +145,37 @@ pub enum SubsetEnd {
     Stalled,
 }
 
+/// How a subset simulation's 95% interval was made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SubsetInterval {
+    /// Level 0 alone (plain Monte Carlo on independent points): Clopper–Pearson's exact
+    /// binomial interval.
+    ClopperPearson,
+    /// Several levels: lognormal with the reported c.o.v., the upper end held at 1.
+    Lognormal,
+}
+
+impl SubsetInterval {
+    /// The interval's method in words (for reports).
+    pub fn describe(self) -> &'static str {
+        match self {
+            SubsetInterval::ClopperPearson => {
+                "95%, Clopper-Pearson (exact binomial): the first level's independent flights reached the violation, so the estimate is plain Monte Carlo"
+            }
+            SubsetInterval::Lognormal => {
+                "95%, lognormal with the reported c.o.v. (the larger of Au & Beck's and the lineage estimate), upper end held at 1"
+            }
+        }
+    }
+}
+
 /// What a subset simulation gives.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SubsetResult {
-    /// `P(g <= 0)`, with its lognormal 95% interval.
+    /// `P(g <= 0)`, with its 95% interval (made as [`SubsetResult::interval`] says).
     pub probability: Interval,
+    /// How the interval was made.
+    pub interval: SubsetInterval,
     /// The estimate's coefficient of variation: the larger of Au & Beck's and the lineage one.
     pub cov: f64,
     /// The c.o.v. from the final failures grouped by their level-0 ancestor.
@@ -190,14 +228,15 @@ fn level_cov(p: f64, n: usize, gamma: f64) -> f64 {
     if p <= 0.0 { f64::INFINITY } else { ((1.0 - p) / (n as f64 * p) * (1.0 + gamma)).sqrt() }
 }
 
-/// The lognormal interval of an estimate `p` with c.o.v. `delta` at `level` (e.g. 0.95).
+/// The lognormal interval of a probability `p` with c.o.v. `delta` at `level` (e.g. 0.95),
+/// its upper end held at 1.
 pub fn lognormal_interval(p: f64, delta: f64, level: f64) -> Interval {
     let z = Normal::standard().inverse_cdf(0.5 + level / 2.0);
     let s = (1.0 + delta * delta).ln().sqrt();
     if p > 0.0 && s.is_finite() {
-        Interval { estimate: p, lo: p * (-z * s).exp(), hi: p * (z * s).exp(), level }
+        Interval { estimate: p, lo: p * (-z * s).exp(), hi: (p * (z * s).exp()).min(1.0), level }
     } else {
-        Interval { estimate: p, lo: 0.0, hi: if p > 0.0 { f64::INFINITY } else { 0.0 }, level }
+        Interval { estimate: p, lo: 0.0, hi: if p > 0.0 { 1.0 } else { 0.0 }, level }
     }
 }
 
@@ -284,15 +323,13 @@ pub fn subset_simulation(dim: usize, opts: &SubsetOptions, mut g: impl FnMut(&[V
             let var: f64 = per_root.iter().map(|&c| (c as f64 * scale_p - mean_c).powi(2)).sum::<f64>() * n as f64 / (n as f64 - 1.0);
             let lineage_cov = var.sqrt() / product;
             let cov_used = cov.max(lineage_cov);
-            return Ok(SubsetResult {
-                probability: lognormal_interval(product, cov_used, 0.95),
-                cov: cov_used,
-                au_beck_cov: cov,
-                lineage_cov,
-                evaluations,
-                levels,
-                end,
-            });
+            // level 0 alone: `failures` of `n` independent points
+            let (probability, interval) = if last && level_index == 0 {
+                (ci::clopper_pearson(failures as u64, n as u64, 0.95), SubsetInterval::ClopperPearson)
+            } else {
+                (lognormal_interval(product, cov_used, 0.95), SubsetInterval::Lognormal)
+            };
+            return Ok(SubsetResult { probability, interval, cov: cov_used, au_beck_cov: cov, lineage_cov, evaluations, levels, end });
         }
         previous_threshold = b;
         // seeds: the nc points of smallest value, in that order
@@ -373,9 +410,13 @@ mod tests {
 
     #[test]
     fn options_that_cannot_run_are_refused() {
-        for (n, p0) in [(1000, 0.0), (1000, 0.7), (999, 0.1), (5, 0.1)] {
+        for (n, p0) in [(1000, 0.0), (1000, 0.7), (999, 0.1), (5, 0.1), (0, 0.1), (MAX_PER_LEVEL + 10, 0.1), (100_000_000_000, 0.1)] {
             let o = SubsetOptions { per_level: n, p0, ..SubsetOptions::default() };
             assert!(o.chains().is_err(), "{n} {p0}");
+        }
+        assert!(SubsetOptions { per_level: MAX_PER_LEVEL, ..SubsetOptions::default() }.chains().is_ok());
+        for levels in [0, MAX_LEVELS + 1] {
+            assert!(SubsetOptions { max_levels: levels, ..SubsetOptions::default() }.chains().is_err(), "{levels}");
         }
         assert_eq!(SubsetOptions::default().chains().unwrap(), (100, 10));
     }
@@ -389,6 +430,25 @@ mod tests {
         assert_eq!(r.evaluations, 1000);
         let truth = Normal::standard().cdf(-0.5);
         assert!(r.probability.contains(truth), "{:?} vs {truth}", r.probability);
+        let failures = r.levels[0].values.iter().filter(|&&v| v <= 0.0).count() as u64;
+        assert_eq!(r.interval, SubsetInterval::ClopperPearson);
+        assert_eq!(r.probability, ci::clopper_pearson(failures, 1000, 0.95));
+        // nearly certain (P = Phi(2.5) = 0.9938) on 10 points: a probability's interval, within
+        // [0, 1] (the lognormal one reached 1.12 with 9 of 10)
+        let o = SubsetOptions { per_level: 10, seed: 3, ..SubsetOptions::default() };
+        let r = subset_simulation(1, &o, |b| b.iter().map(|u| -2.5 - u[0]).collect()).unwrap();
+        let p = r.probability;
+        assert!(p.estimate >= 0.8 && p.hi <= 1.0 && p.lo > 0.5 && p.contains(Normal::standard().cdf(2.5)), "{p:?}");
+    }
+
+    /// The lognormal interval keeps its ends around the estimate and its upper end at most 1.
+    #[test]
+    fn the_lognormal_interval_stays_a_probability() {
+        let small = lognormal_interval(1e-6, 0.3, 0.95);
+        let s = (1.0f64 + 0.09).ln().sqrt() * 1.959963984540054;
+        assert!((small.hi / 1e-6 - s.exp()).abs() < 1e-9 && (small.lo / 1e-6 - (-s).exp()).abs() < 1e-9, "{small:?}");
+        assert_eq!(lognormal_interval(0.5, 0.8, 0.95).hi, 1.0);
+        assert_eq!(lognormal_interval(0.05, f64::INFINITY, 0.95).hi, 1.0);
     }
 
     /// A limit state that is flat below its p0-quantile cannot set a new level.

@@ -45,7 +45,8 @@ impl Study {
     /// P(requirement `requirement` violated) by subset simulation with `opts` (its seed is the
     /// chains'; the study's own seed is not used), then, if `importance_draws > 0`, by
     /// importance sampling with that many flights around the last level's
-    /// [`IMPORTANCE_CENTRES`] failures nearest the prior's centre. Each batch of points flies in
+    /// [`IMPORTANCE_CENTRES`] failures nearest the prior's centre (not when level 0 already
+    /// reached the violation: the event is not rare, and level 0 is plain Monte Carlo). Each batch of points flies in
     /// SIMD lanes on the study's threads; `progress(flights so far)` is called after each batch.
     /// Errors for a scenario without uncertain inputs, a requirement index out of range, or
     /// options that cannot run.
@@ -65,6 +66,10 @@ impl Study {
             return Err(format!("requirement {requirement}: out of range: 0..{n_req}"));
         }
         opts.chains().map_err(|e| e.to_string())?;
+        let most = airship_uq::importance::MAX_DRAWS;
+        if importance_draws == 1 || importance_draws > most {
+            return Err(format!("importance draws {importance_draws}: out of range: 0 (none) or 2..={most}"));
+        }
         let refused = std::sync::Mutex::new((0usize, None::<String>));
         let flights = std::sync::atomic::AtomicUsize::new(0);
         let lanes = self.lanes;
@@ -100,6 +105,10 @@ impl Study {
         let result = subset_simulation(dim, opts, &mut margins_of).map_err(|e| e.to_string())?;
         let importance = match result.levels.last() {
             _ if importance_draws == 0 => Err("not asked for".to_string()),
+            _ if result.levels.len() == 1 && result.end == airship_uq::SubsetEnd::Converged => Err(
+                "the violation is not rare (P >= p0): the first level's independent flights are plain Monte Carlo, with an exact binomial interval"
+                    .to_string(),
+            ),
             Some(last) => {
                 let centres = design_points(&last.points, &last.values, IMPORTANCE_CENTRES);
                 if centres.is_empty() {

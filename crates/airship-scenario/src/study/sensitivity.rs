@@ -75,6 +75,16 @@ impl Study {
                 out_groups.push((t.name.clone(), vec![i]));
             }
         }
+        let (most_points, most_rows) = (airship_uq::sensitivity::MAX_DESIGN_POINTS, airship_uq::sensitivity::MAX_BOOTSTRAP_ROWS);
+        if n.checked_mul(out_groups.len() + 2).is_none_or(|p| p > most_points) {
+            return Err(format!(
+                "--samples {n}: out of range: the design's {n} x ({} groups + 2) flights must be at most {most_points}",
+                out_groups.len()
+            ));
+        }
+        if bootstrap.checked_mul(n).is_none_or(|r| r > most_rows) {
+            return Err(format!("--bootstrap {bootstrap}: out of range: with --samples {n}, bootstrap x samples at most {most_rows}"));
+        }
         let reqs = self.scenario.requirements();
         let mut outputs: Vec<String> = Vec::new();
         for r in reqs {
