@@ -55,17 +55,42 @@ pub enum ScenarioError {
 impl ScenarioError {
     /// An [`ScenarioError::Invalid`] for `file`.
     pub fn invalid(file: &str, field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
-        ScenarioError::Invalid { file: file.to_string(), field: field.into(), value: shown(value.to_string()), allowed: allowed.into() }
+        ScenarioError::Invalid {
+            file: file.to_string(),
+            field: field.into(),
+            value: shown(value.to_string()),
+            allowed: shown(allowed.into()),
+        }
     }
 }
 
-/// A value as the error shows it: a number whose positional form is long (`1e-300` is written
-/// by `f64`'s `Display` with 300 zeros) in exponent form, the same number; anything else as is.
-fn shown(value: String) -> String {
-    match value.parse::<f64>() {
-        Ok(x) if value.len() > 24 => format!("{x:e}"),
-        _ => value,
+/// Text as an error shows it: every number written with more than 24 characters (`f64`'s
+/// `Display` writes 1e-300 with 300 zeros, and the numbers of nested errors come that way) in
+/// exponent form, the same number (`{:e}` round-trips); everything else as it is.
+fn shown(text: String) -> String {
+    let bytes = text.as_bytes();
+    let is_num = |b: u8| b.is_ascii_digit() || b == b'.';
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let start = i;
+        while i < bytes.len() && is_num(bytes[i]) {
+            i += 1;
+        }
+        if i == start {
+            // not a number: one character as it is
+            let c = text[i..].chars().next().expect("inside the text");
+            out.push(c);
+            i += c.len_utf8();
+            continue;
+        }
+        let token = &text[start..i];
+        match token.parse::<f64>() {
+            Ok(x) if token.len() > 24 => out.push_str(&format!("{x:e}")),
+            _ => out.push_str(token),
+        }
     }
+    out
 }
 
 #[cfg(test)]
@@ -87,5 +112,13 @@ mod tests {
             let ScenarioError::Invalid { value, .. } = ScenarioError::invalid("f.json", "x", v, "") else { unreachable!("Invalid") };
             assert_eq!(value, shown);
         }
+        // numbers inside text (a prior's description, a nested error), signs and all
+        let why = format!("std {}, its lowest value = {}, is impossible: t = {} K (> 0)", 1e300, -8.3e306, 2.5e-30);
+        let ScenarioError::Invalid { value, allowed, .. } = ScenarioError::invalid("f.json", "x", format!("normal, std {}", 1e300), why)
+        else {
+            unreachable!("Invalid")
+        };
+        assert_eq!(value, "normal, std 1e300");
+        assert_eq!(allowed, "std 1e300, its lowest value = -8.3e306, is impossible: t = 2.5e-30 K (> 0)");
     }
 }
