@@ -349,17 +349,60 @@ fn csv_field(t: &str) -> String {
     if t.contains(',') || t.contains('"') { format!("\"{}\"", t.replace('"', "\"\"")) } else { t.to_string() }
 }
 
+/// The most read from an input that is not a regular file (a pipe, a device), bytes.
+pub const MAX_STREAM_BYTES: u64 = 1 << 30;
+
+/// The bytes of an input file the user names (a `--samples-from` table, a shard to merge): a
+/// regular file whole; anything else (a pipe such as `<(...)`, a device) up to
+/// [`MAX_STREAM_BYTES`], beyond which it is refused (`/dev/zero` would never end).
+pub fn read_input(path: &Path) -> Result<Vec<u8>, String> {
+    read_input_within(path, MAX_STREAM_BYTES)
+}
+
+/// [`read_input`] with the limit `max_bytes` on what is not a regular file.
+fn read_input_within(path: &Path, max_bytes: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read as _;
+    let file = path.display().to_string();
+    let cannot = |e: std::io::Error| format!("{file}: cannot read: {e}");
+    let f = std::fs::File::open(path).map_err(cannot)?;
+    if f.metadata().map_err(cannot)?.is_file() {
+        return std::fs::read(path).map_err(cannot);
+    }
+    let mut bytes = Vec::new();
+    f.take(max_bytes + 1).read_to_end(&mut bytes).map_err(cannot)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(format!("{file}: not a regular file, and longer than {max_bytes} bytes: refused"));
+    }
+    Ok(bytes)
+}
+
 /// Reads realizations from a CSV file, with a column for each of `names` (the scenario's
 /// `uq.uncertain` inputs; see [`airship_scenario::study::parse_samples_csv`]).
 pub fn read_samples_from(path: &Path, names: &[String]) -> Result<Vec<airship_scenario::study::SampleRow>, String> {
-    let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-    airship_scenario::study::parse_samples_csv(&file, &bytes, names)
+    let bytes = read_input(path)?;
+    airship_scenario::study::parse_samples_csv(&path.display().to_string(), &bytes, names)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A regular file is read whole; a pipe is read to its end; a device that never ends is
+    /// refused after the limit.
+    #[test]
+    fn inputs_are_read_whole_or_refused_when_endless() {
+        let path = std::env::temp_dir().join(format!("airship-input-{}", std::process::id()));
+        std::fs::write(&path, "a,b\n1,2\n").unwrap();
+        assert_eq!(read_input(&path).unwrap(), b"a,b\n1,2\n");
+        let _ = std::fs::remove_file(&path);
+        let mut child = std::process::Command::new("sh").args(["-c", "printf 'x,y'"]).stdout(std::process::Stdio::piped()).spawn().unwrap();
+        let pipe = format!("/proc/self/fd/{}", std::os::fd::AsRawFd::as_raw_fd(child.stdout.as_ref().unwrap()));
+        assert_eq!(read_input_within(Path::new(&pipe), 3).unwrap(), b"x,y");
+        child.wait().unwrap();
+        let e = read_input_within(Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        assert!(e.contains("/dev/zero") && e.contains("not a regular file"), "{e}");
+        assert!(read_input(Path::new("/nonexistent/x.csv")).unwrap_err().contains("cannot read"));
+    }
 
     /// The fast path writes exactly what Rust's `{:?}` writes, on values of every magnitude and
     /// sign (the reference is the standard library's shortest round-trip formatting).

@@ -17,7 +17,6 @@ pub fn write(path: &Path, manifest: &Manifest, res: &StudyResult, wall_time_s: f
 
 /// Reads and verifies a shard (or checkpoint) file.
 pub fn read(path: &Path) -> Result<Shard, String> {
-    let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
-    shard::decode(&bytes).map_err(|m| format!("{file}: not a valid shard file: {m}"))
+    let bytes = crate::output::read_input(path)?;
+    shard::decode(&bytes).map_err(|m| format!("{}: not a valid shard file: {m}", path.display()))
 }

@@ -46,7 +46,7 @@ fn scenario_error(py: Python<'_>, e: &CoreError) -> PyErr {
     }
     let s = |t: &str| t.into_pyobject(py).map(|o| o.into_any().unbind()).unwrap_or_else(|_| py.None());
     match e {
-        CoreError::Io { file, .. } | CoreError::Unbuildable { file, .. } => set("file", s(file)),
+        CoreError::Io { file, .. } | CoreError::TooLarge { file, .. } | CoreError::Unbuildable { file, .. } => set("file", s(file)),
         CoreError::Parse { file, line, column, field, .. } => {
             set("file", s(file));
             set("field", s(field));

@@ -39,8 +39,7 @@ impl AnyScenario {
 
     /// Reads and validates a file.
     pub fn from_file(path: &std::path::Path) -> Result<AnyValidated, ScenarioError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
+        let (file, text) = crate::spec::read_scenario_text(path)?;
         Self::from_json(&file, &text)
     }
 

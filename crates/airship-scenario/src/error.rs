@@ -11,6 +11,15 @@ pub enum ScenarioError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// The file is larger than any scenario (a device or a stream that does not end, or the
+    /// wrong file): refused after reading `limit_bytes`.
+    #[error("{file}: larger than {limit_bytes} bytes: not a scenario file")]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// The most a scenario file may hold.
+        limit_bytes: u64,
+    },
     /// Not valid JSON, or a value of the wrong type, or an unknown field.
     #[error("{file}:{line}:{column}: {field}: {message}")]
     Parse {

@@ -460,6 +460,24 @@ pub fn pointer_name(pointer: &str) -> String {
     out
 }
 
+/// The most a scenario file may hold, bytes (the built-in ones hold a few kB; a `--samples-from`
+/// table is a file of its own).
+pub const MAX_SCENARIO_BYTES: u64 = 64 << 20;
+
+/// A scenario file's name (for messages) and text, read up to [`MAX_SCENARIO_BYTES`]: a larger
+/// file, or a device that never ends (`/dev/zero`), is refused without reading the rest.
+pub(crate) fn read_scenario_text(path: &std::path::Path) -> Result<(String, String), ScenarioError> {
+    use std::io::Read as _;
+    let file = path.display().to_string();
+    let io = |source| ScenarioError::Io { file: file.clone(), source };
+    let mut text = String::new();
+    std::fs::File::open(path).and_then(|f| f.take(MAX_SCENARIO_BYTES + 1).read_to_string(&mut text)).map_err(io)?;
+    if text.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::TooLarge { file, limit_bytes: MAX_SCENARIO_BYTES });
+    }
+    Ok((file, text))
+}
+
 impl Scenario {
     /// Parses `text` (from `file`, for messages) and validates it.
     pub fn from_json(file: &str, text: &str) -> Result<ValidatedScenario, ScenarioError> {
@@ -469,8 +487,7 @@ impl Scenario {
 
     /// Reads and validates a scenario file.
     pub fn from_file(path: &std::path::Path) -> Result<ValidatedScenario, ScenarioError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
+        let (file, text) = read_scenario_text(path)?;
         Self::from_json(&file, &text)
     }
 

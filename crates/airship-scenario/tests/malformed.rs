@@ -156,6 +156,27 @@ fn open_loop_study_and_bad_rotor_steps_are_refused() {
     assert!(refused(&v.to_string()).contains("driver.type"));
     let e = Scenario::from_file(std::path::Path::new("/nonexistent/x.json")).unwrap_err();
     assert!(matches!(e, ScenarioError::Io { .. }) && e.to_string().contains("/nonexistent/x.json"));
+    // a stream that never ends is refused after the limit, not read into memory for ever
+    for e in [
+        Scenario::from_file(std::path::Path::new("/dev/zero")).unwrap_err(),
+        airship_scenario::AnyScenario::from_file(std::path::Path::new("/dev/zero")).unwrap_err(),
+    ] {
+        assert!(
+            matches!(e, ScenarioError::TooLarge { limit_bytes: airship_scenario::MAX_SCENARIO_BYTES, .. })
+                && e.to_string().contains("/dev/zero"),
+            "{e}"
+        );
+    }
+    // a file of exactly the limit is read (and is not JSON); one byte more is refused unparsed
+    let dir = std::env::temp_dir().join(format!("airship-large-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let at = dir.join("at_limit.json");
+    std::fs::write(&at, vec![b' '; airship_scenario::MAX_SCENARIO_BYTES as usize]).unwrap();
+    assert!(matches!(Scenario::from_file(&at).unwrap_err(), ScenarioError::Parse { .. }));
+    let over = dir.join("over.json");
+    std::fs::write(&over, vec![b' '; airship_scenario::MAX_SCENARIO_BYTES as usize + 1]).unwrap();
+    assert!(matches!(Scenario::from_file(&over).unwrap_err(), ScenarioError::TooLarge { .. }));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
