@@ -6,6 +6,14 @@
 macro_rules! outln {
     ($($t:tt)*) => { $crate::stdout_push(format!($($t)*) + "\n") };
 }
+/// A line on stderr (errors, warnings, progress). A stderr that cannot be written (a closed
+/// pipe) loses the line instead of panicking, so the exit status still tells what happened.
+macro_rules! errln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
 /// Appends text to what the command prints on stdout.
 macro_rules! out {
     ($($t:tt)*) => { $crate::stdout_push(format!($($t)*)) };
@@ -299,7 +307,7 @@ fn flush_stdout() -> Result<(), ExitCode> {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ExitCode::from(141)),
         Err(e) => {
-            eprintln!("error: cannot write to stdout: {e}");
+            errln!("error: cannot write to stdout: {e}");
             Err(ExitCode::from(1))
         }
     }
@@ -528,7 +536,7 @@ fn main() -> ExitCode {
                             outln!("{f}: ok");
                         }
                         for w in &warnings {
-                            eprintln!("warning: {f}: {w}");
+                            errln!("warning: {f}: {w}");
                         }
                         report.push(serde_json::json!({"file": f, "ok": true, "warnings": warnings}));
                     }
@@ -552,19 +560,19 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => flushed.err().unwrap_or(ExitCode::SUCCESS),
         Err(Failure::Input(m)) => {
-            eprintln!("error: {m}");
+            errln!("error: {m}");
             ExitCode::from(2)
         }
         Err(Failure::Run(m)) => {
-            eprintln!("error: {m}");
+            errln!("error: {m}");
             ExitCode::from(1)
         }
         Err(Failure::Interrupted(m)) => {
-            eprintln!("{m}");
+            errln!("{m}");
             ExitCode::from(130)
         }
         Err(Failure::Requirements(m)) => {
-            eprintln!("{m}");
+            errln!("{m}");
             ExitCode::from(3)
         }
     }
@@ -577,7 +585,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     };
     if !cli.quiet {
         for w in scenario.hover_feasibility() {
-            eprintln!("warning: {}: {w}", scenario.file());
+            errln!("warning: {}: {w}", scenario.file());
         }
     }
     // timeseries.csv formatted, written and hashed on the second core while the first flies

@@ -85,7 +85,7 @@ impl Progress {
                 if last.elapsed() >= *every && done < self.total {
                     *last = Instant::now();
                     let eta = if rate > 0.0 { human_duration((self.total - done) as f64 / rate) } else { "unknown".into() };
-                    eprintln!(
+                    errln!(
                         "progress: {done}/{} {} ({:.0}%), {rate:.1}/s, elapsed {}, ETA {eta}",
                         self.total,
                         self.unit,

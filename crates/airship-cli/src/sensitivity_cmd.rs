@@ -117,7 +117,7 @@ pub fn sensitivity(
     atomic::ensure_out_dir(out)?;
     let start = Instant::now();
     if !cli.quiet && !cli.json {
-        eprintln!("flying the Saltelli design ({n} base points)...");
+        errln!("flying the Saltelli design ({n} base points)...");
     }
     let r = study.sensitivity(&groups, n, bootstrap, study.seed()).map_err(Failure::Input)?;
     let wall = start.elapsed().as_secs_f64();

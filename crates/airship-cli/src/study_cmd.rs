@@ -451,7 +451,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     }
     if !cli.quiet {
         for w in &warnings {
-            eprintln!("warning: {w}");
+            errln!("warning: {w}");
         }
     }
     let manifest = Manifest {
@@ -543,7 +543,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
     );
     bar.finish();
     if let Some(e) = ckpt_error {
-        eprintln!("warning: periodic checkpoint failed: {e}");
+        errln!("warning: periodic checkpoint failed: {e}");
     }
     let wall = wall_before + start.elapsed().as_secs_f64();
     let res = match prior {
@@ -605,7 +605,7 @@ fn report_failures(cli: &Cli, res: &StudyResult, fail_if_none_completed: bool) -
             return Err(Failure::Run(format!("no realization completed: {msg}; nothing written")));
         }
         if !cli.quiet {
-            eprintln!("warning: {msg}");
+            errln!("warning: {msg}");
         }
     }
     Ok(())

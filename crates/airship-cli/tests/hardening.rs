@@ -253,6 +253,29 @@ fn stdout_that_cannot_be_written_is_a_clean_error() {
     assert!(err.is_empty(), "{err}");
 }
 
+/// Issue: an error or warning on a stderr that could not be written (a closed pipe, a full
+/// disk) panicked in `eprintln!`, so the exit status was 101 instead of the failure's own.
+#[test]
+fn stderr_that_cannot_be_written_keeps_the_exit_status() {
+    let dir = tmp("stderr_full");
+    let cases: [(&[&str], i32); 2] = [(&["validate", "/nonexistent/x.json"], 2), (&["uq", "paper_uq", "--samples", "0"], 2)];
+    for (args, code) in cases {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let o = bin().args(args).arg("--out").arg(dir.join("o")).stderr(full).output().unwrap();
+        assert_eq!(o.status.code(), Some(code), "{args:?}");
+    }
+    // a diverging flight (mean wind 1e6 m/s): its outputs, its warning line and exit 1
+    let wind = std::fs::read_to_string(root().join("scenarios/paper_nominal_wind.json")).unwrap();
+    let p = dir.join("gale.json");
+    let from = "\"mean_speed_m_s\": 2.0";
+    assert!(wind.contains(from));
+    std::fs::write(&p, wind.replace(from, "\"mean_speed_m_s\": 1e6")).unwrap();
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let o = bin().arg("simulate").arg(&p).arg("--out").arg(dir.join("gale")).stderr(full).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("diverged"));
+}
+
 /// Issue: `--samples 18446744073709551615` panicked with "capacity overflow", `--threads 100000`
 /// started 100 000 threads; `--samples-from` took duplicated columns and silently ignored
 /// `--samples`; draws outside the priors flew without a word.
