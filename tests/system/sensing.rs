@@ -296,3 +296,59 @@ fn fault_and_sensor_fields_are_uncertain_inputs() {
     };
     assert_eq!(stats(1), stats(2));
 }
+
+/// Issue: a gyro bias walk of 1e300 rad/s/sqrt(s) made the controller's attitude estimate NaN;
+/// the saturations turned its NaN torques into finite rotor commands, and the flight
+/// "completed" with NaN attitude errors. Now it diverges with its own reason, and in a study
+/// flown in lanes only the realizations that drew the absurd gyro do: the others have the bits
+/// they have when flown alone.
+#[test]
+fn a_controller_that_breaks_down_diverges_alone_and_in_lanes() {
+    use airship_scenario::study::{RealizationStatus, Study, StudyOptions};
+    use airship_sim::{DivergenceReason, RunOutcome};
+    let mut s = raw("sensor_noise_uq");
+    s.simulation.t_final_s = 2.0;
+    s.requirements.retain(|r| r.name != "hold");
+    let mut broken = s.clone();
+    broken.sensors.as_mut().and_then(|x| x.imu.as_mut()).expect("an imu").gyro_bias_walk_rad_s_sqrt_s = 1e300;
+    let flight = valid(broken).fly().expect("flies");
+    assert!(
+        matches!(flight.report.outcome, RunOutcome::Diverged { reason: DivergenceReason::NonFiniteControl, .. }),
+        "{:?}",
+        flight.report.outcome
+    );
+    // the state itself is still finite: only the controller broke down
+    assert!(flight.report.final_state.is_finite());
+    let uq = s.uq.as_mut().expect("a study");
+    uq.uncertain.push(airship_scenario::UncertainSpec {
+        pointer: "/sensors/imu/gyro_bias_walk_rad_s_sqrt_s".into(),
+        name: Some("gyro_walk".into()),
+        prior: airship_uq::Knowledge {
+            distribution: Some(airship_uq::prior::Named::Discrete),
+            values: Some(vec![2e-5, 1e300]),
+            ..Default::default()
+        },
+        perturbs: None,
+    });
+    let v = valid(s);
+    let study = Study::new(&v, &StudyOptions { samples: Some(12), threads: 2, lanes: Some(4), ..Default::default() }).expect("study");
+    let batched = study.realize_batch(&study.inputs());
+    let mut broke = 0;
+    for (input, b) in study.inputs().iter().zip(&batched) {
+        let walk = study.input_value(input, "/sensors/imu/gyro_bias_walk_rad_s_sqrt_s").expect("drawn");
+        let status = &b[0].0.status;
+        if walk > 1.0 {
+            broke += 1;
+            assert!(
+                matches!(status, RealizationStatus::Diverged { reason: DivergenceReason::NonFiniteControl, .. }),
+                "realization {}: {status:?}",
+                input.index
+            );
+        } else {
+            assert!(matches!(status, RealizationStatus::Ok), "realization {}: {status:?}", input.index);
+            let alone = study.realize(input);
+            assert_eq!(format!("{:?}", alone[0].0), format!("{:?}", b[0].0), "realization {}", input.index);
+        }
+    }
+    assert!(broke > 0 && broke < 12, "{broke} of 12 drew the absurd gyro");
+}

@@ -140,6 +140,7 @@ fn encode_status(w: &mut Writer, s: &RealizationStatus) {
                     w.f64(*deviation);
                 }
                 DivergenceReason::LeftEnvelope => w.u64(2),
+                DivergenceReason::NonFiniteControl => w.u64(3),
             }
         }
         RealizationStatus::Rejected => w.u64(2),
@@ -161,6 +162,7 @@ fn decode_status(r: &mut Reader) -> Result<RealizationStatus, String> {
                 0 => DivergenceReason::NonFiniteState,
                 1 => DivergenceReason::AttitudeLeftSo3 { deviation: r.f64().map_err(e)? },
                 2 => DivergenceReason::LeftEnvelope,
+                3 => DivergenceReason::NonFiniteControl,
                 t => return Err(format!("unknown divergence reason {t}")),
             };
             RealizationStatus::Diverged { t_s, reason }
@@ -412,6 +414,10 @@ mod tests {
             (
                 RealizationStatus::Diverged { t_s: 3.0, reason: DivergenceReason::LeftEnvelope },
                 "diverged at t = 3 s: state left the plausible envelope",
+            ),
+            (
+                RealizationStatus::Diverged { t_s: 7.25, reason: DivergenceReason::NonFiniteControl },
+                "diverged at t = 7.25 s: non-finite controller output",
             ),
             (RealizationStatus::Rejected, "rejected: non-finite or out-of-range output"),
             (RealizationStatus::InputsRefused("helium heavier than air".into()), "rejected: helium heavier than air"),

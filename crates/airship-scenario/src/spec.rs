@@ -515,6 +515,15 @@ impl Scenario {
             (_, Some(r)) => build_reference(file, r)?,
             (_, None) => Reference::Point { position_g: Vec3::zeros(), heading_rad: 0.0 },
         };
+        // the scenario's own fields before the priors, whose extremes are checked on worlds
+        // built from them (a bad field would otherwise be blamed on the first prior)
+        let sensors = match &self.sensors {
+            None => None,
+            Some(spec) => Some(
+                spec.plan(config.control_period_s())
+                    .map_err(|e| ScenarioError::invalid(file, format!("sensors.{}", e.field), e.value, e.allowed))?,
+            ),
+        };
         let mut priors = Priors::default();
         let mut value = crate::world::Base::of(&self).into_value();
         if let Some(uq) = &self.uq {
@@ -568,13 +577,6 @@ impl Scenario {
             }
             r.check(&config, &reference).map_err(|e| sim_err_in(file, &format!("requirements[{i}]."), e))?;
         }
-        let sensors = match &self.sensors {
-            None => None,
-            Some(spec) => Some(
-                spec.plan(config.control_period_s())
-                    .map_err(|e| ScenarioError::invalid(file, format!("sensors.{}", e.field), e.value, e.allowed))?,
-            ),
-        };
         let has_tune = self.tune.is_some();
         let validated = ValidatedScenario::new(self, file, config, reference, drivers, priors, requirements, value).with_sensors(sensors);
         if has_tune {

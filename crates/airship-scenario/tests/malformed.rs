@@ -72,6 +72,16 @@ fn cases() -> Vec<(&'static str, Value, &'static [&'static str])> {
         ("simulation.output_interval_s", json!(0.0015), &["simulation.output_interval_s", "multiple of control_period_s"]),
         ("simulation.t_final_s", json!(60.005), &["simulation.t_final_s", "multiple of output_interval_s"]),
         ("simulation.dt", json!(0.001), &["simulation", "unknown field `dt`"]),
+        ("simulation.t_final_s", json!(1e7), &["simulation.t_final_s", "at most 1000000 output intervals"]),
+        ("simulation.control_period_s", json!(1e-300), &["simulation.output_interval_s", "at most 1e10 control periods"]),
+        // a sensor field is blamed on itself, not on the first prior (whose extremes are
+        // checked on worlds built with the sensors)
+        (
+            "sensors",
+            json!({"seed": 1, "gnss": {"rate_hz": 1e300, "position_noise_m": [0.3, 0.3, 0.5], "bias_m": [0.0, 0.0, 0.0], "latency_s": 0.0},
+                   "imu": {"gyro_noise_rad_s": 0.0, "gyro_bias_rad_s": [0.0, 0.0, 0.0], "gyro_bias_walk_rad_s_sqrt_s": 0.0, "accel_noise_m_s2": 0.03}}),
+            &["case.json: sensors.gnss.rate_hz = 1e300", "whole number of control periods"],
+        ),
         ("driver.type", json!("pid"), &["driver", "unknown variant `pid`"]),
         ("driver.gains.k1_per_s2", json!([0.5, 0.0, 0.7]), &["driver.gains.k1_per_s2[1]", "> 0"]),
         ("driver.gains.torque_max_nm", json!([16.3, 14.1, -0.58]), &["driver.gains.torque_max_nm[2]", "> 0"]),

@@ -585,6 +585,10 @@ pub enum DivergenceReason {
     },
     /// Position beyond [`DIVERGED_POSITION_M`] or angular rate beyond [`DIVERGED_RATE_RAD_S`].
     LeftEnvelope,
+    /// The state is finite but the controller's output is not (a NaN or an infinity in its
+    /// thrust, torque, attitude error or rotor commands: its estimate or its law broke down).
+    /// The commands it holds then mean nothing, whatever the saturations make of them.
+    NonFiniteControl,
 }
 
 impl std::fmt::Display for DivergenceReason {
@@ -595,6 +599,7 @@ impl std::fmt::Display for DivergenceReason {
                 write!(f, "attitude matrix left SO(3): max |D^T D - I| = {deviation:.3e} > {SO3_TOLERANCE:e}")
             }
             DivergenceReason::LeftEnvelope => write!(f, "state left the plausible envelope"),
+            DivergenceReason::NonFiniteControl => write!(f, "non-finite controller output"),
         }
     }
 }
@@ -646,6 +651,22 @@ fn surely_inside<T: Real>(x: &AirshipState<T>) -> u64 {
         ok = ok & within(*e, 0.5 * SO3_TOLERANCE);
     }
     ok.bitmask()
+}
+
+/// The lanes (bit per lane) whose controller output holds a NaN or an infinity (thrust, torque,
+/// attitude error, rotor commands); none in open loop. Out of line, like [`surely_inside`].
+#[inline(never)]
+fn control_not_finite<T: Real>(control: &Option<ControlOutput<T>>) -> u64 {
+    let Some(c) = control else { return 0 };
+    let finite = |v: T| v.simd_abs().simd_le(T::splat(f64::MAX));
+    let mut ok = finite(c.thrust_n);
+    for i in 0..3 {
+        ok = ok & finite(c.torque_b_nm[i]) & finite(c.attitude_error_rad[i]);
+    }
+    for w in c.rotor_commands_rad_s.iter() {
+        ok = ok & finite(*w);
+    }
+    !ok.bitmask() & ((1u64 << T::LANES) - 1)
 }
 
 /// What a run did, beyond its samples.
@@ -1070,13 +1091,18 @@ fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS:
         // checked at every output sample (10 ms in the paper), before the sample is handed out
         // (in lanes, those surely inside the envelope first, all at once: the exact test runs
         // only for a live lane that is not; one lane goes straight to the exact test)
-        if (k % cfg.output_stride == 0 || k == cfg.n_steps) && (lanes == 1 || alive & !surely_inside(&x) != 0) {
+        // the controller's output too: a NaN that the saturations turn into finite commands
+        // would otherwise fly on unreported
+        let checked = k % cfg.output_stride == 0 || k == cfg.n_steps;
+        let bad_control = if checked { control_not_finite(&control) } else { 0 };
+        if checked && (lanes == 1 || alive & (!surely_inside(&x) | bad_control) != 0) {
             for l in 0..lanes {
                 if alive & (1 << l) == 0 {
                     continue;
                 }
                 let xl = x.lane(l);
-                let reason = divergence_of(xl.is_finite(), &xl.attitude, &xl.position_g, &xl.angular_velocity_b);
+                let reason = divergence_of(xl.is_finite(), &xl.attitude, &xl.position_g, &xl.angular_velocity_b)
+                    .or(((bad_control >> l) & 1 == 1).then_some(DivergenceReason::NonFiniteControl));
                 if let Some(reason) = reason {
                     alive &= !(1 << l);
                     reports[l] = RunReport {
