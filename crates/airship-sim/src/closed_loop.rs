@@ -1043,20 +1043,38 @@ fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS:
         }
         if k % cfg.output_stride == 0 {
             let reference_g = control.is_some().then(|| reference.sample(t).position_g);
-            observe(
-                &Sample {
-                    t_s: t,
-                    position_g: x.position_g,
-                    velocity_g: x.velocity_g,
-                    reference_g,
-                    attitude: if T::LANES == 1 { euler123_from_attitude(&x.attitude) } else { sample_attitude(&x.attitude) },
-                    control,
-                    lift_n: plant.buoyancy_n(),
-                    rotor_speeds_rad_s: x.rotor_speeds_rad_s,
-                    wind_g,
-                },
-                alive,
-            );
+            let sample = Sample {
+                t_s: t,
+                position_g: x.position_g,
+                velocity_g: x.velocity_g,
+                reference_g,
+                attitude: if T::LANES == 1 { euler123_from_attitude(&x.attitude) } else { sample_attitude(&x.attitude) },
+                control,
+                lift_n: plant.buoyancy_n(),
+                rotor_speeds_rad_s: x.rotor_speeds_rad_s,
+                wind_g,
+            };
+            // the controller's output, before its sample is handed out: a NaN that the
+            // saturations turn into finite commands would otherwise fly on unreported (checked
+            // on the sample's copy: taking the loop's own `control` by reference cost the
+            // scalar flight 56 instructions per step)
+            let broken = control_not_finite(&sample.control) & alive;
+            if broken != 0 {
+                for l in (0..lanes).filter(|l| broken & (1 << l) != 0) {
+                    reports[l] = RunReport {
+                        outcome: RunOutcome::Diverged { t_s: t, reason: DivergenceReason::NonFiniteControl },
+                        steps: k,
+                        control_samples,
+                        saturation_counts: sat[l],
+                        final_state: x.lane(l),
+                    };
+                }
+                alive &= !broken;
+                if alive == 0 {
+                    break;
+                }
+            }
+            observe(&sample, alive);
         }
         if last {
             break;
@@ -1091,18 +1109,13 @@ fn run_lanes<T: Real, D: LoopDriver<T> + ?Sized, W: WindSource<T>, const FAULTS:
         // checked at every output sample (10 ms in the paper), before the sample is handed out
         // (in lanes, those surely inside the envelope first, all at once: the exact test runs
         // only for a live lane that is not; one lane goes straight to the exact test)
-        // the controller's output too: a NaN that the saturations turn into finite commands
-        // would otherwise fly on unreported
-        let checked = k % cfg.output_stride == 0 || k == cfg.n_steps;
-        let bad_control = if checked { control_not_finite(&control) } else { 0 };
-        if checked && (lanes == 1 || alive & (!surely_inside(&x) | bad_control) != 0) {
+        if (k % cfg.output_stride == 0 || k == cfg.n_steps) && (lanes == 1 || alive & !surely_inside(&x) != 0) {
             for l in 0..lanes {
                 if alive & (1 << l) == 0 {
                     continue;
                 }
                 let xl = x.lane(l);
-                let reason = divergence_of(xl.is_finite(), &xl.attitude, &xl.position_g, &xl.angular_velocity_b)
-                    .or(((bad_control >> l) & 1 == 1).then_some(DivergenceReason::NonFiniteControl));
+                let reason = divergence_of(xl.is_finite(), &xl.attitude, &xl.position_g, &xl.angular_velocity_b);
                 if let Some(reason) = reason {
                     alive &= !(1 << l);
                     reports[l] = RunReport {
