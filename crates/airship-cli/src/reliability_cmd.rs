@@ -107,7 +107,7 @@ const IS_METHOD: &str =
 /// The warning for an importance-sampling estimate held at 1.
 fn exceeded_one_words(raw: f64) -> String {
     format!(
-        "warning: the importance-sampling weights summed to {raw:.3e}, above 1, so it is held at 1: its proposal does not fit this event; trust the subset estimate"
+        "warning: the importance-sampling estimate (the mean of the violating draws' weights over all draws) came to {raw:.3e}, above 1, so it is held at 1: its proposal does not fit this event; trust the subset estimate"
     )
 }
 

@@ -44,4 +44,35 @@ pub enum UqError {
     /// A sample size outside the sampler's range.
     #[error("{0}")]
     BadSampleSize(String),
+    /// A sensitivity design that cannot be built or evaluated: no inputs, fewer than two base
+    /// points, a group that is empty or names an input beyond the dimension, or a model whose
+    /// outputs do not match its points.
+    #[error("{0}")]
+    BadDesign(String),
+    /// A Saltelli design with more points than one run may hold: `base x (groups + 2)` points
+    /// (None when the product overflows) against the bound.
+    #[error("a design of {base} base points and {groups} groups has {} points, more than the {most} one run may hold", points.map_or("too many".to_string(), |p| p.to_string()))]
+    DesignTooLarge {
+        /// Base points `n`.
+        base: usize,
+        /// Groups of inputs.
+        groups: usize,
+        /// `n (groups + 2)`, None when it overflows.
+        points: Option<usize>,
+        /// The bound ([`crate::sensitivity::MAX_DESIGN_POINTS`]).
+        most: usize,
+    },
+    /// A bootstrap with more resampled rows than one run may hold: `resamples x base` (None
+    /// when the product overflows) against the bound.
+    #[error("{resamples} bootstrap resamples of {base} rows are {} rows, more than the {most} one run may hold", rows.map_or("too many".to_string(), |r| r.to_string()))]
+    BootstrapTooLarge {
+        /// Bootstrap resamples.
+        resamples: usize,
+        /// Rows of each (the base points `n`).
+        base: usize,
+        /// `resamples x base`, None when it overflows.
+        rows: Option<usize>,
+        /// The bound ([`crate::sensitivity::MAX_BOOTSTRAP_ROWS`]).
+        most: usize,
+    },
 }

@@ -60,6 +60,17 @@ pub fn design_points(points: &[Vec<f64>], values: &[f64], k: usize) -> Vec<Vec<f
 /// Most draws of one run (all are held in memory at once, `dim` numbers each).
 pub const MAX_DRAWS: usize = 1_000_000;
 
+/// Whether `n` importance draws can be run: `2..=`[`MAX_DRAWS`] (two for a variance).
+/// [`importance_sampling`] calls it first; a caller that flies a subset simulation before the
+/// draws can call it up front to refuse the size before any flight.
+pub fn check_draws(n: usize) -> Result<(), UqError> {
+    if (2..=MAX_DRAWS).contains(&n) {
+        Ok(())
+    } else {
+        Err(UqError::BadSampleSize(format!("importance draws {n}: out of range: 2..={MAX_DRAWS}")))
+    }
+}
+
 /// `P(g(U) <= 0)` by `n` draws from the mixture of unit normals at `centres` (in `dim`
 /// dimensions), `g(batch)` giving each point's value; one batch of all `n` draws.
 pub fn importance_sampling(
@@ -72,9 +83,7 @@ pub fn importance_sampling(
     if centres.is_empty() || centres.iter().any(|c| c.len() != dim) {
         return Err(UqError::BadSampleSize(format!("importance sampling needs centres of dimension {dim} (none failed?)")));
     }
-    if !(2..=MAX_DRAWS).contains(&n) {
-        return Err(UqError::BadSampleSize(format!("importance draws {n}: out of range: 2..={MAX_DRAWS}")));
-    }
+    check_draws(n)?;
     let normal = Normal::standard();
     let key = mix_key(&[seed, 0x4953]);
     let draws: Vec<Vec<f64>> = (0..n)

@@ -10,6 +10,7 @@
 //! Cost: `n (d + 2)` model evaluations.
 
 use crate::ci::Interval;
+use crate::error::UqError;
 use crate::rng::study_rng;
 use crate::sobol::{MAX_DIM, Sobol};
 use crate::stats::quantile_sorted;
@@ -37,7 +38,8 @@ fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f6
 
 /// Sobol' indices of `model` over the unit cube `[0,1)^dim` (map to your priors inside
 /// `model`), from `n` base points, with `bootstrap` resamples for intervals at `level`.
-/// `dim <= 8` (the Sobol' design uses 2 dim dimensions).
+/// `dim <= 8` (the Sobol' design uses 2 dim dimensions); the other limits are those of
+/// [`check_design`].
 pub fn sobol_indices(
     dim: usize,
     n: usize,
@@ -45,13 +47,13 @@ pub fn sobol_indices(
     bootstrap: usize,
     level: f64,
     model: impl Fn(&[f64]) -> f64 + Sync,
-) -> Option<SobolIndices> {
-    if dim == 0 || 2 * dim > MAX_DIM || n < 2 {
-        return None;
+) -> Result<SobolIndices, UqError> {
+    if 2 * dim > MAX_DIM {
+        return Err(UqError::BadDesign(format!("{dim} inputs: out of range: 1..={} for the Sobol' design", MAX_DIM / 2)));
     }
     let groups: Vec<Vec<usize>> = (0..dim).map(|i| vec![i]).collect();
     let mut all = sobol_indices_of_groups(dim, &groups, n, seed, bootstrap, level, |pts| pts.par_iter().map(|x| vec![model(x)]).collect())?;
-    all.pop()
+    all.pop().ok_or_else(|| UqError::BadDesign("the model returned no output".into()))
 }
 
 /// The base matrices A and B (`n` rows of `dim` each): the two halves of a scrambled Sobol'
@@ -89,14 +91,43 @@ pub const MAX_DESIGN_POINTS: usize = 10_000_000;
 /// Most resampled rows, `bootstrap n` (all are held in memory at once).
 pub const MAX_BOOTSTRAP_ROWS: usize = 100_000_000;
 
+/// Whether a Saltelli design of `n` base points over `[0,1)^dim`, with these groups of input
+/// indices and `bootstrap` resamples, can be run: at least one input and two base points, every
+/// group non-empty and within `0..dim`, at most [`MAX_DESIGN_POINTS`] points and
+/// [`MAX_BOOTSTRAP_ROWS`] resampled rows. [`sobol_indices_of_groups`] calls it before anything
+/// is built; a caller that flies each point can call it first to refuse a design unflown.
+pub fn check_design(dim: usize, groups: &[Vec<usize>], n: usize, bootstrap: usize) -> Result<(), UqError> {
+    if dim == 0 {
+        return Err(UqError::BadDesign("no inputs: a sensitivity design needs at least one".into()));
+    }
+    if n < 2 {
+        return Err(UqError::BadDesign(format!("{n} base points: out of range: at least 2")));
+    }
+    if groups.is_empty() {
+        return Err(UqError::BadDesign("no groups of inputs".into()));
+    }
+    if let Some((g, members)) = groups.iter().enumerate().find(|(_, g)| g.is_empty() || g.iter().any(|&i| i >= dim)) {
+        return Err(UqError::BadDesign(format!("group {g} {members:?}: every group needs inputs in 0..{dim}")));
+    }
+    let points = n.checked_mul(groups.len() + 2);
+    if points.is_none_or(|p| p > MAX_DESIGN_POINTS) {
+        return Err(UqError::DesignTooLarge { base: n, groups: groups.len(), points, most: MAX_DESIGN_POINTS });
+    }
+    let rows = bootstrap.checked_mul(n);
+    if rows.is_none_or(|r| r > MAX_BOOTSTRAP_ROWS) {
+        return Err(UqError::BootstrapTooLarge { resamples: bootstrap, base: n, rows, most: MAX_BOOTSTRAP_ROWS });
+    }
+    Ok(())
+}
+
 /// Sobol' indices of several outputs at once, with respect to groups of inputs (a group's
 /// columns are exchanged together in `A_B^G`; one input per group gives the usual indices):
 /// the Saltelli design of `n` base points over `[0,1)^dim` (scrambled Sobol' when `2 dim <= 16`,
 /// else plain Monte Carlo), `n (groups + 2)` points handed to `model` in one batch, which
 /// returns each point's outputs (the same number for every point). One [`SobolIndices`] per
 /// output, its entries per group, with percentile-bootstrap intervals at `level` (the same
-/// resampled rows for every output). None for an empty design or no groups, or one beyond
-/// [`MAX_DESIGN_POINTS`] or [`MAX_BOOTSTRAP_ROWS`].
+/// resampled rows for every output). Errors for a design [`check_design`] refuses (before
+/// `model` is called) and for a model whose outputs do not match the points.
 pub fn sobol_indices_of_groups(
     dim: usize,
     groups: &[Vec<usize>],
@@ -105,16 +136,9 @@ pub fn sobol_indices_of_groups(
     bootstrap: usize,
     level: f64,
     mut model: impl FnMut(&[Vec<f64>]) -> Vec<Vec<f64>>,
-) -> Option<Vec<SobolIndices>> {
-    if dim == 0 || n < 2 || groups.is_empty() || groups.iter().any(|g| g.is_empty() || g.iter().any(|&i| i >= dim)) {
-        return None;
-    }
-    if n.checked_mul(groups.len() + 2).is_none_or(|p| p > MAX_DESIGN_POINTS)
-        || bootstrap.checked_mul(n).is_none_or(|r| r > MAX_BOOTSTRAP_ROWS)
-    {
-        return None;
-    }
-    let rows = base_design(dim, n, seed)?;
+) -> Result<Vec<SobolIndices>, UqError> {
+    check_design(dim, groups, n, bootstrap)?;
+    let rows = base_design(dim, n, seed).ok_or_else(|| UqError::BadDesign(format!("no Sobol' generator of dimension {}", 2 * dim)))?;
     let mut points: Vec<Vec<f64>> = rows.iter().map(|(a, _)| a.clone()).collect();
     points.extend(rows.iter().map(|(_, b)| b.clone()));
     for g in groups {
@@ -129,7 +153,11 @@ pub fn sobol_indices_of_groups(
     let out = model(&points);
     let m = out.first().map_or(0, |o| o.len());
     if out.len() != points.len() || out.iter().any(|o| o.len() != m) {
-        return None;
+        return Err(UqError::BadDesign(format!(
+            "the model returned {} rows for {} points, or rows of different lengths",
+            out.len(),
+            points.len()
+        )));
     }
     let column = |k: usize, block: usize| -> Vec<f64> { (0..n).map(|j| out[block * n + j][k]).collect() };
     let all: Vec<usize> = (0..n).collect();
@@ -142,28 +170,26 @@ pub fn sobol_indices_of_groups(
         b.sort_by(f64::total_cmp);
         Interval { estimate: est, lo: quantile_sorted(&b, (1.0 - level) / 2.0), hi: quantile_sorted(&b, (1.0 + level) / 2.0), level }
     };
-    Some(
-        (0..m)
-            .map(|k| {
-                let (fa, fb) = (column(k, 0), column(k, 1));
-                let fab: Vec<Vec<f64>> = (0..groups.len()).map(|g| column(k, 2 + g)).collect();
-                let (s1, st) = estimate(&fa, &fb, &fab, &all);
-                let mut boot_first = vec![Vec::with_capacity(bootstrap); groups.len()];
-                let mut boot_total = vec![Vec::with_capacity(bootstrap); groups.len()];
-                for idx in &resamples {
-                    let (f, t) = estimate(&fa, &fb, &fab, idx);
-                    for g in 0..groups.len() {
-                        boot_first[g].push(f[g]);
-                        boot_total[g].push(t[g]);
-                    }
+    Ok((0..m)
+        .map(|k| {
+            let (fa, fb) = (column(k, 0), column(k, 1));
+            let fab: Vec<Vec<f64>> = (0..groups.len()).map(|g| column(k, 2 + g)).collect();
+            let (s1, st) = estimate(&fa, &fb, &fab, &all);
+            let mut boot_first = vec![Vec::with_capacity(bootstrap); groups.len()];
+            let mut boot_total = vec![Vec::with_capacity(bootstrap); groups.len()];
+            for idx in &resamples {
+                let (f, t) = estimate(&fa, &fb, &fab, idx);
+                for g in 0..groups.len() {
+                    boot_first[g].push(f[g]);
+                    boot_total[g].push(t[g]);
                 }
-                SobolIndices {
-                    first: s1.iter().zip(boot_first).map(|(&e, b)| interval(e, b)).collect(),
-                    total: st.iter().zip(boot_total).map(|(&e, b)| interval(e, b)).collect(),
-                }
-            })
-            .collect(),
-    )
+            }
+            SobolIndices {
+                first: s1.iter().zip(boot_first).map(|(&e, b)| interval(e, b)).collect(),
+                total: st.iter().zip(boot_total).map(|(&e, b)| interval(e, b)).collect(),
+            }
+        })
+        .collect())
 }
 
 #[cfg(test)]
@@ -178,11 +204,31 @@ mod tests {
     fn designs_beyond_memory_are_refused_unflown() {
         let groups = [vec![0], vec![1]];
         let fly = |_: &[Vec<f64>]| -> Vec<Vec<f64>> { unreachable!("refused before any flight") };
-        assert!(sobol_indices_of_groups(2, &groups, MAX_DESIGN_POINTS / 4 + 1, 1, 10, 0.95, fly).is_none());
-        assert!(sobol_indices_of_groups(2, &groups, usize::MAX / 2, 1, 10, 0.95, fly).is_none());
-        assert!(sobol_indices_of_groups(2, &groups, 100, 1, MAX_BOOTSTRAP_ROWS / 100 + 1, 0.95, fly).is_none());
+        let n = MAX_DESIGN_POINTS / 4 + 1;
+        assert_eq!(
+            sobol_indices_of_groups(2, &groups, n, 1, 10, 0.95, fly),
+            Err(UqError::DesignTooLarge { base: n, groups: 2, points: Some(4 * n), most: MAX_DESIGN_POINTS })
+        );
+        assert_eq!(
+            sobol_indices_of_groups(2, &groups, usize::MAX / 2, 1, 10, 0.95, fly),
+            Err(UqError::DesignTooLarge { base: usize::MAX / 2, groups: 2, points: None, most: MAX_DESIGN_POINTS })
+        );
+        let b = MAX_BOOTSTRAP_ROWS / 100 + 1;
+        assert_eq!(
+            sobol_indices_of_groups(2, &groups, 100, 1, b, 0.95, fly),
+            Err(UqError::BootstrapTooLarge { resamples: b, base: 100, rows: Some(100 * b), most: MAX_BOOTSTRAP_ROWS })
+        );
+        // the bounds themselves are allowed
+        assert_eq!(check_design(2, &groups, MAX_DESIGN_POINTS / 4, MAX_BOOTSTRAP_ROWS / (MAX_DESIGN_POINTS / 4)), Ok(()));
+        for (dim, gs, n) in
+            [(0, vec![vec![0]], 100), (2, vec![vec![0]], 1), (2, vec![], 100), (2, vec![vec![]], 100), (2, vec![vec![2]], 100)]
+        {
+            assert!(matches!(check_design(dim, &gs, n, 10), Err(UqError::BadDesign(_))), "{dim} {gs:?} {n}");
+        }
         let ones = |p: &[Vec<f64>]| p.iter().map(|x| vec![x[0]]).collect();
-        assert!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, ones).is_some());
+        assert!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, ones).is_ok());
+        let short = |p: &[Vec<f64>]| p.iter().skip(1).map(|x| vec![x[0]]).collect();
+        assert!(matches!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, short), Err(UqError::BadDesign(_))));
     }
 
     /// Ishigami's function (a = 7, b = 0.1) of a point of the unit cube (mapped to [-pi, pi)^3).

@@ -66,9 +66,8 @@ impl Study {
             return Err(format!("requirement {requirement}: out of range: 0..{n_req}"));
         }
         opts.chains().map_err(|e| e.to_string())?;
-        let most = airship_uq::importance::MAX_DRAWS;
-        if importance_draws == 1 || importance_draws > most {
-            return Err(format!("importance draws {importance_draws}: out of range: 0 (none) or 2..={most}"));
+        if importance_draws != 0 {
+            airship_uq::importance::check_draws(importance_draws).map_err(|e| format!("{e}, or 0 for none"))?;
         }
         let refused = std::sync::Mutex::new((0usize, None::<String>));
         let flights = std::sync::atomic::AtomicUsize::new(0);

@@ -9,8 +9,9 @@
 //! realization 0's for every flight, as in `reliability`.
 
 use super::{RealizationInput, RealizationStatus, RealizationSummary, Study};
+use airship_uq::UqError;
 use airship_uq::ensemble::par_map_pieces;
-use airship_uq::sensitivity::{SobolIndices, sobol_indices_of_groups};
+use airship_uq::sensitivity::{SobolIndices, check_design, sobol_indices_of_groups};
 
 /// The flight metrics whose indices are computed besides the requirements'.
 pub const SENSITIVITY_METRICS: [&str; 3] = ["rms_tracking_error_m", "max_inclination_deg", "max_thrust_cmd_n"];
@@ -75,16 +76,12 @@ impl Study {
                 out_groups.push((t.name.clone(), vec![i]));
             }
         }
-        let (most_points, most_rows) = (airship_uq::sensitivity::MAX_DESIGN_POINTS, airship_uq::sensitivity::MAX_BOOTSTRAP_ROWS);
-        if n.checked_mul(out_groups.len() + 2).is_none_or(|p| p > most_points) {
-            return Err(format!(
-                "--samples {n}: out of range: the design's {n} x ({} groups + 2) flights must be at most {most_points}",
-                out_groups.len()
-            ));
-        }
-        if bootstrap.checked_mul(n).is_none_or(|r| r > most_rows) {
-            return Err(format!("--bootstrap {bootstrap}: out of range: with --samples {n}, bootstrap x samples at most {most_rows}"));
-        }
+        let index_sets: Vec<Vec<usize>> = out_groups.iter().map(|(_, g)| g.clone()).collect();
+        check_design(dim, &index_sets, n, bootstrap).map_err(|e| match e {
+            UqError::DesignTooLarge { .. } => format!("--samples {n}: out of range: {e}"),
+            UqError::BootstrapTooLarge { .. } => format!("--bootstrap {bootstrap}: out of range: {e}"),
+            e => e.to_string(),
+        })?;
         let reqs = self.scenario.requirements();
         let mut outputs: Vec<String> = Vec::new();
         for r in reqs {
@@ -98,7 +95,6 @@ impl Study {
             .collect();
         let diverged = std::sync::atomic::AtomicUsize::new(0);
         let refused = std::sync::Mutex::new(None::<String>);
-        let index_sets: Vec<Vec<usize>> = out_groups.iter().map(|(_, g)| g.clone()).collect();
         let mut flights = 0usize;
         let result = sobol_indices_of_groups(dim, &index_sets, n, seed, bootstrap, 0.95, |points| {
             flights += points.len();
@@ -141,7 +137,7 @@ impl Study {
         if let Some(why) = refused.into_inner().ok().flatten() {
             return Err(format!("a design point's world cannot be built ({why}): Sobol' indices need every point flown"));
         }
-        let indices = result.ok_or("the Sobol' design could not be built")?;
+        let indices = result.map_err(|e| e.to_string())?;
         let indices = indices
             .into_iter()
             .map(|ix| {
