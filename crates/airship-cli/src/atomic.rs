@@ -71,17 +71,23 @@ fn hex(digest: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// An output directory that cannot be used, found before the run spends any time: the user's
+/// `--out` is bad input (exit 2), where a write failing later is a run failure (exit 1).
+#[derive(Debug, thiserror::Error)]
+#[error("--out {0}")]
+pub struct OutDirError(pub WriteError);
+
 /// Makes `out` (a run's `--out`) a directory that files can be created in, before the run
 /// spends any time: refuses a path that is a file, creates the directory if needed, and
 /// creates and removes a probe file in it (a read-only file system shows here).
-pub fn ensure_out_dir(out: &Path) -> Result<(), WriteError> {
+pub fn ensure_out_dir(out: &Path) -> Result<(), OutDirError> {
     if out.exists() && !out.is_dir() {
         let why = std::io::Error::other("exists and is not a directory (--out names the directory of the outputs)");
-        return Err(WriteError { path: out.to_path_buf(), source: why });
+        return Err(OutDirError(WriteError { path: out.to_path_buf(), source: why }));
     }
-    std::fs::create_dir_all(out).map_err(err(out))?;
+    std::fs::create_dir_all(out).map_err(err(out)).map_err(OutDirError)?;
     let probe = out.join(format!(".airship-probe-{}", std::process::id()));
-    std::fs::File::create(&probe).map_err(err(out))?;
+    std::fs::File::create(&probe).map_err(err(out)).map_err(OutDirError)?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }
@@ -212,7 +218,7 @@ pub struct OutputSet {
 impl OutputSet {
     /// Starts a set of outputs for directory `out` (created if needed).
     pub fn new(out: &Path) -> Result<OutputSet, WriteError> {
-        ensure_out_dir(out)?;
+        ensure_out_dir(out).map_err(|e| e.0)?;
         remove_abandoned_staging(out, ABANDONED_AFTER);
         let staging = out.join(format!("{STAGING_PREFIX}{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&staging);

@@ -335,6 +335,11 @@ impl From<atomic::WriteError> for Failure {
         Failure::Run(e.to_string())
     }
 }
+impl From<atomic::OutDirError> for Failure {
+    fn from(e: atomic::OutDirError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
 impl From<anyhow::Error> for Failure {
     fn from(e: anyhow::Error) -> Self {
         Failure::Run(format!("{e:#}"))
@@ -590,6 +595,7 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
     }
     // timeseries.csv formatted, written and hashed on the second core while the first flies
     let out_existed = out.exists();
+    atomic::ensure_out_dir(out)?;
     let mut set = atomic::OutputSet::new(out)?;
     let mut csv = output::timeseries_stream(set.stream("timeseries.csv")?);
     let flight = match scenario.fly_observed(|s| csv.push(s)) {

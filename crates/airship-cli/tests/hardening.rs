@@ -332,7 +332,8 @@ fn a_run_too_long_to_hold_or_fly_is_refused() {
 }
 
 /// Issue: `--out` naming a file failed with "File exists (os error 17)", and `reliability` and
-/// `sensitivity` flew their whole design first (a minute and more) before failing.
+/// `sensitivity` flew their whole design first (a minute and more) before failing. It is bad
+/// input, exit 2 (it was exit 1, a run failure, until stop 44).
 #[test]
 fn an_out_that_is_a_file_is_refused_before_any_flight() {
     let dir = tmp("out_file");
@@ -350,8 +351,8 @@ fn an_out_that_is_a_file_is_refused_before_any_flight() {
     ];
     for args in commands {
         let start = std::time::Instant::now();
-        let err = fails(bin().args(args).arg("--out").arg(&file).output().unwrap(), 1);
-        assert!(err.contains("taken") && err.contains("is not a directory"), "{args:?}: {err}");
+        let err = fails(bin().args(args).arg("--out").arg(&file).output().unwrap(), 2);
+        assert!(err.contains("--out ") && err.contains("taken") && err.contains("is not a directory"), "{args:?}: {err}");
         // refused before the first flight of a study (each of these flies for seconds or more)
         assert!(start.elapsed() < std::time::Duration::from_secs(5), "{args:?} took {:?}", start.elapsed());
         assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
