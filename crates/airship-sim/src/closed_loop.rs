@@ -39,8 +39,8 @@ pub enum SimError {
         field: &'static str,
         /// Offending value.
         value: f64,
-        /// Allowed range in words.
-        allowed: &'static str,
+        /// Allowed range in words (with the numbers of the bounds).
+        allowed: std::borrow::Cow<'static, str>,
     },
 }
 
@@ -50,6 +50,8 @@ pub const MAX_OUTPUT_INTERVALS: usize = 1_000_000;
 /// Most RK4 steps of a run (`t_final_s / control_period_s * substeps`): at the paper flight's
 /// speed, about two hours of computing for one flight.
 pub const MAX_STEPS: usize = 10_000_000_000;
+/// Most RK4 substeps of one control period.
+pub const MAX_SUBSTEPS: usize = 1_000_000;
 
 /// `a / b` when it is a whole number `n` in `1..=max` (to 1e-9 relative), else `None`.
 fn is_multiple(a: f64, b: f64, max: usize) -> Option<usize> {
@@ -62,35 +64,39 @@ impl SimConfig {
     /// `t_final_s` must be a multiple of `output_interval_s`, itself a multiple of
     /// `control_period_s`.
     pub fn try_new(t_final_s: f64, control_period_s: f64, substeps: usize, output_interval_s: f64) -> Result<Self, SimError> {
-        let err = |field, value, allowed| Err(SimError::OutOfRange { field, value, allowed });
+        let err = |field, value, allowed: std::borrow::Cow<'static, str>| Err(SimError::OutOfRange { field, value, allowed });
         if !(t_final_s.is_finite() && t_final_s > 0.0) {
-            return err("t_final_s", t_final_s, "a finite number > 0");
+            return err("t_final_s", t_final_s, "a finite number > 0".into());
         }
         if !(control_period_s.is_finite() && control_period_s > 0.0 && control_period_s <= t_final_s) {
-            return err("control_period_s", control_period_s, "> 0 and <= t_final_s");
+            return err("control_period_s", control_period_s, "> 0 and <= t_final_s".into());
         }
-        if !(1..=1_000_000).contains(&substeps) {
-            return err("substeps", substeps as f64, "an integer in 1..=1000000");
+        if !(1..=MAX_SUBSTEPS).contains(&substeps) {
+            return err("substeps", substeps as f64, format!("an integer in 1..={MAX_SUBSTEPS}").into());
         }
         let Some(out_periods) = is_multiple(output_interval_s, control_period_s, MAX_STEPS) else {
             return err(
                 "output_interval_s",
                 output_interval_s,
-                "a positive integer multiple of control_period_s, at most 1e10 control periods",
+                format!("a positive integer multiple of control_period_s, at most {MAX_STEPS:e} control periods").into(),
             );
         };
         let Some(n_out) = is_multiple(t_final_s, output_interval_s, MAX_OUTPUT_INTERVALS) else {
             return err(
                 "t_final_s",
                 t_final_s,
-                "a positive integer multiple of output_interval_s, at most 1000000 output intervals (raise output_interval_s for a longer flight)",
+                format!(
+                    "a positive integer multiple of output_interval_s, at most {MAX_OUTPUT_INTERVALS} output intervals (raise output_interval_s for a longer flight)"
+                )
+                .into(),
             );
         };
         let Some(n_steps) = out_periods.checked_mul(substeps).and_then(|s| s.checked_mul(n_out)).filter(|&n| n <= MAX_STEPS) else {
             return err(
                 "t_final_s",
                 t_final_s,
-                "at most 1e10 RK4 steps (t_final_s / control_period_s * substeps): shorten the flight or lengthen control_period_s",
+                format!("at most {MAX_STEPS:e} RK4 steps (t_final_s / control_period_s * substeps): shorten the flight or lengthen control_period_s")
+                    .into(),
             );
         };
         let output_stride = out_periods * substeps;

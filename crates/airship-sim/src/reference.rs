@@ -39,7 +39,7 @@ impl WaypointPath {
     /// `heading_rad`; refuses a speed that is not a finite number > 0, a non-finite start,
     /// waypoint or heading, and a hold that is not a finite number >= 0 (naming the field).
     pub fn try_new(start_g: Vec3, waypoints: &[Waypoint], speed_m_s: f64, heading_rad: f64) -> Result<Self, crate::SimError> {
-        let err = |field, value, allowed| Err(crate::SimError::OutOfRange { field, value, allowed });
+        let err = |field, value, allowed: &'static str| Err(crate::SimError::OutOfRange { field, value, allowed: allowed.into() });
         if !(speed_m_s.is_finite() && speed_m_s > 0.0) {
             return err("speed_m_s", speed_m_s, "a finite number > 0");
         }

@@ -175,7 +175,7 @@ impl Requirement {
     /// Checks the requirement against the flight's timing and reference; the error names the
     /// field (relative to the requirement) and the allowed range.
     pub fn check(&self, cfg: &SimConfig, reference: &Reference) -> Result<(), SimError> {
-        let err = |field, value, allowed| Err(SimError::OutOfRange { field, value, allowed });
+        let err = |field, value, allowed: &'static str| Err(SimError::OutOfRange { field, value, allowed: allowed.into() });
         match (self.below, self.above) {
             (Some(_), Some(_)) | (None, None) => return err("below", f64::NAN, "exactly one of below and above"),
             (Some(x), None) | (None, Some(x)) if !x.is_finite() => return err("below", x, "a finite threshold"),
