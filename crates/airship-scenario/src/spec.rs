@@ -34,6 +34,10 @@ fn default_chunk() -> usize {
 pub const DEFAULT_REPLICATES: usize = 16;
 /// Most replicates a design may be split into.
 pub const MAX_REPLICATES: usize = 4096;
+/// Most controllers in `uq.compare`: each is flown on every realization and keeps its own
+/// per-time statistics and outputs (about 20 MB of memory and 10 MB of files each at the
+/// paper's timing), so a long list is a sweep, which is `airship tune`'s job.
+pub const MAX_COMPARED: usize = 16;
 fn default_replicates() -> usize {
     DEFAULT_REPLICATES
 }
@@ -324,7 +328,7 @@ pub struct UqSpec {
     /// folded into the statistics while the next is flown).
     #[serde(default = "default_chunk")]
     pub chunk: usize,
-    /// Further controllers flown on the same realizations, for paired comparison.
+    /// Further controllers flown on the same realizations, for paired comparison (at most 16).
     #[serde(default)]
     pub compare: Vec<DriverSpec>,
 }
@@ -545,6 +549,16 @@ impl Scenario {
                 return Err(ScenarioError::invalid(file, "uq.replicates", uq.replicates, format!("an integer in 1..={MAX_REPLICATES}")));
             }
             (priors, value) = self.priors(file)?;
+            if uq.compare.len() > MAX_COMPARED {
+                return Err(ScenarioError::invalid(
+                    file,
+                    "uq.compare",
+                    format!("{} controllers", uq.compare.len()),
+                    format!(
+                        "at most {MAX_COMPARED} controllers (each flies every realization and keeps its own statistics; a sweep of gains is `airship tune`)"
+                    ),
+                ));
+            }
             for (i, d) in uq.compare.iter().enumerate() {
                 if matches!(d, DriverSpec::OpenLoop { .. }) {
                     return Err(ScenarioError::invalid(

@@ -124,6 +124,25 @@ fn every_malformed_scenario_is_refused_with_a_precise_message() {
     }
 }
 
+/// Issue (stop 44): `uq.compare` had no bound; each controller in it flies every realization and
+/// keeps its own statistics (about 20 MB each at the paper's timing), so a list of a thousand
+/// ran out of memory. Sixteen are allowed, seventeen refused, naming the field.
+#[test]
+fn a_comparison_of_more_than_sixteen_controllers_is_refused() {
+    let with = |k: usize| {
+        let mut v = base();
+        let driver = v["driver"].clone();
+        v["uq"]["compare"] = Value::Array(vec![driver; k]);
+        serde_json::to_string_pretty(&v).unwrap()
+    };
+    assert!(Scenario::from_json("case.json", &with(16)).is_ok());
+    let m = match Scenario::from_json("case.json", &with(17)) {
+        Ok(_) => panic!("17 compared controllers accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(m.starts_with("case.json") && m.contains("uq.compare") && m.contains("17 controllers") && m.contains("at most 16"), "{m}");
+}
+
 #[test]
 fn syntax_errors_give_line_and_column() {
     let text = include_str!("../../../scenarios/paper_nominal.json").replacen("\"volume_m3\": 5.3,", "\"volume_m3\": 5.3,,", 1);
