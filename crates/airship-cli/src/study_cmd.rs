@@ -340,9 +340,6 @@ fn quantile_label(m: QuantileMode) -> String {
     }
 }
 
-/// Largest `--threads` accepted: far more than any machine's cores, small enough to be started.
-pub const MAX_THREADS: usize = 1024;
-
 /// Draws of a `--samples-from` file outside the support of the scenario's priors: one message each.
 fn outside_support(rows: &[airship_scenario::study::SampleRow], priors: &airship_scenario::Priors) -> Vec<String> {
     let generic: Vec<&str> = priors.inputs.iter().filter(|i| i.field.starts_with("uq.uncertain")).map(|i| i.pointer.as_str()).collect();
@@ -382,9 +379,6 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
                 )));
             }
         }
-    }
-    if o.threads > MAX_THREADS {
-        return Err(Failure::Input(format!("--threads {}: out of range: 0 (all cores) or 1..={MAX_THREADS}", o.threads)));
     }
     if !(o.checkpoint_every_s.is_finite() && o.checkpoint_every_s >= 0.0) {
         return Err(Failure::Input(format!(

@@ -287,6 +287,16 @@ fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
     let uq = |args: &[&str]| bin().arg("uq").arg(&scen).args(args).args(["--force", "--out"]).arg(dir.join("o")).output().unwrap();
     assert!(fails(uq(&["--samples", "18446744073709551615"]), 2).contains("--samples"));
     assert!(fails(uq(&["--threads", "100000"]), 2).contains("--threads"));
+    // the same bound for every command with --threads (tune, reliability and sensitivity used to
+    // accept any number), before any flight
+    let (envelope, tune) = (root().join("scenarios/design_envelope.json"), root().join("scenarios/tune_santos_cunha.json"));
+    for (cmd, scenario, extra) in
+        [("tune", &tune, &[][..]), ("reliability", &envelope, &["--requirement", "hold"][..]), ("sensitivity", &envelope, &[][..])]
+    {
+        let o = bin().arg(cmd).arg(scenario).args(extra).args(["--threads", "100000", "--out"]).arg(dir.join("t")).output().unwrap();
+        let err = fails(o, 2);
+        assert!(err.contains("--threads = 100000") && err.contains("1..=1024"), "{cmd}: {err}");
+    }
     assert!(fails(uq(&["--checkpoint-every=-1"]), 2).contains("--checkpoint-every"));
     ok(uq(&["--quiet", "--checkpoint-every", "1e300"]));
     // more threads than batches of work: clamped (8 realizations in lanes of 4 are 2 batches)

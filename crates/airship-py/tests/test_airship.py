@@ -172,6 +172,12 @@ def test_errors_name_the_field_and_the_range(tmp_path):
         airship.uq("paper_uq", samples=4, sampler="halton", progress=False)
     with pytest.raises(ValueError, match="out of range"):
         airship.uq("paper_uq", samples=4, keep=[4], progress=False)
+    # the library holds the command line's bounds (a million threads used to be accepted here)
+    with pytest.raises(airship.ScenarioError) as e:
+        airship.uq("paper_uq", samples=4, threads=10**6, progress=False)
+    assert e.value.field == "--threads" and "1..=1024" in e.value.allowed
+    with pytest.raises(airship.ScenarioError, match="--lanes"):
+        airship.uq("paper_uq", samples=4, lanes=9, progress=False)
 
 
 def test_vtol_scenarios_are_refused_with_the_way_to_run_them():

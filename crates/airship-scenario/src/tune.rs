@@ -352,7 +352,7 @@ impl Tuning {
         let validation_samples = opts.validation_samples.unwrap_or(spec.validation_samples);
         for (field, n) in [("tune.samples", samples), ("tune.validation_samples", validation_samples)] {
             if !(1..=MAX_TUNE_SAMPLES).contains(&n) {
-                return bad(field.into(), &n, "an integer in 1..=16777216");
+                return bad(field.into(), &n, &format!("an integer in 1..={MAX_TUNE_SAMPLES}"));
             }
         }
         let budget_flights = opts.budget_flights.unwrap_or(spec.budget_flights);
@@ -372,9 +372,7 @@ impl Tuning {
         if !(spec.confidence > 0.0 && spec.confidence < 1.0) {
             return bad("tune.confidence".into(), &spec.confidence, "a level in (0, 1)");
         }
-        if let Some(l) = opts.lanes.filter(|l| !(1..=airship_math::MAX_LANES).contains(l)) {
-            return bad("--lanes".into(), &l, "an integer in 1..=8");
-        }
+        crate::study::check_parallelism(file, opts.threads, opts.lanes)?;
         let bounds = SearchBox::new(spec.decisions.iter().map(|d| d.min).collect(), spec.decisions.iter().map(|d| d.max).collect())
             .map_err(|e| ScenarioError::invalid(file, "tune.decisions", "", e.to_string()))?;
         Ok(Tuning {

@@ -66,7 +66,7 @@ pub struct StudyOptions {
     pub seed: Option<u64>,
     /// Sampler (overrides `uq.sampler`).
     pub sampler: Option<SamplerKind>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (0: all cores; at most [`MAX_THREADS`]).
     pub threads: usize,
     /// Run exactly these realizations, in order, instead of sampling (the rows of a
     /// `--samples-from` file, [`parse_samples_csv`]).
@@ -84,6 +84,21 @@ pub struct StudyOptions {
 /// Largest number of realizations of a study (2^48): far beyond what can be flown, small enough
 /// that every count and index derived from it fits.
 pub const MAX_SAMPLES: usize = 1 << 48;
+
+/// Most worker threads a run may ask for (each is an OS thread with its own stack).
+pub const MAX_THREADS: usize = 1024;
+
+/// Refuses a `--threads` beyond [`MAX_THREADS`] (0 is all cores) and a `--lanes` outside
+/// `1..=MAX_LANES`, naming the option: the checks every run's options share (studies, tuning).
+pub(crate) fn check_parallelism(file: &str, threads: usize, lanes: Option<usize>) -> Result<(), ScenarioError> {
+    if threads > MAX_THREADS {
+        return Err(ScenarioError::invalid(file, "--threads", threads, format!("0 (all cores) or an integer in 1..={MAX_THREADS}")));
+    }
+    if let Some(l) = lanes.filter(|l| !(1..=MAX_LANES).contains(l)) {
+        return Err(ScenarioError::invalid(file, "--lanes", l, format!("an integer in 1..={MAX_LANES}")));
+    }
+    Ok(())
+}
 
 /// A study ready to run: the scenario, its realization inputs, its drivers.
 #[cfg_attr(not(feature = "fly"), allow(dead_code))]
@@ -142,9 +157,7 @@ impl Study {
             Some(QuantileChoice::Sketch) => QuantileMode::Sketch { k: airship_uq::stats::DEFAULT_SKETCH_K, horizon: inputs.len() as u64 },
             None => QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib.saturating_mul(1 << 20)),
         };
-        if let Some(l) = opts.lanes.filter(|l| !(1..=MAX_LANES).contains(l)) {
-            return Err(ScenarioError::invalid(file, "--lanes", l, "an integer in 1..=8"));
-        }
+        check_parallelism(file, opts.threads, opts.lanes)?;
         let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
         // never more workers than batches of work
         let lanes = opts.lanes.unwrap_or_else(airship_sim::preferred_lanes);
