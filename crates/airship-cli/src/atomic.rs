@@ -246,8 +246,14 @@ impl OutputSet {
         Ok(())
     }
 
-    /// Where `rel` is staged (its directory made) and where it goes.
+    /// Where `rel` is staged (its directory made) and where it goes. A name already in the set
+    /// is refused: its second copy would replace the first in staging, and the commit would
+    /// then fail half-way through its renames.
     fn place(&self, rel: &str) -> Result<(PathBuf, PathBuf), WriteError> {
+        if self.files.iter().any(|(r, _)| r == Path::new(rel)) {
+            let why = std::io::Error::other("two outputs of this run have this name (none of them is written)");
+            return Err(WriteError { path: self.out.join(rel), source: why });
+        }
         let staged = self.staging.join(rel);
         if let Some(dir) = staged.parent() {
             std::fs::create_dir_all(dir).map_err(err(dir))?;
@@ -454,6 +460,30 @@ mod tests {
         assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "old");
         assert_eq!(std::fs::read_to_string(dir.join(LISTING)).unwrap(), listing);
         assert!(!dir.join("d").exists());
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left.len(), 2, "{left:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Issue (stop 44): two requirements whose names gave the same figure file ("x y" and "x_y")
+    /// staged it twice; the commit's second rename of it failed half-way, leaving eleven of the
+    /// twenty outputs moved and no listing. The second name is now refused when it is added,
+    /// and the outputs committed before stay as they were.
+    #[test]
+    fn a_name_added_twice_is_refused_and_nothing_is_moved() {
+        let dir = std::env::temp_dir().join(format!("airship-twice-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut first = OutputSet::new(&dir).unwrap();
+        first.add("a.csv", b"old").unwrap();
+        first.commit().unwrap();
+        let mut set = OutputSet::new(&dir).unwrap();
+        set.add("a.csv", b"new").unwrap();
+        set.add("fig.svg", b"<svg/>").unwrap();
+        let e = set.add("fig.svg", b"<svg>other</svg>").unwrap_err();
+        assert_eq!(e.path, dir.join("fig.svg"), "{e}");
+        assert!(set.stream("a.csv").is_err(), "a streamed file is a name in the set too");
+        drop(set);
+        assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "old");
         let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(left.len(), 2, "{left:?}");
         let _ = std::fs::remove_dir_all(&dir);

@@ -401,10 +401,7 @@ pub fn requirement_figures(
             ],
             ..Default::default()
         };
-        let file = format!(
-            "fig_requirement_{}.svg",
-            r.name.chars().map(|ch| if ch.is_ascii_alphanumeric() || ch == '_' || ch == '-' { ch } else { '_' }).collect::<String>()
-        );
+        let file = format!("fig_requirement_{}.svg", crate::output::file_stem(&r.name));
         out.push(fig(
             &file,
             &format!(

@@ -383,6 +383,13 @@ pub fn read_samples_from(path: &Path, names: &[String]) -> Result<Vec<airship_sc
     airship_scenario::study::parse_samples_csv(&path.display().to_string(), &bytes, names)
 }
 
+/// `name` as part of a file name: letters, digits, `_`, `-` and `.` kept, anything else `_`
+/// (the identity on a requirement's name, `airship_scenario::is_requirement_name`, so distinct
+/// requirements give distinct files).
+pub fn file_stem(name: &str) -> String {
+    name.chars().map(|c| if c.is_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' }).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

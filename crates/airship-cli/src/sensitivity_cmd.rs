@@ -2,7 +2,7 @@
 //! few flight metrics, with respect to the scenario's uncertain inputs (`Study::sensitivity`),
 //! written as sensitivity.json, sensitivity.csv, a bar chart per requirement and a report page.
 
-use crate::output::num;
+use crate::output::{file_stem, num};
 use crate::plot::{Band, Figure, GREY, PALETTE, Panel, Series, figure};
 use crate::summary::IntervalDoc;
 use crate::{Cli, Failure, LONG_VERSION, atomic, load_scenario};
@@ -53,10 +53,6 @@ pub fn parse_group(s: &str) -> Result<(String, Vec<String>), String> {
         return Err(format!("--group {s}: expected NAME=INPUT,INPUT,... with a name and at least one input"));
     }
     Ok((name.trim().to_string(), members))
-}
-
-fn file_stem(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
 }
 
 /// A bar chart of one output's indices: per group a first-order bar and a total bar, each

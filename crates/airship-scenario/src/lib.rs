@@ -34,8 +34,8 @@ pub use error::ScenarioError;
 #[cfg(feature = "fly")]
 pub use flight::Flight;
 pub use spec::{
-    CorrelationSpec, DriverSpec, FaultSpec, FaultType, MAX_SCENARIO_BYTES, Perturbs, ReferenceSpec, Scenario, SimulationSpec,
-    UncertainInput, UncertainSpec, UqInputs, UqSpec,
+    CorrelationSpec, DriverSpec, FaultSpec, FaultType, MAX_NAME_CHARS, MAX_SCENARIO_BYTES, Perturbs, ReferenceSpec, Scenario,
+    SimulationSpec, UncertainInput, UncertainSpec, UqInputs, UqSpec, is_requirement_name,
 };
 pub use validated::{Priors, ValidatedDriver, ValidatedScenario};
 pub use vtol::{ValidatedVtol, VtolScenario};

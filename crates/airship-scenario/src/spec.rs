@@ -34,6 +34,18 @@ fn default_chunk() -> usize {
 pub const DEFAULT_REPLICATES: usize = 16;
 /// Most replicates a design may be split into.
 pub const MAX_REPLICATES: usize = 4096;
+/// Most characters of a requirement's name.
+pub const MAX_NAME_CHARS: usize = 64;
+
+/// Whether `name` can name a requirement: 1..=[`MAX_NAME_CHARS`] characters, each a letter or
+/// a digit (of any script) or one of `_ - .`. The name becomes part of output file names
+/// (`fig_requirement_NAME.svg`) and CSV column names, so no separator, space, quote or control
+/// character; with names unique ignoring case, no two requirements share a file, on a
+/// case-insensitive file system too.
+pub fn is_requirement_name(name: &str) -> bool {
+    (1..=MAX_NAME_CHARS).contains(&name.chars().count()) && name.chars().all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.'))
+}
+
 /// Most controllers in `uq.compare`: each is flown on every realization and keeps its own
 /// per-time statistics and outputs (about 20 MB of memory and 10 MB of files each at the
 /// paper's timing), so a long list is a sweep, which is `airship tune`'s job.
@@ -586,8 +598,15 @@ impl Scenario {
             self.requirements.clone()
         };
         for (i, r) in requirements.iter().enumerate() {
-            if r.name.trim().is_empty() || requirements[..i].iter().any(|o| o.name == r.name) {
-                return Err(ScenarioError::invalid(file, format!("requirements[{i}].name"), &r.name, "a non-empty name, used once"));
+            if !is_requirement_name(&r.name) || requirements[..i].iter().any(|o| o.name.to_lowercase() == r.name.to_lowercase()) {
+                return Err(ScenarioError::invalid(
+                    file,
+                    format!("requirements[{i}].name"),
+                    format!("{:?}", r.name),
+                    format!(
+                        "1..={MAX_NAME_CHARS} letters, digits, '_', '-' or '.' (it names files and CSV columns), used once ignoring case"
+                    ),
+                ));
             }
             r.check(&config, &reference).map_err(|e| sim_err_in(file, &format!("requirements[{i}]."), e))?;
         }

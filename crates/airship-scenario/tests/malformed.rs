@@ -143,6 +143,41 @@ fn a_comparison_of_more_than_sixteen_controllers_is_refused() {
     assert!(m.starts_with("case.json") && m.contains("uq.compare") && m.contains("17 controllers") && m.contains("at most 16"), "{m}");
 }
 
+/// Issue (stop 44): requirement names became file names after a lossy rewrite, so "x y" and
+/// "x_y" wrote the same figure and the run failed after its last flight; a name with a comma,
+/// a quote or a newline went into CSV headers and terminal lines as it was. Names are now
+/// letters, digits, `_ - .`, at most 64 characters, unique ignoring case.
+#[test]
+fn requirement_names_are_safe_file_names_used_once() {
+    let with = |names: &[&str]| {
+        let mut v = base();
+        v["requirements"] =
+            Value::Array(names.iter().map(|n| serde_json::json!({"name": n, "metric": "max_inclination_deg", "below": 12.0})).collect());
+        serde_json::to_string_pretty(&v).unwrap()
+    };
+    let long = "r".repeat(64);
+    for ok in [&["hold", "hold_2", "Höhe", "a.b-c"][..], &[long.as_str()]] {
+        assert!(Scenario::from_json("case.json", &with(ok)).is_ok(), "{ok:?}");
+    }
+    let too_long = "r".repeat(65);
+    for (names, at) in [
+        (&["x y"][..], 0),
+        (&["a,b"], 0),
+        (&["ok", "quo\"te"], 1),
+        (&["line\nbreak"], 0),
+        (&[""], 0),
+        (&[too_long.as_str()], 0),
+        (&["a/b"], 0),
+        (&["hold", "Hold"], 1),
+    ] {
+        let m = match Scenario::from_json("case.json", &with(names)) {
+            Ok(_) => panic!("{names:?} accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(m.contains(&format!("requirements[{at}].name")) && m.contains("letters, digits") && m.contains("ignoring case"), "{m}");
+    }
+}
+
 #[test]
 fn syntax_errors_give_line_and_column() {
     let text = include_str!("../../../scenarios/paper_nominal.json").replacen("\"volume_m3\": 5.3,", "\"volume_m3\": 5.3,,", 1);

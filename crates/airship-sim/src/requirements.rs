@@ -97,7 +97,7 @@ pub enum Channel {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Requirement {
-    /// Its name (in verdicts, `summary.json` and the columns of `samples.csv`).
+    /// Its name (in verdicts, `summary.json`, the columns of `samples.csv` and figure file names): 1 to 64 letters, digits, `_`, `-` or `.`, unique ignoring case.
     pub name: String,
     /// The metric.
     pub metric: Metric,
