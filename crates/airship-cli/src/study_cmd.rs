@@ -593,9 +593,15 @@ fn report_failures(cli: &Cli, res: &StudyResult, fail_if_none_completed: bool) -
             continue;
         }
         let examples: Vec<String> = failed.iter().take(3).map(|s| format!("realization {}: {}", s.index, s.status)).collect();
-        let more = if failed.len() > 3 { format!("; and {} more (see samples.csv)", failed.len() - 3) } else { String::new() };
+        // samples.csv lists the rest, unless nothing is written
+        let none_completed = fail_if_none_completed && failed.len() == c.summaries.len();
+        let more = match failed.len() {
+            0..=3 => String::new(),
+            k if none_completed => format!("; and {} more", k - 3),
+            k => format!("; and {} more (see samples.csv)", k - 3),
+        };
         let msg = format!("{}: {} of {} realizations failed ({}{more})", c.name, failed.len(), c.summaries.len(), examples.join("; "));
-        if fail_if_none_completed && failed.len() == c.summaries.len() {
+        if none_completed {
             return Err(Failure::Run(format!("no realization completed: {msg}; nothing written")));
         }
         if !cli.quiet {

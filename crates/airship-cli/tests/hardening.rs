@@ -160,10 +160,12 @@ fn a_study_with_no_completed_realization_fails() {
     let dir = tmp("all_failed");
     let scen = study_file(&dir, 8, 2.0);
     let csv = dir.join("draws.csv");
-    std::fs::write(&csv, "temperature_K,pressure_Pa\n293.15,1e308\n293.15,1e308\n1e-300,101325\n").unwrap();
+    std::fs::write(&csv, "temperature_K,pressure_Pa\n293.15,1e308\n293.15,1e308\n1e-300,101325\n293.15,1e308\n").unwrap();
     let out = dir.join("out");
     let err = fails(bin().arg("uq").arg(&scen).arg("--samples-from").arg(&csv).arg("--out").arg(&out).output().unwrap(), 1);
-    assert!(err.contains("no realization completed") && err.contains("3 of 3"), "{err}");
+    assert!(err.contains("no realization completed") && err.contains("4 of 4") && err.contains("and 1 more"), "{err}");
+    // nothing is written, so the message does not send the reader to samples.csv (it did)
+    assert!(!err.contains("samples.csv"), "{err}");
     assert!(!out.join("stats.csv").exists());
     let o = ok(bin().arg("uq").arg(&scen).args(["--inject-fault", "3", "--out"]).arg(dir.join("one")).output().unwrap());
     assert!(String::from_utf8_lossy(&o.stderr).contains("1 of 8 realizations failed"));
