@@ -297,6 +297,15 @@ impl Tuning {
                 if !base.pointer(pointer).is_some_and(Value::is_number) {
                     return bad(field, &pointer, "a pointer to a number of the scenario (after defaults)");
                 }
+                // a search sets real numbers: an integer field (substeps, a seed) would refuse
+                // every candidate, so it is refused here, naming the decision
+                let mut trial = base.clone();
+                if let Some(slot) = trial.pointer_mut(pointer) {
+                    *slot = serde_json::json!(slot.as_f64().unwrap_or(0.0) + 0.5);
+                }
+                if let Err(e) = serde_json::from_value::<Scenario>(trial) {
+                    return bad(field, &pointer, &format!("a field that takes any real number (this one does not: {e})"));
+                }
                 if scenario.priors().at(pointer).is_some() {
                     return bad(field, &pointer, "a field that is not an uncertain input (a decision is chosen, not drawn)");
                 }

@@ -178,6 +178,18 @@ fn requirement_names_are_safe_file_names_used_once() {
     }
 }
 
+/// Issue (stop 44): a decision on an integer field (`/simulation/substeps`) passed validation and
+/// then failed as "tune = : out of range: invalid type: floating point" (no decision named),
+/// since a search sets real numbers. It is refused at load time, naming the decision.
+#[test]
+fn a_decision_on_an_integer_field_is_refused_naming_it() {
+    let mut v: Value = serde_json::from_str(include_str!("../../../scenarios/tune_santos_cunha.json")).unwrap();
+    assert!(Scenario::from_json("case.json", &v.to_string()).is_ok());
+    v["tune"]["decisions"][1]["pointer"] = "/simulation/substeps".into();
+    let m = refused(&v.to_string());
+    assert!(m.contains("tune.decisions[1].pointer") && m.contains("/simulation/substeps") && m.contains("any real number"), "{m}");
+}
+
 #[test]
 fn syntax_errors_give_line_and_column() {
     let text = include_str!("../../../scenarios/paper_nominal.json").replacen("\"volume_m3\": 5.3,", "\"volume_m3\": 5.3,,", 1);
