@@ -371,6 +371,25 @@ fn an_out_that_is_a_file_is_refused_before_any_flight() {
     }
 }
 
+/// Issue (stop 44): two `--group`s of one name, or a group named after an input it does not
+/// hold, were accepted, and the indices were reported under a name that meant two things.
+#[test]
+fn sensitivity_group_names_mean_one_thing() {
+    let envelope = root().join("scenarios/design_envelope.json");
+    let dir = tmp("groups");
+    for (groups, want) in
+        [(&["a=empty_mass_kg", "a=volume_m3"][..], "two groups have this name"), (&["volume_m3=empty_mass_kg"], "the name of an input")]
+    {
+        let mut c = bin();
+        c.arg("sensitivity").arg(&envelope).args(["--samples", "2"]);
+        for g in groups {
+            c.args(["--group", g]);
+        }
+        let err = fails(c.arg("--out").arg(dir.join("o")).output().unwrap(), 2);
+        assert!(err.contains(want), "{groups:?}: {err}");
+    }
+}
+
 /// Issue: the design of the whole study was allocated up front (4 GB for 10^8 realizations),
 /// so a shard of 100 aborted under a 2 GiB limit.
 #[test]

@@ -51,7 +51,15 @@ impl Study {
         }
         let mut taken = vec![false; dim];
         let mut out_groups: Vec<(String, Vec<usize>)> = Vec::new();
-        for (name, members) in groups {
+        for (g, (name, members)) in groups.iter().enumerate() {
+            // a group's name is how its indices are reported: it may not be another group's,
+            // nor an input's that is not (alone) in it
+            if groups[..g].iter().any(|(other, _)| other == name) {
+                return Err(format!("group {name}: two groups have this name"));
+            }
+            if table.iter().any(|t| &t.name == name) && members.as_slice() != std::slice::from_ref(name) {
+                return Err(format!("group {name}: the name of an input, which would then name two groups; name the group otherwise"));
+            }
             let mut idx = Vec::new();
             for m in members {
                 let i = table.iter().position(|t| &t.name == m).ok_or_else(|| {
