@@ -178,7 +178,7 @@ fn the_air_density_drives_the_altitude_requirement_of_the_design_envelope() {
     let r = study.sensitivity(&groups, 64, 200, 11).unwrap();
     assert_eq!(r.flights, 64 * (r.groups.len() + 2));
     for (o, ix) in r.outputs.iter().zip(&r.indices) {
-        let Some(ix) = ix else { continue };
+        let Some(ix) = ix.indices() else { continue };
         let line: Vec<String> = r.groups.iter().zip(&ix.total).map(|((g, _), t)| format!("{g} {:.2}", t.estimate)).collect();
         eprintln!("{o}: total {}", line.join(", "));
         if o.ends_with("margin") {
@@ -187,7 +187,7 @@ fn the_air_density_drives_the_altitude_requirement_of_the_design_envelope() {
         }
     }
     let floor = r.outputs.iter().position(|o| o == "floor margin").unwrap();
-    let ix = r.indices[floor].as_ref().unwrap();
+    let ix = r.indices[floor].indices().unwrap();
     let top = (0..r.groups.len()).max_by(|&a, &b| ix.total[a].estimate.total_cmp(&ix.total[b].estimate)).unwrap();
     assert_eq!(r.groups[top].0, "air_density", "{:?}", ix.total);
     // and clearly: its interval lies above every other group's estimate

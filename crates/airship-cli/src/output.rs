@@ -384,7 +384,7 @@ pub fn read_samples_from(path: &Path, names: &[String]) -> Result<Vec<airship_sc
 }
 
 /// `name` as part of a file name: letters, digits, `_`, `-` and `.` kept, anything else `_`
-/// (the identity on a requirement's name, `airship_scenario::is_requirement_name`, so distinct
+/// (the identity on a requirement's name, `airship_scenario::is_safe_name`, so distinct
 /// requirements give distinct files).
 pub fn file_stem(name: &str) -> String {
     name.chars().map(|c| if c.is_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' }).collect()

@@ -184,7 +184,7 @@ fn levels_figure(r: &Reliability, names: &[String], req: &str) -> anyhow::Result
 }
 
 fn report(doc: &ReliabilityDoc, fig: &Figure) -> String {
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    let esc = crate::report::esc;
     let mut h = String::new();
     h.push_str("<!doctype html><html><head><meta charset=\"utf-8\"><title>");
     h.push_str(&esc(&doc.scenario));

@@ -4,7 +4,8 @@ use crate::plot::Figure;
 use crate::summary::{IntervalDoc, StudySummary};
 use airship_scenario::Scenario;
 
-fn esc(s: &str) -> String {
+/// `s` as HTML text: `&`, `<` and `>` escaped (names and descriptions come from the user).
+pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 

@@ -4,9 +4,10 @@
 
 use crate::output::{file_stem, num};
 use crate::plot::{Band, Figure, GREY, PALETTE, Panel, Series, figure};
+use crate::report::esc;
 use crate::summary::IntervalDoc;
 use crate::{Cli, Failure, LONG_VERSION, atomic, load_scenario};
-use airship_scenario::study::{Sensitivity, Study, StudyOptions};
+use airship_scenario::study::{OutputIndices, Sensitivity, Study, StudyOptions};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -19,11 +20,43 @@ struct GroupIndex {
     total: IntervalDoc,
 }
 
+impl GroupIndex {
+    /// First order and total, each as estimate, lower and upper end, formatted by `f`.
+    fn six(&self, f: impl Fn(f64) -> String) -> [String; 6] {
+        let (a, b) = (&self.first_order, &self.total);
+        [a.estimate, a.ci_lo, a.ci_hi, b.estimate, b.ci_lo, b.ci_hi].map(f)
+    }
+}
+
 #[derive(Serialize)]
 struct OutputDoc {
     output: String,
     indices: Option<Vec<GroupIndex>>,
-    note: Option<&'static str>,
+    /// Bootstrap resamples in which the output did not vary (its indices undefined there).
+    undefined_resamples: Option<usize>,
+    note: Option<String>,
+}
+
+/// What a reader must know about an output's indices: none at all, undefined intervals (the
+/// output hardly varies over the design), or intervals over fewer resamples than asked for.
+fn indices_note(ix: &OutputIndices, bootstrap: usize) -> Option<String> {
+    match ix {
+        OutputIndices::NonFinite => Some("some flight gave a non-finite value (a diverged flight): no indices".into()),
+        OutputIndices::Constant => Some(
+            "the output takes one value over the whole design (for a violation indicator: no flight violates, or every one does): no variance to apportion, no indices"
+                .into(),
+        ),
+        OutputIndices::Indices(ix) if !ix.intervals_defined() => Some(format!(
+            "the output does not vary in {} of {bootstrap} bootstrap resamples (a violation seen in few flights is the usual cause): no intervals, and the estimates do not rank the inputs",
+            ix.undefined_resamples
+        )),
+        OutputIndices::Indices(ix) if ix.undefined_resamples > 0 => Some(format!(
+            "the output does not vary in {} of {bootstrap} bootstrap resamples: the intervals are over the other {}",
+            ix.undefined_resamples,
+            bootstrap - ix.undefined_resamples
+        )),
+        OutputIndices::Indices(_) => None,
+    }
 }
 
 #[derive(Serialize)]
@@ -58,7 +91,7 @@ pub fn parse_group(s: &str) -> Result<(String, Vec<String>), String> {
 /// A bar chart of one output's indices: per group a first-order bar and a total bar, each
 /// with its bootstrap interval as a vertical line; groups numbered 1.. on the x axis.
 fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure>> {
-    let Some(ix) = &r.indices[k] else { return Ok(None) };
+    let Some(ix) = r.indices[k].indices() else { return Ok(None) };
     let mut bands = Vec::new();
     let mut series = Vec::new();
     for (g, (f, t)) in ix.first.iter().zip(&ix.total).enumerate() {
@@ -72,6 +105,9 @@ fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure
                 color: c,
                 alpha: 0.7,
             });
+            if !(i.lo.is_finite() && i.hi.is_finite()) {
+                continue;
+            }
             series.push(Series {
                 label: if g == 0 && dx < 0.0 { "95% bootstrap interval".into() } else { String::new() },
                 xy: vec![(x + dx, i.lo), (x + dx, i.hi)],
@@ -137,14 +173,15 @@ pub fn sensitivity(
             .zip(&r.indices)
             .map(|(o, ix)| OutputDoc {
                 output: o.clone(),
-                indices: ix.as_ref().map(|ix| {
+                indices: ix.indices().map(|ix| {
                     r.groups
                         .iter()
                         .zip(ix.first.iter().zip(&ix.total))
                         .map(|((g, _), (f, t))| GroupIndex { group: g.clone(), first_order: (*f).into(), total: (*t).into() })
                         .collect()
                 }),
-                note: ix.is_none().then_some("some flight gave a non-finite value: no indices"),
+                undefined_resamples: ix.indices().map(|ix| ix.undefined_resamples),
+                note: indices_note(ix, bootstrap),
             })
             .collect(),
         threads: study.threads(),
@@ -153,18 +190,7 @@ pub fn sensitivity(
     let mut csv = String::from("output,group,first_order,first_order_lo,first_order_hi,total,total_lo,total_hi\n");
     for o in &doc.outputs {
         for g in o.indices.iter().flatten() {
-            let _ = writeln!(
-                csv,
-                "{},{},{},{},{},{},{},{}",
-                o.output,
-                g.group,
-                num(g.first_order.estimate),
-                num(g.first_order.ci_lo),
-                num(g.first_order.ci_hi),
-                num(g.total.estimate),
-                num(g.total.ci_lo),
-                num(g.total.ci_hi)
-            );
+            let _ = writeln!(csv, "{},{},{}", o.output, g.group, g.six(num).join(","));
         }
     }
     let mut figs = Vec::new();
@@ -183,7 +209,7 @@ pub fn sensitivity(
     let _ = write!(
         h,
         "<h1>{} — what drives each requirement</h1><p>Sobol' indices of each requirement's margin and violation indicator and of three flight metrics, over the scenario's uncertain inputs ({} design, {} base points, {} flights, {} bootstrap resamples for the 95% intervals; {} flights diverged).</p>",
-        doc.scenario.replace('<', "&lt;"),
+        esc(&doc.scenario),
         doc.design,
         n,
         doc.flights,
@@ -191,29 +217,20 @@ pub fn sensitivity(
         doc.diverged
     );
     for o in &doc.outputs {
-        let _ = write!(h, "<h3>{}</h3>", o.output);
-        match &o.indices {
-            None => h.push_str("<p>No indices: some flight gave a non-finite value.</p>"),
-            Some(ix) => {
-                h.push_str("<table><tr><th>input or group</th><th>first order [95%]</th><th>total [95%]</th></tr>");
-                for g in ix {
-                    let _ = write!(
-                        h,
-                        "<tr><td>{}</td><td>{:.3} [{:.3}, {:.3}]</td><td>{:.3} [{:.3}, {:.3}]</td></tr>",
-                        g.group,
-                        g.first_order.estimate,
-                        g.first_order.ci_lo,
-                        g.first_order.ci_hi,
-                        g.total.estimate,
-                        g.total.ci_lo,
-                        g.total.ci_hi
-                    );
-                }
-                h.push_str("</table>");
+        let _ = write!(h, "<h3>{}</h3>", esc(&o.output));
+        if let Some(note) = &o.note {
+            let _ = write!(h, "<p><b>{}</b></p>", esc(note));
+        }
+        if let Some(ix) = &o.indices {
+            h.push_str("<table><tr><th>input or group</th><th>first order [95%]</th><th>total [95%]</th></tr>");
+            for g in ix {
+                let [f, f_lo, f_hi, t, t_lo, t_hi] = g.six(|x| if x.is_finite() { format!("{x:.3}") } else { "–".into() });
+                let _ = write!(h, "<tr><td>{}</td><td>{f} [{f_lo}, {f_hi}]</td><td>{t} [{t_lo}, {t_hi}]</td></tr>", esc(&g.group));
             }
+            h.push_str("</table>");
         }
         if let Some(f) = figs.iter().find(|f| f.file == format!("fig_sensitivity_{}.svg", file_stem(&o.output))) {
-            let _ = write!(h, "<figure>{}<figcaption>{}</figcaption></figure>", f.svg, f.caption);
+            let _ = write!(h, "<figure>{}<figcaption>{}</figcaption></figure>", f.svg, esc(&f.caption));
         }
     }
     let _ = writeln!(h, "<p>airship {} · scenario sha256 <code>{}</code></p></body></html>", doc.version, doc.scenario_sha256);
@@ -229,8 +246,10 @@ pub fn sensitivity(
         outln!("{json}");
     } else if !cli.quiet {
         outln!("{}: Sobol' indices from {} flights ({} design) in {wall:.1} s", doc.scenario, doc.flights, doc.design);
-        for o in &doc.outputs {
-            if let Some(ix) = &o.indices {
+        for (o, ix) in doc.outputs.iter().zip(&r.indices) {
+            if ix.indices().is_none_or(|ix| !ix.intervals_defined()) {
+                outln!("  {:<40} no ranking: {}", o.output, o.note.as_deref().unwrap_or_default());
+            } else if let Some(ix) = &o.indices {
                 let top = ix.iter().max_by(|a, b| a.total.estimate.total_cmp(&b.total.estimate));
                 if let Some(t) = top {
                     outln!(

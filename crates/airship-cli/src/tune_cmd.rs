@@ -427,7 +427,7 @@ fn interval_text(i: &IntervalDoc) -> String {
 }
 
 fn report(doc: &TuneDoc, fig: &Figure, pareto_fig: Option<&Figure>) -> String {
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
+    let esc = crate::report::esc;
     let mut h = String::new();
     h.push_str("<!doctype html><html><head><meta charset=\"utf-8\"><title>");
     h.push_str(&esc(&doc.scenario));

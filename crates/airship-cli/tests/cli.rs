@@ -386,6 +386,19 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
     assert!(out.join("fig_sensitivity_hold_margin.svg").is_file() && out.join("report.html").is_file());
     let csv = std::fs::read_to_string(out.join("sensitivity.csv")).unwrap();
     assert!(csv.starts_with("output,group,first_order,first_order_lo,first_order_hi,total,total_lo,total_hi\n"));
+    // an output without indices, or with resamples in which it did not vary, says why (a
+    // constant output used to be reported as "some flight gave a non-finite value")
+    for o in doc["outputs"].as_array().unwrap() {
+        let why = o["note"].as_str().unwrap_or("");
+        if o["indices"].is_null() {
+            assert!(why.contains("one value over the whole design") || why.contains("non-finite"), "{o}");
+            assert!(o["undefined_resamples"].is_null(), "{o}");
+        } else if o["undefined_resamples"].as_u64().unwrap() > 0 {
+            assert!(why.contains("bootstrap resamples"), "{o}");
+        } else {
+            assert!(o["note"].is_null(), "{o}");
+        }
+    }
     let o =
         bin().args(["sensitivity", "--group", "x=no_such_input"]).arg(&scenario).arg("--out").arg(tmp("sensitivity_bad")).output().unwrap();
     assert_eq!(o.status.code(), Some(2));

@@ -37,12 +37,12 @@ pub const MAX_REPLICATES: usize = 4096;
 /// Most characters of a requirement's name.
 pub const MAX_NAME_CHARS: usize = 64;
 
-/// Whether `name` can name a requirement: 1..=[`MAX_NAME_CHARS`] characters, each a letter or
-/// a digit (of any script) or one of `_ - .`. The name becomes part of output file names
+/// Whether `name` can name a requirement (or a sensitivity group): 1..=[`MAX_NAME_CHARS`]
+/// characters, each a letter or a digit (of any script) or one of `_ - .`. The name becomes part of output file names
 /// (`fig_requirement_NAME.svg`) and CSV column names, so no separator, space, quote or control
 /// character; with names unique ignoring case, no two requirements share a file, on a
 /// case-insensitive file system too.
-pub fn is_requirement_name(name: &str) -> bool {
+pub fn is_safe_name(name: &str) -> bool {
     (1..=MAX_NAME_CHARS).contains(&name.chars().count()) && name.chars().all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.'))
 }
 
@@ -598,7 +598,7 @@ impl Scenario {
             self.requirements.clone()
         };
         for (i, r) in requirements.iter().enumerate() {
-            if !is_requirement_name(&r.name) || requirements[..i].iter().any(|o| o.name.to_lowercase() == r.name.to_lowercase()) {
+            if !is_safe_name(&r.name) || requirements[..i].iter().any(|o| o.name.to_lowercase() == r.name.to_lowercase()) {
                 return Err(ScenarioError::invalid(
                     file,
                     format!("requirements[{i}].name"),

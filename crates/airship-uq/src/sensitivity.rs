@@ -24,12 +24,35 @@ pub struct SobolIndices {
     pub first: Vec<Interval>,
     /// `ST_i`.
     pub total: Vec<Interval>,
+    /// Bootstrap resamples in which the indices are undefined: the output does not vary over
+    /// the resampled rows (zero variance; a violation indicator seen in few flights is the
+    /// usual case). The intervals are percentiles of the other resamples; when those are
+    /// fewer than `level` of all resamples, the intervals are undefined too (NaN bounds):
+    /// [`SobolIndices::intervals_defined`].
+    pub undefined_resamples: usize,
+    /// The output's variance over the base points of A and B (the indices' denominator): zero
+    /// when it takes one value over the design (the estimates are then NaN), NaN when some
+    /// value is not finite.
+    pub variance: f64,
+}
+
+impl SobolIndices {
+    /// Whether the bootstrap gave intervals: enough resamples had a varying output.
+    pub fn intervals_defined(&self) -> bool {
+        self.first.iter().chain(&self.total).all(|i| i.lo.is_finite() && i.hi.is_finite())
+    }
+}
+
+/// The variance of `f(A) ∪ f(B)` over `rows` (denominator `2 n - 1`) and its mean.
+fn variance(fa: &[f64], fb: &[f64], rows: &[usize]) -> (f64, f64) {
+    let n = rows.len() as f64;
+    let mean = rows.iter().map(|&j| fa[j] + fb[j]).sum::<f64>() / (2.0 * n);
+    (rows.iter().map(|&j| (fa[j] - mean).powi(2) + (fb[j] - mean).powi(2)).sum::<f64>() / (2.0 * n - 1.0), mean)
 }
 
 fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f64>, Vec<f64>) {
     let n = rows.len() as f64;
-    let mean = rows.iter().map(|&j| fa[j] + fb[j]).sum::<f64>() / (2.0 * n);
-    let var = rows.iter().map(|&j| (fa[j] - mean).powi(2) + (fb[j] - mean).powi(2)).sum::<f64>() / (2.0 * n - 1.0);
+    let (var, mean) = variance(fa, fb, rows);
     // f(B) centred on the mean: the same expectation (E f(A_B^i) = E f(A)), a smaller variance
     let first = fab.iter().map(|f| rows.iter().map(|&j| (fb[j] - mean) * (f[j] - fa[j])).sum::<f64>() / n / var).collect();
     let total = fab.iter().map(|f| rows.iter().map(|&j| (fa[j] - f[j]).powi(2)).sum::<f64>() / (2.0 * n) / var).collect();
@@ -163,9 +186,14 @@ pub fn sobol_indices_of_groups(
     let all: Vec<usize> = (0..n).collect();
     let mut rng = study_rng(seed, 0xB007);
     let resamples: Vec<Vec<usize>> = (0..bootstrap).map(|_| (0..n).map(|_| rng.random_range(0..n)).collect()).collect();
+    // the percentile interval of the resamples in which the indices are defined; undefined
+    // (NaN) when fewer than `level` of all resamples are
     let interval = |est: f64, mut b: Vec<f64>| {
-        if b.is_empty() {
+        if bootstrap == 0 {
             return Interval { estimate: est, lo: est, hi: est, level };
+        }
+        if (b.len() as f64) < level * bootstrap as f64 {
+            return Interval { estimate: est, lo: f64::NAN, hi: f64::NAN, level };
         }
         b.sort_by(f64::total_cmp);
         Interval { estimate: est, lo: quantile_sorted(&b, (1.0 - level) / 2.0), hi: quantile_sorted(&b, (1.0 + level) / 2.0), level }
@@ -177,8 +205,13 @@ pub fn sobol_indices_of_groups(
             let (s1, st) = estimate(&fa, &fb, &fab, &all);
             let mut boot_first = vec![Vec::with_capacity(bootstrap); groups.len()];
             let mut boot_total = vec![Vec::with_capacity(bootstrap); groups.len()];
+            let mut undefined = 0;
             for idx in &resamples {
                 let (f, t) = estimate(&fa, &fb, &fab, idx);
+                if f.iter().chain(&t).any(|x| !x.is_finite()) {
+                    undefined += 1;
+                    continue;
+                }
                 for g in 0..groups.len() {
                     boot_first[g].push(f[g]);
                     boot_total[g].push(t[g]);
@@ -187,6 +220,8 @@ pub fn sobol_indices_of_groups(
             SobolIndices {
                 first: s1.iter().zip(boot_first).map(|(&e, b)| interval(e, b)).collect(),
                 total: st.iter().zip(boot_total).map(|(&e, b)| interval(e, b)).collect(),
+                undefined_resamples: undefined,
+                variance: variance(&fa, &fb, &all).0,
             }
         })
         .collect())
@@ -229,6 +264,30 @@ mod tests {
         assert!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, ones).is_ok());
         let short = |p: &[Vec<f64>]| p.iter().skip(1).map(|x| vec![x[0]]).collect();
         assert!(matches!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, short), Err(UqError::BadDesign(_))));
+    }
+
+    /// Issue (stop 44): a violation indicator seen in one or two of the design's flights has
+    /// zero variance in about a third of the bootstrap resamples (each leaves a given row out
+    /// with probability (1 - 1/n)^n), and those NaN estimates sorted to the top: the CLI printed
+    /// "total 1.00 [NaN, NaN]" as if it ranked the inputs. Now they are counted, the interval
+    /// is over the other resamples, and undefined when those are fewer than `level`.
+    #[test]
+    fn resamples_without_variation_are_counted_not_sorted_in() {
+        let groups = [vec![0], vec![1]];
+        let n = 64;
+        let rare = |p: &[Vec<f64>]| p.iter().map(|x| vec![if x[0] < 0.01 { 1.0 } else { 0.0 }]).collect();
+        let s = sobol_indices_of_groups(2, &groups, n, 9, 400, 0.95, rare).unwrap().pop().unwrap();
+        let share = s.undefined_resamples as f64 / 400.0;
+        assert!((0.1..0.8).contains(&share), "undefined share {share}");
+        assert!(!s.intervals_defined() && s.total.iter().all(|i| i.lo.is_nan() && i.hi.is_nan()), "{s:?}");
+        // a common event varies in every resample: f depends on x0 alone, so ST_2 is exactly 0
+        // (f(A_B^2) = f(A) row by row) and the intervals are defined
+        let common = |p: &[Vec<f64>]| p.iter().map(|x| vec![if x[0] < 0.3 { 1.0 } else { 0.0 }]).collect();
+        let s = sobol_indices_of_groups(2, &groups, n, 9, 400, 0.95, common).unwrap().pop().unwrap();
+        assert_eq!(s.undefined_resamples, 0);
+        assert!(s.intervals_defined());
+        assert_eq!((s.total[1].estimate, s.total[1].lo, s.total[1].hi), (0.0, 0.0, 0.0));
+        assert!(s.total[0].contains(1.0) && (s.total[0].estimate - 1.0).abs() < 0.2, "{:?}", s.total[0]);
     }
 
     /// Ishigami's function (a = 7, b = 0.1) of a point of the unit cube (mapped to [-pi, pi)^3).

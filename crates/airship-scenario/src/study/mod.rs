@@ -28,7 +28,7 @@ pub use record::{ControllerResult, RealizationInput, RealizationStatus, Realizat
 #[cfg(feature = "fly")]
 pub use reliability::Reliability;
 #[cfg(feature = "fly")]
-pub use sensitivity::Sensitivity;
+pub use sensitivity::{OutputIndices, Sensitivity};
 
 use crate::spec::UncertainInput;
 use crate::{ScenarioError, ValidatedScenario};

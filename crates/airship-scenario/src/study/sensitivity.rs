@@ -24,14 +24,37 @@ pub struct Sensitivity {
     pub outputs: Vec<String>,
     /// The groups: a name and the indices of its inputs in the study's input table.
     pub groups: Vec<(String, Vec<usize>)>,
-    /// One per output (None where some flight gave a non-finite value), entries per group.
-    pub indices: Vec<Option<SobolIndices>>,
+    /// One per output, entries per group.
+    pub indices: Vec<OutputIndices>,
     /// Flights flown, `n (groups + 2)`.
     pub flights: usize,
     /// Flights that diverged (they violate every requirement; their metrics may be non-finite).
     pub diverged: usize,
     /// `sobol` (scrambled Sobol' base points) or `mc` (more than 8 inputs: plain Monte Carlo).
     pub design: &'static str,
+}
+
+/// An output's indices, or why it has none.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OutputIndices {
+    /// The indices (their intervals may still be undefined: [`SobolIndices::intervals_defined`]).
+    Indices(SobolIndices),
+    /// Some flight's value is not finite (a diverged flight's margin is -inf, its metrics may
+    /// be NaN): nothing to apportion.
+    NonFinite,
+    /// The output takes one value over the whole design (no flight violates the requirement,
+    /// or every one does): no variance to apportion.
+    Constant,
+}
+
+impl OutputIndices {
+    /// The indices, if there are any.
+    pub fn indices(&self) -> Option<&SobolIndices> {
+        match self {
+            OutputIndices::Indices(ix) => Some(ix),
+            _ => None,
+        }
+    }
 }
 
 impl Study {
@@ -54,6 +77,12 @@ impl Study {
         for (g, (name, members)) in groups.iter().enumerate() {
             // a group's name is how its indices are reported: it may not be another group's,
             // nor an input's that is not (alone) in it
+            if !crate::is_safe_name(name) {
+                return Err(format!(
+                    "group {name:?}: a name of 1..={} letters, digits, '_', '-' or '.' (it names CSV rows and the report's entries)",
+                    crate::MAX_NAME_CHARS
+                ));
+            }
             if groups[..g].iter().any(|(other, _)| other == name) {
                 return Err(format!("group {name}: two groups have this name"));
             }
@@ -149,8 +178,15 @@ impl Study {
         let indices = indices
             .into_iter()
             .map(|ix| {
-                let finite = ix.first.iter().chain(&ix.total).all(|i| i.estimate.is_finite());
-                finite.then_some(ix)
+                if ix.variance.is_nan() || ix.first.iter().chain(&ix.total).any(|i| i.estimate.is_infinite()) {
+                    OutputIndices::NonFinite
+                } else if ix.variance == 0.0 {
+                    OutputIndices::Constant
+                } else if ix.first.iter().chain(&ix.total).all(|i| i.estimate.is_finite()) {
+                    OutputIndices::Indices(ix)
+                } else {
+                    OutputIndices::NonFinite
+                }
             })
             .collect();
         Ok(Sensitivity {
