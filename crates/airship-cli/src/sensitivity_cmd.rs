@@ -146,6 +146,8 @@ pub fn sensitivity(
     }
     let groups: Vec<(String, Vec<String>)> = groups.iter().map(|g| parse_group(g)).collect::<Result<_, _>>().map_err(Failure::Input)?;
     let study = Study::new(&scenario, &StudyOptions { threads, seed, ..Default::default() })?;
+    // refused sizes and groups are said before "flying ..." (and before --out is made)
+    study.sensitivity_groups(&groups, n, bootstrap).map_err(Failure::Input)?;
     atomic::ensure_out_dir(out)?;
     let start = Instant::now();
     if !cli.quiet && !cli.json {

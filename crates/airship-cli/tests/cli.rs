@@ -414,7 +414,7 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
     ] {
         let o = bin().arg("sensitivity").args(args).arg(&scenario).arg("--out").arg(tmp("sensitivity_bad")).output().unwrap();
         let err = fails(o, 2);
-        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(err.contains(needle) && !err.contains("flying"), "{args:?}: {err}");
     }
 }
 

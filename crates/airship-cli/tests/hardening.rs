@@ -387,6 +387,8 @@ fn sensitivity_group_names_mean_one_thing() {
         }
         let err = fails(c.arg("--out").arg(dir.join("o")).output().unwrap(), 2);
         assert!(err.contains(want), "{groups:?}: {err}");
+        // refused before the run says it starts (it printed "flying the Saltelli design...")
+        assert!(!err.contains("flying"), "{groups:?}: {err}");
     }
 }
 

@@ -58,12 +58,19 @@ impl OutputIndices {
 }
 
 impl Study {
-    /// Sobol' indices (Saltelli design of `n` base points, percentile-bootstrap intervals of
-    /// `bootstrap` resamples at 95%) of every requirement's margin and violation indicator and
-    /// of [`SENSITIVITY_METRICS`], with respect to `groups` of inputs (each `(name, input
-    /// names)`; an input in no group is a group of its own). Errors for unknown or repeated
-    /// input names, no uncertain inputs, or fewer than 2 base points.
-    pub fn sensitivity(&self, groups: &[(String, Vec<String>)], n: usize, bootstrap: usize, seed: u64) -> Result<Sensitivity, String> {
+    /// The groups a sensitivity design of `n` base points and `bootstrap` resamples would use
+    /// (`groups` as given, then each input in none as a group of its own), each a name and the
+    /// indices of its inputs in [`Study::input_table`], or why the design cannot run: no
+    /// uncertain inputs, fewer than 2 base points, an unknown or repeated input, a group name
+    /// that is not [`crate::is_safe_name`], is used twice or is another input's, a design or
+    /// bootstrap beyond `airship_uq::sensitivity::check_design`. Nothing is flown, so a caller
+    /// can check before it says it starts; [`Study::sensitivity`] calls it first.
+    pub fn sensitivity_groups(
+        &self,
+        groups: &[(String, Vec<String>)],
+        n: usize,
+        bootstrap: usize,
+    ) -> Result<Vec<(String, Vec<usize>)>, String> {
         let table = self.input_table();
         let dim = table.len();
         if dim == 0 {
@@ -119,6 +126,18 @@ impl Study {
             UqError::BootstrapTooLarge { .. } => format!("--bootstrap {bootstrap}: out of range: {e}"),
             e => e.to_string(),
         })?;
+        Ok(out_groups)
+    }
+
+    /// Sobol' indices (Saltelli design of `n` base points, percentile-bootstrap intervals of
+    /// `bootstrap` resamples at 95%) of every requirement's margin and violation indicator and
+    /// of [`SENSITIVITY_METRICS`], with respect to `groups` of inputs (each `(name, input
+    /// names)`; an input in no group is a group of its own). Errors as
+    /// [`Study::sensitivity_groups`], before any flight.
+    pub fn sensitivity(&self, groups: &[(String, Vec<String>)], n: usize, bootstrap: usize, seed: u64) -> Result<Sensitivity, String> {
+        let out_groups = self.sensitivity_groups(groups, n, bootstrap)?;
+        let dim = self.input_table().len();
+        let index_sets: Vec<Vec<usize>> = out_groups.iter().map(|(_, g)| g.clone()).collect();
         let reqs = self.scenario.requirements();
         let mut outputs: Vec<String> = Vec::new();
         for r in reqs {
