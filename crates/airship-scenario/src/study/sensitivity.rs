@@ -197,9 +197,8 @@ impl Study {
         let indices = indices
             .into_iter()
             .map(|ix| {
-                if ix.variance.is_nan() || ix.first.iter().chain(&ix.total).any(|i| i.estimate.is_infinite()) {
-                    OutputIndices::NonFinite
-                } else if ix.variance == 0.0 {
+                // a non-finite value makes the variance NaN (never 0) and the estimates non-finite
+                if ix.variance == 0.0 {
                     OutputIndices::Constant
                 } else if ix.first.iter().chain(&ix.total).all(|i| i.estimate.is_finite()) {
                     OutputIndices::Indices(ix)
