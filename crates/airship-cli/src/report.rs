@@ -142,12 +142,12 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
             "lift at t = 0: mean and 95% interval",
             "—",
             format!(
-                "{} N [{}, {}] ({}); closed form {} N",
+                "{} N [{}, {}] ({}); {}",
                 fmt(lift.map(|i| i.estimate), 4),
                 fmt(lift.map(|i| i.ci_lo), 4),
                 fmt(lift.map(|i| i.ci_hi), 4),
                 esc(&lift.map_or_else(|| "none".into(), method)),
-                fmt(doc.lift_t0_mean_closed_form_n, 4)
+                esc(&doc.lift_closed_form_words())
             ),
         ),
     ];

@@ -814,16 +814,16 @@ fn print_headline(doc: &StudySummary, out: &Path) {
         }
         if let Some(l) = &c.lift_t0_mean_n {
             outln!(
-                "  lift at t = 0: mean {} N, 95% CI [{}, {}] N{}; closed form {} N",
+                "  lift at t = 0: mean {} N, 95% CI [{}, {}] N{}; {}",
                 f(Some(l.estimate)),
                 f(Some(l.ci_lo)),
                 f(Some(l.ci_hi)),
                 if l.method == Some(IntervalMethod::AsIfIndependent) { " (as if independent: not an error estimate)" } else { "" },
-                f(doc.lift_t0_mean_closed_form_n)
+                doc.lift_closed_form_words()
             );
         }
         outln!(
-            "  convergence: delta_p {} , delta_a {}; within 1% of final from n = {} / {}",
+            "  convergence: delta_p {} m s^0.5, delta_a {} rad s^0.5; within 1% of final from n = {} / {}",
             f(c.delta_p_final),
             f(c.delta_a_final),
             n(c.converged_within_1pct_at_n.delta_p),

@@ -208,3 +208,14 @@ pub struct StudySummary {
     /// Warnings given on stderr.
     pub warnings: Vec<String>,
 }
+
+impl StudySummary {
+    /// The closed-form mean lift in words, for the terminal and the report: `closed form
+    /// 55.6400 N`, or why there is none.
+    pub fn lift_closed_form_words(&self) -> String {
+        self.lift_t0_mean_closed_form_n.map_or_else(
+            || "no closed form (it needs independent uniform priors on the true temperature and pressure, and none on the volume or gravity)".into(),
+            |x| format!("closed form {x:.4} N"),
+        )
+    }
+}

@@ -157,6 +157,10 @@ fn study_outputs_are_labelled_for_people() {
     let o = ok(bin().arg("uq").arg(&scen).args(["--threads", "2", "--out"]).arg(&out).output().unwrap());
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("controller santos_cunha") && stdout.contains("controller hua") && stdout.contains("paired:"), "{stdout}");
+    // the convergence metrics with their units; the closed-form lift as a number with its unit
+    assert!(stdout.contains(" m s^0.5, delta_a ") && stdout.contains(" rad s^0.5; within 1%"), "{stdout}");
+    let closed = stdout.split("; closed form ").nth(1).and_then(|r| r.split(" N").next()).map(str::parse::<f64>);
+    assert!(matches!(closed, Some(Ok(l)) if l > 40.0 && l < 70.0), "{stdout}");
     let first_line = |f: &str| std::fs::read_to_string(out.join(f)).unwrap().lines().next().unwrap().to_string();
     assert!(first_line("stats.csv").starts_with("t_s,x_m_mean,x_m_std,x_m_q025"));
     assert!(first_line("stats.csv").contains("thrust_cmd_n_mean") && first_line("stats.csv").ends_with("lift_n_max"));
