@@ -399,6 +399,7 @@ pub fn requirement_figures(
                 line(&format!("ECDF of {} ({n} flights)", r.metric.name()), ecdf, 0, false),
                 line(&format!("threshold ({} {})", d.bound, d.threshold), vec![(d.threshold, 0.0), (d.threshold, 1.0)], 1, true),
             ],
+            x_margin: true,
             ..Default::default()
         };
         let file = format!("fig_requirement_{}.svg", crate::output::file_stem(&r.name));

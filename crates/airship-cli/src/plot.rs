@@ -60,6 +60,10 @@ pub struct Panel {
     pub y_label: String,
     /// The x axis counts something (realizations): ticks only at integers.
     pub x_integer: bool,
+    /// A margin of [`X_MARGIN`] of the span on each side of the data's x range: for an axis of
+    /// values (a distribution), where a curve at the edge would hide under the frame. Time
+    /// and counting axes start and end with the data.
+    pub x_margin: bool,
     /// Bands, drawn first.
     pub bands: Vec<Band>,
     /// Lines.
@@ -78,10 +82,14 @@ pub struct Figure {
     pub svg: String,
 }
 
-/// Tick text for a y axis spanning `[y0, y1]`: scientific notation where plain decimals would
+/// The margin of a [`Panel::x_margin`] axis on each side, a fraction of the data's span.
+pub const X_MARGIN: f64 = 0.04;
+
+/// Tick text for an axis spanning `[y0, y1]`: scientific notation where plain decimals would
 /// show nothing (magnitudes below 1e-2 or from 1e5), enough decimals to tell ticks apart on a
-/// narrow range around a large value.
-fn y_tick_format(y0: f64, y1: f64) -> impl Fn(&f64) -> String {
+/// narrow range around a large value, and no more (a tick at 0.6 reads "0.6", not the
+/// shortest round trip of the float plotters computed, "0.6000000000000001").
+fn tick_format(y0: f64, y1: f64) -> impl Fn(&f64) -> String {
     let mag = y0.abs().max(y1.abs());
     let span = (y1 - y0).abs();
     let sci = mag > 0.0 && !(1e-2..1e5).contains(&mag);
@@ -98,11 +106,13 @@ fn y_tick_format(y0: f64, y1: f64) -> impl Fn(&f64) -> String {
     }
 }
 
-/// Tick text for an x axis; on a counting axis only integers are labelled.
-fn x_tick_format(integer: bool) -> impl Fn(&f64) -> String {
+/// Tick text for an x axis spanning `[x0, x1]`: as [`tick_format`], and on a counting axis
+/// only integers are labelled.
+fn x_tick_format(integer: bool, x0: f64, x1: f64) -> impl Fn(&f64) -> String {
+    let plain = tick_format(x0, x1);
     move |x: &f64| {
         if !integer {
-            format!("{x}")
+            plain(x)
         } else if (x - x.round()).abs() < 1e-9 {
             format!("{:.0}", x.round())
         } else {
@@ -233,7 +243,11 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .flat_map(|s| s.xy.iter().map(|p| p.0))
                 .chain(panel.bands.iter().flat_map(|b| b.x.iter().copied()));
             let first = xs.next().unwrap_or(0.0);
-            let (x0, x1) = xs.fold((first, first), |(a, b), x| (a.min(x), b.max(x)));
+            let (mut x0, mut x1) = xs.fold((first, first), |(a, b), x| (a.min(x), b.max(x)));
+            if panel.x_margin {
+                let m = ((x1 - x0) * X_MARGIN).max(1e-9 * x1.abs().max(1.0));
+                (x0, x1) = (x0 - m, x1 + m);
+            }
             let drawn = Drawn::of(panel, x0, x1);
             let ys: Vec<f64> = panel
                 .series
@@ -257,8 +271,8 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .y_label_area_size(90)
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(|e| anyhow!("{e:?}"))?;
-            let y_fmt = y_tick_format(y0, y1);
-            let x_fmt = x_tick_format(panel.x_integer);
+            let y_fmt = tick_format(y0, y1);
+            let x_fmt = x_tick_format(panel.x_integer, x0, x1);
             let x_ticks = if panel.x_integer { ((x1 - x0).round() as usize + 1).clamp(2, 11) } else { 10 };
             chart
                 .configure_mesh()
@@ -331,18 +345,21 @@ mod tests {
     #[test]
     fn ticks_read_as_numbers_a_person_expects() {
         // a counting axis: integers only, no "2.5 realizations"
-        let x = x_tick_format(true);
+        let x = x_tick_format(true, 0.0, 10.0);
         assert_eq!((x(&3.0), x(&2.5), x(&10.0)), ("3".into(), String::new(), "10".into()));
         // a yaw torque of 1e-4 N m: scientific, not "0.000"
-        let y = y_tick_format(-3e-4, 3e-4);
+        let y = tick_format(-3e-4, 3e-4);
         assert_eq!(y(&2e-4), "2.00e-4");
         // a rounding error away from zero reads as zero
         assert_eq!(y(&-4.7e-19), "0");
         // 5 m +- 3 micrometres: enough decimals to tell the ticks apart
-        let y = y_tick_format(5.0 - 3e-6, 5.0 + 3e-6);
+        let y = tick_format(5.0 - 3e-6, 5.0 + 3e-6);
         assert_ne!(y(&(5.0 + 2e-6)), y(&(5.0 - 2e-6)));
         // ordinary ranges: plain decimals
-        assert_eq!(y_tick_format(0.0, 60.0)(&40.0), "40");
+        assert_eq!(tick_format(0.0, 60.0)(&40.0), "40");
+        // the float plotters computes for a tick is not its text: 0.6, not 0.6000000000000001
+        assert_eq!(x_tick_format(false, 0.0, 1.0)(&(0.2 + 0.4)), "0.6");
+        assert_eq!(x_tick_format(false, -1.0, 0.0)(&(-1.0 + 0.6)), "-0.4");
     }
 
     #[test]
@@ -397,6 +414,30 @@ mod tests {
         }
         // short curves are kept whole
         assert_eq!(decimate(&x[..100], &y[..100], 0.0, 1.0, 800).len(), 100);
+    }
+
+    /// An ECDF whose flights all have the same value is a vertical line at that value: with
+    /// the margin it stands inside the frame, not on it.
+    #[test]
+    fn a_margin_keeps_a_curve_at_the_edge_off_the_frame() {
+        let xy = vec![(0.0, 0.0), (0.0, 1.0), (1.0, 1.0)];
+        let panel = |x_margin| Panel {
+            y_label: "fraction [-]".into(),
+            series: vec![Series { label: "ECDF".into(), xy: xy.clone(), color: GREY, dashed: false }],
+            x_margin,
+            ..Default::default()
+        };
+        // the curve is the polyline of 3 points; its first x against the leftmost long vertical
+        // line (the frame's edge or the first grid line; tick marks are short)
+        let gap = |svg: &str| {
+            let lines = polylines(svg);
+            let curve = lines.iter().find(|p| p.len() == 3 && p[0].0 == p[1].0).expect("the ECDF").clone();
+            let long_vertical = |p: &&Vec<(i64, i64)>| p.len() == 2 && p[0].0 == p[1].0 && (p[0].1 - p[1].1).abs() > 50;
+            let left = lines.iter().filter(long_vertical).map(|p| p[0].0).min().expect("the frame");
+            curve[0].0 - left
+        };
+        assert!(gap(&figure("t", "value [-]", &[panel(false)]).unwrap()) <= 1, "on the frame, give or take a pixel");
+        assert!(gap(&figure("t", "value [-]", &[panel(true)]).unwrap()) >= 10);
     }
 
     #[test]

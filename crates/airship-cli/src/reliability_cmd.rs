@@ -171,7 +171,7 @@ fn levels_figure(r: &Reliability, names: &[String], req: &str) -> anyhow::Result
             }
         })
         .collect();
-    let panel = Panel { y_label: names[b].clone(), scatter, ..Default::default() };
+    let panel = Panel { y_label: names[b].clone(), scatter, x_margin: true, ..Default::default() };
     let svg = figure(&format!("Subset levels of {req}"), &names[a], &[panel])?;
     Ok(Figure {
         file: "fig_reliability_levels.svg".into(),
