@@ -8,7 +8,7 @@ use crate::plot::{Figure, Panel, Series, figure};
 use crate::summary::IntervalDoc;
 use crate::{Cli, Failure, LONG_VERSION, atomic, load_scenario};
 use airship_scenario::study::{Reliability, Study, StudyOptions};
-use airship_uq::{SubsetEnd, SubsetOptions};
+use airship_uq::{SubsetEnd, SubsetOptions, UqError};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -289,7 +289,18 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
     };
     let study = Study::new(&scenario, &StudyOptions { threads: a.threads, seed: a.seed, ..Default::default() })?;
     let opts = SubsetOptions { seed: study.seed(), ..a.opts };
-    let (nc, ns) = opts.chains().map_err(|e| Failure::Input(format!("--per-level/--p0/--max-levels: {e}")))?;
+    let (nc, ns) = opts.chains().map_err(|e| {
+        use airship_uq::SubsetOption::*;
+        let flag = match &e {
+            UqError::BadSubsetOption { option: PerLevel, .. } => "--per-level",
+            UqError::BadSubsetOption { option: P0, .. } => "--p0",
+            UqError::BadSubsetOption { option: PerLevelAndP0, .. } => "--per-level/--p0",
+            UqError::BadSubsetOption { option: MaxLevels, .. } => "--max-levels",
+            // the CLI has no flag for the rest
+            _ => "subset options",
+        };
+        Failure::Input(format!("{flag}: {e}"))
+    })?;
     // the chains bound both factors; --importance is checked by the run itself
     let most = (opts.per_level + (opts.max_levels - 1) * (opts.per_level - nc)).saturating_add(a.importance);
     let bar = crate::progress::Progress::new(most as u64, 0, cli.quiet || cli.json);

@@ -314,13 +314,13 @@ fn reliability_writes_its_files_and_refuses_bad_input() {
         assert!(err.contains(needle), "{args:?}: {err}");
     };
     bad(&["--requirement", "nope"], "one of: final_altitude");
-    bad(&["--p0", "0.7"], "p0 = 0.7: out of range: (0, 0.5]");
+    bad(&["--p0", "0.7"], "error: --p0: p0 = 0.7: out of range: (0, 0.5]");
     // sizes that would not fit in memory (these aborted the process) or never end
-    bad(&["--per-level", "100000000000"], "per level 100000000000: out of range: 1..=1000000");
-    bad(&["--max-levels", "100000"], "max levels 100000: out of range: 1..=100");
+    bad(&["--per-level", "100000000000"], "error: --per-level: per level 100000000000: out of range: 1..=1000000");
+    bad(&["--max-levels", "100000"], "error: --max-levels: max levels 100000: out of range: 1..=100");
     bad(&["--importance", "100000000000"], "importance draws 100000000000: out of range");
     bad(&["--p0", "1e-300"], "p0 = 1e-300:");
-    bad(&["--per-level", "45"], "N p0 must be a whole number");
+    bad(&["--per-level", "45"], "error: --per-level/--p0: per level 45 with p0 = 0.1: out of range: N p0 must be a whole number");
     let o = bin().args(["reliability", "paper_nominal", "--out"]).arg(tmp("reliability_nouq")).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("a uq block with uncertain inputs is needed"));

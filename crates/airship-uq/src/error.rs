@@ -44,6 +44,14 @@ pub enum UqError {
     /// A sample size outside the sampler's range.
     #[error("{0}")]
     BadSampleSize(String),
+    /// Subset-simulation options that cannot run, and which option (or pair) is at fault.
+    #[error("{message}")]
+    BadSubsetOption {
+        /// The option the message is about.
+        option: crate::subset::SubsetOption,
+        /// The value and its allowed range.
+        message: String,
+    },
     /// A sensitivity design that cannot be built or evaluated: no inputs, fewer than two base
     /// points, a group that is empty or names an input beyond the dimension, or a model whose
     /// outputs do not match its points.

@@ -53,4 +53,4 @@ pub use risk::{RiskMeasure, chance_margin, violation_probability};
 pub use rng::{RNG_ALGORITHM, realization_rng};
 pub use sampler::{Design, SamplerKind};
 pub use stats::{Moments, QuantileMode, TimeSeriesStats};
-pub use subset::{SubsetEnd, SubsetInterval, SubsetLevel, SubsetOptions, SubsetResult, subset_simulation};
+pub use subset::{SubsetEnd, SubsetInterval, SubsetLevel, SubsetOption, SubsetOptions, SubsetResult, subset_simulation};

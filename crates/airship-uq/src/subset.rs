@@ -81,31 +81,50 @@ pub const MAX_PER_LEVEL: usize = 1_000_000;
 /// Most levels: `p0^100` is below 1e-30 even at `p0 = 0.5`.
 pub const MAX_LEVELS: usize = 100;
 
+/// Which of [`SubsetOptions`] a [`UqError::BadSubsetOption`] is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SubsetOption {
+    /// [`SubsetOptions::per_level`] alone.
+    PerLevel,
+    /// [`SubsetOptions::p0`] alone.
+    P0,
+    /// The pair: `N p0` is not a whole number dividing `N`.
+    PerLevelAndP0,
+    /// [`SubsetOptions::max_levels`].
+    MaxLevels,
+    /// [`SubsetOptions::initial_scale`].
+    InitialScale,
+}
+
 impl SubsetOptions {
-    /// Chains per level, `N p0`, and their length `N / (N p0)`, or why these options cannot run.
+    /// Chains per level, `N p0`, and their length `N / (N p0)`, or why these options cannot run
+    /// ([`UqError::BadSubsetOption`], naming the option).
     pub fn chains(&self) -> Result<(usize, usize), UqError> {
-        let bad = |m: String| Err(UqError::BadSampleSize(m));
+        let bad = |option, message: String| Err(UqError::BadSubsetOption { option, message });
         if !(1..=MAX_PER_LEVEL).contains(&self.per_level) {
-            return bad(format!("per level {}: out of range: 1..={MAX_PER_LEVEL}", self.per_level));
+            return bad(SubsetOption::PerLevel, format!("per level {}: out of range: 1..={MAX_PER_LEVEL}", self.per_level));
         }
         if !(self.p0 > 0.0 && self.p0 <= 0.5) {
-            return bad(format!("p0 = {:?}: out of range: (0, 0.5]", self.p0));
+            return bad(SubsetOption::P0, format!("p0 = {:?}: out of range: (0, 0.5]", self.p0));
         }
         let nc = (self.per_level as f64 * self.p0).round() as usize;
         if nc < 1
             || (nc as f64 - self.per_level as f64 * self.p0).abs() > 1e-9 * self.per_level as f64
             || !self.per_level.is_multiple_of(nc)
         {
-            return bad(format!(
-                "per level {} with p0 = {:?}: out of range: N p0 must be a whole number >= 1 dividing N (e.g. N = 1000, p0 = 0.1)",
-                self.per_level, self.p0
-            ));
+            return bad(
+                SubsetOption::PerLevelAndP0,
+                format!(
+                    "per level {} with p0 = {:?}: out of range: N p0 must be a whole number >= 1 dividing N (e.g. N = 1000, p0 = 0.1)",
+                    self.per_level, self.p0
+                ),
+            );
         }
         if !(1..=MAX_LEVELS).contains(&self.max_levels) {
-            return bad(format!("max levels {}: out of range: 1..={MAX_LEVELS}", self.max_levels));
+            return bad(SubsetOption::MaxLevels, format!("max levels {}: out of range: 1..={MAX_LEVELS}", self.max_levels));
         }
         if !(self.initial_scale > 0.0 && self.initial_scale.is_finite()) {
-            return bad(format!("initial scale {:?}: out of range: a finite number > 0", self.initial_scale));
+            return bad(SubsetOption::InitialScale, format!("initial scale {:?}: out of range: a finite number > 0", self.initial_scale));
         }
         Ok((nc, self.per_level / nc))
     }
@@ -410,14 +429,27 @@ mod tests {
 
     #[test]
     fn options_that_cannot_run_are_refused() {
-        for (n, p0) in [(1000, 0.0), (1000, 0.7), (999, 0.1), (5, 0.1), (0, 0.1), (MAX_PER_LEVEL + 10, 0.1), (100_000_000_000, 0.1)] {
-            let o = SubsetOptions { per_level: n, p0, ..SubsetOptions::default() };
-            assert!(o.chains().is_err(), "{n} {p0}");
+        use SubsetOption::*;
+        let option = |o: SubsetOptions| match o.chains() {
+            Err(UqError::BadSubsetOption { option, .. }) => Some(option),
+            _ => None,
+        };
+        for (n, p0, which) in [
+            (1000, 0.0, P0),
+            (1000, 0.7, P0),
+            (999, 0.1, PerLevelAndP0),
+            (5, 0.1, PerLevelAndP0),
+            (0, 0.1, PerLevel),
+            (MAX_PER_LEVEL + 10, 0.1, PerLevel),
+            (100_000_000_000, 0.1, PerLevel),
+        ] {
+            assert_eq!(option(SubsetOptions { per_level: n, p0, ..SubsetOptions::default() }), Some(which), "{n} {p0}");
         }
         assert!(SubsetOptions { per_level: MAX_PER_LEVEL, ..SubsetOptions::default() }.chains().is_ok());
         for levels in [0, MAX_LEVELS + 1] {
-            assert!(SubsetOptions { max_levels: levels, ..SubsetOptions::default() }.chains().is_err(), "{levels}");
+            assert_eq!(option(SubsetOptions { max_levels: levels, ..SubsetOptions::default() }), Some(MaxLevels), "{levels}");
         }
+        assert_eq!(option(SubsetOptions { initial_scale: f64::NAN, ..SubsetOptions::default() }), Some(InitialScale));
         assert_eq!(SubsetOptions::default().chains().unwrap(), (100, 10));
     }
 
