@@ -86,13 +86,14 @@ pub struct Figure {
 pub const X_MARGIN: f64 = 0.04;
 
 /// Tick text for an axis spanning `[y0, y1]`: scientific notation where plain decimals would
-/// show nothing (magnitudes below 1e-2 or from 1e5), enough decimals to tell ticks apart on a
+/// show nothing or too many digits (magnitudes below 1e-2 or from 1e6; an air pressure of
+/// 101 325 Pa reads in plain digits), enough decimals to tell ticks apart on a
 /// narrow range around a large value, and no more (a tick at 0.6 reads "0.6", not the
 /// shortest round trip of the float plotters computed, "0.6000000000000001").
 fn tick_format(y0: f64, y1: f64) -> impl Fn(&f64) -> String {
     let mag = y0.abs().max(y1.abs());
     let span = (y1 - y0).abs();
-    let sci = mag > 0.0 && !(1e-2..1e5).contains(&mag);
+    let sci = mag > 0.0 && !(1e-2..1e6).contains(&mag);
     let decimals = if span > 0.0 { ((-span.log10()).ceil() as i64 + 1).clamp(0, 12) as usize } else { 2 };
     move |y: &f64| {
         // a tick a rounding error away from zero is zero
@@ -357,6 +358,8 @@ mod tests {
         assert_ne!(y(&(5.0 + 2e-6)), y(&(5.0 - 2e-6)));
         // ordinary ranges: plain decimals
         assert_eq!(tick_format(0.0, 60.0)(&40.0), "40");
+        // an air pressure in plain digits, not 1.05e5 beside 9.90e4
+        assert_eq!(tick_format(98_900.0, 105_100.0)(&99_000.0), "99000");
         // the float plotters computes for a tick is not its text: 0.6, not 0.6000000000000001
         assert_eq!(x_tick_format(false, 0.0, 1.0)(&(0.2 + 0.4)), "0.6");
         assert_eq!(x_tick_format(false, -1.0, 0.0)(&(-1.0 + 0.6)), "-0.4");

@@ -164,7 +164,7 @@ fn levels_figure(r: &Reliability, names: &[String], req: &str) -> anyhow::Result
         .map(|(k, (xs, l))| {
             let step = xs.len().div_ceil(MAX_DOTS).max(1);
             Series {
-                label: format!("level {k}: margin <= {}", num(l.threshold)),
+                label: format!("level {k}: margin <= {:.5}", l.threshold),
                 xy: xs.iter().step_by(step).map(|x| (x[a], x[b])).collect(),
                 color: line_color(k),
                 dashed: false,
