@@ -176,7 +176,7 @@ struct TuneDoc {
     candidates_budget: usize,
     candidates_evaluated: usize,
     flights_search: usize,
-    stop: &'static str,
+    stop: String,
     best_candidate: usize,
     validation_samples: usize,
     validation_seed: u64,
@@ -315,6 +315,19 @@ fn convergence_figure(out: &Outcome, tuning: &Tuning) -> anyhow::Result<Figure> 
 /// Points of the objective plane: `(J1, J2)`.
 type Points = Vec<(f64, f64)>;
 
+/// Why a search ended, in words; a budget too small to search says the `--budget` (flights at
+/// `samples` realizations a candidate) that would.
+fn stop_words(stop: airship_opt::StopReason, samples: usize) -> String {
+    match stop {
+        airship_opt::StopReason::BudgetSpent => "budget spent".into(),
+        airship_opt::StopReason::Converged => "Nelder-Mead converged".into(),
+        airship_opt::StopReason::BudgetTooSmall { budget, smallest } => format!(
+            "budget too small to search: {budget} candidates flew the start alone; a search needs at least {smallest} candidates (--budget {} at {samples} realizations a candidate)",
+            smallest.saturating_mul(samples)
+        ),
+    }
+}
+
 fn front(tuning: &Tuning, sweeps: &[Outcome]) -> (Points, Points) {
     let n = tuning.constraint_names().len();
     let all: Points = sweeps
@@ -444,7 +457,7 @@ fn report(doc: &TuneDoc, fig: &Figure, pareto_fig: Option<&Figure>) -> String {
         doc.samples_per_candidate,
         doc.flights_search,
         esc(doc.method),
-        doc.stop,
+        esc(&doc.stop),
         doc.seed
     );
     h.push_str("<h2>Decisions</h2><table><tr><th>field</th><th>bounds</th><th>start</th><th>tuned</th></tr>");
@@ -678,10 +691,7 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
         candidates_evaluated: if sweeps.is_empty() { outcome.trials.len() } else { sweeps.iter().map(|o| o.trials.len()).sum() },
         flights_search: tuning.samples()
             * if sweeps.is_empty() { outcome.trials.len() } else { sweeps.iter().map(|o| o.trials.len()).sum() },
-        stop: match outcome.stop {
-            airship_opt::StopReason::BudgetSpent => "budget spent",
-            airship_opt::StopReason::Converged => "Nelder-Mead converged",
-        },
+        stop: stop_words(outcome.stop, tuning.samples()),
         best_candidate: outcome.best,
         validation_samples: tuning.validation_samples(),
         validation_seed: tuning.validation_seed(),
@@ -716,6 +726,9 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     }
     set.add("report.html", report(&doc, &fig, pareto_fig.as_ref()).as_bytes())?;
     set.commit()?;
+    if matches!(outcome.stop, airship_opt::StopReason::BudgetTooSmall { .. }) {
+        errln!("warning: {}", doc.stop);
+    }
     if cli.json {
         outln!("{json}");
     } else if !cli.quiet {

@@ -536,6 +536,17 @@ fn tune_writes_its_files_resumes_and_refuses_a_foreign_journal() {
         2,
     );
     assert!(err.contains("tune_journal.json") && err.contains("another search"), "{err}");
+    // a budget of 2 candidates pays for neither the swarm (4 particles) nor Nelder-Mead's first
+    // simplex (3 points after the start): said, with the budget that would search
+    let small_out = tmp("tune_small");
+    let mut small = bin();
+    small.args(["tune", file.to_str().unwrap(), "--budget", "10", "--samples", "5", "--validation-samples", "6", "--out"]);
+    let o = ok(small.arg(&small_out).output().unwrap());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("warning: budget too small to search") && err.contains("at least 4 candidates (--budget 20 at 5"), "{err}");
+    let small_doc: serde_json::Value = serde_json::from_slice(&read(&small_out.join("tune.json"))).unwrap();
+    assert_eq!(small_doc["candidates_evaluated"], 1);
+    assert!(small_doc["stop"].as_str().unwrap().starts_with("budget too small"));
     let err = fails(run(&tmp("tune_none"), "2", &["--resume"]), 2);
     assert!(err.contains("no ") && err.contains("to resume"), "{err}");
     // a damaged journal is refused

@@ -143,6 +143,28 @@ pub enum StopReason {
     BudgetSpent,
     /// Nelder–Mead's simplex agreed within the tolerance before the budget ran out.
     Converged,
+    /// Nothing was searched beyond the start: the budget paid for neither the swarm (at least
+    /// `particles` candidates in its share) nor Nelder–Mead's first simplex (`dim + 1`).
+    BudgetTooSmall {
+        /// The budget, evaluations.
+        budget: usize,
+        /// The least budget that searches ([`smallest_searching_budget`]).
+        smallest: usize,
+    },
+}
+
+/// The least budget (evaluations, the start's included when there is one) with which
+/// [`minimize`] searches at all: the swarm's share `round((budget - start) global_share)` reaches
+/// `particles`, or the start and Nelder–Mead's first simplex of `dim + 1` points fit.
+pub fn smallest_searching_budget(opts: &Options, dim: usize, with_start: bool) -> usize {
+    let s = usize::from(with_start);
+    let simplex = s + dim + 1;
+    (s..simplex).find(|&b| swarm_share(opts, b, s) >= opts.particles).unwrap_or(simplex)
+}
+
+/// The swarm's share of a budget of which `spent` evaluations are spent (the start).
+fn swarm_share(opts: &Options, budget: usize, spent: usize) -> usize {
+    ((budget - spent.min(budget)) as f64 * opts.global_share).round() as usize
 }
 
 /// The result of [`minimize`].
@@ -200,6 +222,14 @@ pub enum OptError {
         value: f64,
         /// What is allowed.
         allowed: &'static str,
+    },
+    /// No start point and a budget that evaluates nothing ([`StopReason::BudgetTooSmall`]).
+    #[error("budget = {budget}: too small to evaluate anything without a start point: allowed at least {smallest}")]
+    NothingEvaluated {
+        /// The budget, evaluations.
+        budget: usize,
+        /// The least budget that searches ([`smallest_searching_budget`]).
+        smallest: usize,
     },
     /// The start point is outside the box or of the wrong length.
     #[error("start point: {0}")]
@@ -416,8 +446,17 @@ pub fn minimize(
     }
     // the swarm's share
     let after_start = ledger.borrow().trials.len();
-    let global = ((opts.budget - after_start.min(opts.budget)) as f64 * opts.global_share).round() as usize;
-    if global >= opts.particles {
+    let global = swarm_share(opts, opts.budget, after_start);
+    let swarm_runs = global >= opts.particles;
+    // what a search that never started says
+    let unsearched = || {
+        if swarm_runs {
+            StopReason::BudgetSpent
+        } else {
+            StopReason::BudgetTooSmall { budget: opts.budget, smallest: smallest_searching_budget(opts, d, start.is_some()) }
+        }
+    };
+    if swarm_runs {
         {
             let mut l = ledger.borrow_mut();
             l.phase = Phase::Global;
@@ -460,7 +499,7 @@ pub fn minimize(
         let fits = here + simplex.len() <= opts.budget && ledger.borrow().calls_left > 2 * simplex.len();
         if !fits {
             let trials = ledger.into_inner().trials;
-            return finish(trials, journal.len(), StopReason::BudgetSpent);
+            return finish(trials, journal.len(), unsearched());
         }
         for v in &simplex {
             let r = ledger.borrow_mut().cost(v);
@@ -483,6 +522,8 @@ pub fn minimize(
             Err(e) if spent(&e) => {}
             Err(e) => return Err(OptError::Solver(e.to_string())),
         }
+    } else {
+        stop = unsearched();
     }
     finish(ledger.into_inner().trials, journal.len(), stop)
 }
@@ -492,7 +533,10 @@ fn finish(trials: Vec<Trial>, journal: usize, stop: StopReason) -> Result<Outcom
     if trials.len() < journal {
         return Err(OptError::Journal { at: trials.len() });
     }
-    let best = best_index(&trials).ok_or(OptError::Option { field: "budget", value: 0.0, allowed: "at least 1 evaluation" })?;
+    let best = best_index(&trials).ok_or(match stop {
+        StopReason::BudgetTooSmall { budget, smallest } => OptError::NothingEvaluated { budget, smallest },
+        _ => OptError::Option { field: "budget", value: 0.0, allowed: "at least 1 evaluation" },
+    })?;
     Ok(Outcome { trials, best, stop })
 }
 
@@ -508,6 +552,43 @@ mod tests {
 
     fn plain(objective: f64) -> Evaluation {
         Evaluation { objective, violations: Vec::new(), extra: Vec::new() }
+    }
+
+    /// A budget one below [`smallest_searching_budget`] flies the start alone and says so; that
+    /// budget itself searches (candidates beyond the start), for either search coming first.
+    #[test]
+    fn a_budget_too_small_to_search_says_so() {
+        let f = |x: &[f64]| Ok(plain(x.iter().map(|v| v * v).sum()));
+        for dim in [1, 2, 5] {
+            let b = SearchBox::new(vec![-1.0; dim], vec![1.0; dim]).unwrap();
+            let start = vec![0.5; dim];
+            for (particles, global_share) in [(12, 0.6), (2, 0.6), (3, 1.0), (4, 0.0)] {
+                for with_start in [true, false] {
+                    let base = Options { particles, global_share, ..Options::default() };
+                    let smallest = smallest_searching_budget(&base, dim, with_start);
+                    let run = |budget| {
+                        let opts = Options { budget, ..base.clone() };
+                        minimize(&b, with_start.then_some(&start[..]), &opts, &[], f, |_| {})
+                    };
+                    let case = format!("dim {dim}, {particles} particles, share {global_share}, start {with_start}: smallest {smallest}");
+                    if smallest > 1 {
+                        let budget = smallest - 1;
+                        match run(budget) {
+                            Ok(out) => {
+                                assert!(with_start, "{case}");
+                                assert_eq!(out.stop, StopReason::BudgetTooSmall { budget, smallest }, "{case}");
+                                assert_eq!(out.trials.len(), 1, "{case}: the start alone");
+                            }
+                            // without a start nothing is evaluated: no answer to give
+                            Err(e) => assert_eq!((with_start, e), (false, OptError::NothingEvaluated { budget, smallest }), "{case}"),
+                        }
+                    }
+                    let out = run(smallest).unwrap();
+                    assert!(!matches!(out.stop, StopReason::BudgetTooSmall { .. }), "{case}");
+                    assert!(out.trials.len() > usize::from(with_start), "{case}");
+                }
+            }
+        }
     }
 
     #[test]
