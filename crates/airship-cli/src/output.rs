@@ -20,6 +20,16 @@ pub fn push_num(s: &mut String, x: f64) {
     }
 }
 
+/// `x` rounded to `digits` significant digits, in [`num`]'s shortest text: for people (a tuned
+/// gain of 5.793750000000001 reads 5.79375), never for a file that is read back.
+pub fn sig(x: f64, digits: u32) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return num(x);
+    }
+    let decimals = (digits as i32 - 1 - x.abs().log10().floor() as i32).max(0) as usize;
+    num(format!("{x:.decimals$}").parse().unwrap_or(x))
+}
+
 /// [`push_num`] as a new string.
 pub fn num(x: f64) -> String {
     let mut s = String::new();
@@ -396,6 +406,17 @@ mod tests {
 
     /// A regular file is read whole; a pipe is read to its end; a device that never ends is
     /// refused after the limit.
+    #[test]
+    fn significant_digits_for_people() {
+        assert_eq!(sig(5.793750000000001, 6), "5.79375");
+        assert_eq!(sig(1.8784380253113195, 6), "1.87844");
+        assert_eq!(sig(85622.99726576966, 6), "85623.0");
+        assert_eq!(sig(-2.899782026919227, 4), "-2.9");
+        // small magnitudes keep their digits
+        assert_eq!(sig(1.2838412e-5, 6), "1.28384e-5");
+        assert_eq!((sig(0.0, 6), sig(f64::NAN, 6)), ("0.0".into(), "NaN".into()));
+    }
+
     #[test]
     fn inputs_are_read_whole_or_refused_when_endless() {
         let path = std::env::temp_dir().join(format!("airship-input-{}", std::process::id()));

@@ -5,7 +5,7 @@
 //! saves every candidate in tune_journal.json as it goes; `--resume` replays it.
 
 use crate::figures::line_color;
-use crate::output::num;
+use crate::output::{num, sig};
 use crate::plot::{Figure, Panel, Series, figure};
 use crate::summary::IntervalDoc;
 use crate::{Cli, Failure, LONG_VERSION, atomic, load_scenario};
@@ -304,7 +304,7 @@ fn convergence_figure(out: &Outcome, tuning: &Tuning) -> anyhow::Result<Figure> 
             "Every candidate's {} on the {} common realizations (dots, infeasible ones grey; those above {} not shown) and the best feasible so far (line), against the flights spent; below, the chance constraints' empirical probability at the best so far and their limits.",
             tuning.objective_label(),
             tuning.samples(),
-            num(cap)
+            sig(cap, 4)
         ),
         svg,
     })
@@ -469,10 +469,10 @@ fn report(doc: &TuneDoc, fig: &Figure, pareto_fig: Option<&Figure>) -> String {
             d.min,
             d.max,
             d.start,
-            num(d.tuned)
+            sig(d.tuned, 6)
         );
     }
-    h.push_str("</table>");
+    h.push_str("</table><p>Tuned values to 6 significant digits; <code>tuned.json</code> holds them exactly.</p>");
     let _ = write!(
         h,
         "<h2>Start against tuned</h2><p>95% intervals. The validation sample ({} realizations, seed {}) is independent of the search's.</p><table><tr><th>sample</th><th>design</th><th>{}</th>",
