@@ -223,7 +223,7 @@ enum Command {
         /// inputs in no group count on their own).
         #[arg(long)]
         group: Vec<String>,
-        /// Bootstrap resamples for the intervals.
+        /// Bootstrap resamples for the 95% intervals: at least 40 (a resample beyond each end).
         #[arg(long, default_value_t = 200)]
         bootstrap: usize,
         /// Seed of the design (default: the scenario's uq.seed).

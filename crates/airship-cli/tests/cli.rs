@@ -377,7 +377,7 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
     let scenario = root().join("scenarios/design_envelope.json");
     let out = tmp("sensitivity");
     ok(bin()
-        .args(["sensitivity", "--quiet", "--samples", "4", "--bootstrap", "10", "--group", "air=temperature_k,pressure_pa"])
+        .args(["sensitivity", "--quiet", "--samples", "4", "--bootstrap", "40", "--group", "air=temperature_k,pressure_pa"])
         .arg(&scenario)
         .arg("--out")
         .arg(&out)
@@ -411,10 +411,12 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // designs and resamples that would not fit in memory (these aborted the process)
+    // designs and resamples that would not fit in memory (these aborted the process), and too
+    // few resamples for a 95% interval (0 gave the estimate as both ends)
     for (args, needle) in [
         (["--samples", "100000000000"], "--samples 100000000000: out of range"),
         (["--bootstrap", "100000000000"], "--bootstrap 100000000000: out of range"),
+        (["--bootstrap", "0"], "--bootstrap 0: out of range: 0 bootstrap resamples are too few for 0.95 percentile intervals: at least 40"),
     ] {
         let o = bin().arg("sensitivity").args(args).arg(&scenario).arg("--out").arg(tmp("sensitivity_bad")).output().unwrap();
         let err = fails(o, 2);

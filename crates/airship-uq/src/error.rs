@@ -70,6 +70,19 @@ pub enum UqError {
         /// The bound ([`crate::sensitivity::MAX_DESIGN_POINTS`]).
         most: usize,
     },
+    /// Too few bootstrap resamples for percentile intervals at the level
+    /// ([`crate::sensitivity::least_resamples`]).
+    #[error(
+        "{resamples} bootstrap resamples are too few for {level} percentile intervals: at least {least}, so that a resample lies beyond each end"
+    )]
+    TooFewResamples {
+        /// Bootstrap resamples asked for.
+        resamples: usize,
+        /// The intervals' level.
+        level: f64,
+        /// The fewest that give intervals at that level.
+        least: usize,
+    },
     /// A bootstrap with more resampled rows than one run may hold: `resamples x base` (None
     /// when the product overflows) against the bound.
     #[error("{resamples} bootstrap resamples of {base} rows are {} rows, more than the {most} one run may hold", rows.map_or("too many".to_string(), |r| r.to_string()))]

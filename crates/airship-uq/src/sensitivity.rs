@@ -114,12 +114,20 @@ pub const MAX_DESIGN_POINTS: usize = 10_000_000;
 /// Most resampled rows, `bootstrap n` (all are held in memory at once).
 pub const MAX_BOOTSTRAP_ROWS: usize = 100_000_000;
 
+/// The fewest bootstrap resamples for percentile intervals at `level`: `ceil(2 / (1 - level))`
+/// (40 at 95%), so that at least one resample lies beyond each end; with fewer, the interval's
+/// ends are the resamples' extremes whatever the level (one resample: a point).
+pub fn least_resamples(level: f64) -> usize {
+    (2.0 / (1.0 - level) - 1e-9).ceil() as usize
+}
+
 /// Whether a Saltelli design of `n` base points over `[0,1)^dim`, with these groups of input
-/// indices and `bootstrap` resamples, can be run: at least one input and two base points, every
-/// group non-empty and within `0..dim`, at most [`MAX_DESIGN_POINTS`] points and
-/// [`MAX_BOOTSTRAP_ROWS`] resampled rows. [`sobol_indices_of_groups`] calls it before anything
-/// is built; a caller that flies each point can call it first to refuse a design unflown.
-pub fn check_design(dim: usize, groups: &[Vec<usize>], n: usize, bootstrap: usize) -> Result<(), UqError> {
+/// indices and `bootstrap` resamples for intervals at `level`, can be run: at least one input
+/// and two base points, every group non-empty and within `0..dim`, at most
+/// [`MAX_DESIGN_POINTS`] points and [`MAX_BOOTSTRAP_ROWS`] resampled rows, `level` in (0, 1)
+/// and at least [`least_resamples`]. [`sobol_indices_of_groups`] calls it before anything is
+/// built; a caller that flies each point can call it first to refuse a design unflown.
+pub fn check_design(dim: usize, groups: &[Vec<usize>], n: usize, bootstrap: usize, level: f64) -> Result<(), UqError> {
     if dim == 0 {
         return Err(UqError::BadDesign("no inputs: a sensitivity design needs at least one".into()));
     }
@@ -139,6 +147,13 @@ pub fn check_design(dim: usize, groups: &[Vec<usize>], n: usize, bootstrap: usiz
     let rows = bootstrap.checked_mul(n);
     if rows.is_none_or(|r| r > MAX_BOOTSTRAP_ROWS) {
         return Err(UqError::BootstrapTooLarge { resamples: bootstrap, base: n, rows, most: MAX_BOOTSTRAP_ROWS });
+    }
+    if !(level > 0.0 && level < 1.0) {
+        return Err(UqError::BadDesign(format!("interval level {level}: out of range: (0, 1)")));
+    }
+    let least = least_resamples(level);
+    if bootstrap < least {
+        return Err(UqError::TooFewResamples { resamples: bootstrap, level, least });
     }
     Ok(())
 }
@@ -160,7 +175,7 @@ pub fn sobol_indices_of_groups(
     level: f64,
     mut model: impl FnMut(&[Vec<f64>]) -> Vec<Vec<f64>>,
 ) -> Result<Vec<SobolIndices>, UqError> {
-    check_design(dim, groups, n, bootstrap)?;
+    check_design(dim, groups, n, bootstrap, level)?;
     let rows = base_design(dim, n, seed).ok_or_else(|| UqError::BadDesign(format!("no Sobol' generator of dimension {}", 2 * dim)))?;
     let mut points: Vec<Vec<f64>> = rows.iter().map(|(a, _)| a.clone()).collect();
     points.extend(rows.iter().map(|(_, b)| b.clone()));
@@ -189,9 +204,6 @@ pub fn sobol_indices_of_groups(
     // the percentile interval of the resamples in which the indices are defined; undefined
     // (NaN) when fewer than `level` of all resamples are
     let interval = |est: f64, mut b: Vec<f64>| {
-        if bootstrap == 0 {
-            return Interval { estimate: est, lo: est, hi: est, level };
-        }
         if (b.len() as f64) < level * bootstrap as f64 {
             return Interval { estimate: est, lo: f64::NAN, hi: f64::NAN, level };
         }
@@ -254,16 +266,39 @@ mod tests {
             Err(UqError::BootstrapTooLarge { resamples: b, base: 100, rows: Some(100 * b), most: MAX_BOOTSTRAP_ROWS })
         );
         // the bounds themselves are allowed
-        assert_eq!(check_design(2, &groups, MAX_DESIGN_POINTS / 4, MAX_BOOTSTRAP_ROWS / (MAX_DESIGN_POINTS / 4)), Ok(()));
+        assert_eq!(check_design(2, &groups, MAX_DESIGN_POINTS / 4, MAX_BOOTSTRAP_ROWS / (MAX_DESIGN_POINTS / 4), 0.95), Ok(()));
         for (dim, gs, n) in
             [(0, vec![vec![0]], 100), (2, vec![vec![0]], 1), (2, vec![], 100), (2, vec![vec![]], 100), (2, vec![vec![2]], 100)]
         {
-            assert!(matches!(check_design(dim, &gs, n, 10), Err(UqError::BadDesign(_))), "{dim} {gs:?} {n}");
+            assert!(matches!(check_design(dim, &gs, n, 40, 0.95), Err(UqError::BadDesign(_))), "{dim} {gs:?} {n}");
         }
         let ones = |p: &[Vec<f64>]| p.iter().map(|x| vec![x[0]]).collect();
-        assert!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, ones).is_ok());
+        assert!(sobol_indices_of_groups(2, &groups, 100, 1, 40, 0.95, ones).is_ok());
         let short = |p: &[Vec<f64>]| p.iter().skip(1).map(|x| vec![x[0]]).collect();
-        assert!(matches!(sobol_indices_of_groups(2, &groups, 100, 1, 10, 0.95, short), Err(UqError::BadDesign(_))));
+        assert!(matches!(sobol_indices_of_groups(2, &groups, 100, 1, 40, 0.95, short), Err(UqError::BadDesign(_))));
+    }
+
+    /// Issue (stop 45): `--bootstrap 0` gave the estimate as both ends of its "interval", and
+    /// one resample an interval of one point that need not hold the estimate. A 95% percentile
+    /// interval needs a resample beyond each end: 40.
+    #[test]
+    fn too_few_resamples_for_the_level_are_refused_unflown() {
+        let groups = [vec![0], vec![1]];
+        let fly = |_: &[Vec<f64>]| -> Vec<Vec<f64>> { unreachable!("refused before any flight") };
+        assert_eq!((least_resamples(0.95), least_resamples(0.9), least_resamples(0.99)), (40, 20, 200));
+        for b in [0, 1, 39] {
+            assert_eq!(
+                sobol_indices_of_groups(2, &groups, 100, 1, b, 0.95, fly),
+                Err(UqError::TooFewResamples { resamples: b, level: 0.95, least: 40 })
+            );
+        }
+        for level in [0.0, 1.0, f64::NAN] {
+            assert!(matches!(check_design(2, &groups, 100, 400, level), Err(UqError::BadDesign(_))), "{level}");
+        }
+        // at 40 the 2.5% and 97.5% percentiles fall strictly inside the resamples' range
+        let f = |p: &[Vec<f64>]| p.iter().map(|x| vec![x[0] + 0.3 * x[1] * x[1]]).collect();
+        let s = sobol_indices_of_groups(2, &groups, 64, 3, 40, 0.95, f).unwrap().pop().unwrap();
+        assert!(s.intervals_defined() && s.first.iter().chain(&s.total).all(|i| i.lo < i.hi), "{s:?}");
     }
 
     /// Issue (stop 44): a violation indicator seen in one or two of the design's flights has

@@ -13,6 +13,9 @@ use airship_uq::UqError;
 use airship_uq::ensemble::par_map_pieces;
 use airship_uq::sensitivity::{SobolIndices, check_design, sobol_indices_of_groups};
 
+/// The level of the bootstrap intervals.
+pub const LEVEL: f64 = 0.95;
+
 /// The flight metrics whose indices are computed besides the requirements'.
 pub const SENSITIVITY_METRICS: [&str; 3] = ["rms_tracking_error_m", "max_inclination_deg", "max_thrust_cmd_n"];
 
@@ -121,9 +124,9 @@ impl Study {
             }
         }
         let index_sets: Vec<Vec<usize>> = out_groups.iter().map(|(_, g)| g.clone()).collect();
-        check_design(dim, &index_sets, n, bootstrap).map_err(|e| match e {
+        check_design(dim, &index_sets, n, bootstrap, LEVEL).map_err(|e| match e {
             UqError::DesignTooLarge { .. } => format!("--samples {n}: out of range: {e}"),
-            UqError::BootstrapTooLarge { .. } => format!("--bootstrap {bootstrap}: out of range: {e}"),
+            UqError::BootstrapTooLarge { .. } | UqError::TooFewResamples { .. } => format!("--bootstrap {bootstrap}: out of range: {e}"),
             e => e.to_string(),
         })?;
         Ok(out_groups)
@@ -152,7 +155,7 @@ impl Study {
         let diverged = std::sync::atomic::AtomicUsize::new(0);
         let refused = std::sync::Mutex::new(None::<String>);
         let mut flights = 0usize;
-        let result = sobol_indices_of_groups(dim, &index_sets, n, seed, bootstrap, 0.95, |points| {
+        let result = sobol_indices_of_groups(dim, &index_sets, n, seed, bootstrap, LEVEL, |points| {
             flights += points.len();
             let inputs: Vec<RealizationInput> = points
                 .iter()
