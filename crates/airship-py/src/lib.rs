@@ -512,6 +512,9 @@ impl StudyResults {
 /// the scenario's Monte Carlo (or LHS, Sobol') study. `progress(done, total)`, if given, is
 /// called after each chunk of realizations; Ctrl-C (a signal) stops the study between chunks
 /// and raises KeyboardInterrupt.
+/// Most bytes of kept trajectories one study holds (`uq(keep=...)`).
+const MAX_KEPT_BYTES: usize = 4 << 30;
+
 #[pyfunction]
 #[pyo3(signature = (source = None, text = None, file = "<dict>", overrides = Vec::new(), samples = None, seed = None, sampler = None, threads = 0, lanes = None, keep = Vec::new(), progress = None))]
 fn uq(
@@ -540,6 +543,19 @@ fn uq(
     let study = Study::new(&scenario, &opts).map_err(|e| scenario_error(py, &e))?;
     if let Some(&i) = keep.iter().find(|&&i| i >= study.len()) {
         return Err(PyValueError::new_err(format!("keep: realization {i}: out of range: 0..{} (the study's realizations)", study.len())));
+    }
+    if let Some((k, &i)) = keep.iter().enumerate().find(|(k, i)| keep[..*k].contains(i)) {
+        return Err(PyValueError::new_err(format!("keep[{k}]: realization {i} is listed twice")));
+    }
+    // every kept trajectory is flown again and held: (times x variables) doubles per controller
+    let per_trajectory = scenario.sim_config().n_samples() * StatVar::COUNT * 8 * study.controller_names().len();
+    if keep.len().saturating_mul(per_trajectory) > MAX_KEPT_BYTES {
+        return Err(PyValueError::new_err(format!(
+            "keep: {} trajectories of {per_trajectory} bytes each are more than the {} GiB one study may hold: keep at most {}",
+            keep.len(),
+            MAX_KEPT_BYTES >> 30,
+            MAX_KEPT_BYTES / per_trajectory
+        )));
     }
     let interrupted = std::sync::Mutex::new(None::<PyErr>);
     let start = std::time::Instant::now();

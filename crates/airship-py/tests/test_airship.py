@@ -147,6 +147,13 @@ def test_kept_trajectory_is_the_realization_flown_alone():
     assert t[-1, z] == s.samples()["final_z_m"][3]
     with pytest.raises(ValueError, match="was not kept"):
         s.trajectory(2)
+    # a negative or huge index names the argument (the extension's OverflowError named none)
+    with pytest.raises(ValueError, match=r"index = -1: out of range: a whole number in 0\.\.="):
+        s.trajectory(-1)
+    with pytest.raises(ValueError, match="index = 1180591620717411303424: out of range"):
+        s.trajectory(2**70)
+    with pytest.raises(TypeError, match="index: a whole number, not float"):
+        s.trajectory(3.0)
 
 
 def test_errors_name_the_field_and_the_range(tmp_path):
@@ -178,6 +185,23 @@ def test_errors_name_the_field_and_the_range(tmp_path):
     assert e.value.field == "--threads" and "1..=1024" in e.value.allowed
     with pytest.raises(airship.ScenarioError, match="--lanes"):
         airship.uq("paper_uq", samples=4, lanes=9, progress=False)
+    # negative counts and seeds name their argument; a bool is not a count
+    for kw, needle in [
+        ({"samples": -1}, "samples = -1: out of range"),
+        ({"seed": -1}, "seed = -1: out of range"),
+        ({"threads": -2}, "threads = -2: out of range"),
+        ({"lanes": -4}, "lanes = -4: out of range"),
+        ({"keep": [1, -1]}, r"keep\[1\] = -1: out of range"),
+    ]:
+        with pytest.raises(ValueError, match=needle):
+            airship.uq("paper_uq", progress=False, **kw)
+    with pytest.raises(TypeError, match="samples: a whole number, not bool"):
+        airship.uq("paper_uq", samples=True, progress=False)
+    # a realization kept twice would be flown and held twice; too many would not fit in memory
+    with pytest.raises(ValueError, match=r"keep\[2\]: realization 0 is listed twice"):
+        airship.uq("paper_uq", samples=4, keep=[0, 1, 0], progress=False)
+    with pytest.raises(ValueError, match="GiB one study may hold: keep at most 6390"):
+        airship.uq("paper_uq", samples=10000, keep=range(10000), progress=False)
 
 
 def test_vtol_scenarios_are_refused_with_the_way_to_run_them():

@@ -21,6 +21,7 @@ Scenarios are built-in names (``airship.builtins()``), paths to JSON files, or d
 from __future__ import annotations
 
 import json as _json
+import numbers as _numbers
 import sys as _sys
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Union
 
@@ -40,6 +41,19 @@ __all__ = [
 __version__ = _airship.__version__
 
 ScenarioLike = Union[str, Mapping[str, Any]]
+
+_U64_MAX = 2**64 - 1
+
+
+def _whole(name: str, value: Any, most: int = _U64_MAX) -> int:
+    """``value`` as a whole number in ``0..=most``, or an error naming the argument (instead of
+    the extension's OverflowError, which names none)."""
+    if isinstance(value, bool) or not isinstance(value, _numbers.Integral):
+        raise TypeError(f"{name}: a whole number, not {type(value).__name__} {value!r}")
+    v = int(value)
+    if not 0 <= v <= most:
+        raise ValueError(f"{name} = {v}: out of range: a whole number in 0..={most}")
+    return v
 
 
 def builtins() -> list:
@@ -172,7 +186,7 @@ class Study:
     def trajectory(self, index: int, controller: Optional[str] = None):
         """Realization ``index``'s recorded variables over time, (n_t, n_vars): only for those
         passed to ``uq(keep=[...])``."""
-        return self._r.trajectory(index, controller)
+        return self._r.trajectory(_whole("index", index), controller)
 
     def trajectory_frame(self, index: int, controller: Optional[str] = None):
         """:meth:`trajectory` as a pandas DataFrame indexed by time (needs pandas)."""
@@ -266,12 +280,12 @@ def uq(
     r = _airship.uq(
         **_source(scn),
         overrides=_overrides(overrides, kw),
-        samples=samples,
-        seed=seed,
+        samples=None if samples is None else _whole("samples", samples),
+        seed=None if seed is None else _whole("seed", seed),
         sampler=sampler,
-        threads=threads,
-        lanes=lanes,
-        keep=[int(i) for i in keep],
+        threads=_whole("threads", threads),
+        lanes=None if lanes is None else _whole("lanes", lanes),
+        keep=[_whole(f"keep[{k}]", i) for k, i in enumerate(keep)],
         progress=cb,
     )
     return Study(r)
