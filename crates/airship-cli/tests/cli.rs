@@ -417,6 +417,7 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
         (["--samples", "100000000000"], "--samples 100000000000: out of range"),
         (["--bootstrap", "100000000000"], "--bootstrap 100000000000: out of range"),
         (["--bootstrap", "0"], "--bootstrap 0: out of range: 0 bootstrap resamples are too few for 0.95 percentile intervals: at least 40"),
+        (["--samples", "1"], "--samples: 1 base points: out of range: at least 2"),
     ] {
         let o = bin().arg("sensitivity").args(args).arg(&scenario).arg("--out").arg(tmp("sensitivity_bad")).output().unwrap();
         let err = fails(o, 2);

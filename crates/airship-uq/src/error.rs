@@ -52,9 +52,18 @@ pub enum UqError {
         /// The value and its allowed range.
         message: String,
     },
-    /// A sensitivity design that cannot be built or evaluated: no inputs, fewer than two base
-    /// points, a group that is empty or names an input beyond the dimension, or a model whose
-    /// outputs do not match its points.
+    /// A sensitivity design over no inputs.
+    #[error("no inputs: a sensitivity design needs at least one")]
+    NoInputs,
+    /// A sensitivity design of fewer than two base points (a variance needs two).
+    #[error("{base} base points: out of range: at least 2")]
+    TooFewBasePoints {
+        /// The base points asked for.
+        base: usize,
+    },
+    /// A sensitivity design that cannot be built or evaluated: a group that is empty or names
+    /// an input beyond the dimension, a level outside (0, 1), or a model whose outputs do not
+    /// match its points.
     #[error("{0}")]
     BadDesign(String),
     /// A Saltelli design with more points than one run may hold: `base x (groups + 2)` points

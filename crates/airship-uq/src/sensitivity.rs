@@ -121,6 +121,19 @@ pub fn least_resamples(level: f64) -> usize {
     (2.0 / (1.0 - level) - 1e-9).ceil() as usize
 }
 
+/// The first checks of [`check_design`], for a caller that resolves its groups after them: at
+/// least one input ([`UqError::NoInputs`]) and two base points
+/// ([`UqError::TooFewBasePoints`]).
+pub fn check_base(dim: usize, n: usize) -> Result<(), UqError> {
+    if dim == 0 {
+        return Err(UqError::NoInputs);
+    }
+    if n < 2 {
+        return Err(UqError::TooFewBasePoints { base: n });
+    }
+    Ok(())
+}
+
 /// Whether a Saltelli design of `n` base points over `[0,1)^dim`, with these groups of input
 /// indices and `bootstrap` resamples for intervals at `level`, can be run: at least one input
 /// and two base points, every group non-empty and within `0..dim`, at most
@@ -128,12 +141,7 @@ pub fn least_resamples(level: f64) -> usize {
 /// and at least [`least_resamples`]. [`sobol_indices_of_groups`] calls it before anything is
 /// built; a caller that flies each point can call it first to refuse a design unflown.
 pub fn check_design(dim: usize, groups: &[Vec<usize>], n: usize, bootstrap: usize, level: f64) -> Result<(), UqError> {
-    if dim == 0 {
-        return Err(UqError::BadDesign("no inputs: a sensitivity design needs at least one".into()));
-    }
-    if n < 2 {
-        return Err(UqError::BadDesign(format!("{n} base points: out of range: at least 2")));
-    }
+    check_base(dim, n)?;
     if groups.is_empty() {
         return Err(UqError::BadDesign("no groups of inputs".into()));
     }
@@ -267,10 +275,10 @@ mod tests {
         );
         // the bounds themselves are allowed
         assert_eq!(check_design(2, &groups, MAX_DESIGN_POINTS / 4, MAX_BOOTSTRAP_ROWS / (MAX_DESIGN_POINTS / 4), 0.95), Ok(()));
-        for (dim, gs, n) in
-            [(0, vec![vec![0]], 100), (2, vec![vec![0]], 1), (2, vec![], 100), (2, vec![vec![]], 100), (2, vec![vec![2]], 100)]
-        {
-            assert!(matches!(check_design(dim, &gs, n, 40, 0.95), Err(UqError::BadDesign(_))), "{dim} {gs:?} {n}");
+        assert_eq!(check_design(0, &[vec![0]], 100, 40, 0.95), Err(UqError::NoInputs));
+        assert_eq!(check_design(2, &[vec![0]], 1, 40, 0.95), Err(UqError::TooFewBasePoints { base: 1 }));
+        for gs in [vec![], vec![vec![]], vec![vec![2]]] {
+            assert!(matches!(check_design(2, &gs, 100, 40, 0.95), Err(UqError::BadDesign(_))), "{gs:?}");
         }
         let ones = |p: &[Vec<f64>]| p.iter().map(|x| vec![x[0]]).collect();
         assert!(sobol_indices_of_groups(2, &groups, 100, 1, 40, 0.95, ones).is_ok());

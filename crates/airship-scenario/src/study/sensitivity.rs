@@ -11,7 +11,7 @@
 use super::{RealizationInput, RealizationStatus, RealizationSummary, Study};
 use airship_uq::UqError;
 use airship_uq::ensemble::par_map_pieces;
-use airship_uq::sensitivity::{SobolIndices, check_design, sobol_indices_of_groups};
+use airship_uq::sensitivity::{SobolIndices, check_base, check_design, sobol_indices_of_groups};
 
 /// The level of the bootstrap intervals.
 pub const LEVEL: f64 = 0.95;
@@ -76,12 +76,15 @@ impl Study {
     ) -> Result<Vec<(String, Vec<usize>)>, String> {
         let table = self.input_table();
         let dim = table.len();
-        if dim == 0 {
-            return Err("the scenario has no uncertain inputs (uq.uncertain or uq.inputs)".into());
-        }
-        if n < 2 {
-            return Err(format!("--samples {n}: out of range: >= 2 base points"));
-        }
+        // the size checks that come before the groups (those after them need the groups)
+        let flagged = |e: UqError| match e {
+            UqError::NoInputs => format!("the scenario has no uncertain inputs (uq.uncertain or uq.inputs): {e}"),
+            UqError::TooFewBasePoints { .. } => format!("--samples: {e}"),
+            UqError::DesignTooLarge { .. } => format!("--samples {n}: out of range: {e}"),
+            UqError::BootstrapTooLarge { .. } | UqError::TooFewResamples { .. } => format!("--bootstrap {bootstrap}: out of range: {e}"),
+            e => e.to_string(),
+        };
+        check_base(dim, n).map_err(flagged)?;
         let mut taken = vec![false; dim];
         let mut out_groups: Vec<(String, Vec<usize>)> = Vec::new();
         for (g, (name, members)) in groups.iter().enumerate() {
@@ -124,11 +127,7 @@ impl Study {
             }
         }
         let index_sets: Vec<Vec<usize>> = out_groups.iter().map(|(_, g)| g.clone()).collect();
-        check_design(dim, &index_sets, n, bootstrap, LEVEL).map_err(|e| match e {
-            UqError::DesignTooLarge { .. } => format!("--samples {n}: out of range: {e}"),
-            UqError::BootstrapTooLarge { .. } | UqError::TooFewResamples { .. } => format!("--bootstrap {bootstrap}: out of range: {e}"),
-            e => e.to_string(),
-        })?;
+        check_design(dim, &index_sets, n, bootstrap, LEVEL).map_err(flagged)?;
         Ok(out_groups)
     }
 
