@@ -35,7 +35,7 @@ pub use error::ScenarioError;
 pub use flight::Flight;
 pub use spec::{
     CorrelationSpec, DriverSpec, FaultSpec, FaultType, MAX_NAME_CHARS, MAX_SCENARIO_BYTES, Perturbs, ReferenceSpec, Scenario,
-    SimulationSpec, UncertainInput, UncertainSpec, UqInputs, UqSpec, is_safe_name,
+    SimulationSpec, UncertainInput, UncertainSpec, UqInputs, UqSpec, is_safe_name, safe_name_rule,
 };
 pub use validated::{Priors, ValidatedDriver, ValidatedScenario};
 pub use vtol::{ValidatedVtol, VtolScenario};

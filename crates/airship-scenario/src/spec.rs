@@ -46,6 +46,11 @@ pub fn is_safe_name(name: &str) -> bool {
     (1..=MAX_NAME_CHARS).contains(&name.chars().count()) && name.chars().all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.'))
 }
 
+/// [`is_safe_name`]'s rule in words, for the messages that refuse a name.
+pub fn safe_name_rule() -> String {
+    format!("1..={MAX_NAME_CHARS} letters, digits, '_', '-' or '.'")
+}
+
 /// Most controllers in `uq.compare`: each is flown on every realization and keeps its own
 /// per-time statistics and outputs (about 20 MB of memory and 10 MB of files each at the
 /// paper's timing), so a long list is a sweep, which is `airship tune`'s job.
@@ -603,9 +608,7 @@ impl Scenario {
                     file,
                     format!("requirements[{i}].name"),
                     format!("{:?}", r.name),
-                    format!(
-                        "1..={MAX_NAME_CHARS} letters, digits, '_', '-' or '.' (it names files and CSV columns), used once ignoring case"
-                    ),
+                    format!("{} (it names files and CSV columns), used once ignoring case", safe_name_rule()),
                 ));
             }
             r.check(&config, &reference).map_err(|e| sim_err_in(file, &format!("requirements[{i}]."), e))?;

@@ -91,10 +91,7 @@ impl Study {
             // a group's name is how its indices are reported: it may not be another group's,
             // nor an input's that is not (alone) in it
             if !crate::is_safe_name(name) {
-                return Err(format!(
-                    "group {name:?}: a name of 1..={} letters, digits, '_', '-' or '.' (it names CSV rows and the report's entries)",
-                    crate::MAX_NAME_CHARS
-                ));
+                return Err(format!("group {name:?}: a name of {} (it names CSV rows and the report's entries)", crate::safe_name_rule()));
             }
             if groups[..g].iter().any(|(other, _)| other == name) {
                 return Err(format!("group {name}: two groups have this name"));
