@@ -377,9 +377,11 @@ fn an_out_that_is_a_file_is_refused_before_any_flight() {
 fn sensitivity_group_names_mean_one_thing() {
     let envelope = root().join("scenarios/design_envelope.json");
     let dir = tmp("groups");
-    for (groups, want) in
-        [(&["a=empty_mass_kg", "a=volume_m3"][..], "two groups have this name"), (&["volume_m3=empty_mass_kg"], "the name of an input")]
-    {
+    for (groups, want) in [
+        (&["a=empty_mass_kg", "a=volume_m3"][..], "two groups have this name"),
+        (&["volume_m3=empty_mass_kg"], "the name of an input"),
+        (&["a b=empty_mass_kg"], "group \"a b\": a name of 1..=64 letters, digits, '_', '-' or '.'"),
+    ] {
         let mut c = bin();
         c.arg("sensitivity").arg(&envelope).args(["--samples", "2"]);
         for g in groups {
