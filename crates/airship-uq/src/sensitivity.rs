@@ -50,13 +50,14 @@ fn variance(fa: &[f64], fb: &[f64], rows: &[usize]) -> (f64, f64) {
     (rows.iter().map(|&j| (fa[j] - mean).powi(2) + (fb[j] - mean).powi(2)).sum::<f64>() / (2.0 * n - 1.0), mean)
 }
 
-fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f64>, Vec<f64>) {
+/// First-order and total indices of each group over `rows`, and the variance they divide by.
+fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> (Vec<f64>, Vec<f64>, f64) {
     let n = rows.len() as f64;
     let (var, mean) = variance(fa, fb, rows);
     // f(B) centred on the mean: the same expectation (E f(A_B^i) = E f(A)), a smaller variance
     let first = fab.iter().map(|f| rows.iter().map(|&j| (fb[j] - mean) * (f[j] - fa[j])).sum::<f64>() / n / var).collect();
     let total = fab.iter().map(|f| rows.iter().map(|&j| (fa[j] - f[j]).powi(2)).sum::<f64>() / (2.0 * n) / var).collect();
-    (first, total)
+    (first, total, var)
 }
 
 /// Sobol' indices of `model` over the unit cube `[0,1)^dim` (map to your priors inside
@@ -222,12 +223,12 @@ pub fn sobol_indices_of_groups(
         .map(|k| {
             let (fa, fb) = (column(k, 0), column(k, 1));
             let fab: Vec<Vec<f64>> = (0..groups.len()).map(|g| column(k, 2 + g)).collect();
-            let (s1, st) = estimate(&fa, &fb, &fab, &all);
+            let (s1, st, var) = estimate(&fa, &fb, &fab, &all);
             let mut boot_first = vec![Vec::with_capacity(bootstrap); groups.len()];
             let mut boot_total = vec![Vec::with_capacity(bootstrap); groups.len()];
             let mut undefined = 0;
             for idx in &resamples {
-                let (f, t) = estimate(&fa, &fb, &fab, idx);
+                let (f, t, _) = estimate(&fa, &fb, &fab, idx);
                 if f.iter().chain(&t).any(|x| !x.is_finite()) {
                     undefined += 1;
                     continue;
@@ -241,7 +242,7 @@ pub fn sobol_indices_of_groups(
                 first: s1.iter().zip(boot_first).map(|(&e, b)| interval(e, b)).collect(),
                 total: st.iter().zip(boot_total).map(|(&e, b)| interval(e, b)).collect(),
                 undefined_resamples: undefined,
-                variance: variance(&fa, &fb, &all).0,
+                variance: var,
             }
         })
         .collect())
