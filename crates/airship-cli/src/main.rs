@@ -157,7 +157,7 @@ enum Command {
         /// Realizations of the validation sample (overrides tune.validation_samples).
         #[arg(long)]
         validation_samples: Option<usize>,
-        /// Worker threads (0: all cores). Results do not depend on it.
+        /// Worker threads (0: all cores; at most 1024). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Realizations flown together in SIMD lanes, 1-8 (default 4, the fastest). Results do
@@ -199,7 +199,7 @@ enum Command {
         /// violations nearest the prior's centre: a second estimate beside the first (0: none).
         #[arg(long, default_value_t = 1000)]
         importance: usize,
-        /// Worker threads (0: all cores).
+        /// Worker threads (0: all cores; at most 1024). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Output directory (created if needed).
@@ -229,7 +229,7 @@ enum Command {
         /// Seed of the design (default: the scenario's uq.seed).
         #[arg(long)]
         seed: Option<u64>,
-        /// Worker threads (0: all cores). Results do not depend on it.
+        /// Worker threads (0: all cores; at most 1024). Results do not depend on it.
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Output directory (created if needed).

@@ -298,6 +298,11 @@ fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
         let o = bin().arg(cmd).arg(scenario).args(extra).args(["--threads", "100000", "--out"]).arg(dir.join("t")).output().unwrap();
         let err = fails(o, 2);
         assert!(err.contains("--threads = 100000") && err.contains("1..=1024"), "{cmd}: {err}");
+        // and --help says the bound the run holds
+        let help = String::from_utf8(bin().args([cmd, "--help"]).output().unwrap().stdout).unwrap();
+        let bound = format!("at most {}", airship_scenario::study::MAX_THREADS);
+        let threads = help.split("--threads <THREADS>").nth(1).and_then(|rest| rest.split("\n  -").next()).unwrap_or_default();
+        assert!(threads.contains(&bound), "{cmd} --help: {help}");
     }
     assert!(fails(uq(&["--checkpoint-every=-1"]), 2).contains("--checkpoint-every"));
     ok(uq(&["--quiet", "--checkpoint-every", "1e300"]));
