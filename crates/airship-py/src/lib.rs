@@ -544,9 +544,6 @@ fn uq(
     if let Some(&i) = keep.iter().find(|&&i| i >= study.len()) {
         return Err(PyValueError::new_err(format!("keep: realization {i}: out of range: 0..{} (the study's realizations)", study.len())));
     }
-    if let Some((k, &i)) = keep.iter().enumerate().find(|(k, i)| keep[..*k].contains(i)) {
-        return Err(PyValueError::new_err(format!("keep[{k}]: realization {i} is listed twice")));
-    }
     // every kept trajectory is flown again and held: (times x variables) doubles per controller
     let per_trajectory = scenario.sim_config().n_samples() * StatVar::COUNT * 8 * study.controller_names().len();
     if keep.len().saturating_mul(per_trajectory) > MAX_KEPT_BYTES {
@@ -556,6 +553,10 @@ fn uq(
             MAX_KEPT_BYTES >> 30,
             MAX_KEPT_BYTES / per_trajectory
         )));
+    }
+    let mut seen = std::collections::HashSet::with_capacity(keep.len());
+    if let Some((k, &i)) = keep.iter().enumerate().find(|(_, i)| !seen.insert(**i)) {
+        return Err(PyValueError::new_err(format!("keep[{k}]: realization {i} is listed twice")));
     }
     let interrupted = std::sync::Mutex::new(None::<PyErr>);
     let start = std::time::Instant::now();
