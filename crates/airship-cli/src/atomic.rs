@@ -80,16 +80,43 @@ pub struct OutDirError(pub WriteError);
 /// Makes `out` (a run's `--out`) a directory that files can be created in, before the run
 /// spends any time: refuses a path that is a file, creates the directory if needed, and
 /// creates and removes a probe file in it (a read-only file system shows here).
-pub fn ensure_out_dir(out: &Path) -> Result<(), OutDirError> {
+pub fn ensure_out_dir(out: &Path) -> Result<OutDir, OutDirError> {
     if out.exists() && !out.is_dir() {
         let why = std::io::Error::other("exists and is not a directory (--out names the directory of the outputs)");
         return Err(OutDirError(WriteError { path: out.to_path_buf(), source: why }));
     }
+    let made = (!out.exists()).then(|| out.to_path_buf());
     std::fs::create_dir_all(out).map_err(err(out)).map_err(OutDirError)?;
+    // from here a directory made for the run goes again if the run writes nothing into it
+    let dir = OutDir { made };
     let probe = out.join(format!(".airship-probe-{}", std::process::id()));
     std::fs::File::create(&probe).map_err(err(out)).map_err(OutDirError)?;
     let _ = std::fs::remove_file(&probe);
-    Ok(())
+    Ok(dir)
+}
+
+/// The `--out` directory of a run, as [`ensure_out_dir`] left it: one it made is removed
+/// again when this is dropped while the directory is still empty (a run refused or failed
+/// before it wrote anything leaves no directory behind); one that existed stays as it was.
+#[must_use = "a directory made for the run is removed again when this is dropped while empty"]
+pub struct OutDir {
+    made: Option<PathBuf>,
+}
+
+impl OutDir {
+    /// Keeps the directory whatever happens.
+    pub fn keep(mut self) {
+        self.made = None;
+    }
+}
+
+impl Drop for OutDir {
+    fn drop(&mut self) {
+        if let Some(dir) = self.made.take() {
+            // removes an empty directory only
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
 }
 
 /// The name of the checksum listing a committed [`OutputSet`] leaves in its directory.
@@ -218,7 +245,7 @@ pub struct OutputSet {
 impl OutputSet {
     /// Starts a set of outputs for directory `out` (created if needed).
     pub fn new(out: &Path) -> Result<OutputSet, WriteError> {
-        ensure_out_dir(out).map_err(|e| e.0)?;
+        ensure_out_dir(out).map_err(|e| e.0)?.keep();
         remove_abandoned_staging(out, ABANDONED_AFTER);
         let staging = out.join(format!("{STAGING_PREFIX}{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&staging);
@@ -357,6 +384,31 @@ impl Drop for OutputSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A `--out` made for a run goes again when the run writes nothing into it (a refusal
+    /// after it was made left an empty directory behind); one with outputs, or one that
+    /// existed before, stays.
+    #[test]
+    fn an_out_dir_made_for_a_run_that_wrote_nothing_is_removed() {
+        let base = std::env::temp_dir().join(format!("airship-outdir-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        let made = base.join("made");
+        drop(ensure_out_dir(&made).unwrap());
+        assert!(!made.exists(), "an empty directory made for the run is removed");
+        let with_outputs = base.join("outputs");
+        let dir = ensure_out_dir(&with_outputs).unwrap();
+        std::fs::write(with_outputs.join("summary.json"), b"{}").unwrap();
+        drop(dir);
+        assert!(with_outputs.join("summary.json").is_file(), "a directory with outputs stays");
+        let existing = base.join("existing");
+        std::fs::create_dir_all(&existing).unwrap();
+        drop(ensure_out_dir(&existing).unwrap());
+        assert!(existing.is_dir(), "a directory that was there stays, empty or not");
+        let kept = base.join("kept");
+        ensure_out_dir(&kept).unwrap().keep();
+        assert!(kept.is_dir());
+        let _ = std::fs::remove_dir_all(&base);
+    }
 
     /// A file added in pieces is the pieces one after the other, and its listed checksum is the
     /// SHA-256 of that whole text (the digest of "abc" is the standard's test vector, FIPS 180-2).

@@ -594,18 +594,15 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
         }
     }
     // timeseries.csv formatted, written and hashed on the second core while the first flies
-    let out_existed = out.exists();
-    atomic::ensure_out_dir(out)?;
+    let _out_dir = atomic::ensure_out_dir(out)?;
     let mut set = atomic::OutputSet::new(out)?;
     let mut csv = output::timeseries_stream(set.stream("timeseries.csv")?);
     let flight = match scenario.fly_observed(|s| csv.push(s)) {
         Ok(f) => f,
         Err(e) => {
-            // nothing is written: the staging goes with the set, the directory if it was made for it
+            // nothing is written: the staging goes with the set (then the directory, if it was
+            // made for the run, with `_out_dir`)
             drop((csv, set));
-            if !out_existed {
-                let _ = std::fs::remove_dir(out);
-            }
             return Err(Failure::Input(e.to_string()));
         }
     };

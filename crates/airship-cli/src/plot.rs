@@ -60,6 +60,9 @@ pub struct Panel {
     pub y_label: String,
     /// The x axis counts something (realizations): ticks only at integers.
     pub x_integer: bool,
+    /// The x axis numbers categories 1, 2, ...: tick k reads `x_names[k - 1]` (shortened to
+    /// the width a category has) instead of the number.
+    pub x_names: Vec<String>,
     /// A margin of [`X_MARGIN`] of the span on each side of the data's x range: for an axis of
     /// values (a distribution), where a curve at the edge would hide under the frame. Time
     /// and counting axes start and end with the data.
@@ -108,17 +111,39 @@ fn tick_format(y0: f64, y1: f64) -> impl Fn(&f64) -> String {
 }
 
 /// Tick text for an x axis spanning `[x0, x1]`: as [`tick_format`], and on a counting axis
-/// only integers are labelled.
-fn x_tick_format(integer: bool, x0: f64, x1: f64) -> impl Fn(&f64) -> String {
+/// only integers are labelled, by their name where the panel names them ([`Panel::x_names`]).
+fn x_tick_format<'a>(panel: &'a Panel, x0: f64, x1: f64) -> impl Fn(&f64) -> String + 'a {
     let plain = tick_format(x0, x1);
     move |x: &f64| {
-        if !integer {
+        let k = x.round();
+        if !panel.x_integer && panel.x_names.is_empty() {
             plain(x)
-        } else if (x - x.round()).abs() < 1e-9 {
-            format!("{:.0}", x.round())
-        } else {
+        } else if (x - k).abs() >= 1e-9 {
             String::new()
+        } else if let Some(name) = (k >= 1.0).then(|| panel.x_names.get(k as usize - 1)).flatten() {
+            shortened(name, NAME_CHARS)
+        } else {
+            format!("{k:.0}")
         }
+    }
+}
+
+/// Most characters of a category's name on the axis (written upright, one under each tick).
+const NAME_CHARS: usize = 28;
+
+/// Height of a panel's x-label area, px: one line of numbers, or the longest name upright
+/// (about 5 px a character at the labels' font).
+fn x_label_area_px(panel: &Panel) -> u32 {
+    let longest = panel.x_names.iter().map(|n| n.chars().count().min(NAME_CHARS)).max();
+    longest.map_or(36, |c| 36 + 5 * c as u32)
+}
+
+/// `name` in at most `chars` characters: cut, with an ellipsis as its last, where longer.
+fn shortened(name: &str, chars: usize) -> String {
+    if name.chars().count() <= chars {
+        name.to_string()
+    } else {
+        name.chars().take(chars.saturating_sub(1)).chain(std::iter::once('…')).collect()
     }
 }
 
@@ -229,12 +254,15 @@ impl Drawn {
 /// decimated to the figure's pixel columns ([`decimate`]) before they are drawn.
 pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
     register_font();
-    let h = 60 + 230 * panels.len() as u32;
+    // panels split the height evenly: each gets the tallest label area's extra
+    let extra = panels.iter().map(x_label_area_px).max().unwrap_or(36) - 36;
+    let h = 60 + (230 + extra) * panels.len() as u32;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (WIDTH_PX, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
-        let root = root.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e:?}"))?;
+        // the whole canvas, in the backend's pixels (where category names are written)
+        let canvas = SVGBackend::with_string(&mut svg, (WIDTH_PX, h)).into_drawing_area();
+        canvas.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+        let root = canvas.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e:?}"))?;
         let areas = root.split_evenly((panels.len(), 1));
         for (panel, area) in panels.iter().zip(areas.iter()) {
             let mut xs = panel
@@ -268,24 +296,47 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
             let mut chart = ChartBuilder::on(area)
                 .margin(8)
                 .margin_right(28)
-                .x_label_area_size(36)
+                .x_label_area_size(x_label_area_px(panel))
                 .y_label_area_size(90)
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(|e| anyhow!("{e:?}"))?;
             let y_fmt = tick_format(y0, y1);
-            let x_fmt = x_tick_format(panel.x_integer, x0, x1);
-            let x_ticks = if panel.x_integer { ((x1 - x0).round() as usize + 1).clamp(2, 11) } else { 10 };
+            let x_fmt = x_tick_format(panel, x0, x1);
+            let x_ticks = if !panel.x_names.is_empty() {
+                // one tick a category
+                panel.x_names.len() + 1
+            } else if panel.x_integer {
+                ((x1 - x0).round() as usize + 1).clamp(2, 11)
+            } else {
+                10
+            };
+            let named = !panel.x_names.is_empty();
+            let blank = |_: &f64| String::new();
             chart
                 .configure_mesh()
                 .x_desc(x_label)
                 .y_desc(panel.y_label.as_str())
                 .x_labels(x_ticks)
-                .x_label_formatter(&x_fmt)
+                .x_label_formatter(if named { &blank } else { &x_fmt })
                 .y_label_formatter(&y_fmt)
                 .label_style(("sans-serif", 13))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()
                 .map_err(|e| anyhow!("{e:?}"))?;
+            if named {
+                // upright, reading upwards, hanging from just under the axis (plotters centres
+                // a tick's text on its tick, which would put half of an upright name in the panel)
+                let style = TextStyle::from(("sans-serif", 13).into_font().transform(FontTransform::Rotate270)).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        plotters::style::text_anchor::HPos::Right,
+                        plotters::style::text_anchor::VPos::Center,
+                    ),
+                );
+                for k in 1..=panel.x_names.len() {
+                    let (px, py) = chart.backend_coord(&(k as f64, y0));
+                    canvas.draw(&Text::new(x_fmt(&(k as f64)), (px, py + 8), style.clone())).map_err(|e| anyhow!("{e:?}"))?;
+                }
+            }
             for (b, poly) in panel.bands.iter().zip(&drawn.outlines) {
                 let c = b.color;
                 let anno = chart
@@ -346,7 +397,8 @@ mod tests {
     #[test]
     fn ticks_read_as_numbers_a_person_expects() {
         // a counting axis: integers only, no "2.5 realizations"
-        let x = x_tick_format(true, 0.0, 10.0);
+        let counting = Panel { x_integer: true, ..Default::default() };
+        let x = x_tick_format(&counting, 0.0, 10.0);
         assert_eq!((x(&3.0), x(&2.5), x(&10.0)), ("3".into(), String::new(), "10".into()));
         // a yaw torque of 1e-4 N m: scientific, not "0.000"
         let y = tick_format(-3e-4, 3e-4);
@@ -361,8 +413,39 @@ mod tests {
         // an air pressure in plain digits, not 1.05e5 beside 9.90e4
         assert_eq!(tick_format(98_900.0, 105_100.0)(&99_000.0), "99000");
         // the float plotters computes for a tick is not its text: 0.6, not 0.6000000000000001
-        assert_eq!(x_tick_format(false, 0.0, 1.0)(&(0.2 + 0.4)), "0.6");
-        assert_eq!(x_tick_format(false, -1.0, 0.0)(&(-1.0 + 0.6)), "-0.4");
+        let values = Panel::default();
+        assert_eq!(x_tick_format(&values, 0.0, 1.0)(&(0.2 + 0.4)), "0.6");
+        assert_eq!(x_tick_format(&values, -1.0, 0.0)(&(-1.0 + 0.6)), "-0.4");
+    }
+
+    /// Named categories: each integer tick reads its category's name, written upright and cut
+    /// with an ellipsis beyond [`NAME_CHARS`], and a figure of twelve of them labels every one.
+    #[test]
+    fn categories_are_named_on_the_axis() {
+        let long = "an_input_with_a_name_longer_than_any_axis_has_room_for".to_string();
+        let panel = Panel { x_integer: true, x_names: vec!["density".into(), long], ..Default::default() };
+        let x = x_tick_format(&panel, 0.5, 3.5);
+        let cut = x(&2.0);
+        assert_eq!((x(&1.0).as_str(), x(&1.5).as_str(), x(&3.0).as_str()), ("density", "", "3"));
+        assert!(cut.chars().count() == NAME_CHARS && cut.starts_with("an_input_with") && cut.ends_with('…'), "{cut}");
+        // the label area grows with the longest name (upright), up to the cut
+        assert_eq!(x_label_area_px(&Panel::default()), 36);
+        assert_eq!(x_label_area_px(&panel), 36 + 5 * NAME_CHARS as u32);
+        // drawn: every category's tick is there
+        let bars = (0..12).map(|g| Band {
+            label: String::new(),
+            x: vec![g as f64 + 0.7, g as f64 + 1.3],
+            lo: vec![0.0; 2],
+            hi: vec![0.5; 2],
+            color: GREY,
+            alpha: 0.7,
+        });
+        let few_names: Vec<String> = (1..=12).map(|k| format!("in{k}")).collect();
+        let drawn = Panel { x_integer: true, x_names: few_names.clone(), bands: bars.collect(), ..Default::default() };
+        let svg = figure("t", "input", &[drawn]).unwrap();
+        for name in &few_names {
+            assert!(svg.contains(&format!(">\n{name}\n</text>")), "{name} is not on the axis");
+        }
     }
 
     #[test]

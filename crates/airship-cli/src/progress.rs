@@ -18,6 +18,12 @@ fn line_every() -> Duration {
         .unwrap_or(LINE_EVERY)
 }
 
+/// What joins the count to the total, and what comes before the time left: "12/96", or for a
+/// bound "12 of at most 96" and an ETA "at most".
+fn count_words(at_most: bool) -> (&'static str, &'static str) {
+    if at_most { (" of at most ", "at most ") } else { ("/", "") }
+}
+
 enum Kind {
     Hidden,
     Bar(indicatif::ProgressBar),
@@ -28,6 +34,8 @@ enum Kind {
 pub struct Progress {
     kind: Kind,
     unit: &'static str,
+    /// `total` is a bound the run may stop short of (subset simulation's last level).
+    at_most: bool,
     total: u64,
     first: u64,
     start: Instant,
@@ -52,13 +60,24 @@ impl Progress {
 
     /// [`Progress::new`] over items named `unit` (e.g. `candidates`).
     pub fn of(total: u64, done: u64, hidden: bool, unit: &'static str) -> Progress {
+        Progress::counting(total, done, hidden, unit, false)
+    }
+
+    /// Progress over at most `total` items named `unit`, for a run that may end sooner: the
+    /// count reads "of at most" and the time left is an upper bound.
+    pub fn at_most(total: u64, hidden: bool, unit: &'static str) -> Progress {
+        Progress::counting(total, 0, hidden, unit, true)
+    }
+
+    fn counting(total: u64, done: u64, hidden: bool, unit: &'static str, at_most: bool) -> Progress {
+        let (of, eta) = count_words(at_most);
         let kind = if hidden {
             Kind::Hidden
         } else if std::io::stderr().is_terminal() {
             let bar = indicatif::ProgressBar::new(total);
             bar.set_style(
                 indicatif::ProgressStyle::with_template(&format!(
-                    "{{bar:40}} {{pos}}/{{len}} {unit} ({{percent}}%)  {{msg}}  elapsed {{elapsed}}  ETA {{eta}}"
+                    "{{bar:40}} {{pos}}{of}{{len}} {unit} ({{percent}}%)  {{msg}}  elapsed {{elapsed}}  ETA {eta}{{eta}}"
                 ))
                 .expect("a valid template"),
             );
@@ -67,7 +86,7 @@ impl Progress {
         } else {
             Kind::Lines { last: Mutex::new(Instant::now()), every: line_every() }
         };
-        Progress { kind, unit, total, first: done, start: Instant::now() }
+        Progress { kind, unit, at_most, total, first: done, start: Instant::now() }
     }
 
     /// `done` realizations are done.
@@ -85,8 +104,9 @@ impl Progress {
                 if last.elapsed() >= *every && done < self.total {
                     *last = Instant::now();
                     let eta = if rate > 0.0 { human_duration((self.total - done) as f64 / rate) } else { "unknown".into() };
+                    let (of, bound) = count_words(self.at_most);
                     errln!(
-                        "progress: {done}/{} {} ({:.0}%), {rate:.1}/s, elapsed {}, ETA {eta}",
+                        "progress: {done}{of}{} {} ({:.0}%), {rate:.1}/s, elapsed {}, ETA {bound}{eta}",
                         self.total,
                         self.unit,
                         100.0 * done as f64 / self.total.max(1) as f64,

@@ -271,7 +271,7 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
     if scenario.uq.is_none() {
         return Err(Failure::Input(format!("{file}: a uq block with uncertain inputs is needed for a reliability estimate")));
     }
-    atomic::ensure_out_dir(a.out)?;
+    let _out_dir = atomic::ensure_out_dir(a.out)?;
     let reqs = scenario.requirements();
     let names: Vec<&str> = reqs.iter().map(|r| r.name.as_str()).collect();
     let k = match a.requirement {
@@ -303,7 +303,8 @@ pub fn reliability(cli: &Cli, a: ReliabilityArgs) -> Result<(), Failure> {
     })?;
     // the chains bound both factors; --importance is checked by the run itself
     let most = (opts.per_level + (opts.max_levels - 1) * (opts.per_level - nc)).saturating_add(a.importance);
-    let bar = crate::progress::Progress::new(most as u64, 0, cli.quiet || cli.json);
+    // the run ends at the level that reaches the threshold, mostly before the last one
+    let bar = crate::progress::Progress::at_most(most as u64, cli.quiet || cli.json, "flights");
     let start = Instant::now();
     let r = study.reliability(k, &opts, a.importance, |flights| bar.set(flights as u64)).map_err(Failure::Input)?;
     bar.finish();

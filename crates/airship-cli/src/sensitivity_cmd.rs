@@ -89,7 +89,8 @@ pub fn parse_group(s: &str) -> Result<(String, Vec<String>), String> {
 }
 
 /// A bar chart of one output's indices: per group a first-order bar and a total bar, each
-/// with its bootstrap interval as a vertical line; groups numbered 1.. on the x axis.
+/// with its bootstrap interval as a vertical line; the groups named on the x axis (and, in
+/// full, in the caption).
 fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure>> {
     let Some(ix) = r.indices[k].indices() else { return Ok(None) };
     let mut bands = Vec::new();
@@ -116,9 +117,10 @@ fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure
             });
         }
     }
-    let panel = Panel { y_label: "Sobol' index".into(), x_integer: true, bands, series, ..Default::default() };
+    let x_names = r.groups.iter().map(|(n, _)| n.clone()).collect();
+    let panel = Panel { y_label: "Sobol' index".into(), x_integer: true, x_names, bands, series, ..Default::default() };
     let legend: Vec<String> = r.groups.iter().enumerate().map(|(g, (n, _))| format!("{} {n}", g + 1)).collect();
-    let svg = figure(&format!("What drives {output}"), "input (group) number", &[panel])?;
+    let svg = figure(&format!("What drives {output}"), "input (group)", &[panel])?;
     Ok(Some(Figure {
         file: format!("fig_sensitivity_{}.svg", file_stem(output)),
         caption: format!(
@@ -148,7 +150,7 @@ pub fn sensitivity(
     let study = Study::new(&scenario, &StudyOptions { threads, seed, ..Default::default() })?;
     // refused sizes and groups are said before "flying ..." (and before --out is made)
     study.sensitivity_groups(&groups, n, bootstrap).map_err(Failure::Input)?;
-    atomic::ensure_out_dir(out)?;
+    let _out_dir = atomic::ensure_out_dir(out)?;
     let start = Instant::now();
     if !cli.quiet && !cli.json {
         errln!("flying the Saltelli design ({n} base points)...");

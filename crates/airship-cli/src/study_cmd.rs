@@ -465,7 +465,7 @@ pub fn uq(cli: &Cli, arg: &str, out: &Path, o: Overrides) -> Result<(), Failure>
             StudyIdentity { scenario_sha256: scenario.hash(), seed: study.seed(), sampler: study.sampler().to_string(), n: n as u64 };
         check_not_another_study(out, &this, o.force)?;
     }
-    crate::atomic::ensure_out_dir(out)?;
+    let _out_dir = crate::atomic::ensure_out_dir(out)?;
     let ckpt = out.join(match shard {
         Some((i, k)) => format!("checkpoint-{i}-of-{k}.shard"),
         None => "checkpoint.shard".into(),
@@ -789,9 +789,12 @@ fn print_headline(doc: &StudySummary, out: &Path) {
             f(Some(c.lift_envelope_n))
         );
         let p = &c.p_error_last_quarter_below_0_5m;
+        // a mean is given with its interval, and so from two realizations (or replicates) on
+        let rms = c
+            .rms_tracking_error_m
+            .map_or("- (too few realizations for a mean with an interval)".into(), |i| format!("{} m", f(Some(i.estimate))));
         outln!(
-            "  RMS tracking error {} m; P(last-quarter error < 0.5 m) {} [{}, {}]",
-            f(c.rms_tracking_error_m.map(|i| i.estimate)),
+            "  RMS tracking error {rms}; P(last-quarter error < 0.5 m) {} [{}, {}]",
             f(Some(p.estimate)),
             f(Some(p.ci_lo)),
             f(Some(p.ci_hi))

@@ -612,7 +612,7 @@ fn search(
 pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     let (scenario, file) = load_scenario(a.scenario)?;
     let tuning = Tuning::new(&scenario, &a.opts)?;
-    atomic::ensure_out_dir(a.out)?;
+    let _out_dir = atomic::ensure_out_dir(a.out)?;
     let start_time = Instant::now();
     let bar = crate::progress::Progress::of(tuning.candidates() as u64, 0, cli.quiet || cli.json, "candidates");
     // one search, or the Pareto sweep whose first search (the main objective alone) is the answer
@@ -726,9 +726,12 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
     }
     set.add("report.html", report(&doc, &fig, pareto_fig.as_ref()).as_bytes())?;
     set.commit()?;
-    if matches!(outcome.stop, airship_opt::StopReason::BudgetTooSmall { .. }) {
+    let too_small = matches!(outcome.stop, airship_opt::StopReason::BudgetTooSmall { .. });
+    if too_small {
         errln!("warning: {}", doc.stop);
     }
+    // the warning has just said the whole sentence: the summary names the reason only
+    let stop = if too_small { "budget too small to search" } else { doc.stop.as_str() };
     if cli.json {
         outln!("{json}");
     } else if !cli.quiet {
@@ -737,7 +740,7 @@ pub fn tune(cli: &Cli, a: TuneArgs) -> Result<(), Failure> {
             scenario.name,
             outcome.trials.len(),
             tuning.samples(),
-            doc.stop,
+            stop,
             outcome.best
         );
         for d in &doc.decisions {

@@ -94,6 +94,18 @@ fn spiral_svg(samples: &[VtolSample]) -> anyhow::Result<String> {
             .build_cartesian_3d(lo[0]..hi[0], -hi[2]..-lo[2], lo[1]..hi[1])
             .map_err(|e| anyhow!("{e:?}"))?;
         chart.configure_axes().label_style(("sans-serif", 12)).draw().map_err(|e| anyhow!("{e:?}"))?;
+        // plotters' 3-D axes carry no names: each is written beside the edge that carries its
+        // ticks, outside the box (in this view x along the front edge, y along the right one,
+        // the altitude up the left one; the plotted vertical is -z, whose floor is -hi[2])
+        let name = ("sans-serif", 15).into_font().color(&BLACK);
+        let (mid, span) = (|i: usize| 0.5 * (lo[i] + hi[i]), |i: usize| hi[i] - lo[i]);
+        for (text, at) in [
+            ("x [m]", (mid(0), -hi[2], hi[1] + 0.15 * span(1))),
+            ("y [m]", (hi[0] + 0.15 * span(0), -hi[2], mid(1))),
+            ("altitude −z [m]", (lo[0], -lo[2] + 0.06 * span(2), hi[1])),
+        ] {
+            chart.draw_series(std::iter::once(Text::new(text, at, name.clone()))).map_err(|e| anyhow!("{e:?}"))?;
+        }
         chart
             .draw_series(LineSeries::new(
                 samples.iter().map(|s| (s.reference_i.x, -s.reference_i.z, s.reference_i.y)),
@@ -123,7 +135,7 @@ fn spiral_svg(samples: &[VtolSample]) -> anyhow::Result<String> {
 
 /// Runs and writes a VTOL scenario.
 pub fn simulate(cli: &Cli, s: &ValidatedVtol, out: &Path) -> Result<(), Failure> {
-    crate::atomic::ensure_out_dir(out)?;
+    let _out_dir = crate::atomic::ensure_out_dir(out)?;
     let cfg = s.sim_config();
     let plant = s.plant_model();
     let mut samples = Vec::with_capacity(cfg.n_samples());

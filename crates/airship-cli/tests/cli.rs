@@ -212,6 +212,11 @@ fn study_outputs_are_labelled_for_people() {
     let s = summary(&dir.join("lhs1"));
     assert!(s["intervals"].as_str().unwrap().contains("not valid error estimates"));
     assert_eq!(s["controllers"][0]["rms_tracking_error_m"]["method"]["kind"], "as_if_independent");
+    // one realization: no mean with an interval, said in words (it read "- m")
+    let o = ok(bin().arg("uq").arg(&scen).args(["--samples", "1", "--out"]).arg(dir.join("one")).output().unwrap());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("RMS tracking error - (too few realizations for a mean with an interval);"), "{stdout}");
+    assert!(summary(&dir.join("one"))["controllers"][0]["rms_tracking_error_m"].is_null());
 }
 
 /// A balloon 20% heavier cannot hover inside the Santos–Cunha force box: `validate` warns
@@ -547,6 +552,9 @@ fn tune_writes_its_files_resumes_and_refuses_a_foreign_journal() {
     let o = ok(small.arg(&small_out).output().unwrap());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("warning: budget too small to search") && err.contains("at least 4 candidates (--budget 20 at 5"), "{err}");
+    // the summary on stdout names the reason without repeating the warning's sentence
+    let summary = String::from_utf8_lossy(&o.stdout);
+    assert!(summary.contains("(budget too small to search)") && !summary.contains("--budget 20"), "{summary}");
     let small_doc: serde_json::Value = serde_json::from_slice(&read(&small_out.join("tune.json"))).unwrap();
     assert_eq!(small_doc["candidates_evaluated"], 1);
     assert!(small_doc["stop"].as_str().unwrap().starts_with("budget too small"));

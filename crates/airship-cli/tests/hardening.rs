@@ -298,12 +298,20 @@ fn absurd_arguments_are_refused_and_doubtful_ones_warned() {
         let o = bin().arg(cmd).arg(scenario).args(extra).args(["--threads", "100000", "--out"]).arg(dir.join("t")).output().unwrap();
         let err = fails(o, 2);
         assert!(err.contains("--threads = 100000") && err.contains("1..=1024"), "{cmd}: {err}");
+        // an option of the run, not a field of the scenario's file: no file is named
+        assert!(!err.contains(".json"), "{cmd}: {err}");
         // and --help says the bound the run holds
         let help = String::from_utf8(bin().args([cmd, "--help"]).output().unwrap().stdout).unwrap();
         let bound = format!("at most {}", airship_scenario::study::MAX_THREADS);
         let threads = help.split("--threads <THREADS>").nth(1).and_then(|rest| rest.split("\n  -").next()).unwrap_or_default();
         assert!(threads.contains(&bound), "{cmd} --help: {help}");
     }
+    // sensitivity's --help states the level of its intervals and the fewest resamples it takes
+    let help = String::from_utf8(bin().args(["sensitivity", "--help"]).output().unwrap().stdout).unwrap();
+    let bootstrap = help.split("--bootstrap <BOOTSTRAP>").nth(1).and_then(|rest| rest.split("\n  -").next()).unwrap_or_default();
+    let level = airship_scenario::study::sensitivity::LEVEL;
+    let floor = format!("at least {}", airship_uq::sensitivity::least_resamples(level));
+    assert!(bootstrap.contains(&floor) && bootstrap.contains(&format!("{:.0}% intervals", 100.0 * level)), "{help}");
     assert!(fails(uq(&["--checkpoint-every=-1"]), 2).contains("--checkpoint-every"));
     ok(uq(&["--quiet", "--checkpoint-every", "1e300"]));
     // more threads than batches of work: clamped (8 realizations in lanes of 4 are 2 batches)
@@ -443,6 +451,45 @@ fn progress_lines_when_stderr_is_not_a_terminal() {
     let err = String::from_utf8_lossy(&o.stderr);
     let line = err.lines().find(|l| l.starts_with("progress: ")).unwrap_or_else(|| panic!("no progress line in {err}"));
     assert!(line.contains("/96 realizations (") && line.contains("/s, elapsed ") && line.contains("ETA"), "{line}");
+}
+
+/// Subset simulation stops at the level that reaches the threshold, mostly before its last:
+/// its progress counted "realizations" against the most it could fly and so ended below
+/// 100%; it counts flights against that bound in words, with the time left as a bound.
+#[test]
+fn reliability_progress_counts_flights_against_a_bound() {
+    let o = ok(bin()
+        .args(["reliability", "--per-level", "40", "--p0", "0.1", "--max-levels", "3", "--importance", "30", "--threads", "1"])
+        .arg(root().join("scenarios/rare_altitude_offset.json"))
+        .arg("--out")
+        .arg(tmp("reliability_progress"))
+        .env("AIRSHIP_PROGRESS_EVERY_S", "0")
+        .output()
+        .unwrap());
+    let err = String::from_utf8_lossy(&o.stderr);
+    // at most 40 + 2 x 36 flights in the levels, and 30 importance draws
+    let line = err.lines().find(|l| l.starts_with("progress: ")).unwrap_or_else(|| panic!("no progress line in {err}"));
+    assert!(line.contains(" of at most 142 flights (") && line.contains("ETA at most "), "{line}");
+}
+
+/// A uq block without uncertain inputs: reliability and sensitivity refuse it in one
+/// sentence naming the file (it read "the scenario has no ..." in two wordings).
+#[test]
+fn a_study_without_uncertain_inputs_is_refused_naming_the_file() {
+    let dir = tmp("no_inputs");
+    let mut v: serde_json::Value = serde_json::from_slice(&read(&root().join("scenarios/design_envelope.json"))).unwrap();
+    let uq = v["uq"].as_object_mut().unwrap();
+    uq.insert("uncertain".into(), serde_json::json!([]));
+    uq.insert("inputs".into(), serde_json::json!({}));
+    uq.remove("correlation");
+    let file = dir.join("no_inputs.json");
+    std::fs::write(&file, v.to_string()).unwrap();
+    for (cmd, reason) in [("reliability", "nothing to be rare in"), ("sensitivity", "nothing to apportion")] {
+        let err = fails(bin().arg(cmd).arg(&file).arg("--out").arg(dir.join(cmd)).output().unwrap(), 2);
+        let said = format!("{}: no uncertain inputs (uq.uncertain or uq.inputs): {reason}", file.display());
+        assert!(err.contains(&said), "{cmd}: {err}");
+        assert!(!dir.join(cmd).exists(), "{cmd}: nothing is written");
+    }
 }
 
 /// Issue: `list --json` and `validate --json` printed text; `validate scenarios/*.json` failed

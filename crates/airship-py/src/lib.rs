@@ -59,6 +59,11 @@ fn scenario_error(py: Python<'_>, e: &CoreError) -> PyErr {
             set("value", s(value));
             set("allowed", s(allowed));
         }
+        CoreError::BadOption { option, value, allowed } => {
+            set("field", s(option));
+            set("value", s(value));
+            set("allowed", s(allowed));
+        }
         CoreError::UnknownBuiltin(name) => set("value", s(name)),
     }
     err

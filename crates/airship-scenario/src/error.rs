@@ -46,6 +46,17 @@ pub enum ScenarioError {
         /// The allowed range.
         allowed: String,
     },
+    /// An option of the run (`--threads`, `--samples`, ...) outside its range: not a field of
+    /// the scenario's file, so no file is named.
+    #[error("{option} = {value}: out of range: {allowed}")]
+    BadOption {
+        /// The option, as the command line spells it.
+        option: &'static str,
+        /// The offending value.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
     /// A valid scenario whose world cannot be built (e.g. its plant at its atmosphere).
     #[error("{file}: {what}: {reason}")]
     Unbuildable {
@@ -62,6 +73,11 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
+    /// A [`ScenarioError::BadOption`].
+    pub fn bad_option(option: &'static str, value: impl ToString, allowed: impl Into<String>) -> Self {
+        ScenarioError::BadOption { option, value: shown(value.to_string()), allowed: shown(allowed.into()) }
+    }
+
     /// An [`ScenarioError::Invalid`] for `file`.
     pub fn invalid(file: &str, field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
         ScenarioError::Invalid {

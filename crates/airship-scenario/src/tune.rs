@@ -381,7 +381,7 @@ impl Tuning {
         if !(spec.confidence > 0.0 && spec.confidence < 1.0) {
             return bad("tune.confidence".into(), &spec.confidence, "a level in (0, 1)");
         }
-        crate::study::check_parallelism(file, opts.threads, opts.lanes)?;
+        crate::study::check_parallelism(opts.threads, opts.lanes)?;
         let bounds = SearchBox::new(spec.decisions.iter().map(|d| d.min).collect(), spec.decisions.iter().map(|d| d.max).collect())
             .map_err(|e| ScenarioError::invalid(file, "tune.decisions", "", e.to_string()))?;
         Ok(Tuning {

@@ -85,17 +85,21 @@ pub struct StudyOptions {
 /// that every count and index derived from it fits.
 pub const MAX_SAMPLES: usize = 1 << 48;
 
+/// What a study that needs uncertain inputs says of a scenario without any (after the file,
+/// before its reason).
+const NO_INPUTS: &str = "no uncertain inputs (uq.uncertain or uq.inputs)";
+
 /// Most worker threads a run may ask for (each is an OS thread with its own stack).
 pub const MAX_THREADS: usize = 1024;
 
 /// Refuses a `--threads` beyond [`MAX_THREADS`] (0 is all cores) and a `--lanes` outside
 /// `1..=MAX_LANES`, naming the option: the checks every run's options share (studies, tuning).
-pub(crate) fn check_parallelism(file: &str, threads: usize, lanes: Option<usize>) -> Result<(), ScenarioError> {
+pub(crate) fn check_parallelism(threads: usize, lanes: Option<usize>) -> Result<(), ScenarioError> {
     if threads > MAX_THREADS {
-        return Err(ScenarioError::invalid(file, "--threads", threads, format!("0 (all cores) or an integer in 1..={MAX_THREADS}")));
+        return Err(ScenarioError::bad_option("--threads", threads, format!("0 (all cores) or an integer in 1..={MAX_THREADS}")));
     }
     if let Some(l) = lanes.filter(|l| !(1..=MAX_LANES).contains(l)) {
-        return Err(ScenarioError::invalid(file, "--lanes", l, format!("an integer in 1..={MAX_LANES}")));
+        return Err(ScenarioError::bad_option("--lanes", l, format!("an integer in 1..={MAX_LANES}")));
     }
     Ok(())
 }
@@ -142,7 +146,11 @@ impl Study {
         } else {
             let n = opts.samples.unwrap_or(uq.samples);
             if !(1..=MAX_SAMPLES).contains(&n) {
-                return Err(ScenarioError::invalid(file, "--samples", n, format!("an integer in 1..={MAX_SAMPLES} (2^48)")));
+                let allowed = format!("an integer in 1..={MAX_SAMPLES} (2^48)");
+                return Err(match opts.samples {
+                    Some(_) => ScenarioError::bad_option("--samples", n, allowed),
+                    None => ScenarioError::invalid(file, "uq.samples", n, allowed),
+                });
             }
             let kind = opts.sampler.unwrap_or(uq.sampler);
             let design = Design::try_replicated(kind, seed, n, priors.len(), uq.replicates)
@@ -157,7 +165,7 @@ impl Study {
             Some(QuantileChoice::Sketch) => QuantileMode::Sketch { k: airship_uq::stats::DEFAULT_SKETCH_K, horizon: inputs.len() as u64 },
             None => QuantileMode::for_budget(cells * drivers.len(), inputs.len(), uq.quantile_budget_mib.saturating_mul(1 << 20)),
         };
-        check_parallelism(file, opts.threads, opts.lanes)?;
+        check_parallelism(opts.threads, opts.lanes)?;
         let threads = if opts.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { opts.threads };
         // never more workers than batches of work
         let lanes = opts.lanes.unwrap_or_else(airship_sim::preferred_lanes);

@@ -59,7 +59,7 @@ impl Study {
     ) -> Result<Reliability, String> {
         let dim = self.input_table().len();
         if dim == 0 {
-            return Err("the scenario has no uncertain inputs (uq.uncertain or uq.inputs): nothing to be rare in".into());
+            return Err(format!("{}: {}: nothing to be rare in", self.scenario.file(), super::NO_INPUTS));
         }
         let n_req = self.scenario.requirements().len();
         if requirement >= n_req {

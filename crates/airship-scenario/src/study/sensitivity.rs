@@ -78,7 +78,7 @@ impl Study {
         let dim = table.len();
         // the size checks that come before the groups (those after them need the groups)
         let flagged = |e: UqError| match e {
-            UqError::NoInputs => "the scenario has no uncertain inputs (uq.uncertain or uq.inputs): nothing to apportion".into(),
+            UqError::NoInputs => format!("{}: {}: nothing to apportion", self.scenario.file(), super::NO_INPUTS),
             UqError::TooFewBasePoints { .. } => format!("--samples: {e}"),
             UqError::DesignTooLarge { .. } => format!("--samples {n}: out of range: {e}"),
             UqError::BootstrapTooLarge { .. } | UqError::TooFewResamples { .. } => format!("--bootstrap {bootstrap}: out of range: {e}"),
