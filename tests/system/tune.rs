@@ -91,6 +91,15 @@ fn refuses_what_it_cannot_tune_naming_the_field() {
         let err = s.validate("t.json").err().map(|e| e.to_string()).unwrap_or_default();
         assert!(err.starts_with(&format!("t.json: {field} = ")), "{field}: {err}");
     }
+    // the same sizes given as options are refused as the options, not as fields of the file
+    for (opts, option) in [
+        (TuneOptions { budget_flights: Some(7), ..TuneOptions::default() }, "--budget"),
+        (TuneOptions { samples: Some(0), ..TuneOptions::default() }, "--samples"),
+        (TuneOptions { validation_samples: Some(0), ..TuneOptions::default() }, "--validation-samples"),
+    ] {
+        let err = Tuning::new(&valid(small()), &opts).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(err.starts_with(&format!("{option} = ")), "{option}: {err}");
+    }
     // an `above` requirement is no loss to minimise
     let mut s = small();
     s.requirements.push(airship_sim::Requirement { above: Some(-1.0), below: None, name: "floor".into(), ..s.requirements[1].clone() });

@@ -357,22 +357,30 @@ impl Tuning {
             }
             second = Some(k);
         }
-        let samples = opts.samples.unwrap_or(spec.samples);
-        let validation_samples = opts.validation_samples.unwrap_or(spec.validation_samples);
-        for (field, n) in [("tune.samples", samples), ("tune.validation_samples", validation_samples)] {
+        // a size given on the command line is refused as the option, one from the file as its field
+        let size = |given: Option<usize>, of_file: usize, option: &'static str, field: &'static str| {
+            let value = given.unwrap_or(of_file);
+            let refuse = move |allowed: String| match given {
+                Some(_) => ScenarioError::bad_option(option, value, allowed),
+                None => invalid(field.into(), &value, &allowed),
+            };
+            (value, refuse)
+        };
+        let (samples, refuse_samples) = size(opts.samples, spec.samples, "--samples", "tune.samples");
+        let (validation_samples, refuse_validation) =
+            size(opts.validation_samples, spec.validation_samples, "--validation-samples", "tune.validation_samples");
+        for (n, refuse) in [(samples, &refuse_samples), (validation_samples, &refuse_validation)] {
             if !(1..=MAX_TUNE_SAMPLES).contains(&n) {
-                return bad(field.into(), &n, &format!("an integer in 1..={MAX_TUNE_SAMPLES}"));
+                return Err(refuse(format!("an integer in 1..={MAX_TUNE_SAMPLES}")));
             }
         }
-        let budget_flights = opts.budget_flights.unwrap_or(spec.budget_flights);
+        let (budget_flights, refuse_budget) = size(opts.budget_flights, spec.budget_flights, "--budget", "tune.budget_flights");
         let budget = budget_flights / samples;
         let points = spec.pareto.as_ref().map_or(1, |p| p.points);
         if budget / points < 2 {
-            return bad(
-                "tune.budget_flights".into(),
-                &budget_flights,
-                "at least two candidates' flights (2 x tune.samples) per search (tune.pareto.points searches with pareto)",
-            );
+            return Err(refuse_budget(
+                "at least two candidates' flights (2 x tune.samples) per search (tune.pareto.points searches with pareto)".into(),
+            ));
         }
         if let Err(airship_opt::OptError::Option { field, value, allowed }) = airship_opt::check_options(&optimizer_options(&spec, budget))
         {
