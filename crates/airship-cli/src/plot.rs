@@ -168,6 +168,13 @@ fn legend_corner(xs: (f64, f64), ys: (f64, f64), drawn: &Drawn, rows: usize) -> 
     best.1
 }
 
+/// The opacity a dashed line is drawn with, which no other element has: [`figure`] gives the
+/// polylines that carry it full opacity and [`DASH_PATTERN`].
+const DASH_MARK: f64 = 0.999;
+
+/// A dashed line's dashes and gaps, px.
+const DASH_PATTERN: &str = "6 4";
+
 /// Width of a figure, px (the plotting area is about 770 px of it).
 const WIDTH_PX: u32 = 900;
 /// Columns a curve is decimated to: at least one per pixel of the plotting area.
@@ -348,12 +355,11 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
             }
             for (s, xy) in panel.series.iter().zip(&drawn.lines) {
                 let c = s.color;
-                let style = ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: if s.dashed { 1 } else { 2 } };
-                let anno = if s.dashed {
-                    chart.draw_series(DashedLineSeries::new(xy.iter().copied(), 6, 4, style)).map_err(|e| anyhow!("{e:?}"))?
-                } else {
-                    chart.draw_series(LineSeries::new(xy.iter().copied(), style)).map_err(|e| anyhow!("{e:?}"))?
-                };
+                // a dashed line is one polyline marked by its opacity, dashed by the SVG itself
+                // below (plotters draws each dash as an element of its own: 267 in Fig. 6)
+                let (color, stroke_width) = if s.dashed { (c.mix(DASH_MARK), 1) } else { (c.to_rgba(), 2) };
+                let style = ShapeStyle { color, filled: false, stroke_width };
+                let anno = chart.draw_series(LineSeries::new(xy.iter().copied(), style)).map_err(|e| anyhow!("{e:?}"))?;
                 if !s.label.is_empty() {
                     let dashed = s.dashed;
                     anno.label(s.label.as_str()).legend(move |(x, y)| {
@@ -387,7 +393,7 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
         }
         root.present().map_err(|e| anyhow!("{e:?}"))?;
     }
-    Ok(svg)
+    Ok(svg.replace(&format!("opacity=\"{DASH_MARK}\""), &format!("opacity=\"1\" stroke-dasharray=\"{DASH_PATTERN}\"")))
 }
 
 #[cfg(test)]
@@ -537,7 +543,14 @@ mod tests {
         };
         let short = |svg: &str| polylines(svg).iter().filter(|p| p.len() == 2 && p[0].1 == p[1].1 && (p[1].0 - p[0].0) == 6).count();
         // the legend swatch of a dashed line: two 6-px dashes on one row; of a solid line: none
-        assert_eq!(short(&figure("t", "time [s]", &[panel(true)]).unwrap()), 2);
+        let dashed = figure("t", "time [s]", &[panel(true)]).unwrap();
+        assert_eq!(short(&dashed), 2);
         assert_eq!(short(&figure("t", "time [s]", &[panel(false)]).unwrap()), 0);
+        // the line itself: one polyline of all its points, dashed by the SVG, and no element is
+        // left with the marking opacity
+        let line: Vec<&str> = dashed.split("<polyline").filter(|p| p.contains("stroke-dasharray=\"6 4\"")).collect();
+        assert_eq!(line.len(), 1);
+        assert_eq!(line[0].split("points=\"").nth(1).unwrap().split('"').next().unwrap().split_whitespace().count(), 50);
+        assert!(!dashed.contains(&format!("opacity=\"{DASH_MARK}\"")));
     }
 }
