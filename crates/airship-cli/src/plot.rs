@@ -129,7 +129,7 @@ fn x_tick_format<'a>(panel: &'a Panel, x0: f64, x1: f64) -> impl Fn(&f64) -> Str
 }
 
 /// Most characters of a category's name on the axis (written upright, one under each tick).
-const NAME_CHARS: usize = 28;
+pub const NAME_CHARS: usize = 28;
 
 /// Height of a panel's x-label area, px: one line of numbers, or the longest name upright
 /// (about 5 px a character at the labels' font).

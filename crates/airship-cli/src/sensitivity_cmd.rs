@@ -3,7 +3,7 @@
 //! written as sensitivity.json, sensitivity.csv, a bar chart per requirement and a report page.
 
 use crate::output::{file_stem, num};
-use crate::plot::{Band, Figure, GREY, PALETTE, Panel, Series, figure};
+use crate::plot::{Band, Figure, GREY, NAME_CHARS, PALETTE, Panel, Series, figure};
 use crate::report::esc;
 use crate::summary::IntervalDoc;
 use crate::{Cli, Failure, LONG_VERSION, atomic, load_scenario};
@@ -89,8 +89,8 @@ pub fn parse_group(s: &str) -> Result<(String, Vec<String>), String> {
 }
 
 /// A bar chart of one output's indices: per group a first-order bar and a total bar, each
-/// with its bootstrap interval as a vertical line; the groups named on the x axis (and, in
-/// full, in the caption).
+/// with its bootstrap interval as a vertical line; the groups named on the x axis (a name cut
+/// there is given whole in the caption).
 fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure>> {
     let Some(ix) = r.indices[k].indices() else { return Ok(None) };
     let mut bands = Vec::new();
@@ -119,13 +119,14 @@ fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure
     }
     let x_names = r.groups.iter().map(|(n, _)| n.clone()).collect();
     let panel = Panel { y_label: "Sobol' index".into(), x_integer: true, x_names, bands, series, ..Default::default() };
-    let legend: Vec<String> = r.groups.iter().enumerate().map(|(g, (n, _))| format!("{} {n}", g + 1)).collect();
     let svg = figure(&format!("What drives {output}"), "input (group)", &[panel])?;
+    // the axis cuts long names: those are given whole under the figure
+    let cut: Vec<&str> = r.groups.iter().map(|(n, _)| n.as_str()).filter(|n| n.chars().count() > NAME_CHARS).collect();
+    let whole = if cut.is_empty() { String::new() } else { format!(" Names cut on the axis, in full: {}.", cut.join(", ")) };
     Ok(Some(Figure {
         file: format!("fig_sensitivity_{}.svg", file_stem(output)),
         caption: format!(
-            "Sobol' indices of {output}: first-order (left bar) and total (right bar) per input or group, with 95% percentile-bootstrap intervals; the inputs: {}.",
-            legend.join(", ")
+            "Sobol' indices of {output}: first-order (left bar) and total (right bar) per input or group, with 95% percentile-bootstrap intervals.{whole}"
         ),
         svg,
     }))

@@ -393,6 +393,9 @@ fn sensitivity_writes_its_files_and_refuses_an_unknown_input() {
     assert_eq!(doc["groups"].as_array().unwrap().len(), 14);
     assert_eq!(doc["flights"], 4 * 16);
     assert!(out.join("fig_sensitivity_hold_margin.svg").is_file() && out.join("report.html").is_file());
+    // the bars are named under them (they were numbered, the names only in the caption)
+    let bars = std::fs::read_to_string(out.join("fig_sensitivity_hold_margin.svg")).unwrap();
+    assert!(bars.contains(">\nair\n</text>") && bars.contains(">\nwind_speed_m_s\n</text>"), "the groups' names");
     let csv = std::fs::read_to_string(out.join("sensitivity.csv")).unwrap();
     assert!(csv.starts_with("output,group,first_order,first_order_lo,first_order_hi,total,total_lo,total_hi\n"));
     // an output without indices, or with resamples in which it did not vary, says why (a
