@@ -2,6 +2,7 @@
 
 use anyhow::{Result, anyhow};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::sync::Once;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -60,8 +61,8 @@ pub struct Panel {
     pub y_label: String,
     /// The x axis counts something (realizations): ticks only at integers.
     pub x_integer: bool,
-    /// The x axis numbers categories 1, 2, ...: tick k reads `x_names[k - 1]` (shortened to
-    /// the width a category has) instead of the number.
+    /// The x axis numbers categories 1, 2, ...: under tick k, `x_names[k - 1]` instead of the
+    /// number, written upright (cut at [`NAME_CHARS`]).
     pub x_names: Vec<String>,
     /// A margin of [`X_MARGIN`] of the span on each side of the data's x range: for an axis of
     /// values (a distribution), where a curve at the edge would hide under the frame. Time
@@ -309,7 +310,8 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .map_err(|e| anyhow!("{e:?}"))?;
             let y_fmt = tick_format(y0, y1);
             let x_fmt = x_tick_format(panel, x0, x1);
-            let x_ticks = if !panel.x_names.is_empty() {
+            let named = !panel.x_names.is_empty();
+            let x_ticks = if named {
                 // one tick a category
                 panel.x_names.len() + 1
             } else if panel.x_integer {
@@ -317,7 +319,6 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
             } else {
                 10
             };
-            let named = !panel.x_names.is_empty();
             let blank = |_: &f64| String::new();
             chart
                 .configure_mesh()
@@ -333,12 +334,8 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
             if named {
                 // upright, reading upwards, hanging from just under the axis (plotters centres
                 // a tick's text on its tick, which would put half of an upright name in the panel)
-                let style = TextStyle::from(("sans-serif", 13).into_font().transform(FontTransform::Rotate270)).pos(
-                    plotters::style::text_anchor::Pos::new(
-                        plotters::style::text_anchor::HPos::Right,
-                        plotters::style::text_anchor::VPos::Center,
-                    ),
-                );
+                let upright = ("sans-serif", 13).into_font().transform(FontTransform::Rotate270);
+                let style = TextStyle::from(upright).pos(Pos::new(HPos::Right, VPos::Center));
                 for k in 1..=panel.x_names.len() {
                     let (px, py) = chart.backend_coord(&(k as f64, y0));
                     canvas.draw(&Text::new(x_fmt(&(k as f64)), (px, py + 8), style.clone())).map_err(|e| anyhow!("{e:?}"))?;
