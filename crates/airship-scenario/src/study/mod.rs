@@ -87,6 +87,7 @@ pub const MAX_SAMPLES: usize = 1 << 48;
 
 /// What a study that needs uncertain inputs says of a scenario without any (after the file,
 /// before its reason).
+#[cfg(feature = "fly")]
 const NO_INPUTS: &str = "no uncertain inputs (uq.uncertain or uq.inputs)";
 
 /// Most worker threads a run may ask for (each is an OS thread with its own stack).
