@@ -78,6 +78,11 @@ struct SensitivityDoc {
     wall_time_s: f64,
 }
 
+/// The level of the indices' intervals, as a percentage ("95%").
+fn level() -> String {
+    format!("{:.0}%", 100.0 * airship_scenario::study::sensitivity::LEVEL)
+}
+
 /// Parses `NAME=input1,input2,...`.
 pub fn parse_group(s: &str) -> Result<(String, Vec<String>), String> {
     let (name, members) = s.split_once('=').ok_or_else(|| format!("--group {s}: expected NAME=INPUT,INPUT,..."))?;
@@ -110,7 +115,7 @@ fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure
                 continue;
             }
             series.push(Series {
-                label: if g == 0 && dx < 0.0 { "95% bootstrap interval".into() } else { String::new() },
+                label: if g == 0 && dx < 0.0 { format!("{} bootstrap interval", level()) } else { String::new() },
                 xy: vec![(x + dx, i.lo), (x + dx, i.hi)],
                 color: GREY,
                 dashed: false,
@@ -126,7 +131,8 @@ fn bars(output: &str, r: &Sensitivity, k: usize) -> anyhow::Result<Option<Figure
     Ok(Some(Figure {
         file: format!("fig_sensitivity_{}.svg", file_stem(output)),
         caption: format!(
-            "Sobol' indices of {output}: first-order (left bar) and total (right bar) per input or group, with 95% percentile-bootstrap intervals.{whole}"
+            "Sobol' indices of {output}: first-order (left bar) and total (right bar) per input or group, with {} percentile-bootstrap intervals.{whole}",
+            level()
         ),
         svg,
     }))
@@ -213,12 +219,13 @@ pub fn sensitivity(
     );
     let _ = write!(
         h,
-        "<h1>{} — what drives each requirement</h1><p>Sobol' indices of each requirement's margin and violation indicator and of three flight metrics, over the scenario's uncertain inputs ({} design, {} base points, {} flights, {} bootstrap resamples for the 95% intervals; {} flights diverged).</p>",
+        "<h1>{} — what drives each requirement</h1><p>Sobol' indices of each requirement's margin and violation indicator and of three flight metrics, over the scenario's uncertain inputs ({} design, {} base points, {} flights, {} bootstrap resamples for the {} intervals; {} flights diverged).</p>",
         esc(&doc.scenario),
         doc.design,
         n,
         doc.flights,
         bootstrap,
+        level(),
         doc.diverged
     );
     for o in &doc.outputs {
@@ -227,7 +234,7 @@ pub fn sensitivity(
             let _ = write!(h, "<p><b>{}</b></p>", esc(note));
         }
         if let Some(ix) = &o.indices {
-            h.push_str("<table><tr><th>input or group</th><th>first order [95%]</th><th>total [95%]</th></tr>");
+            let _ = write!(h, "<table><tr><th>input or group</th><th>first order [{0}]</th><th>total [{0}]</th></tr>", level());
             for g in ix {
                 let [f, f_lo, f_hi, t, t_lo, t_hi] = g.six(|x| if x.is_finite() { format!("{x:.3}") } else { "–".into() });
                 let _ = write!(h, "<tr><td>{}</td><td>{f} [{f_lo}, {f_hi}]</td><td>{t} [{t_lo}, {t_hi}]</td></tr>", esc(&g.group));
