@@ -329,6 +329,7 @@ pub fn figure(title: &str, x_label: &str, panels: &[Panel]) -> Result<String> {
                 .y_label_formatter(&y_fmt)
                 .label_style(("sans-serif", 13))
                 .light_line_style(RGBColor(235, 235, 235))
+                .max_light_lines(4)
                 .draw()
                 .map_err(|e| anyhow!("{e:?}"))?;
             if named {
