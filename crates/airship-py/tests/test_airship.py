@@ -173,6 +173,12 @@ def test_errors_name_the_field_and_the_range(tmp_path):
     d["simulation"]["t_final_s"] = 0.0
     with pytest.raises(airship.ScenarioError, match="t_final_s"):
         airship.validate(d)
+    # a value JSON cannot hold names its pointer (json's own message named nothing)
+    with pytest.raises(airship.ScenarioError) as e:
+        airship.simulate("paper_nominal", overrides={"/simulation/t_final_s": float("nan")})
+    assert e.value.field == "/simulation/t_final_s" and "a JSON value" in str(e.value)
+    with pytest.raises(airship.ScenarioError, match="<dict> = "):
+        airship.simulate({"name": "x", "mass": object()})
     with pytest.raises(TypeError, match="JSON Pointers"):
         airship.simulate("paper_nominal", mass=3)
     with pytest.raises(ValueError, match="sampler 'halton'"):

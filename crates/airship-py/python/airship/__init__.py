@@ -72,7 +72,20 @@ def _overrides(overrides: Optional[Mapping[str, Any]], kw: Mapping[str, Any]) ->
                 f"such as '/plant/empty_mass_kg' (pass them as **{{'/plant/...': value}} or overrides=)"
             )
         merged[k] = v
-    return [(p, _json.dumps(v, allow_nan=False)) for p, v in merged.items()]
+    return [(p, _json_text(p, v)) for p, v in merged.items()]
+
+
+def _json_text(where: str, v: Any) -> str:
+    """``v`` as JSON text; a value JSON cannot hold (NaN, an infinity, an object) is a
+    :class:`ScenarioError` naming ``where`` (json's own message names neither)."""
+    try:
+        return _json.dumps(v, allow_nan=False)
+    except (ValueError, TypeError) as e:
+        allowed = "a JSON value: a finite number, a string, a bool, None, a list or a dict"
+        shown = repr(v) if len(repr(v)) <= 80 else repr(v)[:77] + "..."
+        err = ScenarioError(f"{where} = {shown}: out of range: {allowed} ({e})")
+        err.file, err.field, err.value, err.allowed, err.line, err.column = None, where, shown, allowed, None, None
+        raise err from None
 
 
 def _source(scn: ScenarioLike) -> dict:
@@ -80,7 +93,7 @@ def _source(scn: ScenarioLike) -> dict:
     if isinstance(scn, str):
         return {"source": scn}
     if isinstance(scn, Mapping):
-        return {"text": _json.dumps(scn, allow_nan=False), "file": "<dict>"}
+        return {"text": _json_text("<dict>", scn), "file": "<dict>"}
     raise TypeError(f"a scenario is a built-in's name, a path or a dict, not {type(scn).__name__}")
 
 
