@@ -85,7 +85,8 @@ pub fn ensure_out_dir(out: &Path) -> Result<OutDir, OutDirError> {
         let why = std::io::Error::other("exists and is not a directory (--out names the directory of the outputs)");
         return Err(OutDirError(WriteError { path: out.to_path_buf(), source: why }));
     }
-    let made = (!out.exists()).then(|| out.to_path_buf());
+    // the directories this call makes: `out` and each missing parent, deepest first
+    let made: Vec<PathBuf> = out.ancestors().take_while(|d| !d.as_os_str().is_empty() && !d.exists()).map(Path::to_path_buf).collect();
     std::fs::create_dir_all(out).map_err(err(out)).map_err(OutDirError)?;
     // from here a directory made for the run goes again if the run writes nothing into it
     let dir = OutDir { made };
@@ -95,26 +96,30 @@ pub fn ensure_out_dir(out: &Path) -> Result<OutDir, OutDirError> {
     Ok(dir)
 }
 
-/// The `--out` directory of a run, as [`ensure_out_dir`] left it: one it made is removed
-/// again when this is dropped while the directory is still empty (a run refused or failed
-/// before it wrote anything leaves no directory behind); one that existed stays as it was.
+/// The `--out` directory of a run, as [`ensure_out_dir`] left it: the directories it made
+/// (`out` and its missing parents) are removed again when this is dropped while they are still
+/// empty (a run refused or failed before it wrote anything leaves no directory behind); one
+/// that existed stays as it was.
 #[must_use = "a directory made for the run is removed again when this is dropped while empty"]
 pub struct OutDir {
-    made: Option<PathBuf>,
+    /// Deepest first.
+    made: Vec<PathBuf>,
 }
 
 impl OutDir {
-    /// Keeps the directory whatever happens.
+    /// Keeps the directories whatever happens.
     pub fn keep(mut self) {
-        self.made = None;
+        self.made.clear();
     }
 }
 
 impl Drop for OutDir {
     fn drop(&mut self) {
-        if let Some(dir) = self.made.take() {
-            // removes an empty directory only
-            let _ = std::fs::remove_dir(dir);
+        // an empty directory only; the first that is not empty keeps its parents too
+        for dir in self.made.drain(..) {
+            if std::fs::remove_dir(dir).is_err() {
+                break;
+            }
         }
     }
 }
@@ -392,9 +397,14 @@ mod tests {
     fn an_out_dir_made_for_a_run_that_wrote_nothing_is_removed() {
         let base = std::env::temp_dir().join(format!("airship-outdir-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&base);
+        std::fs::create_dir_all(&base).unwrap();
         let made = base.join("made");
         drop(ensure_out_dir(&made).unwrap());
         assert!(!made.exists(), "an empty directory made for the run is removed");
+        // with the parents it made, and no further
+        let nested = base.join("a/b/c");
+        drop(ensure_out_dir(&nested).unwrap());
+        assert!(!base.join("a").exists() && base.is_dir(), "its missing parents go too, the existing one stays");
         let with_outputs = base.join("outputs");
         let dir = ensure_out_dir(&with_outputs).unwrap();
         std::fs::write(with_outputs.join("summary.json"), b"{}").unwrap();
