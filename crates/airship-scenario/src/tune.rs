@@ -358,29 +358,23 @@ impl Tuning {
             second = Some(k);
         }
         // a size given on the command line is refused as the option, one from the file as its field
-        let size = |given: Option<usize>, of_file: usize, option: &'static str, field: &'static str| {
-            let value = given.unwrap_or(of_file);
-            let refuse = move |allowed: String| match given {
-                Some(_) => ScenarioError::bad_option(option, value, allowed),
-                None => invalid(field.into(), &value, &allowed),
-            };
-            (value, refuse)
-        };
-        let (samples, refuse_samples) = size(opts.samples, spec.samples, "--samples", "tune.samples");
-        let (validation_samples, refuse_validation) =
-            size(opts.validation_samples, spec.validation_samples, "--validation-samples", "tune.validation_samples");
-        for (n, refuse) in [(samples, &refuse_samples), (validation_samples, &refuse_validation)] {
+        let refused = crate::study::size_refused;
+        let samples = opts.samples.unwrap_or(spec.samples);
+        let validation_samples = opts.validation_samples.unwrap_or(spec.validation_samples);
+        for (given, option, field, n) in [
+            (opts.samples.is_some(), "--samples", "tune.samples", samples),
+            (opts.validation_samples.is_some(), "--validation-samples", "tune.validation_samples", validation_samples),
+        ] {
             if !(1..=MAX_TUNE_SAMPLES).contains(&n) {
-                return Err(refuse(format!("an integer in 1..={MAX_TUNE_SAMPLES}")));
+                return Err(refused(given, option, file, field, n, format!("an integer in 1..={MAX_TUNE_SAMPLES}")));
             }
         }
-        let (budget_flights, refuse_budget) = size(opts.budget_flights, spec.budget_flights, "--budget", "tune.budget_flights");
+        let budget_flights = opts.budget_flights.unwrap_or(spec.budget_flights);
         let budget = budget_flights / samples;
         let points = spec.pareto.as_ref().map_or(1, |p| p.points);
         if budget / points < 2 {
-            return Err(refuse_budget(
-                "at least two candidates' flights (2 x tune.samples) per search (tune.pareto.points searches with pareto)".into(),
-            ));
+            let allowed = "at least two candidates' flights (2 x tune.samples) per search (tune.pareto.points searches with pareto)";
+            return Err(refused(opts.budget_flights.is_some(), "--budget", file, "tune.budget_flights", budget_flights, allowed.into()));
         }
         if let Err(airship_opt::OptError::Option { field, value, allowed }) = airship_opt::check_options(&optimizer_options(&spec, budget))
         {

@@ -93,6 +93,12 @@ const NO_INPUTS: &str = "no uncertain inputs (uq.uncertain or uq.inputs)";
 /// Most worker threads a run may ask for (each is an OS thread with its own stack).
 pub const MAX_THREADS: usize = 1024;
 
+/// A size `value` outside `allowed`: refused as the command line's `option` when it was given
+/// there, as the scenario file's `field` when it came from the file.
+pub(crate) fn size_refused(given: bool, option: &'static str, file: &str, field: &str, value: usize, allowed: String) -> ScenarioError {
+    if given { ScenarioError::bad_option(option, value, allowed) } else { ScenarioError::invalid(file, field, value, allowed) }
+}
+
 /// Refuses a `--threads` beyond [`MAX_THREADS`] (0 is all cores) and a `--lanes` outside
 /// `1..=MAX_LANES`, naming the option: the checks every run's options share (studies, tuning).
 pub(crate) fn check_parallelism(threads: usize, lanes: Option<usize>) -> Result<(), ScenarioError> {
@@ -148,10 +154,7 @@ impl Study {
             let n = opts.samples.unwrap_or(uq.samples);
             if !(1..=MAX_SAMPLES).contains(&n) {
                 let allowed = format!("an integer in 1..={MAX_SAMPLES} (2^48)");
-                return Err(match opts.samples {
-                    Some(_) => ScenarioError::bad_option("--samples", n, allowed),
-                    None => ScenarioError::invalid(file, "uq.samples", n, allowed),
-                });
+                return Err(size_refused(opts.samples.is_some(), "--samples", file, "uq.samples", n, allowed));
             }
             let kind = opts.sampler.unwrap_or(uq.sampler);
             let design = Design::try_replicated(kind, seed, n, priors.len(), uq.replicates)
