@@ -736,6 +736,8 @@ pub fn merge(cli: &Cli, args: &[PathBuf], out: &Path, force: bool) -> Result<(),
     let scenario = first.scenario().map_err(Failure::Input)?;
     let this = StudyIdentity { scenario_sha256: scenario.hash(), seed: res.seed, sampler: res.sampler.clone(), n: res.n_total as u64 };
     check_not_another_study(out, &this, force)?;
+    // a --out made here goes again if the outputs then fail to be written
+    let _out_dir = crate::atomic::ensure_out_dir(out)?;
     let meta = RunMeta {
         file: format!("merged from {} shards", paths.len()),
         wall_time_s: wall,

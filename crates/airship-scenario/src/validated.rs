@@ -221,16 +221,17 @@ impl ValidatedScenario {
         let gamma = w.plant.allocation();
         let full = (0..6).map(|i| gamma[(0, i)] * p.thrust_coeff_n_per_rad2_s2.get(i)).sum::<f64>() * p.rotor_speed_max_rad_s.powi(2);
         if need < 0.0 {
-            return Some(format!("the balloon lifts {:.3} N more than the vehicle weighs, and the rotors cannot push down", -need));
+            return Some(format!("the balloon lifts {} N more than the vehicle weighs, and the rotors cannot push down", newtons(-need)));
         }
         if need > full {
-            return Some(format!("hover needs {need:.3} N of thrust, more than the rotors' {full:.3} N at full speed"));
+            return Some(format!("hover needs {} N of thrust, more than the rotors' {} N at full speed", newtons(need), newtons(full)));
         }
         if let DriverSpec::SantosCunha { gains } = &self.scenario.driver {
             let (lo, hi) = (gains.force_min_n[2], gains.force_max_n[2]);
             if need < lo || need > hi {
                 return Some(format!(
-                    "hover needs a vertical force of {need:.3} N, outside the controller's box [{lo}, {hi}] N (driver.gains.force_min_n[2], force_max_n[2]): it will saturate"
+                    "hover needs a vertical force of {} N, outside the controller's box [{lo}, {hi}] N (driver.gains.force_min_n[2], force_max_n[2]): it will saturate",
+                    newtons(need)
                 ));
             }
         }
@@ -264,7 +265,40 @@ impl std::ops::Deref for ValidatedScenario {
     }
 }
 
+/// A force in a warning: three decimals (the thrusts of a vehicle that can fly), in scientific
+/// notation outside 1e-3..1e6 (a mass typed as 1e300 kg needs 1e301 N, not 300 digits).
+fn newtons(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) { format!("{x:.3}") } else { format!("{x:.4e}") }
+}
+
 /// `x` to six significant digits, in scientific notation when small or large.
 fn sig6(x: f64) -> String {
     if x == 0.0 || (1e-3..1e6).contains(&x.abs()) { format!("{}", (x * 1e6).round() / 1e6) } else { format!("{x:.5e}") }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forces_in_warnings_are_short_at_any_magnitude() {
+        assert_eq!(newtons(63.31984), "63.320");
+        assert_eq!(newtons(0.0), "0.000");
+        assert_eq!(newtons(-2.5), "-2.500");
+        assert_eq!(newtons(9.81e300), "9.8100e300");
+        assert_eq!(newtons(2e-7), "2.0000e-7");
+    }
+
+    /// A mass typed three hundred orders too large is warned of in a line a person can read
+    /// (it was the thrust written out to 301 digits).
+    #[test]
+    fn an_absurd_mass_gives_a_short_hover_warning() {
+        let mut s = crate::builtin::load("paper_nominal").unwrap().into_scenario();
+        s.plant.empty_mass_kg = 1e300;
+        let w = s.validate("heavy.json").unwrap().hover_feasibility();
+        assert_eq!(w.len(), 1, "{w:?}");
+        // m g = 1e300 kg x 9.81 m/s^2; buoyancy and helium are nothing beside it
+        assert!(w[0].contains("hover needs 9.8100e300 N of thrust"), "{}", w[0]);
+        assert!(w[0].len() < 160, "{}", w[0]);
+    }
 }
