@@ -210,33 +210,39 @@ fn bench(quick: bool, scale: bool, processes_only: bool) -> Result<(), String> {
         ));
     }
     println!(
-        "\n{:<48} {:>10} {:>6} {:>14} {:>18} {:>12}",
+        "\n{:<48} {:>10} {:>6} {:>14} {:>18} {:>12} {:>10}",
         format!("whole process ({} binary)", cli_profile()?),
         "median",
         "runs",
         "in-process",
         "per realization",
-        "peak RSS"
+        "peak RSS",
+        "user CPU"
     );
     for p in &processes {
         println!(
-            "{:<48} {:>10} {:>6} {:>14} {:>18} {:>12}",
+            "{:<48} {:>10} {:>6} {:>14} {:>18} {:>12} {:>10}",
             p.name,
             human(p.median_s * 1e9),
             p.runs,
             p.in_process_s.map_or("-".into(), |t| human(t * 1e9)),
             p.per_realization_s.map_or("-".into(), |t| human(t * 1e9)),
             p.peak_rss_kb.map_or("-".into(), |k| format!("{:.0} MB", k as f64 / 1024.0)),
+            p.user_cpu_s.map_or("-".into(), |t| human(t * 1e9)),
         );
         json.push_str(&format!(
-            "    {{\"name\": \"{}\", \"median_ns\": {}, \"runs\": {}, \"in_process_s\": {}, \"per_realization_s\": {}, \"peak_rss_kb\": {}}},\n",
+            "    {{\"name\": \"{}\", \"median_ns\": {}, \"runs\": {}, \"in_process_s\": {}, \"per_realization_s\": {}, \"peak_rss_kb\": {}, \"user_cpu_s\": {}}},\n",
             p.name,
             p.median_s * 1e9,
             p.runs,
             p.in_process_s.map_or("null".into(), |t| t.to_string()),
             p.per_realization_s.map_or("null".into(), |t| t.to_string()),
             p.peak_rss_kb.map_or("null".into(), |k| k.to_string()),
+            p.user_cpu_s.map_or("null".into(), |t| t.to_string()),
         ));
+    }
+    for line in scale_verdicts(&processes) {
+        println!("{line}");
     }
     // the shipped binary against the benchmarks of the same work (issue 22: within 5%)
     for (process, bench, _) in COMPARED {
@@ -280,11 +286,40 @@ struct ProcessTiming {
     in_process_s: Option<f64>,
     per_realization_s: Option<f64>,
     peak_rss_kb: Option<u64>,
+    /// Median user CPU time of the runs (GNU time's `%U`).
+    user_cpu_s: Option<f64>,
+}
+
+/// Issue 15's two ratios at scale, from `--scale`'s runs: the cost per realization at 10^4
+/// against that at 100 (target: within 15%), and the 1 -> 2 thread speed-up at 10^4 (target:
+/// at least 1.8) with the user CPU of the two runs beside it, which tells a host that gave less
+/// than the whole second vCPU (the same CPU, a speed-up below 2) from work the second thread
+/// added (more CPU).
+fn scale_verdicts(processes: &[ProcessTiming]) -> Vec<String> {
+    let find = |name: &str| processes.iter().find(|p| p.name == name);
+    let mut lines = Vec::new();
+    if let (Some(small), Some(large)) = (find("process/uq_paper_n100_threads2"), find("process/uq_paper_n10000_threads2"))
+        && let (Some(a), Some(b)) = (small.per_realization_s, large.per_realization_s)
+    {
+        lines.push(format!(
+            "cost per realization at 10^4 against 100 (2 threads, in-process): {:+.1}% (issue 15: within 15%)",
+            (b / a - 1.0) * 100.0
+        ));
+    }
+    if let (Some(one), Some(two)) = (find("process/uq_paper_n10000_threads1"), find("process/uq_paper_n10000_threads2"))
+        && let (Some(t1), Some(t2)) = (one.in_process_s, two.in_process_s)
+    {
+        let cpu = one.user_cpu_s.zip(two.user_cpu_s).map_or(String::new(), |(c1, c2)| {
+            format!("; user CPU 2 threads / 1 thread {:.3} (near 1: the same work, and a speed-up below 2 is the host's share of the second vCPU)", c2 / c1)
+        });
+        lines.push(format!("1 -> 2 threads at 10^4: speed-up {:.2} in-process (issue 15: >= 1.8){cpu}", t1 / t2));
+    }
+    lines
 }
 
 /// Times the shipped binary as a user runs it, all default outputs written: `airship simulate
 /// paper_nominal`, `airship uq` (the paper's 100 realizations, 2 threads), and with `scale` the
-/// studies of 1 000 and 10 000 realizations. Peak RSS from GNU time (`/usr/bin/time`) if present.
+/// studies of 1 000 and 10 000 realizations. Peak RSS and user CPU from GNU time (`/usr/bin/time`) if present.
 fn process_timings(quick: bool, scale: bool) -> Result<Vec<ProcessTiming>, String> {
     let bin = build_cli()?;
     let out = target_dir().join("bench-processes");
@@ -306,12 +341,12 @@ fn process_timings(quick: bool, scale: bool) -> Result<Vec<ProcessTiming>, Strin
     let mut timings = Vec::new();
     for (name, args, runs, n) in cases {
         let dir = out.join(name.replace('/', "_"));
-        let (mut walls, mut inside, mut rss) = (Vec::new(), Vec::new(), None::<u64>);
+        let (mut walls, mut inside, mut rss, mut user) = (Vec::new(), Vec::new(), None::<u64>, Vec::new());
         for _ in 0..runs {
             let _ = std::fs::remove_dir_all(&dir);
             let mut cmd = if gnu_time {
                 let mut c = Command::new("/usr/bin/time");
-                c.args(["-f", "%M"]).arg(&bin);
+                c.args(["-f", "%M %U"]).arg(&bin);
                 c
             } else {
                 Command::new(&bin)
@@ -324,8 +359,11 @@ fn process_timings(quick: bool, scale: bool) -> Result<Vec<ProcessTiming>, Strin
                 return Err(format!("{cmd:?} failed: {}", String::from_utf8_lossy(&o.stderr)));
             }
             if gnu_time {
-                let kb = String::from_utf8_lossy(&o.stderr).lines().last().and_then(|l| l.trim().parse::<u64>().ok());
-                rss = rss.max(kb);
+                // GNU time's line, the last of stderr: peak RSS in KiB, user CPU in seconds
+                let stderr = String::from_utf8_lossy(&o.stderr);
+                let mut fields = stderr.lines().last().unwrap_or("").split_whitespace();
+                rss = rss.max(fields.next().and_then(|f| f.parse::<u64>().ok()));
+                user.extend(fields.next().and_then(|f| f.parse::<f64>().ok()));
             }
             if let Some(t) = std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|text| json_number_field(&text, "wall_time_s"))
             {
@@ -340,6 +378,7 @@ fn process_timings(quick: bool, scale: bool) -> Result<Vec<ProcessTiming>, Strin
             in_process_s,
             per_realization_s: n.zip(in_process_s).map(|(n, t)| t / n as f64),
             peak_rss_kb: rss,
+            user_cpu_s: (!user.is_empty()).then(|| median(&mut user)),
         });
     }
     let _ = std::fs::remove_dir_all(&out);
@@ -838,6 +877,39 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn timing(name: &str, n: usize, in_process_s: f64, user_cpu_s: Option<f64>) -> ProcessTiming {
+        ProcessTiming {
+            name: name.into(),
+            runs: 1,
+            median_s: in_process_s + 0.5,
+            in_process_s: Some(in_process_s),
+            per_realization_s: Some(in_process_s / n as f64),
+            peak_rss_kb: None,
+            user_cpu_s,
+        }
+    }
+
+    #[test]
+    fn the_scale_verdicts_are_the_ratios_of_the_runs() {
+        let runs = [
+            timing("process/uq_paper_n100_threads2", 100, 0.3, Some(0.6)),
+            timing("process/uq_paper_n10000_threads2", 10_000, 33.0, Some(66.0)),
+            timing("process/uq_paper_n10000_threads1", 10_000, 60.0, Some(64.0)),
+        ];
+        let lines = scale_verdicts(&runs);
+        assert_eq!(lines.len(), 2, "{lines:?}");
+        // 3.3 ms against 3.0 ms a realization; 60 s / 33 s; 66 s / 64 s of CPU
+        assert!(lines[0].contains("+10.0%"), "{}", lines[0]);
+        assert!(lines[1].contains("speed-up 1.82") && lines[1].contains("1 thread 1.031"), "{}", lines[1]);
+        // without the 1-thread run (no --scale) nothing is said of the speed-up
+        assert_eq!(scale_verdicts(&runs[..1]), Vec::<String>::new());
+        let without_cpu = [
+            timing("process/uq_paper_n10000_threads2", 10_000, 33.0, None),
+            timing("process/uq_paper_n10000_threads1", 10_000, 60.0, None),
+        ];
+        assert!(!scale_verdicts(&without_cpu)[0].contains("CPU"));
+    }
 
     fn table(rows: &[&str]) -> Vec<Vec<String>> {
         rows.iter().map(|r| r.split(',').map(str::to_string).collect()).collect()
