@@ -291,7 +291,7 @@ struct ProcessTiming {
 }
 
 /// Issue 15's two ratios at scale, from `--scale`'s runs: the cost per realization at 10^4
-/// against that at 100 (target: within 15%), and the 1 -> 2 thread speed-up at 10^4 (target:
+/// against that at 100 (target: at most 15% above), and the 1 -> 2 thread speed-up at 10^4 (target:
 /// at least 1.8) with the user CPU of the two runs beside it, which tells a host that gave less
 /// than the whole second vCPU (the same CPU, a speed-up below 2) from work the second thread
 /// added (more CPU).
@@ -302,7 +302,7 @@ fn scale_verdicts(processes: &[ProcessTiming]) -> Vec<String> {
         && let (Some(a), Some(b)) = (small.per_realization_s, large.per_realization_s)
     {
         lines.push(format!(
-            "cost per realization at 10^4 against 100 (2 threads, in-process): {:+.1}% (issue 15: within 15%)",
+            "cost per realization at 10^4 against 100 (2 threads, in-process): {:+.1}% (issue 15: at most +15%)",
             (b / a - 1.0) * 100.0
         ));
     }
