@@ -230,8 +230,10 @@ impl ValidatedScenario {
             let (lo, hi) = (gains.force_min_n[2], gains.force_max_n[2]);
             if need < lo || need > hi {
                 return Some(format!(
-                    "hover needs a vertical force of {} N, outside the controller's box [{lo}, {hi}] N (driver.gains.force_min_n[2], force_max_n[2]): it will saturate",
-                    newtons(need)
+                    "hover needs a vertical force of {} N, outside the controller's box [{}, {}] N (driver.gains.force_min_n[2], force_max_n[2]): it will saturate",
+                    newtons(need),
+                    newtons(lo),
+                    newtons(hi)
                 ));
             }
         }
@@ -300,5 +302,17 @@ mod tests {
         // m g = 1e300 kg x 9.81 m/s^2; buoyancy and helium are nothing beside it
         assert!(w[0].contains("hover needs 9.8100e300 N of thrust"), "{}", w[0]);
         assert!(w[0].len() < 160, "{}", w[0]);
+    }
+
+    /// The controller's box as the user typed it, however large, in the same short form.
+    #[test]
+    fn an_absurd_force_box_is_named_in_a_short_warning() {
+        let mut s = crate::builtin::load("paper_nominal").unwrap().into_scenario();
+        let DriverSpec::SantosCunha { gains } = &mut s.driver else { panic!("paper_nominal flies the Santos–Cunha law") };
+        (gains.force_min_n[2], gains.force_max_n[2]) = (1e299, 1e300);
+        let w = s.validate("box.json").unwrap().hover_feasibility();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("outside the controller's box [1.0000e299, 1.0000e300] N"), "{}", w[0]);
+        assert!(w[0].len() < 240, "{}", w[0]);
     }
 }
