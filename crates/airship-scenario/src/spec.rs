@@ -725,7 +725,7 @@ impl Scenario {
                 .map_err(|why| ScenarioError::invalid(file, format!("{field}.pointer"), &pointer, why))?;
             let prior_field = if field.starts_with("uq.inputs") { field.clone() } else { format!("{field}.prior") };
             let p = Prior::from_knowledge(&prior_field, k)
-                .map_err(|e| ScenarioError::invalid(file, prior_field.clone(), format!("{k:?}"), e.to_string()))?;
+                .map_err(|e| ScenarioError::invalid(file, prior_field.clone(), knowledge_json(k), e.to_string()))?;
             let input = UncertainInput { pointer, name, perturbs, field };
             let (lo, hi) = p.extremes();
             for (end, x) in [("lowest", lo), ("highest", hi)] {
@@ -783,6 +783,11 @@ impl Scenario {
     pub fn hash(&self) -> String {
         crate::sha256_of_json(self)
     }
+}
+
+/// A prior as the scenario file writes it (its JSON, the fields given), for an error's value.
+fn knowledge_json(k: &Knowledge) -> String {
+    serde_json::to_string(k).unwrap_or_else(|e| format!("(a prior that cannot be shown: {e})"))
 }
 
 /// The name a study gives a driver (`santos_cunha`, `hua`, `open_loop`).

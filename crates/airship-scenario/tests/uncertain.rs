@@ -53,6 +53,15 @@ fn pointers_that_reach_no_number_are_refused_naming_the_pointer() {
     }
 }
 
+/// An impossible prior is shown as the file writes it (its JSON), not as the program's
+/// internal record (`Knowledge { support: Some(..), .., probabilities: None }` before).
+#[test]
+fn an_impossible_prior_is_quoted_as_the_file_writes_it() {
+    let m = refused(&with_uncertain(json!({"pointer": "/plant/empty_mass_kg", "prior": {"support": [9.1, 9.7], "mean": 9.4, "std": 5.0}})));
+    assert!(m.contains(r#"uq.uncertain[0].prior = {"support":[9.1,9.7],"mean":9.4,"std":5.0}"#), "{m}");
+    assert!(!m.contains("Knowledge") && !m.contains("None"), "{m}");
+}
+
 #[test]
 fn a_prior_whose_draws_leave_the_field_s_range_is_refused() {
     // a normal empty mass that can draw a negative mass

@@ -460,10 +460,16 @@ impl Prior {
                 }
                 // the density exp(l1 x + l2 x^2) is a truncated normal for l2 < 0; at l2 = 0 it is the
                 // truncated exponential of that mean, whose spread is the largest a normal form reaches
-                let limit = (hi - lo) * texp_rate_for_mean((m - lo) / (hi - lo)).map_or(0.0, texp_scaled_var).sqrt();
-                if s >= limit {
+                let Some(rate) = texp_rate_for_mean((m - lo) / (hi - lo)) else {
                     return bad(format!(
-                        "std {s} is too large for mean {m} on [{lo}, {hi}]: a truncated normal reaches at most {limit:.6} there"
+                        "mean {m} is too close to an end of [{lo}, {hi}] (relative to the support's width) for a maximum-entropy law to be found: move it inward, or, for a support meant unbounded, give mean and std alone (a normal)"
+                    ));
+                };
+                let limit = (hi - lo) * texp_scaled_var(rate).sqrt();
+                if s >= limit {
+                    let shown = if limit >= 1e-3 { format!("{limit:.6}") } else { format!("{limit:.4e}") };
+                    return bad(format!(
+                        "std {s} is too large for mean {m} on [{lo}, {hi}]: a truncated normal reaches at most {shown} there"
                     ));
                 }
                 match truncated_normal_for_moments(m, s, lo, hi) {
@@ -649,6 +655,30 @@ mod tests {
         let se_var = ((m4 - m2 * m2) / n).sqrt();
         let se_std = se_var / (2.0 * m2.sqrt());
         assert!((m2.sqrt() - expected).abs() <= 3.0 * se_std, "{what}: sample std {} vs stated {expected}", m2.sqrt());
+    }
+
+    /// The largest std a truncated normal reaches for the mean at the middle of its support is
+    /// the uniform's, width / sqrt(12); the refusal states it, in scientific notation when tiny.
+    #[test]
+    fn a_std_too_large_is_refused_with_the_uniform_s_spread_at_mid_support() {
+        let too_wide = |support: [f64; 2], mean: f64, std: f64| {
+            Prior::from_knowledge("x", &k(Some(support), Some(mean), Some(std))).unwrap_err().to_string()
+        };
+        let e = too_wide([0.0, 1.0], 0.5, 0.9);
+        assert!(e.contains(&format!("reaches at most {:.6} there", 1.0 / 12f64.sqrt())), "{e}");
+        let e = too_wide([0.0, 1e-6], 5e-7, 1e-6);
+        assert!(e.contains(&format!("reaches at most {:.4e} there", 1e-6 / 12f64.sqrt())), "{e}");
+        assert!(e.contains("2.8868e-7"), "{e}");
+    }
+
+    /// A support so wide that the mean's place in it rounds to an end (f64 keeps 16 digits) was
+    /// refused with "a truncated normal reaches at most 0.000000": now the reason, and the way out.
+    #[test]
+    fn a_mean_lost_in_a_huge_support_is_refused_for_what_it_is() {
+        let e = Prior::from_knowledge("x", &k(Some([-1e300, 9.67]), Some(9.392), Some(0.1))).unwrap_err().to_string();
+        assert!(e.contains("too close to an end") && e.contains("give mean and std alone"), "{e}");
+        // the same knowledge with the end that matters only is a truncated normal
+        assert!(matches!(Prior::from_knowledge("x", &k(Some([8.0, 9.67]), Some(9.392), Some(0.1))), Ok(Prior::TruncatedNormal { .. })));
     }
 
     #[test]

@@ -145,7 +145,7 @@ impl Study {
                 return Err(ScenarioError::invalid(
                     file,
                     "--samples-from",
-                    format!("{r:?}"),
+                    format!("a row with {} values", r.values.len()),
                     format!("rows with a value for each of the scenario's {generic} uq.uncertain inputs"),
                 ));
             }
