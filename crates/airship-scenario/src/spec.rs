@@ -526,7 +526,7 @@ impl Scenario {
         }
         let config = self.sim_config().map_err(|e| sim_err(file, e))?;
         if let Some(w) = &self.wind {
-            validate_wind(file, w)?;
+            validate_wind(file, w, config.control_period_s())?;
         }
         let mut drivers = vec![self.build_driver(file, "driver.", &self.driver)?];
         let reference = match (&self.driver, &self.reference) {
@@ -799,8 +799,10 @@ fn driver_name(d: &DriverSpec) -> String {
     }
 }
 
-fn validate_wind(file: &str, w: &WindSpec) -> Result<(), ScenarioError> {
-    w.check().map_err(|e| ScenarioError::invalid(file, format!("wind.{}", e.field), e.value.to_string(), e.allowed))
+fn validate_wind(file: &str, w: &WindSpec, control_period_s: f64) -> Result<(), ScenarioError> {
+    w.check()
+        .and_then(|()| w.check_step(control_period_s))
+        .map_err(|e| ScenarioError::invalid(file, format!("wind.{}", e.field), e.value.to_string(), e.allowed))
 }
 
 /// Checks the reference and builds it.

@@ -263,6 +263,15 @@ fn wind_blocks_and_wind_priors_are_checked() {
         ("wind.mean_speed_m_s", serde_json::json!(-2.0), "wind.mean_speed_m_s"),
         ("wind.dryden.length_m", serde_json::json!([30.0, 0.0, 5.0]), "wind.dryden.length_m[1]"),
         ("wind.dryden.sigma_m_s", serde_json::json!([0.3, -0.3, 0.1]), "wind.dryden.sigma_m_s[1]"),
+        // a warm-up that would never end, and a filter unstable at the 1 ms control period
+        ("wind.dryden.length_m", serde_json::json!([30.0, 1e300, 5.0]), "wind.dryden.length_m[1] = 1e300: out of range: at most"),
+        ("wind.dryden.length_m", serde_json::json!([30.0, 30.0, 1e-4]), "wind.dryden.length_m[2] = 0.0001: out of range: more than"),
+        // an uncertain length whose highest draw the filter cannot warm up
+        (
+            "uq.uncertain",
+            serde_json::json!([{"pointer": "/wind/dryden/length_m/1", "prior": {"support": [10.0, 1e9]}}]),
+            "wind.dryden.length_m[1] = 1000000000: out of range: at most",
+        ),
         ("plant.hull_drag.cd_axial", serde_json::json!(-0.7), "plant.hull_drag.cd_axial"),
     ] {
         let mut v = w.clone();

@@ -130,7 +130,7 @@ pub(crate) fn normal(rng: &mut Pcg64Mcg) -> f64 {
 impl Dryden {
     /// Filters at rest (zero output), noise seeded with `seed`.
     pub fn new(spec: &DrydenSpec, mean_speed_m_s: f64, seed: u64) -> Self {
-        let airspeed = spec.airspeed_m_s.unwrap_or(mean_speed_m_s).max(0.5);
+        let airspeed = spec.airspeed_at_m_s(mean_speed_m_s);
         Dryden { spec: spec.clone(), rng: Pcg64Mcg::seed_from_u64(seed), u: 0.0, v: [0.0; 2], w: [0.0; 2], airspeed }
     }
 
@@ -181,17 +181,66 @@ pub struct WindError {
     pub field: String,
     /// The offending value.
     pub value: f64,
-    /// The allowed range, in words.
-    pub allowed: &'static str,
+    /// The allowed range, in words (with the numbers it depends on).
+    pub allowed: String,
+}
+
+/// The turbulence's airspeed `V` is at least this, m/s (the filters' time constants are `L / V`).
+pub const MIN_TURBULENCE_AIRSPEED_M_S: f64 = 0.5;
+
+/// The most control periods the turbulence is warmed up over (5 `L / V` of them, see
+/// [`WindSpec::check_step`]): about two seconds of one core.
+pub const MAX_WARM_UP_STEPS: f64 = 1e8;
+
+impl DrydenSpec {
+    /// The airspeed the filters are scaled with, for a mean wind of `mean_speed_m_s`:
+    /// `airspeed_m_s`, else the mean wind speed, at least [`MIN_TURBULENCE_AIRSPEED_M_S`], m/s.
+    pub fn airspeed_at_m_s(&self, mean_speed_m_s: f64) -> f64 {
+        self.airspeed_m_s.unwrap_or(mean_speed_m_s).max(MIN_TURBULENCE_AIRSPEED_M_S)
+    }
+
+    /// The time constant `L / V` of the filter of component `i` (0 along, 1 across, 2 vertical), s.
+    pub fn time_constant_s(&self, i: usize, airspeed_m_s: f64) -> f64 {
+        self.length_m[i] / airspeed_m_s
+    }
 }
 
 impl WindSpec {
-    /// Checks every field's range (a field that would make the wind NaN or the turbulence
-    /// filter unstable is refused).
+    /// Checks the turbulence against the control period `dt_s` it is stepped at (after
+    /// [`WindSpec::check`]). The across and vertical filters take explicit Euler steps of a
+    /// critically damped second-order system of time constant `T = L / V`, whose step matrix
+    /// has the double eigenvalue `1 - dt / T`: stable only for `dt < 2 T`. Their warm-up runs
+    /// `5 T / dt` steps, at most [`MAX_WARM_UP_STEPS`] (a length of 1e300 m warmed up forever).
+    pub fn check_step(&self, dt_s: f64) -> Result<(), WindError> {
+        let Some(d) = &self.dryden else { return Ok(()) };
+        let v = d.airspeed_at_m_s(self.mean_speed_m_s);
+        for i in 1..3 {
+            let t = d.time_constant_s(i, v);
+            let field = format!("dryden.length_m[{i}]");
+            if dt_s >= 2.0 * t {
+                let allowed = format!(
+                    "more than {} m: L / V = {t:e} s at V = {v} m/s must exceed half the control period {dt_s} s, or the turbulence filter (one step a period) is unstable",
+                    dt_s / 2.0 * v
+                );
+                return Err(WindError { field, value: d.length_m[i], allowed });
+            }
+            if 5.0 * t / dt_s > MAX_WARM_UP_STEPS {
+                let allowed = format!(
+                    "at most {:e} m: L / V = {t:e} s at V = {v} m/s, and the filter is warmed up over 5 L / V, at most {MAX_WARM_UP_STEPS:e} control periods of {dt_s} s",
+                    MAX_WARM_UP_STEPS * dt_s / 5.0 * v
+                );
+                return Err(WindError { field, value: d.length_m[i], allowed });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks every field's range (a field that would make the wind NaN is refused; the
+    /// turbulence against the control period: [`WindSpec::check_step`]).
     pub fn check(&self) -> Result<(), WindError> {
-        let bad = |field: String, value: f64, allowed: &'static str| Err(WindError { field, value, allowed });
+        let bad = |field: String, value: f64, allowed: &str| Err(WindError { field, value, allowed: allowed.to_string() });
         let finite3 = |field: String, v: &[f64; 3]| match v.iter().find(|x| !x.is_finite()) {
-            Some(x) => Err(WindError { field, value: *x, allowed: "finite numbers" }),
+            Some(x) => Err(WindError { field, value: *x, allowed: "finite numbers".into() }),
             None => Ok(()),
         };
         if !(self.mean_speed_m_s.is_finite() && self.mean_speed_m_s >= 0.0) {
@@ -262,8 +311,9 @@ impl WindField {
     pub fn try_new(spec: &WindSpec, stream: u64, dt: f64) -> Result<Self, WindError> {
         spec.check()?;
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(WindError { field: "dt_s".into(), value: dt, allowed: "a finite number > 0" });
+            return Err(WindError { field: "dt_s".into(), value: dt, allowed: "a finite number > 0".into() });
         }
+        spec.check_step(dt)?;
         Ok(Self::checked(spec, stream, dt))
     }
 
@@ -335,6 +385,53 @@ mod tests {
         let mut s = spec;
         s.sinusoids.push(WindSinusoid { amplitude_m_s: [f64::INFINITY, 0.0, 0.0], period_s: 7.0, phase_rad: 0.0 });
         assert_eq!(field(&s, 0.01).as_deref(), Some("sinusoids[0].amplitude_m_s"));
+    }
+
+    /// A turbulence length whose warm-up would never end (1e300 m: 5 L / V / dt steps) or whose
+    /// filter would be unstable at the control period is refused, naming the length and the
+    /// bound: at V = 3 m/s and dt = 0.01 s, L at most 1e8 x 0.01 / 5 x 3 = 6e5 m, more than
+    /// dt / 2 x V = 0.015 m.
+    #[test]
+    fn a_turbulence_length_the_filter_cannot_step_is_refused() {
+        let spec: WindSpec = serde_json::from_str(
+            r#"{"mean_speed_m_s": 3.0, "direction_deg": 10.0, "dryden": {"sigma_m_s": [1.0, 1.0, 0.5], "length_m": [50.0, 50.0, 20.0], "seed": 1}}"#,
+        )
+        .unwrap();
+        let with = |i: usize, l: f64| {
+            let mut s = spec.clone();
+            s.dryden.as_mut().unwrap().length_m[i] = l;
+            WindField::try_new(&s, 0, 0.01)
+        };
+        for (l, bound) in
+            [(1e300, "at most 6e5 m"), (6.0001e5, "at most 6e5 m"), (0.015, "more than 0.015 m"), (1e-300, "more than 0.015 m")]
+        {
+            let e = with(1, l).err().unwrap_or_else(|| panic!("L = {l} accepted"));
+            assert_eq!(e.field, "dryden.length_m[1]");
+            assert!(e.allowed.starts_with(bound), "{l}: {}", e.allowed);
+        }
+        assert_eq!(with(2, 1e300).err().map(|e| e.field).as_deref(), Some("dryden.length_m[2]"));
+        // just inside the bounds (the long one checked without its warm-up: 10^8 steps)
+        let mut long = spec.clone();
+        long.dryden.as_mut().unwrap().length_m[1] = 5.9999e5;
+        assert!(long.check_step(0.01).is_ok() && with(1, 0.0151).is_ok());
+        // the along-wind filter is the exact discretisation: any length steps
+        assert!(with(0, 1e300).is_ok() && with(0, 1e-300).is_ok());
+    }
+
+    /// The bound `dt < 2 T` is the filter's: without noise, the step's double eigenvalue
+    /// `1 - dt / T` makes the state decay for dt / T = 1.9 and grow for 2.1.
+    #[test]
+    fn the_second_order_filter_is_stable_below_twice_its_time_constant() {
+        let run = |h: f64| {
+            let (l, v) = (1.0, 1.0);
+            let mut x = [1.0, 0.0];
+            (0..2000).for_each(|_| {
+                Dryden::second_order(&mut x, 1.0, l, v, h * l / v, 0.0);
+            });
+            x[0].abs().max(x[1].abs())
+        };
+        assert!(run(1.9) < 1e-10, "{}", run(1.9));
+        assert!(run(2.1) > 1e10, "{}", run(2.1));
     }
     use super::*;
 
