@@ -654,6 +654,13 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
                 r.overshoot_m
             );
         }
+        if summary.ramps_after_flight > 0 {
+            outln!(
+                "  {} ramp(s) of the reference end after the flight's last sample (t = {} s): not summarized",
+                summary.ramps_after_flight,
+                samples.last().map_or(0.0, |s| s.t_s)
+            );
+        }
         if let (Some(lo), Some(hi)) = (summary.thrust_cmd_min_n, summary.thrust_cmd_max_n) {
             outln!("  thrust command {lo:.3}..{hi:.3} N, max inclination {:.3} deg", summary.max_inclination_deg);
         }

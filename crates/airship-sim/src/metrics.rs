@@ -40,8 +40,12 @@ pub struct SaturationFractions {
 pub struct FlightSummary {
     /// "completed" or "diverged at t = ... s: reason".
     pub outcome: String,
-    /// Per ramp and moving axis.
+    /// Per ramp and moving axis, of the ramps that end within the flight.
     pub ramps: Vec<RampMetrics>,
+    /// Ramps (per moving axis) that end after the flight's last sample: not summarized (their
+    /// end, overshoot and settling were never flown; a slow reference was reported as settled
+    /// at ramps that had not begun).
+    pub ramps_after_flight: usize,
     /// Largest angle between z_B and the vertical, deg.
     pub max_inclination_deg: f64,
     /// Smallest thrust command, N.
@@ -278,9 +282,14 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
     let t_f = samples.last().map_or(0.0, |s| s.t_s);
     let ramps = reference.ramps();
     let mut out = Vec::new();
+    let mut after = 0;
     for (i, (t0, t1, p0, p1)) in ramps.iter().enumerate() {
         for a in 0..3 {
             if (p1[a] - p0[a]).abs() < 1e-12 {
+                continue;
+            }
+            if *t1 > t_f + 1e-9 {
+                after += 1;
                 continue;
             }
             let window_end = ramps[i + 1..].iter().find(|r| (r.3[a] - r.2[a]).abs() > 1e-12).map_or(t_f, |r| r.0);
@@ -340,6 +349,7 @@ pub fn summarize(samples: &[Sample], reference: &Reference, report: &RunReport) 
     FlightSummary {
         outcome,
         ramps: out,
+        ramps_after_flight: after,
         max_inclination_deg: max_incl,
         thrust_cmd_min_n: thrust_min,
         thrust_cmd_max_n: thrust_max,

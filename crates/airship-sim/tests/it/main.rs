@@ -49,6 +49,20 @@ fn hover_at_origin_does_not_drift() {
     assert!(drift < 1e-9, "drift {drift:e} m");
 }
 
+/// A ramp the flight does not reach the end of is not summarized (its end error, overshoot and
+/// settling were reported from samples that do not exist: "settled in 0.00 s" for ramps that
+/// had not begun), but counted. The paper's legs are 5 m at 0.5 m/s: 0-10, 10-20, 20-30 s.
+#[test]
+fn ramps_that_end_after_the_flight_are_counted_not_summarized() {
+    let r = paper_reference();
+    for (t_f, flown, after) in [(15.0, 1, 2), (5.0, 0, 3), (30.0, 3, 0)] {
+        let (s, rep) = fly(&r, &SimConfig::try_new(t_f, 0.001, 1, 0.01).unwrap());
+        let sum = summarize(&s, &r, &rep);
+        assert_eq!((sum.ramps.len(), sum.ramps_after_flight), (flown, after), "t_f = {t_f} s");
+        assert!(sum.ramps.iter().all(|m| m.t_end_s <= t_f), "{:?}", sum.ramps);
+    }
+}
+
 #[test]
 fn paper_nominal_summary() {
     let r = paper_reference();
