@@ -76,6 +76,23 @@ impl VtolParams {
         for (f, v) in ["inertia_kg_m2[0]", "inertia_kg_m2[1]", "inertia_kg_m2[2]"].into_iter().zip(self.inertia_kg_m2) {
             pos(f, v)?;
         }
+        let finite = |field: &'static str, v: f64| {
+            if v.is_finite() { Ok(()) } else { Err(PlantError::OutOfRange { field, value: v, allowed: "a finite number" }) }
+        };
+        finite("cp_offset_m", self.cp_offset_m)?;
+        finite("momentum_drag", self.momentum_drag)?;
+        for (f, v) in ["aero_k[0]", "aero_k[1]", "aero_k[2]", "aero_k[3]"].into_iter().zip(self.aero_k) {
+            finite(f, v)?;
+        }
+        // the limits of `saturate`: a negative one made its torque box [-m, m] upside down
+        if let Some(t) = self.thrust_max_n {
+            pos("thrust_max_n", t)?;
+        }
+        if let Some(r) = self.torque_ratio_max
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return Err(PlantError::OutOfRange { field: "torque_ratio_max", value: r, allowed: "a finite number >= 0" });
+        }
         Ok(())
     }
 }
@@ -215,6 +232,31 @@ impl VtolModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Limits `saturate` cannot apply are refused by name (a negative thrust or torque limit
+    /// turned its torque box upside down, and `clamp` panicked in the flight); the limits of
+    /// sim. 2 saturate as stated: `0 <= T <= T_max`, `|Gamma_i| <= ratio T L`.
+    #[test]
+    fn actuator_limits_are_checked_and_applied() {
+        let with = |t: Option<f64>, r: Option<f64>| VtolParams { thrust_max_n: t, torque_ratio_max: r, ..VtolParams::paper_true() };
+        for (p, field) in [
+            (with(Some(-1e300), None), "thrust_max_n"),
+            (with(Some(0.0), None), "thrust_max_n"),
+            (with(None, Some(-1e300)), "torque_ratio_max"),
+            (with(None, Some(f64::NAN)), "torque_ratio_max"),
+        ] {
+            match VtolModel::new(&p) {
+                Err(PlantError::OutOfRange { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{field}: {other:?}"),
+            }
+        }
+        let m = VtolModel::new(&with(Some(40.0), Some(0.1))).unwrap();
+        let (t, g) = m.saturate(50.0, &Vec3::new(10.0, -10.0, 0.1));
+        // T = 40 N, |Gamma_i| <= 0.1 x 40 N x 0.2 m = 0.8 N m
+        assert_eq!(t, 40.0);
+        assert!((g - Vec3::new(0.8, -0.8, 0.1)).norm() < 1e-15, "{g}");
+        assert_eq!(m.saturate(-3.0, &Vec3::new(1.0, 0.0, 0.0)), (0.0, Vec3::zeros()));
+    }
 
     #[test]
     fn hover_without_wind_needs_m_g() {
