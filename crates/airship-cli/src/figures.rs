@@ -397,7 +397,12 @@ pub fn requirement_figures(
             y_label: "fraction of flights ≤ value".into(),
             series: vec![
                 line(&format!("ECDF of {} ({n} flights)", r.metric.name()), ecdf, 0, false),
-                line(&format!("threshold ({} {})", d.bound, d.threshold), vec![(d.threshold, 0.0), (d.threshold, 1.0)], 1, true),
+                line(
+                    &format!("threshold ({} {})", d.bound, crate::output::readable(d.threshold)),
+                    vec![(d.threshold, 0.0), (d.threshold, 1.0)],
+                    1,
+                    true,
+                ),
             ],
             x_margin: true,
             ..Default::default()
@@ -411,7 +416,7 @@ pub fn requirement_figures(
                 r.name,
                 r.metric.name(),
                 d.bound,
-                d.threshold,
+                crate::output::readable(d.threshold),
                 r.metric.unit(),
                 d.violations,
                 d.flights,

@@ -666,15 +666,15 @@ fn simulate(cli: &Cli, arg: &str, out: &Path, check: bool) -> Result<(), Failure
         }
         for v in verdicts {
             outln!(
-                "  {} {}: {} = {:.4} {}, {} {} (margin {:.4})",
+                "  {} {}: {} = {} {}, {} {} (margin {})",
                 v.verdict,
                 v.name,
                 v.metric.name(),
-                v.value,
+                output::decimals(v.value, 4),
                 v.metric.unit(),
                 v.bound,
-                v.threshold,
-                v.margin
+                output::readable(v.threshold),
+                output::decimals(v.margin, 4)
             );
         }
         outln!("  outputs in {}", out.display());

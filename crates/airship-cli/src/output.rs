@@ -189,6 +189,18 @@ impl<T: Copy + Send + 'static, S: TextSink> RowStream<T, S> {
     }
 }
 
+/// A number a person reads (a requirement's threshold as the scenario gives it): as Rust writes
+/// it (`12`, `0.5`) within 1e-4..1e15, else as [`num`] does, with an exponent (Rust writes 1e300
+/// out in 301 digits); either form reads back to `x`.
+pub fn readable(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) { format!("{x}") } else { num(x) }
+}
+
+/// `x` with `n` decimals, in scientific notation (`n` of them) from 1e15 on.
+pub fn decimals(x: f64, n: usize) -> String {
+    if !x.is_finite() || x.abs() < 1e15 { format!("{x:.n$}") } else { format!("{x:.n$e}") }
+}
+
 /// `timeseries.csv` text of a run.
 pub fn timeseries_csv(samples: &[Sample]) -> Pieces {
     csv_in_parallel(&Sample::COLUMNS.join(","), samples.len(), |i, s| timeseries_row(&samples[i], s))
@@ -404,8 +416,21 @@ pub fn file_stem(name: &str) -> String {
 mod tests {
     use super::*;
 
-    /// A regular file is read whole; a pipe is read to its end; a device that never ends is
-    /// refused after the limit.
+    /// Thresholds and margins as a person reads them: as typed in the usual range, with an
+    /// exponent far outside it (1e300 was printed in 301 digits), the same value either way.
+    #[test]
+    fn numbers_for_people_are_short_at_any_magnitude() {
+        for (x, text) in
+            [(12.0, "12"), (0.5, "0.5"), (0.0, "0"), (1e300, "1e300"), (-1e300, "-1e300"), (2.5e-7, "2.5e-7"), (1e14, "100000000000000")]
+        {
+            assert_eq!(readable(x), text);
+            assert_eq!(readable(x).parse::<f64>().unwrap(), x);
+        }
+        assert_eq!(decimals(3.14159, 4), "3.1416");
+        assert_eq!(decimals(-1e300, 4), "-1.0000e300");
+        assert_eq!(decimals(f64::NAN, 4), "NaN");
+    }
+
     #[test]
     fn significant_digits_for_people() {
         assert_eq!(sig(5.793750000000001, 6), "5.79375");
@@ -417,6 +442,8 @@ mod tests {
         assert_eq!((sig(0.0, 6), sig(f64::NAN, 6)), ("0.0".into(), "NaN".into()));
     }
 
+    /// A regular file is read whole; a pipe is read to its end; a device that never ends is
+    /// refused after the limit.
     #[test]
     fn inputs_are_read_whole_or_refused_when_endless() {
         let path = std::env::temp_dir().join(format!("airship-input-{}", std::process::id()));

@@ -198,7 +198,7 @@ fn report(doc: &ReliabilityDoc, fig: &Figure) -> String {
         esc(&r.name),
         r.metric,
         r.bound,
-        r.threshold,
+        crate::output::readable(r.threshold),
         esc(r.unit),
         doc.inputs.len(),
         esc(&doc.inputs.join(", ")),

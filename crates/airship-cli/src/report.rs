@@ -94,7 +94,7 @@ pub fn study_report(s: &Scenario, doc: &StudySummary, figs: &[Figure]) -> String
                 if r.stated { "" } else { " (default)" },
                 r.metric,
                 r.bound,
-                r.threshold,
+                crate::output::readable(r.threshold),
                 r.violations,
                 r.flights,
                 r.p_violation.estimate,

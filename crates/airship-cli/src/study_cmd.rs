@@ -809,7 +809,7 @@ fn print_headline(doc: &StudySummary, out: &Path) {
                 if r.stated { "" } else { " (default)" },
                 r.metric,
                 r.bound,
-                r.threshold,
+                crate::output::readable(r.threshold),
                 r.violations,
                 r.flights,
                 f(Some(p.estimate)),

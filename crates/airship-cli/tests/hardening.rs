@@ -266,12 +266,14 @@ fn stderr_that_cannot_be_written_keeps_the_exit_status() {
         let o = bin().args(args).arg("--out").arg(dir.join("o")).stderr(full).output().unwrap();
         assert_eq!(o.status.code(), Some(code), "{args:?}");
     }
-    // a diverging flight (mean wind 1e6 m/s): its outputs, its warning line and exit 1
+    // a diverging flight (mean wind 1e6 m/s; the turbulence's filters scaled at 2 m/s, which
+    // at 1e6 m/s would be unstable at the control period and are refused): its outputs, its
+    // warning line and exit 1
     let wind = std::fs::read_to_string(root().join("scenarios/paper_nominal_wind.json")).unwrap();
     let p = dir.join("gale.json");
-    let from = "\"mean_speed_m_s\": 2.0";
-    assert!(wind.contains(from));
-    std::fs::write(&p, wind.replace(from, "\"mean_speed_m_s\": 1e6")).unwrap();
+    let (from, seed) = ("\"mean_speed_m_s\": 2.0", "\"seed\": 42");
+    assert!(wind.contains(from) && wind.contains(seed));
+    std::fs::write(&p, wind.replace(from, "\"mean_speed_m_s\": 1e6").replace(seed, "\"seed\": 42, \"airspeed_m_s\": 2.0")).unwrap();
     let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
     let o = bin().arg("simulate").arg(&p).arg("--out").arg(dir.join("gale")).stderr(full).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
