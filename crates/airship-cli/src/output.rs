@@ -426,7 +426,7 @@ mod tests {
             assert_eq!(readable(x), text);
             assert_eq!(readable(x).parse::<f64>().unwrap(), x);
         }
-        assert_eq!(decimals(3.14159, 4), "3.1416");
+        assert_eq!(decimals(1.23456, 4), "1.2346");
         assert_eq!(decimals(-1e300, 4), "-1.0000e300");
         assert_eq!(decimals(f64::NAN, 4), "NaN");
     }
