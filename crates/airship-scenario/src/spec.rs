@@ -724,8 +724,14 @@ impl Scenario {
                 .check_pointer(&pointer, perturbs)
                 .map_err(|why| ScenarioError::invalid(file, format!("{field}.pointer"), &pointer, why))?;
             let prior_field = if field.starts_with("uq.inputs") { field.clone() } else { format!("{field}.prior") };
-            let p = Prior::from_knowledge(&prior_field, k)
-                .map_err(|e| ScenarioError::invalid(file, prior_field.clone(), knowledge_json(k), e.to_string()))?;
+            let p = Prior::from_knowledge(&prior_field, k).map_err(|e| {
+                // the field is the error's own: its message alone says what is allowed
+                let why = match e {
+                    airship_uq::UqError::BadPrior { message, .. } => message,
+                    other => other.to_string(),
+                };
+                ScenarioError::invalid(file, prior_field.clone(), knowledge_json(k), why)
+            })?;
             let input = UncertainInput { pointer, name, perturbs, field };
             let (lo, hi) = p.extremes();
             for (end, x) in [("lowest", lo), ("highest", hi)] {

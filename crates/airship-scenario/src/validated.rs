@@ -273,7 +273,8 @@ fn newtons(x: f64) -> String {
     if x == 0.0 || (1e-3..1e6).contains(&x.abs()) { format!("{x:.3}") } else { format!("{x:.4e}") }
 }
 
-/// `x` to six significant digits, in scientific notation when small or large.
+/// `x` rounded to six decimals within 1e-3..1e6, else in scientific notation to six significant
+/// digits.
 fn sig6(x: f64) -> String {
     if x == 0.0 || (1e-3..1e6).contains(&x.abs()) { format!("{}", (x * 1e6).round() / 1e6) } else { format!("{x:.5e}") }
 }

@@ -60,6 +60,9 @@ fn an_impossible_prior_is_quoted_as_the_file_writes_it() {
     let m = refused(&with_uncertain(json!({"pointer": "/plant/empty_mass_kg", "prior": {"support": [9.1, 9.7], "mean": 9.4, "std": 5.0}})));
     assert!(m.contains(r#"uq.uncertain[0].prior = {"support":[9.1,9.7],"mean":9.4,"std":5.0}"#), "{m}");
     assert!(!m.contains("Knowledge") && !m.contains("None"), "{m}");
+    // the field once, then what is allowed
+    assert_eq!(m.matches("uq.uncertain[0].prior").count(), 1, "{m}");
+    assert!(m.contains(": out of range: std 5 is too large for mean 9.4 on [9.1, 9.7]"), "{m}");
 }
 
 #[test]
