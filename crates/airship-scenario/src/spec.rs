@@ -806,9 +806,7 @@ fn driver_name(d: &DriverSpec) -> String {
 }
 
 fn validate_wind(file: &str, w: &WindSpec, control_period_s: f64) -> Result<(), ScenarioError> {
-    w.check()
-        .and_then(|()| w.check_step(control_period_s))
-        .map_err(|e| ScenarioError::invalid(file, format!("wind.{}", e.field), e.value.to_string(), e.allowed))
+    w.check_at(control_period_s).map_err(|e| ScenarioError::invalid(file, format!("wind.{}", e.field), e.value.to_string(), e.allowed))
 }
 
 /// Checks the reference and builds it.

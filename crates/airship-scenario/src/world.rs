@@ -170,8 +170,7 @@ impl<'a> Base<'a> {
             _ => None,
         };
         if let Some(w) = &truth_s.wind {
-            w.check()
-                .and_then(|()| w.check_step(s.simulation.control_period_s))
+            w.check_at(s.simulation.control_period_s)
                 .map_err(|e| format!("wind.{} = {}: out of range: {}", e.field, e.value, e.allowed))?;
         }
         let drivers = if belief.is_empty() {

@@ -206,6 +206,18 @@ impl DrydenSpec {
 }
 
 impl WindSpec {
+    /// Checks a wind to be played every `dt_s` s (the control period): every field's range
+    /// ([`WindSpec::check`]), the step (a finite number > 0, field `dt_s`: a zero step would warm
+    /// the filter up forever) and the turbulence against it ([`WindSpec::check_step`]). What
+    /// validation, each realization's world and [`WindField::try_new`] call.
+    pub fn check_at(&self, dt_s: f64) -> Result<(), WindError> {
+        self.check()?;
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(WindError { field: "dt_s".into(), value: dt_s, allowed: "a finite number > 0".into() });
+        }
+        self.check_step(dt_s)
+    }
+
     /// Checks the turbulence against the control period `dt_s` it is stepped at (after
     /// [`WindSpec::check`]). The across and vertical filters take explicit Euler steps of a
     /// critically damped second-order system of time constant `T = L / V`, whose step matrix
@@ -306,14 +318,9 @@ pub struct WindField {
 impl WindField {
     /// A field from its spec, sampled every `dt` s; the turbulence (if any) is seeded with
     /// `dryden.seed` mixed with `stream` (a realization index), and starts from its stationary
-    /// distribution. Refuses a spec outside its ranges ([`WindSpec::check`]) and a step that is
-    /// not a finite number > 0 (field `dt_s`; a zero step would warm the filter up forever).
+    /// distribution. Refuses what [`WindSpec::check_at`] refuses.
     pub fn try_new(spec: &WindSpec, stream: u64, dt: f64) -> Result<Self, WindError> {
-        spec.check()?;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(WindError { field: "dt_s".into(), value: dt, allowed: "a finite number > 0".into() });
-        }
-        spec.check_step(dt)?;
+        spec.check_at(dt)?;
         Ok(Self::checked(spec, stream, dt))
     }
 
